@@ -1,0 +1,16 @@
+//! Faceflow's domain library: data types and algorithms, with no engine knowledge.
+//!
+//! Units: lengths in mm, CT intensities in HU, moduli in Pa. Orientation: DICOM LPS
+//! (+x patient left, +y posterior, +z superior; the face looks along −y).
+
+pub mod error;
+pub mod types;
+
+pub use error::{Error, Result};
+pub use types::*;
+
+/// Re-exports of the linear-algebra crates that appear in this crate's public API.
+pub mod external {
+    pub use faer;
+    pub use nalgebra;
+}

@@ -1,0 +1,15 @@
+//! Vocabulary types shared by every algorithm (units: mm, HU, Pa).
+
+mod heightfield;
+mod landmarks;
+mod mesh;
+mod table;
+mod transform;
+mod volume;
+
+pub use self::heightfield::HeightField;
+pub use self::landmarks::{Landmark, Landmarks};
+pub use self::mesh::TriMesh;
+pub use self::table::{Cell, Table};
+pub use self::transform::Transform;
+pub use self::volume::{LabelVolume, Volume, VoxelData};
