@@ -119,7 +119,7 @@ impl Volume {
             origin_mm,
             data,
         } = self;
-        if dims.iter().any(|&d| d == 0) {
+        if dims.contains(&0) {
             return Err(format!("volume has an empty dimension: {dims:?}"));
         }
         if data.len() != dims[0] * dims[1] * dims[2] {

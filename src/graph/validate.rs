@@ -1,0 +1,877 @@
+//! Loading a graph file and validating the whole graph before anything runs.
+//!
+//! Every problem is collected (not just the first): syntax, schema version, unknown kinds,
+//! unknown / missing / ill-typed / out-of-range parameters, unknown ports, dangling inputs, port
+//! type mismatches and cycles (the whole cycle is named, found with `tarjan_scc`).
+
+use super::diag::{suggest, Diag, FileId, SourceMap};
+use super::ron_span::{parse, SValue, Span, VKind};
+use crate::catalog::Catalog;
+use crate::node::{CachePolicy, Node};
+use crate::param::{convert, PValue, ParamKind, Params};
+use crate::port::Hash;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A connection into a node's input port.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Edge {
+    /// The input port on this node.
+    pub port: String,
+    /// Index of the upstream node.
+    pub from: usize,
+    /// The upstream node's output port.
+    pub from_port: String,
+}
+
+/// A validated node.
+#[derive(Clone)]
+pub struct GraphNode {
+    /// Name in the graph file.
+    pub name: String,
+    /// The node kind.
+    pub node: Arc<dyn Node>,
+    /// Validated parameters with defaults filled in.
+    pub params: Params,
+    /// Input connections, sorted by port.
+    pub inputs: Vec<Edge>,
+    /// Cache policy (the file's `cache:` or the kind's default).
+    pub cache: CachePolicy,
+    /// Content hashes of the files named by `Path` parameters.
+    pub file_hashes: Vec<(String, Hash)>,
+    /// Where the node is declared.
+    pub span: (FileId, Span),
+}
+
+impl std::fmt::Debug for GraphNode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GraphNode")
+            .field("name", &self.name)
+            .field("kind", &self.node.spec().kind)
+            .finish()
+    }
+}
+
+/// A validated graph, ready to schedule.
+#[derive(Clone, Debug)]
+pub struct Graph {
+    /// The graph file.
+    pub path: PathBuf,
+    /// Its folder; relative paths resolve against it.
+    pub dir: PathBuf,
+    /// Nodes in file order.
+    pub nodes: Vec<GraphNode>,
+    /// A topological order (indices into `nodes`), ties broken by file order.
+    pub order: Vec<usize>,
+    /// The graph file and its includes.
+    pub sources: SourceMap,
+    /// Every file the graph depends on (graph, includes, path parameters), for `watch`.
+    pub files: Vec<PathBuf>,
+}
+
+impl Graph {
+    /// Index of a node by name.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.nodes.iter().position(|n| n.name == name)
+    }
+    /// Indices of `i`'s descendants (not including `i`).
+    pub fn descendants(&self, i: usize) -> Vec<usize> {
+        let mut out = vec![];
+        let mut stack = vec![i];
+        let mut seen = vec![false; self.nodes.len()];
+        while let Some(n) = stack.pop() {
+            for (j, m) in self.nodes.iter().enumerate() {
+                if !seen[j] && m.inputs.iter().any(|e| e.from == n) {
+                    seen[j] = true;
+                    out.push(j);
+                    stack.push(j);
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+}
+
+/// Why a graph could not be loaded.
+#[derive(Debug)]
+pub enum LoadError {
+    /// The graph file could not be read.
+    Io(PathBuf, std::io::Error),
+    /// The graph has errors.
+    Invalid(Vec<Diag>, SourceMap),
+}
+
+impl std::fmt::Display for LoadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LoadError::Io(p, e) => write!(f, "cannot read graph file: {e} (file: {})", p.display()),
+            LoadError::Invalid(diags, sources) => {
+                for d in diags {
+                    writeln!(f, "{}", d.headline(sources))?;
+                }
+                write!(f, "{} error(s)", diags.len())
+            }
+        }
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// Reads, parses and validates a graph file against the catalog.
+pub fn load(path: &Path, catalog: &Catalog) -> Result<Graph, LoadError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut sources = SourceMap::default();
+    let file = sources.add(path, text);
+    let mut v = Validator {
+        catalog,
+        sources,
+        diags: vec![],
+        dir: dir.clone(),
+        files: vec![path.to_path_buf()],
+    };
+    let nodes = v.graph(file);
+    let order = v.order(&nodes);
+    if !v.diags.is_empty() {
+        v.diags.sort_by_key(|d| (d.file, d.span.start));
+        return Err(LoadError::Invalid(v.diags, v.sources));
+    }
+    Ok(Graph {
+        path: path.to_path_buf(),
+        dir,
+        nodes,
+        order,
+        sources: v.sources,
+        files: v.files,
+    })
+}
+
+struct Validator<'a> {
+    catalog: &'a Catalog,
+    sources: SourceMap,
+    diags: Vec<Diag>,
+    dir: PathBuf,
+    files: Vec<PathBuf>,
+}
+
+/// A node as declared, before its inputs are resolved.
+struct Decl {
+    name: String,
+    name_span: Span,
+    node: Option<Arc<dyn Node>>,
+    params: Params,
+    inputs: Vec<(String, Span, String, Span)>,
+    cache: CachePolicy,
+    file_hashes: Vec<(String, Hash)>,
+}
+
+impl Validator<'_> {
+    fn err(
+        &mut self,
+        file: FileId,
+        span: Span,
+        node: Option<&str>,
+        msg: impl Into<String>,
+    ) -> &mut Diag {
+        self.diags.push(Diag::new(file, span, node, msg));
+        self.diags.last_mut().expect("just pushed")
+    }
+
+    fn graph(&mut self, file: FileId) -> Vec<GraphNode> {
+        let root = match parse(self.sources.text(file)) {
+            Ok(v) => v,
+            Err(e) => {
+                self.err(file, e.span, None, format!("syntax error: {}", e.message));
+                return vec![];
+            }
+        };
+        let VKind::Struct(name, fields) = &root.kind else {
+            self.err(
+                file,
+                root.span.clone(),
+                None,
+                "a graph file holds one `Graph(version: 1, nodes: { ... })`",
+            )
+            .help = Some("see the README's graph-file section for a complete example".into());
+            return vec![];
+        };
+        if let Some(n) = name {
+            if n != "Graph" {
+                self.err(
+                    file,
+                    root.span.start..root.span.start + n.len(),
+                    None,
+                    format!("expected `Graph(...)`, found `{n}(...)`"),
+                );
+            }
+        }
+        let mut version = None;
+        let mut nodes_v = None;
+        for (f, fspan, val) in fields {
+            match f.as_str() {
+                "version" => version = Some(val),
+                "nodes" => nodes_v = Some(val),
+                "description" => {}
+                other => {
+                    let hint = suggest(other, ["version", "nodes", "description"]);
+                    let d = self.err(
+                        file,
+                        fspan.clone(),
+                        None,
+                        format!("unknown graph field `{other}`"),
+                    );
+                    d.help = Some(hint.map_or(
+                        "fields are `version`, `nodes` and `description`".into(),
+                        |h| format!("did you mean `{h}`?"),
+                    ));
+                }
+            }
+        }
+        match version.map(|v| &v.kind) {
+            Some(VKind::Int(super::SCHEMA_VERSION)) => {}
+            Some(_) => {
+                let span = version.expect("matched Some").span.clone();
+                self.err(
+                    file,
+                    span,
+                    None,
+                    format!(
+                        "unsupported graph schema version; this build reads version {}",
+                        super::SCHEMA_VERSION
+                    ),
+                );
+            }
+            None => {
+                self.err(
+                    file,
+                    root.span.start..root.span.start + 1,
+                    None,
+                    "missing `version: 1` (the graph schema version)",
+                );
+            }
+        }
+        let Some(nodes_v) = nodes_v else {
+            self.err(
+                file,
+                root.span.start..root.span.start + 1,
+                None,
+                "missing `nodes: { ... }`",
+            );
+            return vec![];
+        };
+        let VKind::Map(entries) = &nodes_v.kind else {
+            self.err(
+                file,
+                nodes_v.span.clone(),
+                None,
+                format!(
+                    "`nodes` must be a map from node name to node, found {}",
+                    nodes_v.shape()
+                ),
+            );
+            return vec![];
+        };
+        let mut decls: Vec<Decl> = vec![];
+        for (k, val) in entries {
+            let Some(name) = k.as_str() else {
+                self.err(file, k.span.clone(), None, "node names are strings");
+                continue;
+            };
+            if let Some(prev) = decls.iter().find(|d| d.name == name) {
+                let (l, c) =
+                    super::ron_span::line_col(self.sources.text(file), prev.name_span.start);
+                self.err(
+                    file,
+                    k.span.clone(),
+                    Some(name),
+                    format!("duplicate node name (first declared at line {l}:{c})"),
+                );
+                continue;
+            }
+            if name.is_empty() || name.contains(['.', '/']) {
+                self.err(
+                    file,
+                    k.span.clone(),
+                    Some(name),
+                    "node names must be non-empty and contain no `.` or `/`",
+                );
+            }
+            decls.push(self.node(file, name, k.span.clone(), val));
+        }
+        self.link(file, decls)
+    }
+
+    fn node(&mut self, file: FileId, name: &str, name_span: Span, val: &SValue) -> Decl {
+        let mut decl = Decl {
+            name: name.to_string(),
+            name_span: name_span.clone(),
+            node: None,
+            params: Params::default(),
+            inputs: vec![],
+            cache: CachePolicy::Default,
+            file_hashes: vec![],
+        };
+        let VKind::Struct(_, fields) = &val.kind else {
+            self.err(
+                file,
+                val.span.clone(),
+                Some(name),
+                format!(
+                    "a node is `(kind: \"...\", params: {{...}}, inputs: {{...}})`, found {}",
+                    val.shape()
+                ),
+            );
+            return decl;
+        };
+        let mut kind = None;
+        let mut params = None;
+        let mut cache = None;
+        for (f, fspan, v) in fields {
+            match f.as_str() {
+                "kind" => kind = Some(v),
+                "params" => params = Some(v),
+                "inputs" => {
+                    if let VKind::Map(entries) = &v.kind {
+                        for (k, t) in entries {
+                            match (k.as_str(), t.as_str()) {
+                                (Some(port), Some(target)) => decl.inputs.push((
+                                    port.into(),
+                                    k.span.clone(),
+                                    target.into(),
+                                    t.span.clone(),
+                                )),
+                                _ => {
+                                    self.err(
+                                        file,
+                                        t.span.clone(),
+                                        Some(name),
+                                        "inputs map a port name to \"node\" or \"node.port\"",
+                                    );
+                                }
+                            }
+                        }
+                    } else {
+                        self.err(
+                            file,
+                            v.span.clone(),
+                            Some(name),
+                            format!("`inputs` must be a map, found {}", v.shape()),
+                        );
+                    }
+                }
+                "cache" => cache = Some(v),
+                other => {
+                    let hint = suggest(other, ["kind", "params", "inputs", "cache"]);
+                    self.err(
+                        file,
+                        fspan.clone(),
+                        Some(name),
+                        format!("unknown node field `{other}`"),
+                    )
+                    .help = Some(hint.map_or(
+                        "node fields are `kind`, `params`, `inputs` and `cache`".into(),
+                        |h| format!("did you mean `{h}`?"),
+                    ));
+                }
+            }
+        }
+        let Some(kind) = kind else {
+            self.err(file, name_span, Some(name), "missing `kind: \"...\"`");
+            return decl;
+        };
+        let Some(kind_name) = kind.as_str() else {
+            self.err(
+                file,
+                kind.span.clone(),
+                Some(name),
+                "`kind` is a string such as \"IsoSurface\"",
+            );
+            return decl;
+        };
+        let Some(node) = self.catalog.get(kind_name) else {
+            let hint = suggest(kind_name, self.catalog.kinds());
+            self.err(
+                file,
+                kind.span.clone(),
+                Some(name),
+                format!("unknown node kind `{kind_name}`"),
+            )
+            .help = Some(
+                hint.map_or("`faceflow nodes` lists every kind".into(), |h| {
+                    format!("did you mean `{h}`?")
+                }),
+            );
+            return decl;
+        };
+        decl.cache = node.spec().cache;
+        if let Some(c) = cache {
+            match &c.kind {
+                VKind::Ident(s) if s == "Default" => decl.cache = CachePolicy::Default,
+                VKind::Ident(s) if s == "Always" => decl.cache = CachePolicy::Always,
+                VKind::Ident(s) if s == "NeverStore" => decl.cache = CachePolicy::NeverStore,
+                _ => {
+                    self.err(
+                        file,
+                        c.span.clone(),
+                        Some(name),
+                        "`cache` is one of Default, Always, NeverStore",
+                    );
+                }
+            }
+        }
+        self.params(file, name, &name_span, &node, params, &mut decl);
+        decl.node = Some(node);
+        decl
+    }
+
+    fn params(
+        &mut self,
+        file: FileId,
+        name: &str,
+        name_span: &Span,
+        node: &Arc<dyn Node>,
+        given: Option<&SValue>,
+        decl: &mut Decl,
+    ) {
+        let spec = node.spec();
+        let mut values: BTreeMap<String, PValue> = BTreeMap::new();
+        let mut seen: HashMap<String, Span> = HashMap::new();
+        let entries: Vec<(String, Span, SValue)> = match given.map(|g| &g.kind) {
+            None => vec![],
+            Some(VKind::Map(e)) => e
+                .iter()
+                .filter_map(|(k, v)| Some((k.as_str()?.to_string(), k.span.clone(), v.clone())))
+                .collect(),
+            Some(VKind::Struct(None, f)) => f.clone(),
+            Some(_) => {
+                let g = given.expect("matched Some");
+                self.err(
+                    file,
+                    g.span.clone(),
+                    Some(name),
+                    format!("`params` must be a map, found {}", g.shape()),
+                );
+                vec![]
+            }
+        };
+        for (pname, pspan, pval) in entries {
+            if seen.insert(pname.clone(), pspan.clone()).is_some() {
+                self.err(
+                    file,
+                    pspan,
+                    Some(name),
+                    format!("parameter `{pname}` is given twice"),
+                );
+                continue;
+            }
+            let Some(ps) = spec.params.iter().find(|p| p.name == pname) else {
+                let hint = suggest(&pname, spec.params.iter().map(|p| p.name));
+                let all: Vec<&str> = spec.params.iter().map(|p| p.name).collect();
+                self.err(
+                    file,
+                    pspan,
+                    Some(name),
+                    format!("unknown parameter `{pname}` for {}", spec.kind),
+                )
+                .help = Some(match hint {
+                    Some(h) => format!("did you mean `{h}`?"),
+                    None if all.is_empty() => format!("{} takes no parameters", spec.kind),
+                    None => format!("{} takes: {}", spec.kind, all.join(", ")),
+                });
+                continue;
+            };
+            // `include("file.ron")` substitutes the value read from another file.
+            let (vfile, value) = match &pval.kind {
+                VKind::Tuple(Some(f), items) if f == "include" => {
+                    match self.include(file, name, &pval, items) {
+                        Some(x) => x,
+                        None => continue,
+                    }
+                }
+                _ => (file, pval.clone()),
+            };
+            let text = self.sources.text(vfile)[value.span.clone()].to_string();
+            let base = self
+                .sources
+                .path(vfile)
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| self.dir.clone());
+            match convert(ps, &value, &text, &base) {
+                Ok(pv) => {
+                    if let (ParamKind::Path, PValue::Path(p)) = (&ps.kind, &pv) {
+                        match hash_path(p) {
+                            Ok(h) => decl.file_hashes.push((pname.clone(), h)),
+                            Err(e) => {
+                                self.err(
+                                    vfile,
+                                    value.span.clone(),
+                                    Some(name),
+                                    format!("cannot read `{}`: {e}", p.display()),
+                                );
+                            }
+                        }
+                        self.files.push(p.clone());
+                    }
+                    values.insert(pname, pv);
+                }
+                Err(e) => {
+                    let span = match e.offset_in_value {
+                        Some(off) => value.span.start + off..value.span.start + off + 1,
+                        None => value.span.clone(),
+                    };
+                    self.err(
+                        vfile,
+                        span,
+                        Some(name),
+                        format!("parameter `{pname}`: {}", e.message),
+                    )
+                    .help = Some(format!("`{pname}`: {} — {}", ps.kind.describe(), ps.doc));
+                }
+            }
+        }
+        for ps in &spec.params {
+            if values.contains_key(ps.name) || seen.contains_key(ps.name) {
+                continue;
+            }
+            match &ps.default {
+                Some(PValue::Str(s)) if matches!(ps.kind, ParamKind::OutPath) => {
+                    values.insert(ps.name.into(), PValue::Path(self.dir.join(s)));
+                }
+                Some(d) => {
+                    values.insert(ps.name.into(), d.clone());
+                }
+                None => {
+                    self.err(
+                        file,
+                        name_span.clone(),
+                        Some(name),
+                        format!(
+                            "missing required parameter `{}` ({})",
+                            ps.name,
+                            ps.kind.describe()
+                        ),
+                    )
+                    .help = Some(ps.doc.to_string());
+                }
+            }
+        }
+        decl.params = Params(values);
+        if seen.len()
+            == spec
+                .params
+                .iter()
+                .filter(|p| seen.contains_key(p.name))
+                .count()
+        {
+            for (pname, msg) in node.check(&decl.params) {
+                let span = seen
+                    .get(pname)
+                    .cloned()
+                    .unwrap_or_else(|| name_span.clone());
+                self.err(
+                    file,
+                    span,
+                    Some(name),
+                    format!("parameter `{pname}`: {msg}"),
+                );
+            }
+        }
+    }
+
+    fn include(
+        &mut self,
+        file: FileId,
+        node: &str,
+        at: &SValue,
+        items: &[SValue],
+    ) -> Option<(FileId, SValue)> {
+        let [arg] = items else {
+            self.err(
+                file,
+                at.span.clone(),
+                Some(node),
+                "include takes one path: include(\"file.ron\")",
+            );
+            return None;
+        };
+        let Some(rel) = arg.as_str() else {
+            self.err(
+                file,
+                arg.span.clone(),
+                Some(node),
+                "include takes a string path",
+            );
+            return None;
+        };
+        let base = self
+            .sources
+            .path(file)
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        let path = base.join(rel);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) => {
+                self.err(
+                    file,
+                    arg.span.clone(),
+                    Some(node),
+                    format!("cannot read included file: {e} ({})", path.display()),
+                );
+                return None;
+            }
+        };
+        self.files.push(path.clone());
+        let id = self.sources.add(&path, text);
+        match parse(self.sources.text(id)) {
+            Ok(v) => Some((id, v)),
+            Err(e) => {
+                self.err(
+                    id,
+                    e.span,
+                    Some(node),
+                    format!("syntax error in included file: {}", e.message),
+                );
+                None
+            }
+        }
+    }
+
+    fn link(&mut self, file: FileId, decls: Vec<Decl>) -> Vec<GraphNode> {
+        let index: HashMap<&str, usize> = decls
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d.name.as_str(), i))
+            .collect();
+        let mut out = vec![];
+        for d in &decls {
+            let Some(node) = &d.node else { continue };
+            let spec = node.spec();
+            let mut edges = vec![];
+            for (port, pspan, target, tspan) in &d.inputs {
+                let Some(ip) = spec.inputs.iter().find(|p| p.name == port) else {
+                    let hint = suggest(port, spec.inputs.iter().map(|p| p.name));
+                    let all: Vec<&str> = spec.inputs.iter().map(|p| p.name).collect();
+                    self.err(
+                        file,
+                        pspan.clone(),
+                        Some(&d.name),
+                        format!("unknown input port `{port}` on {}", spec.kind),
+                    )
+                    .help = Some(hint.map_or(
+                        format!("inputs of {}: {}", spec.kind, all.join(", ")),
+                        |h| format!("did you mean `{h}`?"),
+                    ));
+                    continue;
+                };
+                let (tnode, tport) = match target.split_once('.') {
+                    Some((n, p)) => (n, Some(p)),
+                    None => (target.as_str(), None),
+                };
+                let Some(&from) = index.get(tnode) else {
+                    let hint = suggest(tnode, decls.iter().map(|d| d.name.as_str()));
+                    self.err(
+                        file,
+                        tspan.clone(),
+                        Some(&d.name),
+                        format!(
+                            "input `{port}` refers to `{tnode}`, which is not a node in this graph"
+                        ),
+                    )
+                    .help = Some(hint.map_or(
+                        "connect it to a declared node as \"node\" or \"node.port\"".into(),
+                        |h| format!("did you mean `{h}`?"),
+                    ));
+                    continue;
+                };
+                let Some(up) = &decls[from].node else {
+                    continue;
+                };
+                let outs = &up.spec().outputs;
+                let op = match tport {
+                    Some(p) => match outs.iter().find(|o| o.name == p) {
+                        Some(o) => o,
+                        None => {
+                            let all: Vec<&str> = outs.iter().map(|o| o.name).collect();
+                            self.err(
+                                file,
+                                tspan.clone(),
+                                Some(&d.name),
+                                format!("`{tnode}` ({}) has no output `{p}`", up.spec().kind),
+                            )
+                            .help =
+                                Some(format!("outputs of {}: {}", up.spec().kind, all.join(", ")));
+                            continue;
+                        }
+                    },
+                    None => match outs.as_slice() {
+                        [o] => o,
+                        _ => {
+                            let all: Vec<&str> = outs.iter().map(|o| o.name).collect();
+                            let compatible: Vec<&str> = outs
+                                .iter()
+                                .filter(|o| o.ty == ip.ty)
+                                .map(|o| o.name)
+                                .collect();
+                            self.err(file, tspan.clone(), Some(&d.name), format!("`{tnode}` has several outputs ({}); name one as \"{tnode}.port\"", all.join(", "))).help =
+                                Some(format!("outputs of type {}: {}", ip.ty, compatible.join(", ")));
+                            continue;
+                        }
+                    },
+                };
+                if op.ty != ip.ty {
+                    self.err(file, tspan.clone(), Some(&d.name), format!("port type mismatch: input `{port}` takes {}, but `{tnode}.{}` gives {}", ip.ty, op.name, op.ty));
+                    continue;
+                }
+                edges.push(Edge {
+                    port: port.clone(),
+                    from,
+                    from_port: op.name.to_string(),
+                });
+            }
+            for ip in &spec.inputs {
+                if !ip.optional && !d.inputs.iter().any(|(p, ..)| p == ip.name) {
+                    self.err(
+                        file,
+                        d.name_span.clone(),
+                        Some(&d.name),
+                        format!("required input `{}` ({}) is not connected", ip.name, ip.ty),
+                    )
+                    .help = Some(format!(
+                        "add `inputs: {{ {}: \"some_node.port\" }}`: {}",
+                        ip.name, ip.doc
+                    ));
+                }
+            }
+            edges.sort_by(|a, b| a.port.cmp(&b.port));
+            out.push((d, edges));
+        }
+        // Only fully declared nodes make it into the graph; indices must match the decls'.
+        if out.len() != decls.len() {
+            return vec![];
+        }
+        out.into_iter()
+            .map(|(d, inputs)| GraphNode {
+                name: d.name.clone(),
+                node: d.node.clone().expect("filtered above"),
+                params: d.params.clone(),
+                inputs,
+                cache: d.cache,
+                file_hashes: d.file_hashes.clone(),
+                span: (file, d.name_span.clone()),
+            })
+            .collect()
+    }
+
+    fn order(&mut self, nodes: &[GraphNode]) -> Vec<usize> {
+        use petgraph::graph::DiGraph;
+        let mut g = DiGraph::<usize, ()>::new();
+        let ix: Vec<_> = (0..nodes.len()).map(|i| g.add_node(i)).collect();
+        for (i, n) in nodes.iter().enumerate() {
+            for e in &n.inputs {
+                g.add_edge(ix[e.from], ix[i], ());
+            }
+        }
+        let mut cyclic = false;
+        for scc in petgraph::algo::tarjan_scc(&g) {
+            let self_loop = scc.len() == 1 && g.contains_edge(scc[0], scc[0]);
+            if scc.len() > 1 || self_loop {
+                cyclic = true;
+                let mut members: Vec<usize> = scc.iter().map(|&x| g[x]).collect();
+                members.sort_unstable();
+                let cycle = cycle_path(nodes, &members);
+                let first = &nodes[cycle[0]];
+                let names: Vec<&str> = cycle
+                    .iter()
+                    .chain(std::iter::once(&cycle[0]))
+                    .map(|&i| nodes[i].name.as_str())
+                    .collect();
+                self.err(
+                    first.span.0,
+                    first.span.1.clone(),
+                    Some(&first.name),
+                    format!("cycle: {}", names.join(" → ")),
+                )
+                .help = Some("a graph must be acyclic: remove one of these connections".into());
+            }
+        }
+        if cyclic {
+            return vec![];
+        }
+        // Kahn's algorithm with a min-heap on file index keeps the order deterministic.
+        let mut indeg: Vec<usize> = nodes.iter().map(|n| n.inputs.len()).collect();
+        let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<usize>> = (0..nodes.len())
+            .filter(|&i| indeg[i] == 0)
+            .map(std::cmp::Reverse)
+            .collect();
+        let mut order = vec![];
+        while let Some(std::cmp::Reverse(i)) = heap.pop() {
+            order.push(i);
+            for (j, n) in nodes.iter().enumerate() {
+                for e in &n.inputs {
+                    if e.from == i {
+                        indeg[j] -= 1;
+                        if indeg[j] == 0 {
+                            heap.push(std::cmp::Reverse(j));
+                        }
+                    }
+                }
+            }
+        }
+        order
+    }
+}
+
+/// Orders an SCC's members along one cycle, starting from the smallest index.
+fn cycle_path(nodes: &[GraphNode], members: &[usize]) -> Vec<usize> {
+    let start = members[0];
+    let mut path = vec![start];
+    let mut cur = start;
+    // Follow downstream edges within the SCC until we return to start.
+    for _ in 0..members.len() {
+        let next = members.iter().copied().find(|&m| {
+            nodes[m].inputs.iter().any(|e| e.from == cur) && (m == start || !path.contains(&m))
+        });
+        match next {
+            Some(n) if n == start => break,
+            Some(n) => {
+                path.push(n);
+                cur = n;
+            }
+            None => break,
+        }
+    }
+    path
+}
+
+/// blake3 of a file, or of a folder's sorted (relative name, content) pairs.
+pub fn hash_path(p: &Path) -> std::io::Result<Hash> {
+    let mut h = blake3::Hasher::new();
+    if p.is_dir() {
+        let mut stack = vec![p.to_path_buf()];
+        let mut files = vec![];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d)? {
+                let e = e?.path();
+                if e.is_dir() {
+                    stack.push(e);
+                } else {
+                    files.push(e);
+                }
+            }
+        }
+        files.sort();
+        for f in files {
+            h.update(f.strip_prefix(p).unwrap_or(&f).to_string_lossy().as_bytes());
+            h.update(&[0]);
+            h.update_reader(std::fs::File::open(&f)?)?;
+        }
+    } else {
+        h.update_reader(std::fs::File::open(p)?)?;
+    }
+    Ok(*h.finalize().as_bytes())
+}

@@ -1,0 +1,93 @@
+//! Rerun logging: every node output under `/<node>/<port>`, a text log per node under
+//! `/<node>/log`, on a `run` timeline (one step per executed node).
+//!
+//! # Thread safety
+//! A [`Viewer`] wraps a `rerun::RecordingStream`, which is thread-safe and batches internally;
+//! the CLI logs from its event thread only, never while the scheduler holds state.
+
+mod convert;
+
+use crate::port::Data;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Where the recording goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    /// Start a viewer (the `rerun` binary from `pip install rerun-sdk==0.36.*`) and stream to it.
+    Spawn,
+    /// Stream to a running viewer at a gRPC address (default `rerun+http://127.0.0.1:9876/proxy`).
+    Connect(Option<String>),
+    /// Write an `.rrd` file.
+    Save(PathBuf),
+}
+
+impl std::str::FromStr for Target {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.split_once('=') {
+            None if s == "spawn" => Ok(Target::Spawn),
+            None if s == "connect" => Ok(Target::Connect(None)),
+            Some(("connect", addr)) => Ok(Target::Connect(Some(addr.into()))),
+            Some(("save", path)) if !path.is_empty() => Ok(Target::Save(path.into())),
+            _ => Err(format!("`{s}` is not spawn, connect[=ADDR] or save=PATH")),
+        }
+    }
+}
+
+/// A live recording.
+pub struct Viewer {
+    rec: rerun::RecordingStream,
+    step: std::sync::atomic::AtomicI64,
+}
+
+impl Viewer {
+    /// Opens a recording whose id is derived from the graph, so re-runs of one graph share it.
+    pub fn open(target: &Target, recording_id: &str) -> Result<Self, String> {
+        let b =
+            rerun::RecordingStreamBuilder::new("faceflow").recording_id(recording_id.to_string());
+        let rec = match target {
+            Target::Spawn => b.spawn(),
+            Target::Connect(None) => b.connect_grpc(),
+            Target::Connect(Some(url)) => b.connect_grpc_opts(url.clone()),
+            Target::Save(p) => b.save(p),
+        }
+        .map_err(|e| format!("cannot open the Rerun recording: {e}"))?;
+        // LPS: +x left, +y posterior, +z superior — right-handed with z up.
+        let _ = rec.log_static("/", &rerun::ViewCoordinates::LEFT_HAND_Z_UP());
+        Ok(Self {
+            rec,
+            step: std::sync::atomic::AtomicI64::new(0),
+        })
+    }
+
+    /// Sets the `run` timeline for what follows.
+    pub fn set_run(&self, run: i64) {
+        self.rec.set_time_sequence("run", run);
+    }
+
+    /// Logs a node's outputs on the next step of the `node_step` timeline.
+    pub fn log_outputs(&self, node: &str, outputs: &[(String, Arc<Data>)]) {
+        let step = self.step.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.rec.set_time_sequence("node_step", step);
+        for (port, data) in outputs {
+            let path = format!("/{node}/{port}");
+            if let Err(e) = convert::log_data(&self.rec, &path, data) {
+                self.log_text(node, "WARN", &format!("could not log `{port}`: {e}"));
+            }
+        }
+    }
+
+    /// Appends a line to the node's text log.
+    pub fn log_text(&self, node: &str, level: &str, text: &str) {
+        let _ = self.rec.log(
+            format!("/{node}/log"),
+            &rerun::TextLog::new(text.to_string()).with_level(level.to_string()),
+        );
+    }
+
+    /// Flushes everything to the sink.
+    pub fn flush(&self) {
+        let _ = self.rec.flush_blocking();
+    }
+}
