@@ -3,7 +3,11 @@
 //! Units: lengths in mm, CT intensities in HU, moduli in Pa. Orientation: DICOM LPS
 //! (+x patient left, +y posterior, +z superior; the face looks along −y).
 
+pub mod decimate;
+pub mod derivatives;
 pub mod error;
+pub mod landmarks_io;
+pub mod registration;
 pub mod types;
 
 pub use error::{Error, Result};

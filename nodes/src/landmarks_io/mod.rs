@@ -1,0 +1,81 @@
+//! Landmark files: our own RON / JSON form of [`Landmarks`], 3D Slicer markups
+//! (`.mrk.json`, `.fcsv`) converted to LPS, and picking landmark pairs by name.
+//!
+//! 3D Slicer stores points in RAS (+x right, +y anterior) or LPS, as stated by the file's
+//! `coordinateSystem` field; Faceflow is LPS, so RAS points get x and y negated.
+//!
+//! See also: [`crate::registration`], which consumes the picked point pairs.
+
+mod pick;
+mod slicer;
+
+pub use self::pick::{paired_points, pick_points, PairedPoints};
+pub use self::slicer::{parse_fcsv, parse_slicer_markups_json};
+
+use crate::{Error, Landmarks, Result};
+use std::path::Path;
+
+/// Reads a landmark file, choosing the format by its name: `*.mrk.json` (Slicer markups),
+/// `*.fcsv` (Slicer fiducial CSV), `*.ron` or `*.json` (serialized [`Landmarks`]).
+pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    let parsed = if name.ends_with(".mrk.json") {
+        parse_slicer_markups_json(&text)
+    } else if name.ends_with(".fcsv") {
+        parse_fcsv(&text)
+    } else if name.ends_with(".ron") {
+        ron::from_str::<Landmarks>(&text).map_err(|e| format!("bad landmark RON: {e}"))
+    } else if name.ends_with(".json") {
+        serde_json::from_str::<Landmarks>(&text).map_err(|e| format!("bad landmark JSON: {e}"))
+    } else {
+        Err("unknown landmark file type; use .ron, .json, .mrk.json or .fcsv".to_string())
+    };
+    let lm = parsed.map_err(|msg| Error::format(path, msg))?;
+    check_landmarks(&lm).map_err(|msg| Error::format(path, msg))?;
+    Ok(lm)
+}
+
+/// Writes landmarks as RON (`.ron`) or JSON (any other extension, e.g. `.json`).
+pub fn write_landmarks(path: &Path, landmarks: &Landmarks) -> Result<()> {
+    check_landmarks(landmarks).map_err(Error::invalid)?;
+    let is_ron = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    let text = if is_ron {
+        ron::ser::to_string_pretty(landmarks, ron::ser::PrettyConfig::default())
+            .map_err(|e| Error::format(path, format!("cannot serialize landmarks: {e}")))?
+    } else {
+        serde_json::to_string_pretty(landmarks)
+            .map_err(|e| Error::format(path, format!("cannot serialize landmarks: {e}")))?
+    };
+    std::fs::write(path, text).map_err(|e| Error::io(path, e))
+}
+
+/// Checks that names are unique and non-empty and positions finite.
+pub fn check_landmarks(landmarks: &Landmarks) -> std::result::Result<(), String> {
+    let mut seen = std::collections::BTreeSet::new();
+    for (i, l) in landmarks.points.iter().enumerate() {
+        if l.name.is_empty() {
+            return Err(format!(
+                "landmark {i} has an empty name; give every point a label"
+            ));
+        }
+        if !seen.insert(l.name.as_str()) {
+            return Err(format!(
+                "landmark name '{}' occurs twice; rename one so names are unique",
+                l.name
+            ));
+        }
+        if l.position_mm.iter().any(|c| !c.is_finite()) {
+            return Err(format!("landmark '{}' has a non-finite position", l.name));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;
