@@ -211,7 +211,9 @@ pub struct SurfaceDistance {
 /// Per-vertex distance (mm) from each vertex of `points` to the surface `mesh` (exact, with
 /// bounding-box pruning; O(n·m) worst case).
 pub fn vertex_to_surface_mm(points: &[[f64; 3]], mesh: &TriMesh) -> Vec<f64> {
-    let tris: Vec<([f64; 3], [f64; 3], [f64; 3], [f64; 3], [f64; 3])> = mesh
+    // (a, b, c, bbox lo, bbox hi) per triangle.
+    type Tri = ([f64; 3], [f64; 3], [f64; 3], [f64; 3], [f64; 3]);
+    let tris: Vec<Tri> = mesh
         .triangles
         .iter()
         .map(|t| {

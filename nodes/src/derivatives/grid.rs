@@ -6,18 +6,12 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// Parameters of [`heightfield_derivatives`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GridDerivativeParams {
     /// Treat the first and last angle as neighbours across the φ seam. Only valid when the grid
     /// closes the circle (n_phi·dphi = 2π). Default false.
     pub wrap_phi: bool,
-}
-
-impl Default for GridDerivativeParams {
-    fn default() -> Self {
-        Self { wrap_phi: false }
-    }
 }
 
 impl GridDerivativeParams {

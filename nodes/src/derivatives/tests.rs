@@ -186,18 +186,15 @@ fn one_ring_least_squares_is_exact_for_affine_charts_and_first_order_otherwise()
         let d = one_ring_derivatives(&mesh, &OneRingParams::default()).unwrap();
         let chart = mesh.chart.as_ref().unwrap();
         let mut e: f64 = 0.0;
-        for v in 0..mesh.n_vertices() {
-            let (du, _) = ref_derivs(chart[v][0], chart[v][1]);
-            e = e.max(
-                (0..3)
-                    .map(|k| (d.dpos_dphi_mm_per_rad[v][k] - du[k]).abs())
-                    .fold(0.0, f64::max),
-            );
+        for (c, dv) in chart.iter().zip(&d.dpos_dphi_mm_per_rad) {
+            let (du, _) = ref_derivs(c[0], c[1]);
+            e = e.max((0..3).map(|k| (dv[k] - du[k]).abs()).fold(0.0, f64::max));
         }
         e
     };
     let (e1, e2) = (err(1.0, 21), err(0.5, 41));
-    assert!(e1 < 5.0 && e2 < e1 * 0.7, "{e1} {e2}");
+    eprintln!("one-ring max |∂x/∂φ| error: h = 1: {e1:.4} mm/rad, h = 0.5: {e2:.4} mm/rad");
+    assert!(e1 < 3.0 && e2 < e1 * 0.6, "{e1} {e2}");
 }
 
 #[test]

@@ -29,10 +29,30 @@ fn rms_between(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     (s / a.len() as f64).sqrt()
 }
 
-/// Rigid motion of the real face, 0.5 mm RMS (3-D) Gaussian landmark noise on N = 150 random
-/// vertices. The fit error at a vertex is δt + δω×(x − c); with σ² = 0.5²/3 per coordinate the
-/// expected vertex RMS is about √(5σ²/N) ≈ 0.053 mm for N = 150 (3 translational + ~2 rotational
-/// contributions when the landmarks span the mesh), leaving ~2× margin under 0.1 mm. Five seeds.
+/// First-order prediction of the vertex RMS error of a rigid fit: parameters (ω, t) have
+/// covariance σ²(Σ JᵢᵀJᵢ)⁻¹ with Jᵢ = [−[aᵢ]×, I] at the centred landmarks; a vertex's squared
+/// error is tr(Jₓ Cov Jₓᵀ).
+fn predicted_rigid_rms(landmarks: &[[f64; 3]], vertices: &[[f64; 3]], sigma: f64) -> f64 {
+    let n = landmarks.len() as f64;
+    let c = landmarks.iter().fold([0.0; 3], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n, s[2] + p[2] / n]);
+    let jac = |p: &[f64; 3]| {
+        let a = Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+        let mut j = nalgebra::Matrix3x6::<f64>::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-a.cross_matrix()));
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
+        j
+    };
+    let info = landmarks.iter().fold(nalgebra::Matrix6::zeros(), |s, p| s + jac(p).transpose() * jac(p));
+    let cov = info.try_inverse().unwrap() * sigma * sigma;
+    let ms = vertices.iter().map(|x| (jac(x) * cov * jac(x).transpose()).trace()).sum::<f64>() / vertices.len() as f64;
+    ms.sqrt()
+}
+
+/// Rigid motion of the real face with Gaussian landmark noise of 0.5 mm RMS length
+/// (σ = 0.5/√3 mm per coordinate) on N = 250 random vertices. The first-order predicted vertex
+/// RMS (see `predicted_rigid_rms`, ≈ √(5σ²/N) for well-spread landmarks) is asserted below
+/// 0.05 mm; the error is a 6-dof Gaussian quantity, so exceeding twice its RMS is a ~10⁻³ event.
+/// Five seeds.
 #[test]
 fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
     let Some(face) = fran_face() else { return };
@@ -41,10 +61,8 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
     let sigma = 0.5 / 3f64.sqrt();
     for seed in 0..5u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let n = 150;
-        let ids: Vec<usize> = (0..n)
-            .map(|_| rng.random_range(0..face.n_vertices()))
-            .collect();
+        let n = 250;
+        let ids: Vec<usize> = (0..n).map(|_| rng.random_range(0..face.n_vertices())).collect();
         let src: Vec<[f64; 3]> = ids.iter().map(|&i| face.positions[i]).collect();
         let tgt: Vec<[f64; 3]> = ids
             .iter()
@@ -53,18 +71,16 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
         let reg = fit_rigid(&src, &tgt, false, 1e-3).unwrap();
         let fitted = transform_points(&reg.target_from_source, &face.positions);
         let rms = rms_between(&fitted, &moved);
+        let predicted = predicted_rigid_rms(&src, &face.positions, sigma);
         eprintln!(
-            "seed {seed}: vertex RMS {rms:.4} mm, landmark residual RMS {:.3} mm",
+            "seed {seed}: vertex RMS {rms:.4} mm (predicted {predicted:.4}), landmark residual RMS {:.3} mm",
             reg.rms_mm
         );
+        assert!(predicted < 0.05, "predicted {predicted}");
         assert!(rms < 0.1, "seed {seed}: RMS {rms} mm");
         assert!(!reg.reflection_corrected);
         assert_eq!(reg.residuals_mm.len(), n);
-        let det = reg
-            .target_from_source
-            .to_matrix()
-            .fixed_view::<3, 3>(0, 0)
-            .determinant();
+        let det = reg.target_from_source.to_matrix().fixed_view::<3, 3>(0, 0).determinant();
         assert!((det - 1.0).abs() < 1e-12);
     }
 }
