@@ -22,7 +22,8 @@
 //!
 //! *Target mode* (`target_vertex_count > 0`): marking stops once the target would be reached, and
 //! when a pass removes nothing the threshold is multiplied by `relax_factor` (up to
-//! `max_relaxed_angle_rad`).
+//! `max_relaxed_angle_rad`). The target is best effort: decimation stops when the threshold is
+//! at that limit and a pass removes nothing.
 //!
 //! **Differences from the thesis.** The thesis re-triangulates the *whole* remaining vertex set
 //! by one Delaunay triangulation; this implementation re-triangulates each hole locally (the

@@ -231,4 +231,28 @@ fn the_real_face_decimates_validly() {
         out.stats_table().to_markdown()
     );
     check_manifold(&out.mesh).unwrap();
+    let p = DecimateParams {
+        target_vertex_count: 1000,
+        max_iterations: 500,
+        ..Default::default()
+    };
+    let out = decimate(&face, &p).unwrap();
+    let d = surface_distance(&out.mesh, &face);
+    let last = out.stats.last().unwrap();
+    eprintln!(
+        "fran_cut, target 1000: {} vertices, {} triangles after {} passes, final θ = {:.4} rad; distance {d:?}",
+        out.mesh.n_vertices(),
+        out.mesh.n_triangles(),
+        out.stats.len() - 1,
+        last.angle_threshold_rad
+    );
+    // Best effort: at θ = π/4 a few removals are still refused by the validity checks.
+    assert!(out.mesh.n_vertices() <= 1010);
+    check_manifold(&out.mesh).unwrap();
+    assert!(
+        chart_orientation(&out.mesh, out.phi_scale_mm)
+            .unwrap()
+            .n_flipped()
+            <= o.n_flipped()
+    );
 }

@@ -34,17 +34,27 @@ fn rms_between(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// error is tr(Jₓ Cov Jₓᵀ).
 fn predicted_rigid_rms(landmarks: &[[f64; 3]], vertices: &[[f64; 3]], sigma: f64) -> f64 {
     let n = landmarks.len() as f64;
-    let c = landmarks.iter().fold([0.0; 3], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n, s[2] + p[2] / n]);
+    let c = landmarks.iter().fold([0.0; 3], |s, p| {
+        [s[0] + p[0] / n, s[1] + p[1] / n, s[2] + p[2] / n]
+    });
     let jac = |p: &[f64; 3]| {
         let a = Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
         let mut j = nalgebra::Matrix3x6::<f64>::zeros();
-        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-a.cross_matrix()));
-        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
+        j.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(-a.cross_matrix()));
+        j.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&nalgebra::Matrix3::identity());
         j
     };
-    let info = landmarks.iter().fold(nalgebra::Matrix6::zeros(), |s, p| s + jac(p).transpose() * jac(p));
+    let info = landmarks.iter().fold(nalgebra::Matrix6::zeros(), |s, p| {
+        s + jac(p).transpose() * jac(p)
+    });
     let cov = info.try_inverse().unwrap() * sigma * sigma;
-    let ms = vertices.iter().map(|x| (jac(x) * cov * jac(x).transpose()).trace()).sum::<f64>() / vertices.len() as f64;
+    let ms = vertices
+        .iter()
+        .map(|x| (jac(x) * cov * jac(x).transpose()).trace())
+        .sum::<f64>()
+        / vertices.len() as f64;
     ms.sqrt()
 }
 
@@ -62,7 +72,9 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
     for seed in 0..5u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = 250;
-        let ids: Vec<usize> = (0..n).map(|_| rng.random_range(0..face.n_vertices())).collect();
+        let ids: Vec<usize> = (0..n)
+            .map(|_| rng.random_range(0..face.n_vertices()))
+            .collect();
         let src: Vec<[f64; 3]> = ids.iter().map(|&i| face.positions[i]).collect();
         let tgt: Vec<[f64; 3]> = ids
             .iter()
@@ -80,7 +92,11 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
         assert!(rms < 0.1, "seed {seed}: RMS {rms} mm");
         assert!(!reg.reflection_corrected);
         assert_eq!(reg.residuals_mm.len(), n);
-        let det = reg.target_from_source.to_matrix().fixed_view::<3, 3>(0, 0).determinant();
+        let det = reg
+            .target_from_source
+            .to_matrix()
+            .fixed_view::<3, 3>(0, 0)
+            .determinant();
         assert!((det - 1.0).abs() < 1e-12);
     }
 }
@@ -399,4 +415,108 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
         0.0
     )
     .is_err());
+}
+
+/// The headsq CT (64 × 64 × 93, 3.2 × 3.2 × 1.5 mm, ≈ HU) from its raw slices.
+fn headsq() -> Option<Volume> {
+    let dir = super::test_obj::data_dir()?.join("headsq/raw");
+    if !dir.is_dir() {
+        eprintln!("skipping: {} not found", dir.display());
+        return None;
+    }
+    let mut data = Vec::with_capacity(64 * 64 * 93);
+    for s in 1..=93 {
+        let bytes = std::fs::read(dir.join(format!("quarter.{s}"))).ok()?;
+        data.extend(
+            bytes
+                .chunks_exact(2)
+                .map(|b| i16::from_le_bytes([b[0], b[1]]) - 1024),
+        );
+    }
+    Some(Volume {
+        dims: [64, 64, 93],
+        spacing_mm: [3.2, 3.2, 1.5],
+        origin_mm: [0.0; 3],
+        data: VoxelData::I16(data),
+    })
+}
+
+#[test]
+fn warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
+    let Some(ct) = headsq() else { return };
+    let shift = Transform::translation([2.0 * 3.2, -3.2, 3.0 * 1.5]);
+    let out = warp_volume(&ct, &shift, (ct.dims, ct.spacing_mm, ct.origin_mm), -1024.0).unwrap();
+    assert!(matches!(out.data, VoxelData::I16(_)));
+    let mut checked = 0;
+    for k in 4..92 {
+        for j in 0..62 {
+            for i in 3..64 {
+                assert_eq!(
+                    out.at(i, j, k),
+                    ct.at(i - 2, j + 1, k - 3),
+                    "voxel ({i}, {j}, {k})"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(out.at(0, 10, 10), -1024.0);
+    assert!(checked > 300_000);
+    // Round trip through an affine and its inverse blurs no more than the worst case of
+    // trilinear interpolation, a half-voxel shift along every axis and back.
+    let grid = (ct.dims, ct.spacing_mm, ct.origin_mm);
+    let round_trip_mad = |m: &Transform| {
+        let fwd = warp_volume(&ct, m, grid, -1024.0).unwrap();
+        let back = warp_volume(&fwd, &m.inverse().unwrap(), grid, -1024.0).unwrap();
+        let (mut sum, mut n) = (0.0, 0);
+        for k in 10..83 {
+            for j in 10..54 {
+                for i in 10..54 {
+                    sum += (back.at(i, j, k) - ct.at(i, j, k)).abs();
+                    n += 1;
+                }
+            }
+        }
+        sum / n as f64
+    };
+    let m = Transform {
+        matrix: [
+            [1.04, 0.02, 0.0, 3.0],
+            [-0.02, 0.98, 0.03, -2.0],
+            [0.0, -0.01, 1.02, 1.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ],
+    };
+    let mad = round_trip_mad(&m);
+    let worst = round_trip_mad(&Transform::translation([1.6, 1.6, 0.75]));
+    eprintln!("headsq round trip: affine mean |ΔHU| = {mad:.1}, half-voxel shift {worst:.1}");
+    assert!(mad <= worst, "{mad} > {worst}");
+}
+
+#[test]
+fn icp_rejects_far_outliers() {
+    let Some(face) = fran_face() else { return };
+    let perturb = rigid([0.01, 0.0, -0.01], [0.5, 0.5, -0.5]);
+    let mut moved = transform_mesh(&perturb, &face).unwrap();
+    // 200 stray points 150–200 mm in front of the face, > 25 mm from any vertex (no triangles).
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n0 = moved.n_vertices();
+    for _ in 0..200 {
+        let p = face.positions[rng.random_range(0..n0)];
+        moved
+            .positions
+            .push([p[0], p[1], p[2] + 150.0 + 50.0 * rng.random::<f64>()]);
+    }
+    let res = icp_point_to_plane(
+        &moved,
+        &face,
+        &Transform::identity(),
+        None,
+        &IcpParams::default(),
+    )
+    .unwrap();
+    assert!(res.converged);
+    assert_eq!(res.n_pairs, n0);
+    let back = transform_points(&res.target_from_source, &moved.positions[..n0]);
+    assert!(rms_between(&back, &face.positions) < 1e-3);
 }
