@@ -18,7 +18,10 @@
 //!    A removal is skipped (the vertex stays) when the hole polygon is not simple in the chart,
 //!    when a new triangle would be flipped or degenerate in the chart, or when a new edge already
 //!    exists elsewhere (which would make the mesh non-manifold).
-//! 4. Repeat until `max_iterations` or an iteration removes nothing.
+//! 4. *Delaunay flips* (`delaunay_flips`, default on): Lawson flips of chart edges violating the
+//!    empty-circumcircle test, seeded with the new holes' edges and propagating outwards,
+//!    boundary edges fixed (flips that would fold a triangle or duplicate an edge are skipped).
+//! 5. Repeat until `max_iterations` or an iteration removes nothing.
 //!
 //! *Target mode* (`target_vertex_count > 0`): marking stops once the target would be reached, and
 //! when a pass removes nothing the threshold is multiplied by `relax_factor` (up to
@@ -26,9 +29,10 @@
 //! at that limit and a pass removes nothing.
 //!
 //! **Differences from the thesis.** The thesis re-triangulates the *whole* remaining vertex set
-//! by one Delaunay triangulation; this implementation re-triangulates each hole locally (the
-//! rest of the mesh is untouched), which keeps the mesh valid where the chart is not globally
-//! embedded. Vertex visiting order is unspecified in the thesis; counts match Table 5.1 only
+//! by one Delaunay triangulation; this implementation fills each hole locally and then makes the
+//! neighbourhood of the holes Delaunay by flips, leaving untouched input triangles alone (a scan
+//! mesh that is not Delaunay in the chart would otherwise be rewritten everywhere), and stays
+//! valid where the chart is not embedded (e.g. folds at the sides of a face scan). Vertex visiting order is unspecified in the thesis; counts match Table 5.1 only
 //! approximately.
 //!
 //! **Warnings.** Needs a chart in which the input triangles are consistently oriented; holes
@@ -39,6 +43,7 @@
 //! [`chart_orientation`], [`surface_distance`], [`cylindrical_chart`].
 
 mod criteria;
+mod flips;
 mod quality;
 mod retriangulate;
 mod topology;
@@ -75,6 +80,10 @@ pub struct DecimateParams {
     /// Target mode: largest threshold relaxation may reach, rad. Default π/4, valid
     /// [max_angle_rad, π/2].
     pub max_relaxed_angle_rad: f64,
+    /// After each pass, flip chart edges around the re-triangulated holes that violate the
+    /// Delaunay condition (propagating outwards), towards the thesis's Delaunay triangulation of
+    /// the remaining vertices; untouched parts of the input mesh are never flipped. Default true.
+    pub delaunay_flips: bool,
     /// Scale ρ̄ (mm) of φ in the re-triangulation chart (ρ̄φ, z); 0 = estimate from the mesh's
     /// edges. Default 0, valid ≥ 0.
     pub phi_scale_mm: f64,
@@ -89,6 +98,7 @@ impl Default for DecimateParams {
             target_vertex_count: 0,
             relax_factor: 1.5,
             max_relaxed_angle_rad: PI / 4.0,
+            delaunay_flips: true,
             phi_scale_mm: 0.0,
         }
     }
@@ -149,6 +159,8 @@ pub struct DecimationStats {
     pub n_marked: usize,
     /// Vertices removed in this pass (marked minus skipped removals).
     pub n_removed: usize,
+    /// Delaunay edge flips after this pass.
+    pub n_flips: usize,
     /// Threshold used in this pass (rad).
     pub angle_threshold_rad: f64,
 }
@@ -177,6 +189,7 @@ impl DecimateOutput {
             "n_candidates",
             "n_marked",
             "n_removed",
+            "n_flips",
             "angle_threshold_rad",
         ]);
         for s in &self.stats {
@@ -187,6 +200,7 @@ impl DecimateOutput {
                 Cell::Num(s.n_candidates as f64),
                 Cell::Num(s.n_marked as f64),
                 Cell::Num(s.n_removed as f64),
+                Cell::Num(s.n_flips as f64),
                 Cell::Num(s.angle_threshold_rad),
             ]);
         }
@@ -264,6 +278,7 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         n_candidates: 0,
         n_marked: 0,
         n_removed: 0,
+        n_flips: 0,
         angle_threshold_rad: theta,
     }];
     for it in 0..params.max_iterations {
@@ -317,8 +332,12 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         }
         // 3. Remove and re-triangulate each hole.
         let mut removed = 0;
+        let mut seeds = vec![];
         for &v in &order {
             if let Some(new_tris) = plan_removal(&dm, chart, phi_scale, sign, v) {
+                for t in &new_tris {
+                    seeds.extend((0..3).map(|k| (t[k], t[(k + 1) % 3])));
+                }
                 n_tris = n_tris + new_tris.len() - dm.vtris[v as usize].len();
                 dm.replace_star(v, &new_tris);
                 alive[v as usize] = false;
@@ -326,6 +345,11 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
             }
         }
         n_alive -= removed;
+        let n_flips = if params.delaunay_flips && removed > 0 {
+            flips::delaunay_flips(&mut dm, chart, phi_scale, sign, seeds)
+        } else {
+            0
+        };
         stats.push(DecimationStats {
             iteration: it + 2,
             n_vertices: n_alive + isolated,
@@ -333,6 +357,7 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
             n_candidates: cands.len(),
             n_marked: order.len(),
             n_removed: removed,
+            n_flips,
             angle_threshold_rad: theta,
         });
         if removed == 0 {

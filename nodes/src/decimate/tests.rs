@@ -256,3 +256,26 @@ fn the_real_face_decimates_validly() {
             <= o.n_flipped()
     );
 }
+
+#[test]
+fn lawson_flip_replaces_a_non_delaunay_diagonal() {
+    // Convex quad a, d, b, c with the long diagonal a–b (thin triangles) → flipped to c–d.
+    let chart = vec![[0.0, 0.0], [2.0, 0.0], [1.0, 0.2], [1.0, -0.2]];
+    let mut dm = super::topology::DynMesh::new(4, &[[0, 1, 2], [1, 0, 3]]);
+    let n = super::flips::delaunay_flips(&mut dm, &chart, 1.0, 1.0, vec![(0, 1)]);
+    assert_eq!(n, 1);
+    let tris: Vec<[u32; 3]> = dm.alive_triangles().collect();
+    assert_eq!(tris, vec![[2, 0, 3], [3, 1, 2]]);
+    assert!(!dm.has_edge(0, 1) && dm.has_edge(2, 3));
+    // Already Delaunay: nothing happens; and the mirrored winding (sign −1) flips the same way.
+    assert_eq!(
+        super::flips::delaunay_flips(&mut dm, &chart, 1.0, 1.0, vec![(2, 3)]),
+        0
+    );
+    let mirrored: Vec<[f64; 2]> = chart.iter().map(|c| [c[0], -c[1]]).collect();
+    let mut dm = super::topology::DynMesh::new(4, &[[0, 1, 2], [1, 0, 3]]);
+    assert_eq!(
+        super::flips::delaunay_flips(&mut dm, &mirrored, 1.0, -1.0, vec![(0, 1)]),
+        1
+    );
+}

@@ -113,6 +113,24 @@ impl DynMesh {
         }
     }
 
+    /// Replaces the two alive triangles `t1`, `t2` by `n1`, `n2` (an edge flip).
+    pub fn flip(&mut self, t1: usize, t2: usize, n1: [u32; 3], n2: [u32; 3]) {
+        for t in [t1, t2] {
+            self.tri_alive[t] = false;
+            for &w in &self.tris[t] {
+                self.vtris[w as usize].retain(|&x| x as usize != t);
+            }
+        }
+        for nt in [n1, n2] {
+            let id = self.tris.len() as u32;
+            self.tris.push(nt);
+            self.tri_alive.push(true);
+            for &w in &nt {
+                self.vtris[w as usize].push(id);
+            }
+        }
+    }
+
     /// Alive triangles in storage order.
     pub fn alive_triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
         self.tris
