@@ -279,3 +279,42 @@ fn lawson_flip_replaces_a_non_delaunay_diagonal() {
         1
     );
 }
+
+/// Production order (THESIS §6.3): derivatives by central differences on the scan grid, then
+/// decimation; surviving vertices carry their grid derivatives unchanged.
+#[test]
+fn grid_derivatives_survive_decimation() {
+    use crate::derivatives::{
+        heightfield_derivatives, mesh_derivatives_from_heightfield, GridDerivativeParams,
+        MeshDerivatives,
+    };
+    let (n_phi, n_z) = (31, 31);
+    let mut mesh = sector_mesh(n_phi, n_z);
+    let hf = crate::HeightField {
+        n_phi,
+        n_z,
+        phi0_rad: -0.6,
+        dphi_rad: 1.2 / (n_phi - 1) as f64,
+        z0_mm: -40.0,
+        dz_mm: 80.0 / (n_z - 1) as f64,
+        axis_xy_mm: [0.0, 0.0],
+        r_mm: mesh
+            .positions
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1]).sqrt())
+            .collect(),
+    };
+    let d = heightfield_derivatives(&hf, &GridDerivativeParams::default()).unwrap();
+    let md = mesh_derivatives_from_heightfield(&mesh, &hf, &d).unwrap();
+    md.attach_to(&mut mesh).unwrap();
+    let out = decimate(&mesh, &DecimateParams::default()).unwrap();
+    let kept = MeshDerivatives::from_attributes(&out.mesh).unwrap();
+    assert!(out.mesh.n_vertices() < mesh.n_vertices() / 2);
+    for (new, &old) in out.kept_vertices.iter().enumerate() {
+        assert_eq!(
+            kept.dpos_dphi_mm_per_rad[new],
+            md.dpos_dphi_mm_per_rad[old as usize]
+        );
+        assert_eq!(kept.dpos_dz[new], md.dpos_dz[old as usize]);
+    }
+}
