@@ -4,6 +4,10 @@
 //! (+x patient left, +y posterior, +z superior; the face looks along −y).
 
 pub mod error;
+pub mod isosurface;
+pub mod mesh_io;
+pub mod mesh_ops;
+pub mod rangescan;
 pub mod types;
 
 pub use error::{Error, Result};
