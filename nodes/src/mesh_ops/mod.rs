@@ -15,8 +15,8 @@ pub use self::distance::{
     closest_point_on_triangle, hausdorff_distance, mesh_distance, DistanceStats, TriangleGrid,
 };
 pub use self::measure::{
-    chart_flipped_triangles, min_angle_histogram, surface_area, triangle_min_angles_deg,
-    signed_volume,
+    chart_flipped_triangles, min_angle_histogram, signed_volume, surface_area,
+    triangle_min_angles_deg,
 };
 pub use self::smooth::{taubin_smooth, taubin_smooth_in_place, TaubinParams};
 pub use self::topology::{

@@ -115,9 +115,8 @@ pub fn taubin_smooth_in_place(mesh: &mut TriMesh, p: &TaubinParams) -> Result<()
                 }
                 let mut avg = [0.0; 3];
                 for &j in ns {
-                    for k in 0..3 {
-                        avg[k] += mesh.positions[j as usize][k];
-                    }
+                    let q = mesh.positions[j as usize];
+                    avg = [avg[0] + q[0], avg[1] + q[1], avg[2] + q[2]];
                 }
                 let x = mesh.positions[i];
                 for k in 0..3 {

@@ -235,7 +235,8 @@ mod tests {
         let b = tetra(5.0);
         let mut m = a.clone();
         m.positions.extend(&b.positions);
-        m.triangles.extend(b.triangles.iter().map(|t| t.map(|i| i + 4)));
+        m.triangles
+            .extend(b.triangles.iter().map(|t| t.map(|i| i + 4)));
         m.triangles.pop(); // second piece now has 3 triangles
         m.attributes
             .insert("id".into(), (0..8).map(|i| i as f64).collect());
@@ -245,7 +246,10 @@ mod tests {
         assert_eq!(l.n_triangles(), 4);
         assert_eq!(l.attributes["id"], vec![0.0, 2.0, 1.0, 3.0]);
         assert!(l.sanity_check().is_ok());
-        let r = edge_manifold_report(&submesh(&m, &[false, false, false, false, true, true, true]));
+        let r = edge_manifold_report(&submesh(
+            &m,
+            &[false, false, false, false, true, true, true],
+        ));
         assert_eq!(r.n_boundary_edges, 3);
     }
 }

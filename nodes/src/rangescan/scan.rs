@@ -1,0 +1,257 @@
+//! Ray casting of the simulated cylindrical range scan.
+
+use super::canny::canny_edges;
+use super::RangeScanParams;
+use crate::error::{Error, Result};
+use crate::{HeightField, Volume};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Face and skull height fields on one (φ, z) grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RangeScan {
+    /// Skin radius r(φ, z) in mm; NaN where the ray met no skin edge.
+    pub face: HeightField,
+    /// Skull radius r(φ, z) in mm; `min(min_radius_mm, face)` where no bone was met, NaN where
+    /// there is no face sample.
+    pub skull: HeightField,
+    /// Per sample (same layout): the skull radius is the `min_radius_mm` fallback.
+    pub no_bone: Vec<bool>,
+}
+
+/// Slice indices to scan, ascending in z.
+fn slices(vol: &Volume, p: &RangeScanParams) -> Result<Vec<usize>> {
+    let ks: Vec<usize> = (0..vol.dims[2])
+        .filter(|&k| {
+            let z = vol.origin_mm[2] + vol.spacing_mm[2] * k as f64;
+            p.z_min_mm.is_none_or(|a| z >= a - 1e-9) && p.z_max_mm.is_none_or(|b| z <= b + 1e-9)
+        })
+        .collect();
+    let ks: Vec<usize> = ks.into_iter().step_by(p.slice_step).collect();
+    if ks.is_empty() {
+        return Err(Error::invalid(format!(
+            "no slice lies in z range [{:?}, {:?}] mm (volume z from {} mm, {} slices of {} mm)",
+            p.z_min_mm, p.z_max_mm, vol.origin_mm[2], vol.dims[2], vol.spacing_mm[2]
+        )));
+    }
+    Ok(ks)
+}
+
+/// Centroid (x, y) in mm of the voxels ≥ `skin_threshold_hu` in the middle third of `ks`.
+fn default_axis(vol: &Volume, ks: &[usize], thr: f64) -> Result<[f64; 2]> {
+    let n = ks.len();
+    let mid = &ks[n / 3..(2 * n).div_ceil(3).max(n / 3 + 1)];
+    let (mut sx, mut sy, mut c) = (0.0, 0.0, 0usize);
+    for &k in mid {
+        for j in 0..vol.dims[1] {
+            for i in 0..vol.dims[0] {
+                if vol.at(i, j, k) >= thr {
+                    let w = vol.world_mm([i as f64, j as f64, k as f64]);
+                    sx += w[0];
+                    sy += w[1];
+                    c += 1;
+                }
+            }
+        }
+    }
+    if c == 0 {
+        return Err(Error::invalid(format!(
+            "no voxel ≥ skin_threshold_hu {thr} in the middle slices, so the axis cannot be placed; \
+             lower the threshold or set axis_xy_mm"
+        )));
+    }
+    Ok([sx / c as f64, sy / c as f64])
+}
+
+/// One slice's image and edge maps.
+struct Slice {
+    w: usize,
+    h: usize,
+    img: Vec<f64>,
+    skin_edge: Vec<bool>,
+    bone_edge: Vec<bool>,
+}
+
+impl Slice {
+    fn new(vol: &Volume, k: usize, p: &RangeScanParams) -> Self {
+        let (w, h) = (vol.dims[0], vol.dims[1]);
+        let img: Vec<f64> = (0..w * h).map(|i| vol.at(i % w, i / w, k)).collect();
+        let sp = [vol.spacing_mm[0], vol.spacing_mm[1]];
+        let window = |win: [f64; 2]| {
+            img.iter()
+                .map(|v| v.clamp(win[0], win[1]))
+                .collect::<Vec<_>>()
+        };
+        let edges = |win| {
+            canny_edges(
+                &window(win),
+                w,
+                h,
+                sp,
+                p.canny_sigma_px,
+                p.canny_low_hu_per_mm,
+                p.canny_high_hu_per_mm,
+            )
+        };
+        Slice {
+            w,
+            h,
+            skin_edge: edges(p.skin_window_hu),
+            bone_edge: edges(p.bone_window_hu),
+            img,
+        }
+    }
+    /// Bilinear sample at pixel coordinates; `None` outside the pixel-centre hull.
+    fn sample(&self, u: f64, v: f64) -> Option<f64> {
+        if !(u >= 0.0 && v >= 0.0 && u <= (self.w - 1) as f64 && v <= (self.h - 1) as f64) {
+            return None;
+        }
+        let (i, j) = (
+            (u.floor() as usize).min(self.w.saturating_sub(2)),
+            (v.floor() as usize).min(self.h.saturating_sub(2)),
+        );
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let g = |a: usize, b: usize| self.img[(a).min(self.w - 1) + self.w * (b).min(self.h - 1)];
+        Some(
+            (1.0 - fu) * (1.0 - fv) * g(i, j)
+                + fu * (1.0 - fv) * g(i + 1, j)
+                + (1.0 - fu) * fv * g(i, j + 1)
+                + fu * fv * g(i + 1, j + 1),
+        )
+    }
+    fn edge_near(&self, edges: &[bool], u: f64, v: f64, reach: usize) -> bool {
+        let (ci, cj) = (u.round() as isize, v.round() as isize);
+        let r = reach as isize;
+        for j in cj - r..=cj + r {
+            for i in ci - r..=ci + r {
+                if i >= 0
+                    && j >= 0
+                    && (i as usize) < self.w
+                    && (j as usize) < self.h
+                    && edges[i as usize + self.w * j as usize]
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+/// Runs the simulated cylindrical range scan (see the [module docs](super)).
+///
+/// Errors on invalid params, an inconsistent volume, an empty z range, or a volume with no
+/// tissue to place the default axis.
+pub fn range_scan(vol: &Volume, p: &RangeScanParams) -> Result<RangeScan> {
+    p.validate()?;
+    vol.sanity_check().map_err(Error::invalid)?;
+    if vol.dims[0] < 2 || vol.dims[1] < 2 {
+        return Err(Error::invalid(format!(
+            "range scan needs slices of at least 2×2 pixels, got {:?}",
+            vol.dims
+        )));
+    }
+    let ks = slices(vol, p)?;
+    let axis = match p.axis_xy_mm {
+        Some(a) => a,
+        None => default_axis(vol, &ks, p.skin_threshold_hu)?,
+    };
+    let n_phi = p.n_angles;
+    let phi0 = p.phi_min_deg.to_radians();
+    let dphi = p.dphi_rad();
+    let (sx, sy) = (vol.spacing_mm[0], vol.spacing_mm[1]);
+    let dr = p.ray_step_px * sx.min(sy);
+    // Farthest in-plane corner of the image from the axis.
+    let (x0, y0) = (vol.origin_mm[0], vol.origin_mm[1]);
+    let (x1, y1) = (
+        x0 + sx * (vol.dims[0] - 1) as f64,
+        y0 + sy * (vol.dims[1] - 1) as f64,
+    );
+    let r_max = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)]
+        .iter()
+        .map(|&(x, y)| (x - axis[0]).hypot(y - axis[1]))
+        .fold(0.0, f64::max);
+    let n_steps = (r_max / dr).ceil() as usize;
+    let rows: Vec<(Vec<f64>, Vec<f64>, Vec<bool>)> = ks
+        .par_iter()
+        .map(|&k| {
+            let s = Slice::new(vol, k, p);
+            let mut face = vec![f64::NAN; n_phi];
+            let mut skull = vec![f64::NAN; n_phi];
+            let mut no_bone = vec![false; n_phi];
+            for a in 0..n_phi {
+                let phi = phi0 + a as f64 * dphi;
+                let (dx, dy) = (phi.sin(), -phi.cos());
+                let pix = |r: f64| ((axis[0] + r * dx - x0) / sx, (axis[1] + r * dy - y0) / sy);
+                // March inward; `prev` is the last in-image (r, value).
+                let mut prev: Option<(f64, f64)> = None;
+                let mut phase_skin = true;
+                for step in 0..=n_steps {
+                    let r = r_max - step as f64 * dr;
+                    if r < 0.0 || (!phase_skin && r < p.min_radius_mm) {
+                        break;
+                    }
+                    let (u, v) = pix(r);
+                    let Some(val) = s.sample(u, v) else {
+                        prev = None;
+                        continue;
+                    };
+                    let thr = if phase_skin {
+                        p.skin_threshold_hu
+                    } else {
+                        p.bone_threshold_hu
+                    };
+                    if let Some((rp, vp)) = prev {
+                        if vp < thr && val >= thr {
+                            let rc = rp - (thr - vp) / (val - vp) * (rp - r);
+                            let (uc, vc) = pix(rc);
+                            let edges = if phase_skin {
+                                &s.skin_edge
+                            } else {
+                                &s.bone_edge
+                            };
+                            if s.edge_near(edges, uc, vc, p.edge_search_px) {
+                                if phase_skin {
+                                    face[a] = rc;
+                                    phase_skin = false;
+                                } else if rc >= p.min_radius_mm {
+                                    skull[a] = rc;
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                    prev = Some((r, val));
+                }
+                if face[a].is_finite() && skull[a].is_nan() {
+                    skull[a] = p.min_radius_mm.min(face[a]);
+                    no_bone[a] = true;
+                }
+            }
+            (face, skull, no_bone)
+        })
+        .collect();
+    let hf = |r_mm: Vec<f64>| HeightField {
+        n_phi,
+        n_z: ks.len(),
+        phi0_rad: phi0,
+        dphi_rad: dphi,
+        z0_mm: vol.origin_mm[2] + vol.spacing_mm[2] * ks[0] as f64,
+        dz_mm: vol.spacing_mm[2] * p.slice_step as f64,
+        axis_xy_mm: axis,
+        r_mm,
+    };
+    let mut face = Vec::with_capacity(n_phi * ks.len());
+    let mut skull = Vec::with_capacity(n_phi * ks.len());
+    let mut no_bone = Vec::with_capacity(n_phi * ks.len());
+    for (f, s, n) in rows {
+        face.extend(f);
+        skull.extend(s);
+        no_bone.extend(n);
+    }
+    Ok(RangeScan {
+        face: hf(face),
+        skull: hf(skull),
+        no_bone,
+    })
+}
