@@ -266,3 +266,32 @@ fn bad_inputs_are_errors_not_panics() {
         0
     );
 }
+
+#[test]
+fn real_headsq_skin_and_bone_surfaces_are_watertight() {
+    let Some(d) = crate::rangescan::tests::data_dir() else {
+        eprintln!("skipping: shared data not found");
+        return;
+    };
+    let v = crate::rangescan::tests::read_headsq(&d);
+    for iso in [-300.0, 300.0] {
+        let t = std::time::Instant::now();
+        let m = isosurface(&v, &IsoParams { iso_value_hu: iso, largest_component_only: true, ..Default::default() }).unwrap();
+        let secs = t.elapsed().as_secs_f64();
+        let r = edge_manifold_report(&m);
+        eprintln!(
+            "headsq iso {iso} HU: {} vertices, {} triangles, chi {}, area {:.0} mm², volume {:.0} cm³, {secs:.3} s",
+            m.n_vertices(),
+            m.n_triangles(),
+            r.euler_characteristic,
+            surface_area(&m),
+            signed_volume(&m) / 1000.0
+        );
+        assert!(r.is_watertight(), "{r:?}");
+        assert!(signed_volume(&m) > 0.0);
+        let out = std::env::var_os("FACEFLOW_PREVIEW_DIR").map(std::path::PathBuf::from).unwrap_or_else(std::env::temp_dir);
+        std::fs::create_dir_all(&out).unwrap();
+        let img = crate::rangescan::render_mesh_front(&m, 0.5).unwrap();
+        img.save(out.join(format!("headsq_iso_{iso}.png"))).unwrap();
+    }
+}

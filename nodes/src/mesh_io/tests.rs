@@ -223,3 +223,46 @@ fn real_fran_cut_obj_reads_with_its_texture_coordinates() {
     write_mesh(&p, &m).unwrap();
     assert_eq!(read_mesh(&p).unwrap().n_triangles(), 4224);
 }
+
+#[test]
+fn mutated_files_never_panic() {
+    use rand::{Rng, SeedableRng};
+    let m = rich_mesh();
+    let mut seeds: Vec<(Vec<u8>, &str)> = vec![];
+    for (name, f) in [("f.ply", 0), ("g.ply", 1), ("f.obj", 2), ("f.stl", 3), ("g.stl", 4)] {
+        let p = tmp(name);
+        match f {
+            0 => write_ply(&p, &m, PlyFormat::Ascii).unwrap(),
+            1 => write_ply(&p, &m, PlyFormat::BinaryLittleEndian).unwrap(),
+            2 => write_obj(&p, &m, Some("a.mtl")).unwrap(),
+            3 => write_stl(&p, &m, true).unwrap(),
+            _ => write_stl(&p, &m, false).unwrap(),
+        }
+        seeds.push((std::fs::read(&p).unwrap(), name));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..3000 {
+        let (src, name) = &seeds[rng.random_range(0..seeds.len())];
+        let mut b = src.clone();
+        match rng.random_range(0..3) {
+            0 => b.truncate(rng.random_range(0..b.len())),
+            1 => {
+                for _ in 0..rng.random_range(1..8) {
+                    let i = rng.random_range(0..b.len());
+                    b[i] = rng.random();
+                }
+            }
+            _ => {
+                let i = rng.random_range(0..b.len());
+                let digit = b"0123456789-."[rng.random_range(0..12)];
+                b.insert(i, digit);
+            }
+        }
+        let p = Path::new(name);
+        let _ = match &name[2..] {
+            "ply" => ply_from_bytes(&b, p).map(|_| ()),
+            "obj" => obj_from_bytes(&b, p).map(|_| ()),
+            _ => stl_from_bytes(&b, p).map(|_| ()),
+        };
+    }
+}

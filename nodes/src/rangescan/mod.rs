@@ -9,7 +9,8 @@
 //! `min_radius_mm` (orbits, nasal cavity) the skull radius falls back to `min_radius_mm` and
 //! `no_bone` is set. The result is two [`HeightField`](crate::HeightField)s on one (φ, z) grid,
 //! so face and skull are registered by construction, plus [`heightfield_to_mesh`] for the
-//! thesis's "trivial mesh" (§3.1) carrying the (φ, z) chart and texture coordinates.
+//! thesis's "trivial mesh" (§3.1) carrying the (φ, z) chart and texture coordinates, and
+//! [`smooth_heightfield`] for the thesis's local smoothing (§3.4) of rough regions.
 //!
 //! The Canny detector is hand-written ([`canny_edges`]: Gaussian, Sobel, non-maximum
 //! suppression, hysteresis) because `imageproc` works on 8-bit images and pulls a large
@@ -24,12 +25,14 @@ mod mesh;
 mod params;
 mod preview;
 mod scan;
+mod smooth;
 
 pub use self::canny::canny_edges;
 pub use self::mesh::{heightfield_to_mesh, HeightFieldMeshParams};
 pub use self::params::RangeScanParams;
 pub use self::preview::{render_mesh_front, write_heightfield_png16, write_shaded_heightfield_png};
 pub use self::scan::{range_scan, RangeScan};
+pub use self::smooth::{smooth_heightfield, HeightFieldSmoothParams};
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

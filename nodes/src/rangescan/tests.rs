@@ -277,3 +277,28 @@ fn real_headsq_ct_gives_plausible_face_and_skull_height_fields() {
         .unwrap();
     eprintln!("previews in {}", out.display());
 }
+
+#[test]
+fn local_smoothing_removes_a_spike_only_inside_the_mask() {
+    let (na, nz) = (16, 8);
+    let mut r = vec![50.0; na * nz];
+    r[3 + na * 3] = 60.0;
+    r[10 + na * 3] = 60.0;
+    r[0] = f64::NAN;
+    let hf = HeightField {
+        n_phi: na,
+        n_z: nz,
+        phi0_rad: 0.0,
+        dphi_rad: std::f64::consts::TAU / na as f64,
+        z0_mm: 0.0,
+        dz_mm: 1.0,
+        axis_xy_mm: [0.0; 2],
+        r_mm: r,
+    };
+    let mask: Vec<bool> = (0..na * nz).map(|i| i % na < 8).collect();
+    let s = smooth_heightfield(&hf, Some(&mask), &HeightFieldSmoothParams { iterations: 20, lambda: 0.5 }).unwrap();
+    assert!((s.r(3, 3) - 50.0).abs() < 2.0, "spike inside the mask is flattened: {}", s.r(3, 3));
+    assert_eq!(s.r(10, 3), 60.0, "outside the mask nothing changes");
+    assert!(s.r_mm[0].is_nan());
+    assert!(smooth_heightfield(&hf, Some(&mask[1..]), &HeightFieldSmoothParams::default()).is_err());
+}
