@@ -4,7 +4,6 @@ use super::IsoParams;
 use crate::error::{Error, Result};
 use crate::mesh_ops::{largest_component, taubin_smooth_in_place};
 use crate::{LabelVolume, TriMesh, Volume, VoxelData};
-use std::collections::HashMap;
 use std::sync::OnceLock;
 
 /// Corner `q` of a voxel cube is at offset `(q & 1, (q >> 1) & 1, (q >> 2) & 1)`.
@@ -215,8 +214,16 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
     let mut positions: Vec<[f64; 3]> = vec![];
     let mut normals: Vec<[f64; 3]> = vec![];
     let mut triangles: Vec<[u32; 3]> = vec![];
-    let mut vertex_of_edge: HashMap<u64, u32> = HashMap::new();
+    // Welding: vertex id per (lower lattice corner, edge direction 1..=7), for lower corners
+    // in the two z-layers a cube touches (rolling buffers instead of a hash map).
+    let layer = n[0] * n[1] * 8;
+    let mut ids_z0 = vec![u32::MAX; layer];
+    let mut ids_z1 = vec![u32::MAX; layer];
     for c in 0..n[2] - 1 {
+        if c > 0 {
+            std::mem::swap(&mut ids_z0, &mut ids_z1);
+            ids_z1.fill(u32::MAX);
+        }
         for b in 0..n[1] - 1 {
             for a in 0..n[0] - 1 {
                 let mut val = [0.0f64; 8];
@@ -251,8 +258,13 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                         let ou = corner_offset(u);
                         let (ua, ub, uc) =
                             (a + ou[0] as usize, b + ou[1] as usize, c + ou[2] as usize);
-                        let key = (g.idx(ua, ub, uc) as u64) << 3 | (u ^ v) as u64;
-                        ids[slot] = *vertex_of_edge.entry(key).or_insert_with(|| {
+                        let key = (ua + n[0] * ub) * 8 + (u ^ v) as usize;
+                        let slot_id = if uc == c {
+                            &mut ids_z0[key]
+                        } else {
+                            &mut ids_z1[key]
+                        };
+                        if *slot_id == u32::MAX {
                             let ov = corner_offset(v);
                             let (fu, fv) = (val[u as usize], val[v as usize]);
                             let t = (iso - fu) / (fv - fu);
@@ -269,8 +281,9 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                             }
                             positions.push(pos);
                             normals.push(nrm);
-                            (positions.len() - 1) as u32
-                        });
+                            *slot_id = (positions.len() - 1) as u32;
+                        }
+                        ids[slot] = *slot_id;
                     }
                     if poly.len() == 3 {
                         triangles.push([ids[0], ids[1], ids[2]]);

@@ -276,7 +276,15 @@ fn real_headsq_skin_and_bone_surfaces_are_watertight() {
     let v = crate::rangescan::tests::read_headsq(&d);
     for iso in [-300.0, 300.0] {
         let t = std::time::Instant::now();
-        let m = isosurface(&v, &IsoParams { iso_value_hu: iso, largest_component_only: true, ..Default::default() }).unwrap();
+        let m = isosurface(
+            &v,
+            &IsoParams {
+                iso_value_hu: iso,
+                largest_component_only: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let secs = t.elapsed().as_secs_f64();
         let r = edge_manifold_report(&m);
         eprintln!(
@@ -289,9 +297,52 @@ fn real_headsq_skin_and_bone_surfaces_are_watertight() {
         );
         assert!(r.is_watertight(), "{r:?}");
         assert!(signed_volume(&m) > 0.0);
-        let out = std::env::var_os("FACEFLOW_PREVIEW_DIR").map(std::path::PathBuf::from).unwrap_or_else(std::env::temp_dir);
+        let out = std::env::var_os("FACEFLOW_PREVIEW_DIR")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(std::env::temp_dir);
         std::fs::create_dir_all(&out).unwrap();
         let img = crate::rangescan::render_mesh_front(&m, 0.5).unwrap();
         img.save(out.join(format!("headsq_iso_{iso}.png"))).unwrap();
+    }
+}
+
+#[test]
+#[ignore = "timing on the 256×256×113 cthead CT (several seconds in the dev profile)"]
+fn timing_on_cthead() {
+    let Some(d) = crate::rangescan::tests::data_dir() else {
+        return;
+    };
+    let (nx, ny, nz) = (256usize, 256usize, 113usize);
+    let mut data = vec![0i16; nx * ny * nz];
+    for s in 1..=nz {
+        let b = std::fs::read(d.join(format!("cthead/raw/CThead.{s}"))).unwrap();
+        let k = nz - s;
+        for i in 0..nx * ny {
+            data[i + nx * ny * k] = i16::from_be_bytes([b[2 * i], b[2 * i + 1]]) - 1024;
+        }
+    }
+    let v = Volume {
+        dims: [nx, ny, nz],
+        spacing_mm: [1.0, 1.0, 2.0],
+        origin_mm: [0.0; 3],
+        data: VoxelData::I16(data),
+    };
+    for iso in [-300.0, 300.0] {
+        let t = std::time::Instant::now();
+        let m = isosurface(
+            &v,
+            &IsoParams {
+                iso_value_hu: iso,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let secs = t.elapsed().as_secs_f64();
+        let r = edge_manifold_report(&m);
+        eprintln!(
+            "cthead iso {iso}: {} tris, watertight {}, {secs:.2} s",
+            m.n_triangles(),
+            r.is_watertight()
+        );
     }
 }

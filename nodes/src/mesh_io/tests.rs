@@ -229,7 +229,13 @@ fn mutated_files_never_panic() {
     use rand::{Rng, SeedableRng};
     let m = rich_mesh();
     let mut seeds: Vec<(Vec<u8>, &str)> = vec![];
-    for (name, f) in [("f.ply", 0), ("g.ply", 1), ("f.obj", 2), ("f.stl", 3), ("g.stl", 4)] {
+    for (name, f) in [
+        ("f.ply", 0),
+        ("g.ply", 1),
+        ("f.obj", 2),
+        ("f.stl", 3),
+        ("g.stl", 4),
+    ] {
         let p = tmp(name);
         match f {
             0 => write_ply(&p, &m, PlyFormat::Ascii).unwrap(),

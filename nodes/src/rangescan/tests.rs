@@ -296,9 +296,23 @@ fn local_smoothing_removes_a_spike_only_inside_the_mask() {
         r_mm: r,
     };
     let mask: Vec<bool> = (0..na * nz).map(|i| i % na < 8).collect();
-    let s = smooth_heightfield(&hf, Some(&mask), &HeightFieldSmoothParams { iterations: 20, lambda: 0.5 }).unwrap();
-    assert!((s.r(3, 3) - 50.0).abs() < 2.0, "spike inside the mask is flattened: {}", s.r(3, 3));
+    let s = smooth_heightfield(
+        &hf,
+        Some(&mask),
+        &HeightFieldSmoothParams {
+            iterations: 20,
+            lambda: 0.5,
+        },
+    )
+    .unwrap();
+    assert!(
+        (s.r(3, 3) - 50.0).abs() < 2.0,
+        "spike inside the mask is flattened: {}",
+        s.r(3, 3)
+    );
     assert_eq!(s.r(10, 3), 60.0, "outside the mask nothing changes");
     assert!(s.r_mm[0].is_nan());
-    assert!(smooth_heightfield(&hf, Some(&mask[1..]), &HeightFieldSmoothParams::default()).is_err());
+    assert!(
+        smooth_heightfield(&hf, Some(&mask[1..]), &HeightFieldSmoothParams::default()).is_err()
+    );
 }
