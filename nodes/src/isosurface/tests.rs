@@ -76,6 +76,8 @@ fn sphere_distance_field_gives_area_and_volume_within_one_percent() {
     );
     assert!((area / a0 - 1.0).abs() < 0.01, "area {area} vs {a0}");
     assert!((vol / v0 - 1.0).abs() < 0.01, "volume {vol} vs {v0}");
+    let h = crate::mesh_ops::min_angle_histogram(&m, 6);
+    eprintln!("sphere min-angle histogram (10° bins): {h:?}");
     // Vertices on the sphere, gradient normals radial and agreeing with the face orientation.
     let fnorm = m.compute_normals();
     for ((p, n), fnv) in m

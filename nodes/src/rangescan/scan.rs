@@ -171,6 +171,13 @@ pub fn range_scan(vol: &Volume, p: &RangeScanParams) -> Result<RangeScan> {
         .iter()
         .map(|&(x, y)| (x - axis[0]).hypot(y - axis[1]))
         .fold(0.0, f64::max);
+    if !(axis[0] >= x0 && axis[0] <= x1 && axis[1] >= y0 && axis[1] <= y1) {
+        return Err(Error::invalid(format!(
+            "cylinder axis ({}, {}) mm lies outside the slice extent x [{x0}, {x1}], y [{y0}, {y1}] mm; \
+             set axis_xy_mm inside the head",
+            axis[0], axis[1]
+        )));
+    }
     let n_steps = (r_max / dr).ceil() as usize;
     let rows: Vec<(Vec<f64>, Vec<f64>, Vec<bool>)> = ks
         .par_iter()

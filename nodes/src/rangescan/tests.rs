@@ -316,3 +316,41 @@ fn local_smoothing_removes_a_spike_only_inside_the_mask() {
         smooth_heightfield(&hf, Some(&mask[1..]), &HeightFieldSmoothParams::default()).is_err()
     );
 }
+
+#[test]
+fn headsq_face_height_field_agrees_with_the_iso_surface() {
+    // Two independent surface extractions of the same skin (threshold −300 HU).
+    let Some(d) = data_dir() else {
+        eprintln!("skipping: shared data not found");
+        return;
+    };
+    let v = read_headsq(&d);
+    let s = range_scan(
+        &v,
+        &RangeScanParams {
+            n_angles: 256,
+            phi_min_deg: -60.0,
+            phi_max_deg: 60.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let face = heightfield_to_mesh(&s.face, &HeightFieldMeshParams::default()).unwrap();
+    let iso = crate::isosurface::isosurface(&v, &crate::isosurface::IsoParams::default()).unwrap();
+    let dist = crate::mesh_ops::mesh_distance(&face, &iso).unwrap();
+    let mut sorted = dist.distances_mm.clone();
+    sorted.sort_by(f64::total_cmp);
+    let q = |f: f64| sorted[((sorted.len() - 1) as f64 * f) as usize];
+    eprintln!(
+        "face scan → iso-surface: median {:.3} mm, p90 {:.3} mm, rms {:.3} mm, max {:.2} mm ({} vertices)",
+        q(0.5),
+        q(0.9),
+        dist.rms_mm,
+        dist.max_mm,
+        sorted.len()
+    );
+    assert!(
+        q(0.5) < 0.2 && q(0.9) < 0.6,
+        "the two skin surfaces disagree"
+    );
+}
