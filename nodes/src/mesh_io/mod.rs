@@ -2,7 +2,7 @@
 //!
 //! [`read_mesh`] and [`write_mesh`] dispatch on the file extension (`.ply`, `.obj`, `.stl`,
 //! case-insensitive). Readers never panic on malformed input: truncated data, wrong counts,
-//! out-of-range indices and non-finite coordinates are [`Error::Format`](crate::Error::Format)
+//! out-of-range indices and non-finite coordinates are `Error::Format`
 //! naming the file and the cause. Polygons are triangulated as fans. Each format also has a
 //! `*_from_bytes` parser (for fuzzing and in-memory data) and a format-specific writer.
 //!
