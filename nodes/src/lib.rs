@@ -6,7 +6,11 @@
 pub mod decimate;
 pub mod derivatives;
 pub mod error;
+pub mod isosurface;
 pub mod landmarks_io;
+pub mod mesh_io;
+pub mod mesh_ops;
+pub mod rangescan;
 pub mod registration;
 pub mod types;
 
