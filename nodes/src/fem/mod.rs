@@ -1,0 +1,13 @@
+//! Finite elements for the facial tissue model (thesis ch. 3–4, spec §11–§17).
+//!
+//! Responsibilities, kept apart:
+//! * [`barycentric`]: parameter-plane triangle geometry and the Jacobians `J_1`, `J_2`;
+//! * [`quadrature`]: reference-cell rules, named by exact degree;
+//! * [`sparse`]: assembly into faer matrices, Dirichlet elimination, factorisations and PCG;
+//! * [`elastic_curve`]: the 1D warm-up of ch. 3 (Hermite cubics vs Ritz).
+
+pub mod barycentric;
+pub mod elastic_curve;
+pub mod jet;
+pub mod quadrature;
+pub mod sparse;
