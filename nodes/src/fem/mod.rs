@@ -11,3 +11,8 @@ pub mod elastic_curve;
 pub mod jet;
 pub mod quadrature;
 pub mod sparse;
+pub mod elasticity;
+pub mod p6;
+pub mod prism_mesh;
+#[cfg(test)]
+mod elasticity_tests;
