@@ -16,3 +16,5 @@ pub mod p6;
 pub mod prism_mesh;
 #[cfg(test)]
 mod elasticity_tests;
+pub mod plate;
+pub mod triangle_shape;

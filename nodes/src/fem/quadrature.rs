@@ -174,6 +174,44 @@ impl TriangleRule {
         })
     }
 
+    /// Vertex-collapsed (Duffy) rule for integrands with direction-dependent limits at the three
+    /// vertices (the second derivatives of the rational blends ē_k): the triangle is split into six
+    /// sub-triangles `(vertex, edge midpoint, centroid)`, each mapped from the unit square with its
+    /// collapsed side at the vertex, and integrated with `n × n` Gauss–Legendre points. The map turns
+    /// a degree-0 homogeneous vertex behaviour into a smooth integrand, so the rule converges
+    /// spectrally where symmetric rules converge only algebraically. Exact for polynomials of
+    /// degree `2n − 2`; `6n²` points.
+    pub fn vertex_collapsed(n: usize) -> Result<Self> {
+        let g = IntervalRule::gauss_legendre(n)?;
+        let c = [1.0 / 3.0; 3];
+        let mut points = Vec::with_capacity(6 * n * n);
+        let mut weights = Vec::with_capacity(6 * n * n);
+        for k in 0..3 {
+            let mut v = [0.0; 3];
+            v[k] = 1.0;
+            for other in [(k + 1) % 3, (k + 2) % 3] {
+                let mut m = [0.0; 3];
+                m[k] = 0.5;
+                m[other] = 0.5;
+                // Sub-triangle (v, m, c): x = v + ξ (m − v) + ξ η (c − m); area factor ξ·2|T_sub|.
+                // Each sub-triangle has 1/6 of the reference area 1/2.
+                let sub_area = 0.5 / 6.0;
+                for (xi, wx) in g.points.iter().zip(&g.weights) {
+                    for (eta, wy) in g.points.iter().zip(&g.weights) {
+                        let p: [f64; 3] = std::array::from_fn(|i| v[i] + xi * (m[i] - v[i]) + xi * eta * (c[i] - m[i]));
+                        points.push(p);
+                        weights.push(wx * wy * xi * 2.0 * sub_area);
+                    }
+                }
+            }
+        }
+        Ok(Self {
+            points,
+            weights,
+            degree: 2 * n - 2,
+        })
+    }
+
     fn push_centroid(&mut self, w: f64) {
         self.points.push([1.0 / 3.0; 3]);
         self.weights.push(w);
@@ -276,6 +314,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn vertex_collapsed_rule_is_exact_for_polynomials_and_a_vertex_singular_function() {
+        for n in [2, 4, 6] {
+            let rule = TriangleRule::vertex_collapsed(n).unwrap();
+            assert!((rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14);
+            for i in 0..=rule.degree as u32 {
+                for j in 0..=(rule.degree as u32 - i) {
+                    let q: f64 = rule.points.iter().zip(&rule.weights).map(|(p, w)| w * p[0].powi(i as i32) * p[1].powi(j as i32)).sum();
+                    assert!((q - exact_monomial(i, j)).abs() < 1e-14, "n={n} r^{i} s^{j}");
+                }
+            }
+        }
+        // f = s/(s + t), degree-0 homogeneous at vertex R: ∫_T f = 1/4 by symmetry s ↔ t.
+        let f = |p: &[f64; 3]| p[1] / (p[1] + p[2]);
+        let q = |rule: &TriangleRule| rule.points.iter().zip(&rule.weights).map(|(p, w)| w * f(p)).sum::<f64>();
+        assert!((q(&TriangleRule::vertex_collapsed(4).unwrap()) - 0.25).abs() < 1e-14);
+        // g = s²/(s + t) ... non-symmetric check against the collapsed rule at high order.
+        let g = |p: &[f64; 3]| p[1] * p[1] / (p[1] + p[2]) + p[0] * p[2] / (p[0] + p[2]);
+        let qg = |rule: &TriangleRule| rule.points.iter().zip(&rule.weights).map(|(p, w)| w * g(p)).sum::<f64>();
+        let reference = qg(&TriangleRule::vertex_collapsed(12).unwrap());
+        assert!((qg(&TriangleRule::vertex_collapsed(5).unwrap()) - reference).abs() < 1e-10);
     }
 
     #[test]
