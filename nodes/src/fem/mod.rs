@@ -18,3 +18,4 @@ pub mod prism_mesh;
 mod elasticity_tests;
 pub mod plate;
 pub mod triangle_shape;
+pub mod p12;
