@@ -144,7 +144,7 @@ impl Moduli {
 
 /// Adds `∫ [λ' ∂_i N_a ∂_j N_b + G (δ_ij ∇N_a·∇N_b + ∂_j N_a ∂_i N_b)]` into an 18×18 block
 /// (row-major, stride `n`), i.e. `BᵀCB` with `λ' = λ` (displacement) or `λ' = −2G/3` (deviatoric).
-fn add_isotropic_block(k: &mut [f64], n: usize, pv: &PrismValues, lambda: f64, shear: f64) {
+pub(super) fn add_isotropic_block(k: &mut [f64], n: usize, pv: &PrismValues, lambda: f64, shear: f64) {
     for (g, w) in pv.gradients.iter().zip(&pv.jxw) {
         for a in 0..6 {
             for b in 0..6 {

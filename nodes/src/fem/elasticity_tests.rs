@@ -203,7 +203,7 @@ fn invalid_meshes_and_parameters_are_rejected() {
 
 /// Radially layered prisms between cylinders `r_i = 1`, `r_o = 2` (mm), one layer of height `h`
 /// in z, bottom triangles on the inner side. Returns the mesh and the inner node list.
-fn annulus(n_phi: usize, n_r: usize, nu: f64) -> (PrismMesh, Vec<u32>) {
+pub(super) fn annulus(n_phi: usize, n_r: usize, nu: f64) -> (PrismMesh, Vec<u32>) {
     let (ri, ro, h) = (1.0, 2.0, 0.25);
     let id = |k: usize, j: usize, l: usize| ((k * n_phi + j % n_phi) * 2 + l) as u32;
     let mut nodes = Vec::new();

@@ -19,3 +19,6 @@ mod elasticity_tests;
 pub mod plate;
 pub mod triangle_shape;
 pub mod p12;
+pub mod c1_elasticity;
+#[cfg(test)]
+mod c1_elasticity_tests;
