@@ -53,7 +53,10 @@ impl ParamTriangle {
         }
         let [p1, p2, p3] = vertices;
         let twice_area = (p2[0] - p1[0]) * (p3[1] - p1[1]) - (p3[0] - p1[0]) * (p2[1] - p1[1]);
-        let scale = b.iter().chain(c.iter()).fold(0.0_f64, |m, x| m.max(x.abs()));
+        let scale = b
+            .iter()
+            .chain(c.iter())
+            .fold(0.0_f64, |m, x| m.max(x.abs()));
         if twice_area <= 1e-12 * scale * scale || scale == 0.0 {
             return Err(Error::invalid(format!(
                 "triangle {vertices:?} is clockwise or degenerate (2A = {twice_area:e}); \
@@ -234,8 +237,19 @@ mod tests {
         let t = tri();
         let rst = [0.2, 0.3, 0.5];
         let [r, s, tt] = rst;
-        let hess = [2.0 * s, 0.0, 6.0 * s + 6.0 * tt, 2.0 * r - 2.0 * tt, 6.0 * tt - 2.0 * r, -2.0 * s];
-        let grad = [2.0 * r * s - 2.0 * s * tt, r * r + 3.0 * tt * tt - 2.0 * r * tt, 6.0 * s * tt + 3.0 * tt * tt - 2.0 * r * s];
+        let hess = [
+            2.0 * s,
+            0.0,
+            6.0 * s + 6.0 * tt,
+            2.0 * r - 2.0 * tt,
+            6.0 * tt - 2.0 * r,
+            -2.0 * s,
+        ];
+        let grad = [
+            2.0 * r * s - 2.0 * s * tt,
+            r * r + 3.0 * tt * tt - 2.0 * r * tt,
+            6.0 * s * tt + 3.0 * tt * tt - 2.0 * r * s,
+        ];
         let [jr, js, jt] = t.barycentric_jets(rst);
         let f = jr * jr * js + js * jt * jt * 3.0 + jt * jt * jt - jr * js * jt * 2.0;
         let g = t.gradient_uv(grad);
@@ -255,14 +269,29 @@ mod tests {
         let rst = [0.1, 0.6, 0.3];
         let [r, s, tt] = t.barycentric_jets(rst);
         let f = |r: Jet2, s: Jet2, t: Jet2| {
-            r * r * r * coef[0] + s * s * s * coef[1] + t * t * t * coef[2] + r * r * s * coef[3]
-                + s * s * t * coef[4] + t * t * r * coef[5] + r * s * t * coef[6]
-                + r * s * coef[7] + t * coef[8] + r * t * s * s * 0.0 + s * coef[9]
+            r * r * r * coef[0]
+                + s * s * s * coef[1]
+                + t * t * t * coef[2]
+                + r * r * s * coef[3]
+                + s * s * t * coef[4]
+                + t * t * r * coef[5]
+                + r * s * t * coef[6]
+                + r * s * coef[7]
+                + t * coef[8]
+                + r * t * s * s * 0.0
+                + s * coef[9]
         };
         let jet = f(r, s, tt);
         // Gradient in (r, s, t) treated as independent, by central differences of the polynomial.
         let h = 1e-6;
-        let ev = |p: [f64; 3]| f(Jet2::constant(p[0]), Jet2::constant(p[1]), Jet2::constant(p[2])).v;
+        let ev = |p: [f64; 3]| {
+            f(
+                Jet2::constant(p[0]),
+                Jet2::constant(p[1]),
+                Jet2::constant(p[2]),
+            )
+            .v
+        };
         let grad: [f64; 3] = std::array::from_fn(|i| {
             let mut a = rst;
             let mut b = rst;

@@ -24,7 +24,8 @@ use super::p6::PrismValues;
 use super::prism_mesh::PrismMesh;
 use super::quadrature::{IntervalRule, PrismRule, TriangleRule};
 use super::sparse::{
-    assemble, mat_vec, DirichletSystem, ElementMatrix, Factorization, FactorizationKind, SparseMatrix,
+    assemble, mat_vec, DirichletSystem, ElementMatrix, Factorization, FactorizationKind,
+    SparseMatrix,
 };
 use crate::{Error, Result};
 
@@ -42,8 +43,11 @@ pub struct SkinChart {
 pub enum C1Formulation {
     /// Displacement only (SPD, ν < 0.5).
     Displacement,
-    /// Mixed u–p with continuous P6 pressure (valid up to ν = 0.5; LU).
+    /// Mixed u–p with continuous P6 pressure (the thesis's pairing; valid up to ν = 0.5; LU).
     MixedNodalPressure,
+    /// Mixed u–p with one constant pressure per prism (valid up to ν = 0.5; LU). More robust than
+    /// the nodal pressure in the P6 layers (see the Lamé table in the module docs).
+    MixedElementPressure,
 }
 
 /// Parameters of the C¹ prism model.
@@ -107,7 +111,7 @@ pub struct C1DofLayout {
     pub n_u: usize,
     /// Total DOFs (displacement, then one pressure per node when mixed).
     pub n_dofs: usize,
-    mixed: bool,
+    formulation: C1Formulation,
 }
 
 impl C1DofLayout {
@@ -125,7 +129,9 @@ impl C1DofLayout {
             }
         }
         if let Some(i) = (0..n).find(|&i| !top[i] && !bottom[i]) {
-            return Err(Error::invalid(format!("node {i} belongs to no prism; remove unused nodes")));
+            return Err(Error::invalid(format!(
+                "node {i} belongs to no prism; remove unused nodes"
+            )));
         }
         let skin: Vec<bool> = (0..n).map(|i| top[i] && !bottom[i]).collect();
         let mut prism_kind = Vec::with_capacity(mesh.n_prisms());
@@ -147,14 +153,18 @@ impl C1DofLayout {
             node_offset.push(next);
             next += if s { 9 } else { 3 };
         }
-        let mixed = formulation == C1Formulation::MixedNodalPressure;
+        let n_p = match formulation {
+            C1Formulation::Displacement => 0,
+            C1Formulation::MixedNodalPressure => n,
+            C1Formulation::MixedElementPressure => mesh.n_prisms(),
+        };
         Ok(Self {
             node_offset,
             skin,
             prism_kind,
             n_u: next,
-            n_dofs: next + if mixed { n } else { 0 },
-            mixed,
+            n_dofs: next + n_p,
+            formulation,
         })
     }
 
@@ -175,15 +185,21 @@ impl C1DofLayout {
 
     /// DOF of `∂U_c/∂u` (`d = 1`) or `∂U_c/∂v` (`d = 2`) at a skin node.
     pub fn derivative_dof(&self, node: u32, c: usize, d: usize) -> Option<usize> {
-        (self.skin[node as usize] && (1..=2).contains(&d)).then(|| self.node_offset[node as usize] + 3 * c + d)
+        (self.skin[node as usize] && (1..=2).contains(&d))
+            .then(|| self.node_offset[node as usize] + 3 * c + d)
     }
 
-    /// Pressure DOF of `node` (mixed only).
+    /// Pressure DOF of `node` (nodal-pressure formulation only).
     pub fn pressure_dof(&self, node: u32) -> Option<usize> {
-        self.mixed.then(|| self.n_u + node as usize)
+        (self.formulation == C1Formulation::MixedNodalPressure).then(|| self.n_u + node as usize)
     }
 
-    fn element_dofs(&self, prism: &[u32; 6], kind: PrismKind) -> Vec<usize> {
+    /// Pressure DOF of prism `e` (element-pressure formulation only).
+    pub fn element_pressure_dof(&self, e: usize) -> Option<usize> {
+        (self.formulation == C1Formulation::MixedElementPressure).then(|| self.n_u + e)
+    }
+
+    fn element_dofs(&self, e: usize, prism: &[u32; 6], kind: PrismKind) -> Vec<usize> {
         let mut dofs = Vec::with_capacity(42);
         match kind {
             PrismKind::P12 => {
@@ -206,8 +222,12 @@ impl C1DofLayout {
                 }
             }
         }
-        if self.mixed {
-            dofs.extend(prism.iter().map(|&n| self.n_u + n as usize));
+        match self.formulation {
+            C1Formulation::Displacement => {}
+            C1Formulation::MixedNodalPressure => {
+                dofs.extend(prism.iter().map(|&n| self.n_u + n as usize))
+            }
+            C1Formulation::MixedElementPressure => dofs.push(self.n_u + e),
         }
         dofs
     }
@@ -248,7 +268,7 @@ fn prism_volume_change(
     u: &[f64],
 ) -> Result<(f64, f64)> {
     let kind = layout.prism_kind[e];
-    let dofs = layout.element_dofs(&mesh.prisms[e], kind);
+    let dofs = layout.element_dofs(e, &mesh.prisms[e], kind);
     let mut dv = 0.0;
     match kind {
         PrismKind::P12 => {
@@ -276,6 +296,60 @@ fn prism_volume_change(
     }
 }
 
+/// Deviatoric displacement block plus one constant pressure (`K_up = −∫ div φ`, `K_pp = −V/κ`).
+fn element_pressure_matrix(
+    mesh: &PrismMesh,
+    chart: &SkinChart,
+    tab: &Tabulation,
+    e: usize,
+    kind: PrismKind,
+    m: &Moduli,
+) -> Result<Vec<f64>> {
+    let dev_lambda = -2.0 * m.shear_mpa / 3.0;
+    let wrap = |err: Error| Error::invalid(format!("prism {e}: {err}"));
+    // (deviatoric block, ∫ ∂_c φ_a per local u DOF, volume)
+    let (block, div, volume, nu) = match kind {
+        PrismKind::P12 => {
+            let pv = P12Values::new(&p12_geometry(mesh, chart, e), &tab.triangle, &tab.thickness)
+                .map_err(wrap)?;
+            let block = p12_element_matrix(&pv, dev_lambda, m.shear_mpa, 0.0, false);
+            let mut div = vec![0.0; 36];
+            for (g, w) in pv.gradients.iter().zip(&pv.jxw) {
+                for c in 0..3 {
+                    for a in 0..12 {
+                        div[12 * c + a] += w * g[a][c];
+                    }
+                }
+            }
+            (block, div, pv.volume(), 36)
+        }
+        PrismKind::P6 => {
+            let pv = PrismValues::new(&mesh.prisms[e].map(|n| mesh.nodes[n as usize]), &tab.p6)
+                .map_err(wrap)?;
+            let mut block = vec![0.0; 18 * 18];
+            add_isotropic_block(&mut block, 18, &pv, dev_lambda, m.shear_mpa);
+            let mut div = vec![0.0; 18];
+            for (g, w) in pv.gradients.iter().zip(&pv.jxw) {
+                for a in 0..6 {
+                    for c in 0..3 {
+                        div[3 * a + c] += w * g[a][c];
+                    }
+                }
+            }
+            (block, div, pv.volume(), 18)
+        }
+    };
+    let n = nu + 1;
+    let mut k = vec![0.0; n * n];
+    for i in 0..nu {
+        k[i * n..i * n + nu].copy_from_slice(&block[i * nu..(i + 1) * nu]);
+        k[i * n + nu] = -div[i];
+        k[nu * n + i] = -div[i];
+    }
+    k[nu * n + nu] = -volume * m.inverse_bulk_per_mpa;
+    Ok(k)
+}
+
 /// Assembles the global matrix of the C¹ model (elements in parallel, deterministic scatter).
 pub fn assemble_c1_elasticity(
     mesh: &PrismMesh,
@@ -295,17 +369,24 @@ pub fn assemble_c1_elasticity(
     }
     let tab = Tabulation::new(params)?;
     let mixed = params.formulation == C1Formulation::MixedNodalPressure;
+    let element_pressure = params.formulation == C1Formulation::MixedElementPressure;
     let elements: Vec<ElementMatrix> = (0..mesh.n_prisms())
         .into_par_iter()
         .map(|e| {
             let (y, nu) = (mesh.youngs_modulus_pa[e], mesh.poisson_ratio[e]);
-            if !mixed && !(nu < 0.5) {
+            if params.formulation == C1Formulation::Displacement && !(nu < 0.5) {
                 return Err(Error::invalid(format!(
                     "prism {e}: displacement formulation needs ν < 0.5 (got {nu}); use MixedNodalPressure"
                 )));
             }
             let m = Moduli::new(y, nu);
             let kind = layout.prism_kind[e];
+            if element_pressure {
+                return Ok(ElementMatrix {
+                    dofs: layout.element_dofs(e, &mesh.prisms[e], kind),
+                    values: element_pressure_matrix(mesh, chart, &tab, e, kind, &m)?,
+                });
+            }
             let values = match kind {
                 PrismKind::P12 => {
                     let pv = P12Values::new(&p12_geometry(mesh, chart, e), &tab.triangle, &tab.thickness)
@@ -341,7 +422,7 @@ pub fn assemble_c1_elasticity(
                 }
             };
             Ok(ElementMatrix {
-                dofs: layout.element_dofs(&mesh.prisms[e], kind),
+                dofs: layout.element_dofs(e, &mesh.prisms[e], kind),
                 values,
             })
         })
@@ -356,7 +437,7 @@ pub struct C1Solution {
     pub dofs: Vec<f64>,
     /// Nodal displacement values (mm).
     pub displacement_mm: Vec<[f64; 3]>,
-    /// Nodal pressure (MPa); empty for the displacement formulation.
+    /// Pressure (MPa): per node (nodal formulation), per prism (element formulation), or empty.
     pub pressure_mpa: Vec<f64>,
     /// Linearised volume change `∫ div u dV` (mm³), whole mesh.
     pub volume_change_mm3: f64,
@@ -406,7 +487,9 @@ impl C1ElasticModel {
         let system = DirichletSystem::new(&k, prescribed_dofs)?;
         let kind = match params.formulation {
             C1Formulation::Displacement => FactorizationKind::Cholesky,
-            C1Formulation::MixedNodalPressure => FactorizationKind::Lu,
+            C1Formulation::MixedNodalPressure | C1Formulation::MixedElementPressure => {
+                FactorizationKind::Lu
+            }
         };
         let factorization = Factorization::new(system.k_ff(), kind)?;
         Ok(Self {
@@ -437,9 +520,7 @@ impl C1ElasticModel {
         let displacement_mm = (0..self.mesh.n_nodes() as u32)
             .map(|n| [0, 1, 2].map(|c| dofs[l.value_dof(n, c)]))
             .collect();
-        let pressure_mpa = (0..self.mesh.n_nodes() as u32)
-            .filter_map(|n| l.pressure_dof(n).map(|d| dofs[d]))
-            .collect();
+        let pressure_mpa = dofs[l.n_u..].to_vec();
         let tab = Tabulation::new(&self.params)?;
         let per: Vec<(f64, f64)> = (0..self.mesh.n_prisms())
             .into_par_iter()

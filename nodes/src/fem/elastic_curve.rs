@@ -43,10 +43,16 @@ impl ElasticCurveParams {
             )));
         }
         if !(self.alpha >= 0.0 && self.alpha.is_finite()) {
-            return Err(Error::invalid(format!("alpha {} must be finite and ≥ 0", self.alpha)));
+            return Err(Error::invalid(format!(
+                "alpha {} must be finite and ≥ 0",
+                self.alpha
+            )));
         }
         if !(self.beta > 0.0 && self.beta.is_finite()) {
-            return Err(Error::invalid(format!("beta {} must be finite and > 0", self.beta)));
+            return Err(Error::invalid(format!(
+                "beta {} must be finite and > 0",
+                self.beta
+            )));
         }
         Ok(())
     }
@@ -57,7 +63,12 @@ impl ElasticCurveParams {
 pub fn hermite_basis(xi: f64, h: f64) -> [[f64; 4]; 3] {
     let (x2, x3) = (xi * xi, xi * xi * xi);
     [
-        [1.0 - 3.0 * x2 + 2.0 * x3, h * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, h * (x3 - x2)],
+        [
+            1.0 - 3.0 * x2 + 2.0 * x3,
+            h * (xi - 2.0 * x2 + x3),
+            3.0 * x2 - 2.0 * x3,
+            h * (x3 - x2),
+        ],
         [
             (-6.0 * xi + 6.0 * x2) / h,
             1.0 - 4.0 * xi + 3.0 * x2,
@@ -239,7 +250,10 @@ mod tests {
                         w * h * (alpha * p[1][i] * p[1][j] + beta * p[2][i] * p[2][j])
                     })
                     .sum();
-                assert!((q - k[i][j]).abs() < 1e-12 * k[i][j].abs().max(1.0), "{i},{j}");
+                assert!(
+                    (q - k[i][j]).abs() < 1e-12 * k[i][j].abs().max(1.0),
+                    "{i},{j}"
+                );
             }
         }
         // §25.1 printed values for h = α = β = 1.
@@ -268,7 +282,13 @@ mod tests {
     #[test]
     fn hermite_fem_reproduces_the_derived_convergence_table() {
         // §25.1 [derived]: ω(0.5) × 1e4 for 2, 4, 8, 16, 32 elements.
-        let table = [(2, 4.862964), (4, 4.225075), (8, 4.480875), (16, 4.546413), (32, 4.563099)];
+        let table = [
+            (2, 4.862964),
+            (4, 4.225075),
+            (8, 4.480875),
+            (16, 4.546413),
+            (32, 4.563099),
+        ];
         for (n, expected) in table {
             let params = ElasticCurveParams {
                 n_elements: n,

@@ -144,7 +144,13 @@ impl Moduli {
 
 /// Adds `∫ [λ' ∂_i N_a ∂_j N_b + G (δ_ij ∇N_a·∇N_b + ∂_j N_a ∂_i N_b)]` into an 18×18 block
 /// (row-major, stride `n`), i.e. `BᵀCB` with `λ' = λ` (displacement) or `λ' = −2G/3` (deviatoric).
-pub(super) fn add_isotropic_block(k: &mut [f64], n: usize, pv: &PrismValues, lambda: f64, shear: f64) {
+pub(super) fn add_isotropic_block(
+    k: &mut [f64],
+    n: usize,
+    pv: &PrismValues,
+    lambda: f64,
+    shear: f64,
+) {
     for (g, w) in pv.gradients.iter().zip(&pv.jxw) {
         for a in 0..6 {
             for b in 0..6 {
@@ -260,7 +266,10 @@ pub struct PrescribedComponent {
 }
 
 /// Prescribes all three components of each listed node.
-pub fn prescribe_nodes(nodes: &[u32], displacement_mm: &[[f64; 3]]) -> Result<Vec<PrescribedComponent>> {
+pub fn prescribe_nodes(
+    nodes: &[u32],
+    displacement_mm: &[[f64; 3]],
+) -> Result<Vec<PrescribedComponent>> {
     if nodes.len() != displacement_mm.len() {
         return Err(Error::invalid(format!(
             "{} nodes but {} displacement vectors; give one vector per node",
@@ -306,7 +315,7 @@ impl ElasticSolution {
 }
 
 enum Solver {
-    Direct(Factorization),
+    Direct(Box<Factorization>),
     Pcg(PcgParams),
 }
 
@@ -332,7 +341,11 @@ impl std::fmt::Debug for ElasticModel {
 
 impl ElasticModel {
     /// Assembles, eliminates the prescribed `(node, component)` pairs and factorises.
-    pub fn new(mesh: &PrismMesh, prescribed: &[(u32, u8)], params: &ElasticityParams) -> Result<Self> {
+    pub fn new(
+        mesh: &PrismMesh,
+        prescribed: &[(u32, u8)],
+        params: &ElasticityParams,
+    ) -> Result<Self> {
         let k = assemble_elasticity(mesh, params)?;
         let mut dofs = Vec::with_capacity(prescribed.len());
         for &(node, c) in prescribed {
@@ -347,16 +360,16 @@ impl ElasticModel {
         let system = DirichletSystem::new(&k, &dofs)?;
         let solver = match (params.solver, params.formulation) {
             (ElasticSolver::Pcg, _) => Solver::Pcg(params.pcg_params()),
-            (ElasticSolver::Direct, Formulation::Displacement) => Solver::Direct(
+            (ElasticSolver::Direct, Formulation::Displacement) => Solver::Direct(Box::new(
                 Factorization::new(system.k_ff(), FactorizationKind::Cholesky).map_err(|e| {
                     Error::Numerical(format!(
                         "{e} (prescribe enough displacements to remove all six rigid-body motions)"
                     ))
                 })?,
+            )),
+            (ElasticSolver::Direct, Formulation::MixedConstantPressure) => Solver::Direct(
+                Box::new(Factorization::new(system.k_ff(), FactorizationKind::Lu)?),
             ),
-            (ElasticSolver::Direct, Formulation::MixedConstantPressure) => {
-                Solver::Direct(Factorization::new(system.k_ff(), FactorizationKind::Lu)?)
-            }
         };
         Ok(Self {
             mesh: mesh.clone(),
@@ -389,12 +402,18 @@ impl ElasticModel {
         self.postprocess(&full, ru.sqrt(), rp.sqrt())
     }
 
-    fn postprocess(&self, full: &[f64], residual_u: f64, residual_p: f64) -> Result<ElasticSolution> {
+    fn postprocess(
+        &self,
+        full: &[f64],
+        residual_u: f64,
+        residual_p: f64,
+    ) -> Result<ElasticSolution> {
         let mesh = &self.mesh;
         let rule = self.params.rule()?;
         let n_u = 3 * mesh.n_nodes();
-        let displacement_mm: Vec<[f64; 3]> =
-            (0..mesh.n_nodes()).map(|n| [full[3 * n], full[3 * n + 1], full[3 * n + 2]]).collect();
+        let displacement_mm: Vec<[f64; 3]> = (0..mesh.n_nodes())
+            .map(|n| [full[3 * n], full[3 * n + 1], full[3 * n + 2]])
+            .collect();
         let per: Vec<(f64, f64, f64)> = (0..mesh.n_prisms())
             .into_par_iter()
             .map(|e| {

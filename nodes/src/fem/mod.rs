@@ -6,19 +6,22 @@
 //! * [`sparse`]: assembly into faer matrices, Dirichlet elimination, factorisations and PCG;
 //! * [`elastic_curve`]: the 1D warm-up of ch. 3 (Hermite cubics vs Ritz).
 
+// Index loops mirror the tensor notation of the thesis; negated comparisons deliberately reject NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod barycentric;
-pub mod elastic_curve;
-pub mod jet;
-pub mod quadrature;
-pub mod sparse;
-pub mod elasticity;
-pub mod p6;
-pub mod prism_mesh;
-#[cfg(test)]
-mod elasticity_tests;
-pub mod plate;
-pub mod triangle_shape;
-pub mod p12;
 pub mod c1_elasticity;
 #[cfg(test)]
 mod c1_elasticity_tests;
+pub mod elastic_curve;
+pub mod elasticity;
+#[cfg(test)]
+mod elasticity_tests;
+pub mod jet;
+pub mod p12;
+pub mod p6;
+pub mod plate;
+pub mod prism_mesh;
+pub mod quadrature;
+pub mod sparse;
+pub mod triangle_shape;

@@ -12,7 +12,14 @@ use crate::{Error, Result};
 /// P6 values at `(r, s, t, ζ)`.
 pub fn p6_values(p: [f64; 4]) -> [f64; 6] {
     let [r, s, t, z] = p;
-    [r * (1.0 - z), s * (1.0 - z), t * (1.0 - z), r * z, s * z, t * z]
+    [
+        r * (1.0 - z),
+        s * (1.0 - z),
+        t * (1.0 - z),
+        r * z,
+        s * z,
+        t * z,
+    ]
 }
 
 /// P6 derivatives with respect to the independent reference coordinates `(r, s, ζ)`

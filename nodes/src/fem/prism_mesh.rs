@@ -58,7 +58,10 @@ impl PrismMesh {
             )));
         }
         if let Some(i) = nodes.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
-            return Err(Error::invalid(format!("node {i} has a non-finite coordinate {:?}", nodes[i])));
+            return Err(Error::invalid(format!(
+                "node {i} has a non-finite coordinate {:?}",
+                nodes[i]
+            )));
         }
         for (e, p) in prisms.iter().enumerate() {
             if let Some(bad) = p.iter().find(|&&n| n as usize >= nodes.len()) {

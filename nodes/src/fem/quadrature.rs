@@ -198,7 +198,9 @@ impl TriangleRule {
                 let sub_area = 0.5 / 6.0;
                 for (xi, wx) in g.points.iter().zip(&g.weights) {
                     for (eta, wy) in g.points.iter().zip(&g.weights) {
-                        let p: [f64; 3] = std::array::from_fn(|i| v[i] + xi * (m[i] - v[i]) + xi * eta * (c[i] - m[i]));
+                        let p: [f64; 3] = std::array::from_fn(|i| {
+                            v[i] + xi * (m[i] - v[i]) + xi * eta * (c[i] - m[i])
+                        });
                         points.push(p);
                         weights.push(wx * wy * xi * 2.0 * sub_area);
                     }
@@ -229,7 +231,14 @@ impl TriangleRule {
     /// The 6-point orbit of `(a, b, 1 − a − b)`.
     fn push_orbit6(&mut self, a: f64, b: f64, w: f64) {
         let c = 1.0 - a - b;
-        for p in [[a, b, c], [a, c, b], [b, a, c], [b, c, a], [c, a, b], [c, b, a]] {
+        for p in [
+            [a, b, c],
+            [a, c, b],
+            [b, a, c],
+            [b, c, a],
+            [c, a, b],
+            [c, b, a],
+        ] {
             self.points.push(p);
             self.weights.push(w);
         }
@@ -278,7 +287,12 @@ mod tests {
             let g = IntervalRule::gauss_legendre(n).unwrap();
             assert!((g.weights.iter().sum::<f64>() - 1.0).abs() < 1e-14);
             for k in 0..(2 * n) as i32 {
-                let q: f64 = g.points.iter().zip(&g.weights).map(|(x, w)| w * x.powi(k)).sum();
+                let q: f64 = g
+                    .points
+                    .iter()
+                    .zip(&g.weights)
+                    .map(|(x, w)| w * x.powi(k))
+                    .sum();
                 assert!((q - 1.0 / f64::from(k + 1)).abs() < 1e-14, "n={n} k={k}");
             }
             if n > 5 {
@@ -286,7 +300,12 @@ mod tests {
             }
             // Not exact one degree higher (the rule's degree is sharp).
             let k = 2 * n as i32;
-            let q: f64 = g.points.iter().zip(&g.weights).map(|(x, w)| w * x.powi(k)).sum();
+            let q: f64 = g
+                .points
+                .iter()
+                .zip(&g.weights)
+                .map(|(x, w)| w * x.powi(k))
+                .sum();
             assert!((q - 1.0 / f64::from(k + 1)).abs() > 1e-12);
         }
     }
@@ -296,7 +315,10 @@ mod tests {
         for d in [1, 2, 4, 5, 8, 10, 14] {
             let rule = TriangleRule::with_degree(d).unwrap();
             assert!(rule.degree >= d);
-            assert!((rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14, "degree {d}");
+            assert!(
+                (rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14,
+                "degree {d}"
+            );
             for p in &rule.points {
                 assert!(p.iter().all(|x| *x >= 0.0) && (p.iter().sum::<f64>() - 1.0).abs() < 1e-14);
             }
@@ -323,18 +345,38 @@ mod tests {
             assert!((rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14);
             for i in 0..=rule.degree as u32 {
                 for j in 0..=(rule.degree as u32 - i) {
-                    let q: f64 = rule.points.iter().zip(&rule.weights).map(|(p, w)| w * p[0].powi(i as i32) * p[1].powi(j as i32)).sum();
-                    assert!((q - exact_monomial(i, j)).abs() < 1e-14, "n={n} r^{i} s^{j}");
+                    let q: f64 = rule
+                        .points
+                        .iter()
+                        .zip(&rule.weights)
+                        .map(|(p, w)| w * p[0].powi(i as i32) * p[1].powi(j as i32))
+                        .sum();
+                    assert!(
+                        (q - exact_monomial(i, j)).abs() < 1e-14,
+                        "n={n} r^{i} s^{j}"
+                    );
                 }
             }
         }
         // f = s/(s + t), degree-0 homogeneous at vertex R: ∫_T f = 1/4 by symmetry s ↔ t.
         let f = |p: &[f64; 3]| p[1] / (p[1] + p[2]);
-        let q = |rule: &TriangleRule| rule.points.iter().zip(&rule.weights).map(|(p, w)| w * f(p)).sum::<f64>();
+        let q = |rule: &TriangleRule| {
+            rule.points
+                .iter()
+                .zip(&rule.weights)
+                .map(|(p, w)| w * f(p))
+                .sum::<f64>()
+        };
         assert!((q(&TriangleRule::vertex_collapsed(4).unwrap()) - 0.25).abs() < 1e-14);
         // g = s²/(s + t) ... non-symmetric check against the collapsed rule at high order.
         let g = |p: &[f64; 3]| p[1] * p[1] / (p[1] + p[2]) + p[0] * p[2] / (p[0] + p[2]);
-        let qg = |rule: &TriangleRule| rule.points.iter().zip(&rule.weights).map(|(p, w)| w * g(p)).sum::<f64>();
+        let qg = |rule: &TriangleRule| {
+            rule.points
+                .iter()
+                .zip(&rule.weights)
+                .map(|(p, w)| w * g(p))
+                .sum::<f64>()
+        };
         let reference = qg(&TriangleRule::vertex_collapsed(12).unwrap());
         assert!((qg(&TriangleRule::vertex_collapsed(5).unwrap()) - reference).abs() < 1e-10);
     }

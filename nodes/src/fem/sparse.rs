@@ -255,7 +255,7 @@ pub enum FactorizationKind {
 
 enum Inner {
     Llt(Llt<usize, f64>),
-    Lu(Lu<usize, f64>),
+    Lu(Box<Lu<usize, f64>>),
 }
 
 /// A sparse factorisation that solves many right-hand sides without refactorising.
@@ -292,11 +292,11 @@ impl Factorization {
                      constrain rigid-body motion or use LU for indefinite systems"
                 ))
             })?),
-            FactorizationKind::Lu => Inner::Lu(k.sp_lu().map_err(|e| {
+            FactorizationKind::Lu => Inner::Lu(Box::new(k.sp_lu().map_err(|e| {
                 Error::Numerical(format!(
                     "sparse LU failed ({e:?}): the matrix is structurally singular; check the constraints"
                 ))
-            })?),
+            })?)),
         };
         Ok(Self { n, kind, inner })
     }
@@ -559,7 +559,12 @@ mod tests {
             assert!(residual_norm(&k, x, b) < 1e-12 * n as f64 * norm(b));
         }
         let pcg = solve_pcg_jacobi(&k, &rhs[0], None, &PcgParams::default()).unwrap();
-        let diff: f64 = pcg.solution.iter().zip(&xs[0]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let diff: f64 = pcg
+            .solution
+            .iter()
+            .zip(&xs[0])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(diff < 1e-8, "pcg vs cholesky {diff}");
         assert!(pcg.relative_residual < 1e-10);
     }
@@ -575,7 +580,10 @@ mod tests {
         )
         .unwrap();
         assert!(Factorization::new(&k, FactorizationKind::Cholesky).is_err());
-        let x = Factorization::new(&k, FactorizationKind::Lu).unwrap().solve(&[3.0, 3.0]).unwrap();
+        let x = Factorization::new(&k, FactorizationKind::Lu)
+            .unwrap()
+            .solve(&[3.0, 3.0])
+            .unwrap();
         assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15);
         assert!(solve_pcg_jacobi(&k, &[3.0, -3.0], None, &PcgParams::default()).is_err());
         let mut rng = ChaCha8Rng::seed_from_u64(4);
