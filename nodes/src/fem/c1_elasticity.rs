@@ -9,9 +9,16 @@
 //! `[U_x, ∂U_x/∂u, ∂U_x/∂v, U_y, …, ∂U_z/∂v]`, any other node 3 DOFs `[U_x, U_y, U_z]`; with the
 //! mixed formulation, the pressure of node `n` follows all displacement DOFs at `n_u + n`.
 //!
-//! **Stability caveat.** P12/P6 is the thesis pairing; in the P6 layers below the skin the pairing is
-//! equal-order P6/P6, which is not inf–sup stable. The Lamé tests show accurate displacements and
-//! volume preservation; inspect pressures for oscillation before interpreting them.
+//! **Pressure spaces and stability (measured, see `c1_elasticity_tests`).**
+//! * `MixedElementPressure` (default): one constant pressure per prism. Plane-strain Lamé at
+//!   ν = 0.5: second-order displacement convergence (max |Δu_r|/u_i = 1.3e-2, 3.2e-3, 8.0e-4 for
+//!   16/32/64 segments), |ΔV|/V ≈ 1e-18, pressures bounded — with one P12 layer or P12 over P6 layers.
+//! * `MixedNodalPressure` (the thesis's P12/P6 pairing, continuous P6 pressure): passes the patch and
+//!   rigid-motion tests, but it is **not inf–sup stable** in our tests. With a single P12 layer at
+//!   ν = 0.5 the pressure shows spurious modes that grow under refinement (max |p| 0.19 → 3.7 → 64 MPa
+//!   where the true value is 5e-6 MPa) and the displacement locks (error ≈ 200 %). With P6 layers
+//!   below it converges, slowly (31 %, 9 %, 2.8 %). Use it only for comparison with the thesis.
+//! * `Displacement`: SPD, needs ν < 0.5 (thesis ch. 9 recommends ν = 0.49).
 //!
 //! Units as in [`super::elasticity`]: mm, N, MPa (E given in Pa).
 
@@ -54,7 +61,7 @@ pub enum C1Formulation {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct C1ElasticityParams {
-    /// Formulation. Default `MixedNodalPressure`.
+    /// Formulation. Default `MixedElementPressure` (stable; see the module docs).
     pub formulation: C1Formulation,
     /// Points per direction of the vertex-collapsed triangle rule for P12 prisms. Default 4, range 2..=10.
     pub triangle_quadrature_order: usize,
@@ -65,7 +72,7 @@ pub struct C1ElasticityParams {
 impl Default for C1ElasticityParams {
     fn default() -> Self {
         Self {
-            formulation: C1Formulation::MixedNodalPressure,
+            formulation: C1Formulation::MixedElementPressure,
             triangle_quadrature_order: 4,
             thickness_gauss_points: 3,
         }
@@ -187,6 +194,14 @@ impl C1DofLayout {
     pub fn derivative_dof(&self, node: u32, c: usize, d: usize) -> Option<usize> {
         (self.skin[node as usize] && (1..=2).contains(&d))
             .then(|| self.node_offset[node as usize] + 3 * c + d)
+    }
+
+    /// Value DOFs `[x, y, z]` of each listed node, flattened (for prescribing displacements).
+    pub fn node_value_dofs(&self, nodes: &[u32]) -> Vec<usize> {
+        nodes
+            .iter()
+            .flat_map(|&n| (0..3).map(move |c| self.value_dof(n, c)))
+            .collect()
     }
 
     /// Pressure DOF of `node` (nodal-pressure formulation only).

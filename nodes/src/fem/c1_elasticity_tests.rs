@@ -257,6 +257,13 @@ fn lame_c1(n_phi: usize, n_r: usize, nu: f64, formulation: C1Formulation) -> (f6
         .unwrap()
         .solve(&values)
         .unwrap();
+    if n_r == 1 {
+        let pmax = sol.pressure_mpa.iter().fold(0.0_f64, |m, p| m.max(p.abs()));
+        eprintln!(
+            "  residuals u {:.2e} p {:.2e}, max |p| {pmax:.3e} MPa",
+            sol.residual_u, sol.residual_p
+        );
+    }
     let (a, b) = if nu == 0.5 {
         (0.0, ui * ri)
     } else {
@@ -308,6 +315,26 @@ fn lame_p12_convergence_table() {
                 };
                 eprintln!("P12 ν={nu:<7} {formulation:?} n_phi={n_phi:<4} n_r={n_r:<3} max|Δu_r|/u_i={e:.3e} |ΔV|/V={dv:.3e} (exact {exact:.3e}) rate={:?}", last.map(|l| (l / e).log2()));
                 last = Some(e);
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "diagnostic: single-layer (all-P12) Lamé, isolates the P12/P6 pairing from the P6/P6 layers"]
+fn lame_single_p12_layer_pressure_spaces() {
+    for formulation in [
+        C1Formulation::Displacement,
+        C1Formulation::MixedNodalPressure,
+        C1Formulation::MixedElementPressure,
+    ] {
+        for nu in [0.3, 0.49, 0.4999, 0.5] {
+            if nu == 0.5 && formulation == C1Formulation::Displacement {
+                continue;
+            }
+            for n_phi in [16, 32, 64] {
+                let (e, dv) = lame_c1(n_phi, 1, nu, formulation);
+                eprintln!("single layer {formulation:?} ν={nu} n_phi={n_phi}: max|Δu_r|/u_i={e:.3e} |ΔV|/V={dv:.3e}");
             }
         }
     }

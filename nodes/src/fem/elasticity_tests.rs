@@ -413,3 +413,32 @@ fn parallel_assembly_is_bitwise_deterministic_across_thread_counts() {
     assert_eq!(a.symbolic().row_idx(), b.symbolic().row_idx());
     assert_eq!(a.val(), b.val());
 }
+
+#[test]
+fn one_factorised_model_superposes_prescribed_displacements() {
+    // §25.6: the solve for summed boundary values equals the sum of the solves, with one factorisation.
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mesh, _) = block_mesh(3, 2, 0.49, &mut rng);
+    let bottom: Vec<u32> = (0..mesh.n_nodes() as u32)
+        .filter(|&i| mesh.nodes[i as usize][2] == 0.0)
+        .collect();
+    let pairs: Vec<(u32, u8)> = bottom
+        .iter()
+        .flat_map(|&n| (0..3).map(move |c| (n, c)))
+        .collect();
+    let model = ElasticModel::new(&mesh, &pairs, &ElasticityParams::default()).unwrap();
+    let v1: Vec<f64> = pairs.iter().map(|_| rng.random_range(-0.1..0.1)).collect();
+    let v2: Vec<f64> = pairs.iter().map(|_| rng.random_range(-0.1..0.1)).collect();
+    let sum: Vec<f64> = v1.iter().zip(&v2).map(|(a, b)| 0.6 * a + 0.3 * b).collect();
+    let (s1, s2, s) = (
+        model.solve(&v1).unwrap(),
+        model.solve(&v2).unwrap(),
+        model.solve(&sum).unwrap(),
+    );
+    for n in 0..mesh.n_nodes() {
+        for d in 0..3 {
+            let lin = 0.6 * s1.displacement_mm[n][d] + 0.3 * s2.displacement_mm[n][d];
+            assert!((s.displacement_mm[n][d] - lin).abs() < 1e-12);
+        }
+    }
+}

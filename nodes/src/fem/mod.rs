@@ -1,10 +1,22 @@
 //! Finite elements for the facial tissue model (thesis ch. 3–4, spec §11–§17).
 //!
-//! Responsibilities, kept apart:
-//! * [`barycentric`]: parameter-plane triangle geometry and the Jacobians `J_1`, `J_2`;
-//! * [`quadrature`]: reference-cell rules, named by exact degree;
-//! * [`sparse`]: assembly into faer matrices, Dirichlet elimination, factorisations and PCG;
-//! * [`elastic_curve`]: the 1D warm-up of ch. 3 (Hermite cubics vs Ritz).
+//! Responsibilities, kept apart (element ≠ mapping ≠ quadrature ≠ assembly):
+//! * [`barycentric`]: parameter-plane triangle geometry `a_i, b_i, c_i, A`, Jacobians `J_1`, `J_2`
+//!   (eqs. 4.1–4.10), edge normals and the cross-boundary operator (4.19);
+//! * [`jet`]: exact second-order derivatives in `(u, v)` by forward differentiation;
+//! * [`quadrature`]: reference-cell rules named by exact degree (interval, triangle, prism, and a
+//!   vertex-collapsed rule for the rational blends);
+//! * [`triangle_shape`]: N3, N9, N9c, blends ē_k, N9*, N12;
+//! * [`p6`], [`p12`]: prism shape functions and element matrices;
+//! * [`sparse`]: assembly into faer matrices, Dirichlet elimination, LLᵀ/LU factorisations reused
+//!   for many right-hand sides, Jacobi-PCG;
+//! * [`elastic_curve`]: the 1D warm-up of ch. 3 (Hermite cubics vs Ritz);
+//! * [`plate`]: plate–membrane surface model (`K a = F` per Cartesian component);
+//! * [`prism_mesh`], [`elasticity`]: P6 elasticity (displacement-only and mixed u–p with
+//!   element-constant pressure) — the robust workhorse for surgery;
+//! * [`c1_elasticity`]: P12 skin layer over P6 layers, displacement or mixed u–p.
+//!
+//! Units: mm, N, MPa (Young's moduli enter in Pa and are divided by 10⁶).
 
 // Index loops mirror the tensor notation of the thesis; negated comparisons deliberately reject NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
