@@ -1,1 +1,138 @@
-fn main() {}
+//! `faceflow`: run, validate, explain and watch surgery-simulation graphs.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use faceflow::catalog::Catalog;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "faceflow", version, about = "Data-flow engine for cranio-maxillofacial surgery simulation")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(clap::Args, Clone)]
+struct Common {
+    /// Worker slots (heavy nodes take several).
+    #[arg(long, short = 'j', default_value_t = default_jobs())]
+    jobs: usize,
+    /// Stream outputs to Rerun: spawn | connect[=ADDR] | save=PATH.
+    #[arg(long)]
+    rerun: Option<faceflow::viewer::Target>,
+    /// Cache folder.
+    #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache")]
+    cache_dir: PathBuf,
+    /// Keep results in memory only.
+    #[arg(long)]
+    no_cache: bool,
+    /// Print, per node, cached or will run and why, before running.
+    #[arg(long)]
+    explain: bool,
+    /// Write a JSON run report here.
+    #[arg(long)]
+    report_json: Option<PathBuf>,
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2)
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a graph, re-using cached results.
+    Run {
+        /// The graph file (.ron).
+        file: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Check graph files and list every error; exits non-zero if any.
+    Validate {
+        /// Graph files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Say per node whether the next run takes it from the cache or runs it, and why.
+    Explain {
+        /// The graph file.
+        file: PathBuf,
+        /// Cache folder.
+        #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache")]
+        cache_dir: PathBuf,
+    },
+    /// List node kinds with ports, parameters, defaults and docs.
+    Nodes {
+        /// Only this kind.
+        kind: Option<String>,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inspect or clean the cache.
+    Cache {
+        /// stats | gc | clear
+        #[arg(value_parser = ["stats", "gc", "clear"])]
+        action: String,
+        /// Cache folder.
+        #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache")]
+        cache_dir: PathBuf,
+        /// With gc: keep at most this many MiB of blobs (oldest entries go first).
+        #[arg(long)]
+        max_mb: Option<u64>,
+    },
+    /// Re-run whenever the graph or any file it references is saved.
+    Watch {
+        /// The graph file.
+        file: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Measure scheduling overhead, cache lookup cost and no-op re-run time; writes JSON.
+    Bench {
+        /// Output JSON file.
+        #[arg(long, default_value = "bench-engine.json")]
+        out: PathBuf,
+        /// Nodes in the synthetic graph.
+        #[arg(long, default_value_t = 1000)]
+        nodes: usize,
+        /// Shipped graph whose no-op re-run is timed.
+        #[arg(long, default_value = "graphs/surgery.ron")]
+        graph: PathBuf,
+    },
+}
+
+fn run_args(file: PathBuf, c: Common) -> cli::run::RunArgs {
+    cli::run::RunArgs {
+        file,
+        jobs: c.jobs.max(1),
+        rerun: c.rerun,
+        cache_dir: c.cache_dir,
+        no_cache: c.no_cache,
+        explain: c.explain,
+        report_json: c.report_json,
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let catalog = Catalog::standard();
+    let code = match cli.cmd {
+        Cmd::Run { file, common } => cli::run::run(run_args(file, common), &catalog),
+        Cmd::Validate { files } => cli::run::validate(&files, &catalog),
+        Cmd::Explain { file, cache_dir } => match cli::run::load_or_report(&file, &catalog) {
+            None => 2,
+            Some(g) => {
+                let engine = faceflow::exec::Engine::new(cli::run::open_cache(&cache_dir, false));
+                cli::run::print_plan(&g, &engine);
+                0
+            }
+        },
+        Cmd::Nodes { kind, json } => cli::show::nodes(&catalog, json, kind.as_deref()),
+        Cmd::Cache { action, cache_dir, max_mb } => cli::show::cache(&cache_dir, &action, max_mb),
+        Cmd::Watch { file, common } => cli::run::watch(run_args(file, common), &catalog),
+        Cmd::Bench { out, nodes, graph } => cli::bench::bench(&out, nodes, &graph, &catalog),
+    };
+    std::process::exit(code);
+}

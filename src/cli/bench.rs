@@ -1,0 +1,105 @@
+//! `faceflow bench`: engine overheads on a synthetic graph, and the shipped pipeline's no-op re-run.
+
+use faceflow::cache::DiskCache;
+use faceflow::catalog::Catalog;
+use faceflow::exec::{Engine, RunOptions};
+use faceflow::graph::load;
+use std::path::Path;
+use std::time::Instant;
+
+/// A layered graph of `n` cheap `Math` nodes: each adds the outputs of up to two earlier nodes.
+pub fn synthetic_graph(n: usize) -> String {
+    let mut s = String::from("Graph(version: 1, nodes: {\n  \"n0\": (kind: \"Constant\", params: { value: 1.0 }),\n");
+    for i in 1..n {
+        let a = (i - 1) / 2;
+        if i % 3 == 0 && i >= 2 {
+            s += &format!("  \"n{i}\": (kind: \"Math\", inputs: {{ a: \"n{a}\", b: \"n{}\" }}, params: {{ op: \"add\" }}),\n", i - 2);
+        } else {
+            s += &format!("  \"n{i}\": (kind: \"Math\", inputs: {{ a: \"n{a}\" }}, params: {{ op: \"add\", b: {i}.0 }}),\n");
+        }
+    }
+    s + "})\n"
+}
+
+fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let r = f();
+    (r, t.elapsed().as_secs_f64())
+}
+
+/// Runs the benchmark and writes JSON to `out`.
+pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
+    let dir = std::env::temp_dir().join(format!("faceflow-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let gpath = dir.join("synthetic.ron");
+    std::fs::write(&gpath, synthetic_graph(n)).expect("write graph");
+    let (graph, load_s) = time(|| load(&gpath, catalog).expect("synthetic graph is valid"));
+    let (tx, rx) = crossbeam::channel::bounded(4096);
+    let drain = std::thread::spawn(move || for _ in rx.iter() {});
+    let opts = RunOptions { jobs: 2, load_cached_outputs: false };
+
+    // Baseline: the same node computations called directly, in topological order, no engine.
+    let (_, direct_s) = time(|| {
+        let mut values: Vec<Option<std::sync::Arc<faceflow::port::Data>>> = vec![None; graph.nodes.len()];
+        for &i in &graph.order {
+            let gn = &graph.nodes[i];
+            let inputs = gn.inputs.iter().map(|e| (e.port.clone(), values[e.from].clone().expect("topo"))).collect();
+            let ctx = faceflow::node::Ctx { node: &gn.name, params: &gn.params, inputs: &inputs, graph_dir: &graph.dir, progress: &|_, _| {} };
+            let o = gn.node.run(&ctx).expect("math runs");
+            values[i] = o.into_values().next().map(std::sync::Arc::new);
+        }
+    });
+    let mut mem = Engine::new(None);
+    let (r1, cold_mem_s) = time(|| mem.run(&graph, &opts, &tx));
+    let (r2, warm_mem_s) = time(|| mem.run(&graph, &opts, &tx));
+    let disk = DiskCache::open(&dir.join("cache")).expect("cache");
+    let mut eng = Engine::new(Some(disk.clone()));
+    let (_, cold_disk_s) = time(|| eng.run(&graph, &opts, &tx));
+    let mut fresh = Engine::new(Some(disk));
+    let (r4, warm_disk_s) = time(|| fresh.run(&graph, &opts, &tx));
+    assert!(r1.ok() && r2.executed().is_empty() && r4.executed().is_empty(), "bench runs must behave");
+
+    // The shipped pipeline: warm its cache, then time load + validate + a no-op run.
+    let shipped_v = if shipped.exists() {
+        let cache_dir = dir.join("shipped-cache");
+        let g = load(shipped, catalog).expect("shipped graph is valid");
+        let mut e = Engine::new(Some(DiskCache::open(&cache_dir).expect("cache")));
+        let (first, first_s) = time(|| e.run(&g, &opts, &tx));
+        let (noop, noop_s) = time(|| {
+            let g = load(shipped, catalog).expect("valid");
+            let mut e = Engine::new(Some(DiskCache::open(&cache_dir).expect("cache")));
+            e.run(&g, &opts, &tx)
+        });
+        serde_json::json!({
+            "graph": shipped.display().to_string(), "nodes": g.nodes.len(), "ok": first.ok(),
+            "first_run_s": first_s, "noop_rerun_s": noop_s, "noop_executed": noop.executed().len(),
+        })
+    } else {
+        serde_json::Value::Null
+    };
+    drop(tx);
+    let _ = drain.join();
+    let per = |s: f64| s / n as f64 * 1e6;
+    let v = serde_json::json!({
+        "machine": { "cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0), "jobs": opts.jobs },
+        "synthetic": {
+            "nodes": n, "load_validate_s": load_s,
+            "direct_compute_s": direct_s,
+            "cold_memory_run_s": cold_mem_s, "scheduling_overhead_us_per_node": per(cold_mem_s - direct_s),
+            "overhead_ratio_vs_direct": cold_mem_s / direct_s.max(1e-12),
+            "noop_memory_run_s": warm_mem_s, "memory_lookup_us_per_node": per(warm_mem_s),
+            "cold_disk_run_s": cold_disk_s, "disk_store_us_per_node": per(cold_disk_s - cold_mem_s),
+            "noop_disk_run_s": warm_disk_s, "disk_lookup_us_per_node": per(warm_disk_s),
+        },
+        "shipped": shipped_v,
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    let text = serde_json::to_string_pretty(&v).expect("json");
+    println!("{text}");
+    if let Err(e) = std::fs::write(out, text) {
+        eprintln!("error: cannot write {}: {e}", out.display());
+        return 2;
+    }
+    0
+}

@@ -1,0 +1,6 @@
+//! The `faceflow` command line.
+
+pub mod bench;
+pub mod progress;
+pub mod run;
+pub mod show;

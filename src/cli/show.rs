@@ -1,0 +1,91 @@
+//! `faceflow nodes` and `faceflow cache`.
+
+use faceflow::cache::DiskCache;
+use faceflow::catalog::Catalog;
+use faceflow::param::{PValue, ParamSpec};
+
+fn default_text(p: &ParamSpec) -> String {
+    match &p.default {
+        None => "(required)".into(),
+        Some(PValue::Str(s)) => format!("\"{s}\""),
+        Some(v) => v.display(),
+    }
+}
+
+/// Every kind with its ports, parameters, defaults and doc, as text or JSON.
+pub fn nodes(catalog: &Catalog, json: bool, only: Option<&str>) -> i32 {
+    let list: Vec<_> = catalog.nodes().filter(|n| only.is_none_or(|k| n.spec().kind == k)).collect();
+    if list.is_empty() {
+        eprintln!("error: no node kind `{}`", only.unwrap_or_default());
+        return 2;
+    }
+    if json {
+        let v: Vec<_> = list
+            .iter()
+            .map(|n| {
+                let s = n.spec();
+                serde_json::json!({
+                    "kind": s.kind, "category": s.category, "doc": s.doc, "version": s.version, "weight": s.weight,
+                    "cache": format!("{:?}", s.cache),
+                    "inputs": s.inputs.iter().map(|p| serde_json::json!({"name": p.name, "type": p.ty.name(), "optional": p.optional, "doc": p.doc})).collect::<Vec<_>>(),
+                    "outputs": s.outputs.iter().map(|p| serde_json::json!({"name": p.name, "type": p.ty.name(), "view": p.ty.rerun_view(), "doc": p.doc})).collect::<Vec<_>>(),
+                    "params": s.params.iter().map(|p| serde_json::json!({"name": p.name, "accepts": p.kind.describe(), "default": default_text(p), "unit": p.unit, "doc": p.doc})).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+        return 0;
+    }
+    for n in list {
+        let s = n.spec();
+        println!("{} [{}] v{} (weight {})\n  {}", s.kind, s.category, s.version, s.weight, s.doc);
+        for p in &s.inputs {
+            println!("  in   {:<16} {:<12}{} {}", p.name, p.ty.name(), if p.optional { " (optional)" } else { "" }, p.doc);
+        }
+        for p in &s.outputs {
+            println!("  out  {:<16} {:<12} {}", p.name, p.ty.name(), p.doc);
+        }
+        for p in &s.params {
+            let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
+            println!("  param {:<15} {} = {}{unit}: {}", p.name, p.kind.describe(), default_text(p), p.doc);
+        }
+        println!();
+    }
+    0
+}
+
+/// `faceflow cache stats|gc|clear`.
+pub fn cache(dir: &std::path::Path, action: &str, max_mb: Option<u64>) -> i32 {
+    let cache = match DiskCache::open(dir) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    match action {
+        "stats" => {
+            let s = cache.stats();
+            println!(
+                "cache {}: {} entries, {} blobs, {:.1} MiB, {} leftover temp files",
+                dir.display(),
+                s.entries,
+                s.blobs,
+                s.blob_bytes as f64 / 1048576.0,
+                s.tmp_files
+            );
+        }
+        "gc" => {
+            let (entries, bytes) = cache.gc(max_mb.map(|m| m * 1024 * 1024));
+            println!("gc: removed {entries} entries, freed {:.1} MiB", bytes as f64 / 1048576.0);
+        }
+        _ => {
+            if let Err(e) = cache.clear() {
+                eprintln!("error: {e}");
+                return 2;
+            }
+            println!("cache {} cleared", dir.display());
+        }
+    }
+    0
+}
