@@ -4,6 +4,7 @@
 //! (+x patient left, +y posterior, +z superior; the face looks along −y).
 
 pub mod error;
+pub mod phantom;
 pub mod types;
 
 pub use error::{Error, Result};
