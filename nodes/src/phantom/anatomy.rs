@@ -308,7 +308,7 @@ impl HeadModel {
             // Nasal bones, bony septum and anterior nasal spine.
             if x < 14.0 && y < -8.0 && z < 16.0 && z > -48.0 {
                 let nasal_bones = sdf::round_cone(q, [0.0, -78.5, 11.0], [0.0, -88.0, -12.0], 4.5, 2.5);
-                let septum = (x - 0.9).max(Self::nasal_cavity(q)).max(-72.0 - y);
+                let septum = (x - 0.5).max(Self::nasal_cavity(q)).max(-72.0 - y);
                 let ans = sdf::capsule(q, [0.0, -80.0, -40.0], [0.0, -91.0, -39.5], 1.8);
                 d = d.min(nasal_bones).min(septum).min(ans);
             }
@@ -406,12 +406,14 @@ impl HeadModel {
             };
             face = face.max(-socket);
             let brow = sdf::ellipsoid(q, [0.0, -66.0, 17.0], [47.0, 22.5, 9.5]);
-            let cheek = sdf::ellipsoid(q, [40.0, -60.0, -28.0], [20.0, 22.0, 21.0]);
+            let cheek = sdf::ellipsoid(q, [42.0, -56.0, -34.0], [22.0, 25.0, 26.0]);
+            let upper_lip_body = sdf::ellipsoid(q, [0.0, -79.0, -49.0], [27.0, 18.0, 12.0]);
             let lids = sdf::sphere(q, EYE_C, EYE_R + SKIN_MM);
             face = sdf::smin(face, brow, 6.0);
             face = sdf::smin(face, lids, 3.0);
             face = sdf::smin(face, cheek, 8.0);
             face = sdf::smin(face, Self::nose(q), 4.0);
+            face = sdf::smin(face, upper_lip_body, 5.0);
             face = sdf::smin(face, Self::lip(&self.upper_lip, q, -55.0), 4.0);
             s = sdf::smin(s, face, 6.0);
         }
@@ -428,13 +430,18 @@ impl HeadModel {
             sdf::ellipsoid(q, [0.0, -91.0, -101.0], [17.0, 9.0, 12.0]),
             5.0,
         );
+        s = sdf::smin(
+            s,
+            sdf::ellipsoid(q, [0.0, -77.0, -79.0], [25.0, 17.0, 12.0]),
+            5.0,
+        );
         // Lower-face filler between the jaws under the cheeks.
         s = sdf::smin(
             s,
-            sdf::ellipsoid(q, [0.0, -35.0, -66.0], [54.0, 50.0, 26.0]),
+            sdf::ellipsoid(q, [0.0, -35.0, -64.0], [55.0, 50.0, 30.0]),
             8.0,
         );
-        let neck = (((q[0] / 52.0).hypot((q[1] - 14.0) / 50.0) - 1.0) * 50.0).max(q[2] + 62.0);
+        let neck = (((q[0] / 52.0).hypot((q[1] - 14.0) / 50.0) - 1.0) * 50.0).max(q[2] + 20.0);
         sdf::smin(s, neck, 14.0)
     }
 
@@ -526,7 +533,7 @@ impl HeadModel {
         if Self::nose(qu) < -SKIN_MM && qu[1] < -86.0 && depth > SKIN_MM {
             return Tissue::new(CARTILAGE, 110.0);
         }
-        if qu[0] < 1.0 && qu[1] < -72.0 && Self::nasal_cavity(qu) < 0.0 {
+        if qu[0] < 1.0 && qu[1] < -70.0 && Self::nasal_cavity(qu) < 0.0 {
             return Tissue::new(CARTILAGE, 110.0);
         }
         if Self::ear(qu) < -1.5 && depth > 1.5 {
