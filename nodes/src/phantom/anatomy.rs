@@ -187,7 +187,7 @@ impl HeadModel {
     #[inline]
     fn orbit(q: V3) -> f64 {
         let [x, y, z] = q;
-        if y > ORBIT_APEX_Y + 3.0 || z > 25.0 || z < -25.0 || x < 8.0 || x > 56.0 {
+        if y > ORBIT_APEX_Y + 3.0 || !(-25.0..=25.0).contains(&z) || !(8.0..=56.0).contains(&x) {
             return sdf::FAR;
         }
         let t = ((y + 75.0) / (ORBIT_APEX_Y + 75.0)).clamp(0.0, 1.0);
@@ -202,12 +202,16 @@ impl HeadModel {
     #[inline]
     fn nasal_cavity(q: V3) -> f64 {
         let [x, y, z] = q;
-        if x > 20.0 || z > 12.0 || z < -45.0 || y > -8.0 {
+        if x > 20.0 || !(-45.0..=12.0).contains(&z) || y > -8.0 {
             return sdf::FAR;
         }
         let t = ((9.0 - z) / 50.0).clamp(0.0, 1.0);
         let hw = sdf::lerp(5.0, 13.0, t);
-        (x - hw).max(-41.0 - z).max(z - 9.0).max(-90.0 - y).max(y + 12.0)
+        (x - hw)
+            .max(-41.0 - z)
+            .max(z - 9.0)
+            .max(-90.0 - y)
+            .max(y + 12.0)
     }
 
     #[inline]
@@ -221,7 +225,7 @@ impl HeadModel {
     #[inline]
     fn pharynx(q: V3) -> f64 {
         let [x, y, z] = q;
-        if x > 16.0 || z > -10.0 || z < -115.0 || y < -22.0 || y > 12.0 {
+        if x > 16.0 || !(-115.0..=-10.0).contains(&z) || !(-22.0..=12.0).contains(&y) {
             return sdf::FAR;
         }
         let s = [x * 0.55, y, z];
@@ -250,7 +254,13 @@ impl HeadModel {
         let z_top = -37.0;
         let ht = sdf::table(s, &[(0.0, 5.6), (20.0, 6.5), (40.0, 7.5)]);
         let n = Polyline2::signed_offset(&hit);
-        sdf::round_rect(n, z - 0.5 * (z_crest + z_top), ht, 0.5 * (z_top - z_crest), 2.0)
+        sdf::round_rect(
+            n,
+            z - 0.5 * (z_crest + z_top),
+            ht,
+            0.5 * (z_top - z_crest),
+            2.0,
+        )
     }
 
     /// Signed distance to the bones of the upper frame (cranium, midface, maxilla, spine) at
@@ -284,7 +294,12 @@ impl HeadModel {
             }
             if x > 40.0 && z > -30.0 && z < 10.0 {
                 face = face
-                    .min(sdf::capsule(q, [52.0, -55.0, -13.0], [61.0, -3.0, -9.0], 3.8))
+                    .min(sdf::capsule(
+                        q,
+                        [52.0, -55.0, -13.0],
+                        [61.0, -3.0, -9.0],
+                        3.8,
+                    ))
                     .min(sdf::ellipsoid(q, [57.0, 12.0, -5.0], [11.0, 16.0, 11.0]));
             }
             if z < -30.0 && y < -15.0 {
@@ -307,7 +322,8 @@ impl HeadModel {
             d = d.max(-cav);
             // Nasal bones, bony septum and anterior nasal spine.
             if x < 14.0 && y < -8.0 && z < 16.0 && z > -48.0 {
-                let nasal_bones = sdf::round_cone(q, [0.0, -78.5, 11.0], [0.0, -88.0, -12.0], 4.5, 2.5);
+                let nasal_bones =
+                    sdf::round_cone(q, [0.0, -78.5, 11.0], [0.0, -88.0, -12.0], 4.5, 2.5);
                 let septum = (x - 0.5).max(Self::nasal_cavity(q)).max(-72.0 - y);
                 let ans = sdf::capsule(q, [0.0, -80.0, -40.0], [0.0, -91.0, -39.5], 1.8);
                 d = d.min(nasal_bones).min(septum).min(ans);
@@ -349,7 +365,7 @@ impl HeadModel {
     #[inline]
     fn nose(q: V3) -> f64 {
         let [x, y, z] = q;
-        if x > 26.0 || y > -70.0 || z > 14.0 || z < -50.0 {
+        if x > 26.0 || y > -70.0 || !(-50.0..=14.0).contains(&z) {
             return sdf::FAR;
         }
         let dorsum = sdf::round_cone(q, [0.0, -82.0, 8.0], [0.0, -106.5, -25.0], 3.8, 7.0);
@@ -401,7 +417,8 @@ impl HeadModel {
             // Face mask with eye sockets, refilled by the closed eyelids.
             let mut face = sdf::superellipsoid(q, [0.0, -52.0, -16.0], [60.0, 36.0, 38.0], 2.5);
             let socket = {
-                let f = (((q[0] - EYE_C[0]) / 15.5).powi(2) + ((q[2] - EYE_C[2]) / 12.5).powi(2)).sqrt();
+                let f = (((q[0] - EYE_C[0]) / 15.5).powi(2) + ((q[2] - EYE_C[2]) / 12.5).powi(2))
+                    .sqrt();
                 ((f - 1.0) * 12.5).max(q[1] - EYE_C[1])
             };
             face = face.max(-socket);
@@ -523,7 +540,10 @@ impl HeadModel {
             let ventricle = sdf::ellipsoid(qu, [8.0, 4.0, 46.0], [5.0, 20.0, 7.0]);
             return Tissue::new(BRAIN, if ventricle < 0.0 { 8.0 } else { 32.0 });
         }
-        if qu[1] > 0.0 && qu[0] < 8.0 && sdf::capsule(qu, [0.0, 28.0, -10.0], [0.0, 31.0, -140.0], 5.5) < 0.0 {
+        if qu[1] > 0.0
+            && qu[0] < 8.0
+            && sdf::capsule(qu, [0.0, 28.0, -10.0], [0.0, 31.0, -140.0], 5.5) < 0.0
+        {
             return Tissue::new(BRAIN, 32.0);
         }
         if Self::orbit(qu) < 0.0 && qu[1] > -74.0 {
@@ -542,7 +562,16 @@ impl HeadModel {
         if depth < SKIN_MM {
             return Tissue::new(SKIN, 55.0);
         }
-        let fat_mm = sdf::table(p[2], &[(-200.0, 5.0), (-60.0, 6.5), (-20.0, 6.5), (10.0, 3.0), (25.0, 2.5)]);
+        let fat_mm = sdf::table(
+            p[2],
+            &[
+                (-200.0, 5.0),
+                (-60.0, 6.5),
+                (-20.0, 6.5),
+                (10.0, 3.0),
+                (25.0, 2.5),
+            ],
+        );
         if depth < SKIN_MM + fat_mm {
             return Tissue::new(FAT, -95.0);
         }
@@ -564,7 +593,11 @@ pub(crate) fn filling_centres(m: &HeadModel) -> Vec<V3> {
     let mut out = Vec::new();
     for t in m.dentition().upper.iter().chain(m.dentition().lower.iter()) {
         if let Some(c) = t.filling_centre() {
-            let frame = if t.is_upper() { Frame::Upper } else { Frame::Mandible };
+            let frame = if t.is_upper() {
+                Frame::Upper
+            } else {
+                Frame::Mandible
+            };
             for sx in [1.0, -1.0] {
                 out.push(m.push_forward(frame, [c[0] * sx, c[1], c[2]]));
             }

@@ -202,15 +202,18 @@ impl Tooth {
 pub(crate) struct Dentition {
     /// Upper arch curve (left half).
     pub upper_arch: Polyline2,
-    /// Lower arch curve (left half).
-    pub lower_arch: Polyline2,
     /// Upper teeth 21..27.
     pub upper: Vec<Tooth>,
     /// Lower teeth 31..37.
     pub lower: Vec<Tooth>,
 }
 
-fn lay_out(arch: &Polyline2, sizes: &[(f64, f64, f64, f64, f64, usize); 7], upper: bool, fill: bool) -> Vec<Tooth> {
+fn lay_out(
+    arch: &Polyline2,
+    sizes: &[(f64, f64, f64, f64, f64, usize); 7],
+    upper: bool,
+    fill: bool,
+) -> Vec<Tooth> {
     let mut s = 0.0;
     let mut out = Vec::with_capacity(7);
     for (i, &(w, dp, ch, rl, rr, nr)) in sizes.iter().enumerate() {
@@ -218,7 +221,11 @@ fn lay_out(arch: &Polyline2, sizes: &[(f64, f64, f64, f64, f64, usize); 7], uppe
         s += w;
         let (c, t) = arch.at(centre_s);
         // Central incisors overlap the midline slightly so the i-point lies on enamel.
-        let half_width = if i == 0 { w * 0.5 + 0.35 } else { w * 0.5 - 0.15 };
+        let half_width = if i == 0 {
+            w * 0.5 + 0.35
+        } else {
+            w * 0.5 - 0.15
+        };
         out.push(Tooth {
             fdi: if upper { 21 + i as u8 } else { 31 + i as u8 },
             centre: c,
@@ -248,7 +255,6 @@ impl Dentition {
         let lower = lay_out(&lower_arch, &LOWER_SIZES, false, fillings);
         Dentition {
             upper_arch,
-            lower_arch,
             upper,
             lower,
         }
@@ -280,6 +286,9 @@ impl Dentition {
 
     /// Tooth with FDI number `fdi` of the left half (21..27, 31..37).
     pub fn tooth(&self, fdi: u8) -> Option<&Tooth> {
-        self.upper.iter().chain(self.lower.iter()).find(|t| t.fdi == fdi)
+        self.upper
+            .iter()
+            .chain(self.lower.iter())
+            .find(|t| t.fdi == fdi)
     }
 }

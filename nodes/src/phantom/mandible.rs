@@ -63,7 +63,7 @@ impl Mandible {
     #[inline]
     pub fn sdf(&self, q: V3) -> f64 {
         let [x, y, z] = q;
-        if !(-125.0..=0.0).contains(&z) || y < -105.0 || y > 25.0 || x > 66.0 {
+        if !(-125.0..=0.0).contains(&z) || !(-105.0..=25.0).contains(&y) || x > 66.0 {
             return sdf::FAR;
         }
         let mut d = sdf::FAR;
@@ -87,11 +87,42 @@ impl Mandible {
     #[inline]
     fn body_section(&self, hit: sdf::CurveHit, z: f64) -> f64 {
         let s = hit.arc;
-        let z_top = sdf::table(s, &[(0.0, -77.5), (40.0, -76.5), (62.0, -74.0), (80.0, -70.0)]);
-        let z_bot = sdf::table(s, &[(0.0, -111.0), (20.0, -108.0), (45.0, -102.0), (75.0, -99.0), (110.0, -97.0)]);
+        let z_top = sdf::table(
+            s,
+            &[(0.0, -77.5), (40.0, -76.5), (62.0, -74.0), (80.0, -70.0)],
+        );
+        let z_bot = sdf::table(
+            s,
+            &[
+                (0.0, -111.0),
+                (20.0, -108.0),
+                (45.0, -102.0),
+                (75.0, -99.0),
+                (110.0, -97.0),
+            ],
+        );
         let f = ((z - z_bot) / (z_top - z_bot)).clamp(0.0, 1.0);
-        let ht_top = sdf::table(s, &[(0.0, 4.6), (15.0, 4.8), (35.0, 5.6), (55.0, 6.2), (75.0, 5.0), (110.0, 4.0)]);
-        let ht_bot = sdf::table(s, &[(0.0, 7.0), (25.0, 6.5), (55.0, 6.5), (75.0, 5.0), (110.0, 4.2)]);
+        let ht_top = sdf::table(
+            s,
+            &[
+                (0.0, 4.6),
+                (15.0, 4.8),
+                (35.0, 5.6),
+                (55.0, 6.2),
+                (75.0, 5.0),
+                (110.0, 4.0),
+            ],
+        );
+        let ht_bot = sdf::table(
+            s,
+            &[
+                (0.0, 7.0),
+                (25.0, 6.5),
+                (55.0, 6.5),
+                (75.0, 5.0),
+                (110.0, 4.2),
+            ],
+        );
         let ht = sdf::lerp(ht_bot, ht_top, f);
         // The symphysis leans: its base lies labial (negative offset) of the alveolar part.
         let lean = sdf::table(s, &[(0.0, 2.5), (20.0, 1.2), (40.0, 0.0)]) * (1.0 - f);

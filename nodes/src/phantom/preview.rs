@@ -42,7 +42,7 @@ pub fn write_slice_png(
             "preview slice {index} is outside the volume ({limit} slices along {axis:?})"
         )));
     }
-    if !(hi_hu > lo_hu) {
+    if hi_hu.partial_cmp(&lo_hu) != Some(std::cmp::Ordering::Greater) {
         return Err(Error::invalid(format!(
             "preview window [{lo_hu}, {hi_hu}] HU is empty; pass lo_hu < hi_hu"
         )));

@@ -59,62 +59,6 @@ pub(crate) fn smin(a: f64, b: f64, k: f64) -> f64 {
     a.min(b) - h * h * k * 0.25
 }
 
-/// Smooth maximum (smooth intersection / subtraction) with blend radius `k` mm.
-#[inline]
-pub(crate) fn smax(a: f64, b: f64, k: f64) -> f64 {
-    -smin(-a, -b, k)
-}
-
-/// Axis-aligned bounding box used to cull primitives.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Aabb {
-    pub lo: V3,
-    pub hi: V3,
-}
-
-impl Aabb {
-    /// Box around `centre` with half extents `half` grown by `margin` mm.
-    pub fn around(centre: V3, half: V3, margin: f64) -> Self {
-        Aabb {
-            lo: [
-                centre[0] - half[0] - margin,
-                centre[1] - half[1] - margin,
-                centre[2] - half[2] - margin,
-            ],
-            hi: [
-                centre[0] + half[0] + margin,
-                centre[1] + half[1] + margin,
-                centre[2] + half[2] + margin,
-            ],
-        }
-    }
-    /// Smallest box holding both.
-    pub fn union(self, o: Aabb) -> Self {
-        Aabb {
-            lo: [
-                self.lo[0].min(o.lo[0]),
-                self.lo[1].min(o.lo[1]),
-                self.lo[2].min(o.lo[2]),
-            ],
-            hi: [
-                self.hi[0].max(o.hi[0]),
-                self.hi[1].max(o.hi[1]),
-                self.hi[2].max(o.hi[2]),
-            ],
-        }
-    }
-    /// True when `p` lies inside the box.
-    #[inline]
-    pub fn contains(&self, p: V3) -> bool {
-        p[0] >= self.lo[0]
-            && p[0] <= self.hi[0]
-            && p[1] >= self.lo[1]
-            && p[1] <= self.hi[1]
-            && p[2] >= self.lo[2]
-            && p[2] <= self.hi[2]
-    }
-}
-
 /// Ellipsoid with semi-axes `r` centred at `c` (approximate distance, exact on the surface).
 #[inline]
 pub(crate) fn ellipsoid(p: V3, c: V3, r: V3) -> f64 {
@@ -322,11 +266,6 @@ impl Polyline2 {
         self.arc0 = self.cum[1];
     }
 
-    /// Arc length (mm) from the midline point to the end.
-    pub fn length(&self) -> f64 {
-        *self.cum.last().unwrap_or(&0.0) - self.arc0
-    }
-
     /// Point and unit tangent at arc length `s` from the midline point (clamped to the curve).
     pub fn at(&self, s: f64) -> ([f64; 2], [f64; 2]) {
         let s = (s + self.arc0).clamp(0.0, *self.cum.last().unwrap_or(&0.0));
@@ -445,7 +384,11 @@ mod tests {
             assert_abs_diff_eq!(superellipsoid(p, [0.0; 3], r, 3.0), 0.0, epsilon = 1e-9);
         }
         // Along a principal axis the ellipsoid estimate equals the true distance.
-        assert_abs_diff_eq!(ellipsoid([35.0, 0.0, 0.0], [0.0; 3], r), 5.0, epsilon = 1e-9);
+        assert_abs_diff_eq!(
+            ellipsoid([35.0, 0.0, 0.0], [0.0; 3], r),
+            5.0,
+            epsilon = 1e-9
+        );
     }
 
     #[test]
@@ -460,6 +403,5 @@ mod tests {
         let h = pl.closest([12.0, 5.0], 100.0).unwrap();
         assert_abs_diff_eq!(h.dist, 2.0, epsilon = 1e-12);
         assert_abs_diff_eq!(h.arc, 15.0, epsilon = 1e-12);
-        assert_abs_diff_eq!(pl.length(), 20.0, epsilon = 1e-12);
     }
 }

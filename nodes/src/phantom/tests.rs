@@ -26,7 +26,10 @@ fn ct_data(p: &Phantom) -> &[i16] {
 }
 
 fn is_hard(l: u8) -> bool {
-    matches!(l, label::CORTICAL | label::CANCELLOUS | label::TEETH | label::METAL)
+    matches!(
+        l,
+        label::CORTICAL | label::CANCELLOUS | label::TEETH | label::METAL
+    )
 }
 
 fn is_bone(l: u8) -> bool {
@@ -89,7 +92,10 @@ fn params_round_trip_through_ron_and_reject_unknown_fields() {
     let s = ron::to_string(&p).unwrap();
     assert_eq!(ron::from_str::<PhantomParams>(&s).unwrap(), p);
     assert!(ron::from_str::<PhantomParams>("(bogus: 1)").is_err());
-    assert_eq!(ron::from_str::<PhantomParams>("()").unwrap(), PhantomParams::default());
+    assert_eq!(
+        ron::from_str::<PhantomParams>("()").unwrap(),
+        PhantomParams::default()
+    );
 }
 
 #[test]
@@ -121,7 +127,10 @@ fn labels_and_noise_free_ct_are_exactly_mirror_symmetric() {
             for i in 0..nx / 2 {
                 let a = i + nx * (j + ny * k);
                 let b = (nx - 1 - i) + nx * (j + ny * k);
-                assert_eq!(ph.labels.labels[a], ph.labels.labels[b], "voxel ({i},{j},{k})");
+                assert_eq!(
+                    ph.labels.labels[a], ph.labels.labels[b],
+                    "voxel ({i},{j},{k})"
+                );
                 assert_eq!(ct[a], ct[b]);
                 checked += 1;
             }
@@ -137,8 +146,13 @@ fn labels_and_noise_free_ct_are_exactly_mirror_symmetric() {
         ("gonion_r", "gonion_l"),
     ] {
         let (a, b) = (ph.landmarks.get(r).unwrap(), ph.landmarks.get(l).unwrap());
-        assert!(a[0] < 0.0 && b[0] > 0.0, "{r} must be on the patient's right (−x)");
-        assert!((a[0] + b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6 && (a[2] - b[2]).abs() < 1e-6);
+        assert!(
+            a[0] < 0.0 && b[0] > 0.0,
+            "{r} must be on the patient's right (−x)"
+        );
+        assert!(
+            (a[0] + b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6 && (a[2] - b[2]).abs() < 1e-6
+        );
     }
 }
 
@@ -161,11 +175,18 @@ fn hu_values_match_their_tissue_label() {
     let mut count = [0usize; 11];
     for (&l, &v) in ph.labels.labels.iter().zip(ct_data(&ph)) {
         let (_, lo, hi) = ranges[l as usize];
-        assert!((lo..=hi).contains(&v), "label {l} has {v} HU, expected [{lo}, {hi}]");
+        assert!(
+            (lo..=hi).contains(&v),
+            "label {l} has {v} HU, expected [{lo}, {hi}]"
+        );
         count[l as usize] += 1;
     }
-    for l in 0..10 {
-        assert!(count[l] > 0, "label {l} ({:?}) is missing", ph.labels.name_of(l as u8));
+    for (l, &c) in count.iter().enumerate().take(10) {
+        assert!(
+            c > 0,
+            "label {l} ({:?}) is missing",
+            ph.labels.name_of(l as u8)
+        );
     }
     assert_eq!(count[10], 0, "no metal without metal_artifacts");
 }
@@ -179,7 +200,11 @@ fn classify_point_agrees_with_the_label_volume() {
         let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
         let x = ph.labels.origin_mm;
         let s = p.spacing_mm;
-        let pt = [x[0] + s[0] * i as f64, x[1] + s[1] * j as f64, x[2] + s[2] * k as f64];
+        let pt = [
+            x[0] + s[0] * i as f64,
+            x[1] + s[1] * j as f64,
+            x[2] + s[2] * k as f64,
+        ];
         assert_eq!(classify_point(&p, pt).unwrap(), ph.labels.labels[idx]);
     }
 }
@@ -215,21 +240,29 @@ fn skin_landmarks_lie_on_the_skin_and_bony_ones_on_hard_tissue() {
         }
         for name in SKIN_LANDMARKS {
             let x = lm.get(name).unwrap();
-            assert!(m.skin_sdf(x).abs() < 0.05, "{name} off the skin by {}", m.skin_sdf(x));
+            assert!(
+                m.skin_sdf(x).abs() < 0.05,
+                "{name} off the skin by {}",
+                m.skin_sdf(x)
+            );
             // Midline landmarks face −y; lateral ones along their surface normal.
             let out = if name.ends_with("_r") || name.ends_with("_l") {
                 skin_normal(&m, x)
             } else {
                 [0.0, -1.0, 0.0]
             };
-            let air_in_front = (1..=8).any(|i| m.tissue(add(x, out, 0.25 * i as f64)).label == label::AIR);
+            let air_in_front =
+                (1..=8).any(|i| m.tissue(add(x, out, 0.25 * i as f64)).label == label::AIR);
             assert!(air_in_front, "{name}: no air within 2 mm in front");
             for t in [0.5, 1.0, 2.0] {
                 let l = m.tissue(add(x, out, -t)).label;
                 assert_ne!(l, label::AIR, "{name}: air {t} mm behind");
             }
         }
-        for name in REQUIRED_LANDMARKS.iter().filter(|n| !SKIN_LANDMARKS.contains(n)) {
+        for name in REQUIRED_LANDMARKS
+            .iter()
+            .filter(|n| !SKIN_LANDMARKS.contains(n))
+        {
             let x = lm.get(name).unwrap();
             // The surface point has hard tissue within 0.5 mm.
             let near_hard = (0..3).any(|a| {
@@ -241,7 +274,10 @@ fn skin_landmarks_lie_on_the_skin_and_bony_ones_on_hard_tissue() {
             });
             assert!(near_hard, "{name} at {x:?} is not on bone or teeth");
         }
-        let lab = |n: &str| m.tissue(add(lm.get(n).unwrap(), [0.0, 0.0, 0.0], 0.0)).label;
+        let lab = |n: &str| {
+            m.tissue(add(lm.get(n).unwrap(), [0.0, 0.0, 0.0], 0.0))
+                .label
+        };
         let _ = lab;
     }
 }
@@ -251,14 +287,27 @@ fn landmarks_are_anatomically_ordered() {
     let lm = landmarks::compute(&HeadModel::new(&PhantomParams::default()));
     let g = |n: &str| lm.get(n).unwrap();
     // Vertical order of the midline profile.
-    let order = ["glabella", "nasion", "pronasale", "subnasale", "labrale_superius", "i_point", "labrale_inferius", "pogonion", "menton"];
+    let order = [
+        "glabella",
+        "nasion",
+        "pronasale",
+        "subnasale",
+        "labrale_superius",
+        "i_point",
+        "labrale_inferius",
+        "pogonion",
+        "menton",
+    ];
     for w in order.windows(2) {
         assert!(g(w[0])[2] > g(w[1])[2], "{} must lie above {}", w[0], w[1]);
     }
     // The nose is the most anterior point; soft pogonion is in front of the bony one by the chin pad.
     assert!(g("pronasale")[1] < g("subnasale")[1] - 12.0);
     let chin_mm = g("pogonion_bone")[1] - g("pogonion")[1];
-    assert!((8.0..=15.0).contains(&chin_mm), "soft chin thickness {chin_mm} mm");
+    assert!(
+        (8.0..=15.0).contains(&chin_mm),
+        "soft chin thickness {chin_mm} mm"
+    );
     // Condyles near the tragi, in front of and medial to them.
     for s in ['r', 'l'] {
         let (c, t) = (g(&format!("condyle_{s}")), g(&format!("tragus_{s}")));
@@ -274,7 +323,9 @@ fn landmarks_are_anatomically_ordered() {
 fn deformities_move_their_landmarks_by_the_requested_amount() {
     let base = landmarks::compute(&HeadModel::new(&PhantomParams::default()));
     let moved = |p: PhantomParams| landmarks::compute(&HeadModel::new(&p));
-    let d = |a: &Landmarks, b: &Landmarks, n: &str, ax: usize| b.get(n).unwrap()[ax] - a.get(n).unwrap()[ax];
+    let d = |a: &Landmarks, b: &Landmarks, n: &str, ax: usize| {
+        b.get(n).unwrap()[ax] - a.get(n).unwrap()[ax]
+    };
 
     let r = 8.0;
     let m = moved(PhantomParams {
@@ -283,7 +334,10 @@ fn deformities_move_their_landmarks_by_the_requested_amount() {
     });
     for n in ["pogonion", "pogonion_bone", "menton"] {
         let dy = d(&base, &m, n, 1);
-        assert!((dy - r).abs() <= 1.0, "{n} moved {dy} mm posteriorly, expected {r}");
+        assert!(
+            (dy - r).abs() <= 1.0,
+            "{n} moved {dy} mm posteriorly, expected {r}"
+        );
     }
     for n in ["condyle_l", "condyle_r", "i_point", "nasion", "molar_17"] {
         assert!(d(&base, &m, n, 1).abs() < 0.05, "{n} must not move");
@@ -298,7 +352,10 @@ fn deformities_move_their_landmarks_by_the_requested_amount() {
         assert!((dy - 6.0).abs() <= 0.5, "{n} moved {dy} mm, expected 6");
     }
     assert!(d(&base, &x, "pogonion", 1).abs() < 0.05);
-    assert!(d(&base, &x, "subnasale", 1) > 2.0, "subnasale must follow the maxilla");
+    assert!(
+        d(&base, &x, "subnasale", 1) > 2.0,
+        "subnasale must follow the maxilla"
+    );
 
     let s = moved(PhantomParams {
         short_face_mm: 7.0,
@@ -325,8 +382,15 @@ fn orbits_have_no_bone_behind_the_eyes_for_twenty_mm() {
             }
         }
         // The eye itself is there, with fat behind it.
-        assert_eq!(m.tissue([EYE_C[0] * sx, EYE_C[1], EYE_C[2]]).label, label::EYE);
-        assert_eq!(m.tissue([EYE_C[0] * sx, EYE_C[1] + EYE_R + 5.0, EYE_C[2]]).label, label::FAT);
+        assert_eq!(
+            m.tissue([EYE_C[0] * sx, EYE_C[1], EYE_C[2]]).label,
+            label::EYE
+        );
+        assert_eq!(
+            m.tissue([EYE_C[0] * sx, EYE_C[1] + EYE_R + 5.0, EYE_C[2]])
+                .label,
+            label::FAT
+        );
     }
 }
 
@@ -346,12 +410,24 @@ fn components(lv: &LabelVolume, keep: impl Fn(u8) -> bool) -> Vec<u32> {
         while let Some(v) = queue.pop_front() {
             let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
             let mut nb = Vec::with_capacity(6);
-            if i > 0 { nb.push(v - 1); }
-            if i + 1 < nx { nb.push(v + 1); }
-            if j > 0 { nb.push(v - nx); }
-            if j + 1 < ny { nb.push(v + nx); }
-            if k > 0 { nb.push(v - nx * ny); }
-            if k + 1 < nz { nb.push(v + nx * ny); }
+            if i > 0 {
+                nb.push(v - 1);
+            }
+            if i + 1 < nx {
+                nb.push(v + 1);
+            }
+            if j > 0 {
+                nb.push(v - nx);
+            }
+            if j + 1 < ny {
+                nb.push(v + nx);
+            }
+            if k > 0 {
+                nb.push(v - nx * ny);
+            }
+            if k + 1 < nz {
+                nb.push(v + nx * ny);
+            }
             for w in nb {
                 if comp[w] == 0 && keep(lv.labels[w]) {
                     comp[w] = next;
@@ -366,13 +442,21 @@ fn components(lv: &LabelVolume, keep: impl Fn(u8) -> bool) -> Vec<u32> {
 /// Component of the bone voxel nearest to `p` (searching a 2-voxel neighbourhood).
 fn component_at(lv: &LabelVolume, comp: &[u32], p: [f64; 3]) -> u32 {
     let [nx, ny, nz] = lv.dims;
-    let v: Vec<isize> = (0..3).map(|a| ((p[a] - lv.origin_mm[a]) / lv.spacing_mm[a]).round() as isize).collect();
+    let v: Vec<isize> = (0..3)
+        .map(|a| ((p[a] - lv.origin_mm[a]) / lv.spacing_mm[a]).round() as isize)
+        .collect();
     let mut best = (f64::INFINITY, 0);
     for dk in -2..=2isize {
         for dj in -2..=2isize {
             for di in -2..=2isize {
                 let (i, j, k) = (v[0] + di, v[1] + dj, v[2] + dk);
-                if i < 0 || j < 0 || k < 0 || i >= nx as isize || j >= ny as isize || k >= nz as isize {
+                if i < 0
+                    || j < 0
+                    || k < 0
+                    || i >= nx as isize
+                    || j >= ny as isize
+                    || k >= nz as isize
+                {
                     continue;
                 }
                 let idx = i as usize + nx * (j as usize + ny * k as usize);
@@ -394,7 +478,11 @@ fn mandible_and_maxilla_are_separate_bone_components() {
     let lm = &ph.landmarks;
     let mand = component_at(&ph.labels, &comp, lm.get("pogonion_bone").unwrap());
     for n in ["condyle_r", "condyle_l", "gonion_r", "gonion_l", "menton"] {
-        assert_eq!(component_at(&ph.labels, &comp, lm.get(n).unwrap()), mand, "{n} must be on the mandible");
+        assert_eq!(
+            component_at(&ph.labels, &comp, lm.get(n).unwrap()),
+            mand,
+            "{n} must be on the mandible"
+        );
     }
     // Palate, vault and zygomas form the cranium+maxilla component.
     let maxilla = component_at(&ph.labels, &comp, [0.0, -54.0, -43.5]);
@@ -414,13 +502,28 @@ fn metal_artifacts_add_fillings_and_streaks_only_near_them() {
         ..p.clone()
     })
     .unwrap();
-    let n_metal = metal.labels.labels.iter().filter(|&&l| l == label::METAL).count();
-    assert!(n_metal > 4, "fillings must show up as metal ({n_metal} voxels)");
+    let n_metal = metal
+        .labels
+        .labels
+        .iter()
+        .filter(|&&l| l == label::METAL)
+        .count();
+    assert!(
+        n_metal > 4,
+        "fillings must show up as metal ({n_metal} voxels)"
+    );
     let [nx, ny, nz] = p.dims;
     let (a, b) = (ct_data(&plain), ct_data(&metal));
-    let slice_diff = |k: usize| (0..nx * ny).filter(|&i| a[i + k * nx * ny] != b[i + k * nx * ny]).count();
+    let slice_diff = |k: usize| {
+        (0..nx * ny)
+            .filter(|&i| a[i + k * nx * ny] != b[i + k * nx * ny])
+            .count()
+    };
     let k_occ = ((-66.0 - plain.ct.origin_mm[2]) / p.spacing_mm[2]).round() as usize;
-    assert!(slice_diff(k_occ) > nx * ny / 4, "streaks must cover the occlusal slice");
+    assert!(
+        slice_diff(k_occ) > nx * ny / 4,
+        "streaks must cover the occlusal slice"
+    );
     assert_eq!(slice_diff(nz - 5), 0, "streaks must stay near the teeth");
     assert_eq!(slice_diff(5), 0);
 }
@@ -494,8 +597,47 @@ fn writes_png_previews_of_the_default_phantom() {
             .landmarks
             .points
             .iter()
-            .map(|l| format!("{} {:.1} {:.1} {:.1}", l.name, l.position_mm[0], l.position_mm[1], l.position_mm[2]))
+            .map(|l| {
+                format!(
+                    "{} {:.1} {:.1} {:.1}",
+                    l.name, l.position_mm[0], l.position_mm[1], l.position_mm[2]
+                )
+            })
             .collect();
-        std::fs::write(dir.join(format!("phantom_{tag}_landmarks.txt")), lm.join("\n")).unwrap();
+        std::fs::write(
+            dir.join(format!("phantom_{tag}_landmarks.txt")),
+            lm.join("\n"),
+        )
+        .unwrap();
     }
+}
+
+#[test]
+fn face_is_a_single_valued_height_field_for_a_cylindrical_range_scan() {
+    let m = HeadModel::new(&PhantomParams::default());
+    let (mut rays, mut single) = (0, 0);
+    for iz in 0..=85 {
+        let z = -110.0 + 2.0 * iz as f64;
+        for ip in 0..=28 {
+            let phi = (-70.0 + 5.0 * ip as f64).to_radians();
+            let dir = [phi.sin(), -phi.cos(), 0.0];
+            let mut exits = 0;
+            let mut was_inside = m.skin_sdf([0.0, 0.0, z]) < 0.0;
+            for i in 1..=640 {
+                let inside = m.skin_sdf(add([0.0, 0.0, z], dir, 0.25 * i as f64)) < 0.0;
+                if was_inside && !inside {
+                    exits += 1;
+                }
+                was_inside = inside;
+            }
+            rays += 1;
+            single += usize::from(exits == 1);
+        }
+    }
+    let frac = single as f64 / rays as f64;
+    assert!(
+        frac >= 0.97,
+        "only {:.1} % of scan rays cross the skin once",
+        100.0 * frac
+    );
 }
