@@ -62,6 +62,15 @@ pub(crate) const EYE_R: f64 = 12.0;
 /// Posterior end of the orbital cavity (mm, y).
 pub(crate) const ORBIT_APEX_Y: f64 = -25.0;
 
+/// Nose body outline in (y, z): root, tip, columella base, alar base.
+const NOSE_BODY: [[f64; 2]; 5] = [
+    [-81.0, 6.0],
+    [-104.0, -24.0],
+    [-93.0, -38.0],
+    [-80.0, -40.0],
+    [-76.0, 4.0],
+];
+
 /// Tissue and intensity at a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tissue {
@@ -371,7 +380,11 @@ impl HeadModel {
         let dorsum = sdf::round_cone(q, [0.0, -82.0, 8.0], [0.0, -106.5, -25.0], 3.8, 7.0);
         let columella = sdf::round_cone(q, [0.0, -106.5, -25.0], [0.0, -93.0, -39.0], 7.0, 4.2);
         let alae = sdf::ellipsoid(q, [12.5, -94.0, -34.0], [8.0, 9.0, 7.0]);
-        sdf::smin(sdf::smin(dorsum, columella, 3.0), alae, 5.0)
+        // Solid body between dorsum, columella and face, widening towards the base.
+        let hw = sdf::lerp(4.0, 13.0, ((8.0 - z) / 46.0).clamp(0.0, 1.0));
+        let body = sdf::extrude(sdf::polygon([y, z], &NOSE_BODY) + 2.0, x, hw - 2.0) - 2.0;
+        let n = sdf::smin(sdf::smin(dorsum, columella, 3.0), body, 4.0);
+        sdf::smin(n, alae, 5.0)
     }
 
     #[inline]

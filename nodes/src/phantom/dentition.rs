@@ -79,6 +79,8 @@ pub(crate) struct Tooth {
     n_roots: usize,
     upper: bool,
     incisor: bool,
+    /// Labial crown tilt: tangent of the long axis' inclination (crown labial, root lingual).
+    tilt: f64,
     /// Occlusal level (mm).
     pub z_occ: f64,
     filling: bool,
@@ -153,9 +155,11 @@ impl Tooth {
     /// Signed distance to this tooth and the tissue at `p` (x ≥ 0), if inside.
     #[inline]
     pub fn eval(&self, p: V3) -> (f64, Option<ToothTissue>) {
-        let q = self.local(p);
+        let mut q = self.local(p);
         // Height measured from the occlusal plane towards the root.
         let h = if self.upper { q[2] } else { -q[2] };
+        // Shear about the cemento-enamel junction: crown labial (−v), root lingual (+v).
+        q[1] -= self.tilt * (h - self.crown_h);
         let crown = self.crown(q, h);
         let roots = self.roots(q, h);
         let d = crown.min(roots);
@@ -181,14 +185,19 @@ impl Tooth {
 
     /// Position (x ≥ 0) of the centre of the occlusal surface / incisal edge, on the tooth.
     pub fn occlusal_point(&self) -> V3 {
-        [self.centre[0], self.centre[1], self.z_occ]
+        let s = -self.tilt * self.crown_h;
+        [
+            self.centre[0] + s * self.lingual[0],
+            self.centre[1] + s * self.lingual[1],
+            self.z_occ,
+        ]
     }
 
     /// Filling centre (x ≥ 0), if this tooth has one.
     pub fn filling_centre(&self) -> Option<V3> {
         let dz = if self.upper { 1.0 } else { -1.0 };
-        self.filling
-            .then_some([self.centre[0], self.centre[1], self.z_occ + dz])
+        let o = self.occlusal_point();
+        self.filling.then_some([o[0], o[1], o[2] + dz])
     }
 
     /// True for upper teeth.
@@ -219,7 +228,11 @@ fn lay_out(
     for (i, &(w, dp, ch, rl, rr, nr)) in sizes.iter().enumerate() {
         let centre_s = s + w * 0.5;
         s += w;
-        let (c, t) = arch.at(centre_s);
+        let (c, mut t) = arch.at(centre_s);
+        if i == 0 {
+            // Central incisors face straight forward so they meet flush at the midline.
+            t = arch.at(0.0).1;
+        }
         // Central incisors overlap the midline slightly so the i-point lies on enamel.
         let half_width = if i == 0 {
             w * 0.5 + 0.35
@@ -239,6 +252,13 @@ fn lay_out(
             n_roots: nr,
             upper,
             incisor: i < 3,
+            tilt: match (upper, i) {
+                (true, 0 | 1) => 0.36,
+                (true, 2) => 0.18,
+                (false, 0 | 1) => 0.27,
+                (false, 2) => 0.12,
+                _ => 0.0,
+            },
             z_occ: if upper { Z_OCC_UPPER } else { Z_OCC_LOWER },
             filling: fill && i == 5,
         });

@@ -146,11 +146,14 @@ pub(crate) fn compute(m: &HeadModel) -> Landmarks {
     put("menton", menton);
 
     // Upper incisal point: lowest upper-incisor point on the midline.
-    let c21 = m.dentition().tooth(21).map_or([4.3, -86.0], |t| t.centre);
+    let c21 = m
+        .dentition()
+        .tooth(21)
+        .map_or([4.3, -86.0, Z_OCC_UPPER], |t| t.occlusal_point());
     let ip0 = up([0.0, c21[1], Z_OCC_UPPER]);
     let mut ip: Option<V3> = None;
-    for i in 0..=32 {
-        let y = ip0[1] - 4.0 + 0.25 * i as f64;
+    for i in 0..=48 {
+        let y = ip0[1] - 6.0 + 0.25 * i as f64;
         if let Some(p) = crossing(
             &upper_tooth,
             [0.0, y, ip0[2] - 8.0],
