@@ -457,7 +457,7 @@ impl HeadModel {
         s = sdf::smin(s, Self::lip(&self.lower_lip, q, -70.5), 4.0);
         s = sdf::smin(
             s,
-            sdf::ellipsoid(q, [0.0, -91.0, -101.0], [17.0, 9.0, 12.0]),
+            sdf::ellipsoid(q, [0.0, -93.0, -100.0], [16.0, 12.5, 12.0]),
             5.0,
         );
         s = sdf::smin(

@@ -30,7 +30,7 @@ impl Streaks {
             .iter()
             .map(|&n| {
                 let phase = rng.random::<f64>() * std::f64::consts::TAU;
-                let amp = 250.0 + 250.0 * rng.random::<f64>();
+                let amp = 150.0 + 200.0 * rng.random::<f64>();
                 (n, phase, amp)
             })
             .collect();

@@ -40,6 +40,16 @@ pub use self::params::{PhantomParams, MAX_DIM};
 
 use crate::{Error, LabelVolume, Landmarks, Result, Volume, VoxelData};
 
+/// Height (mm) of a horizontal Le Fort I cut in the undeformed phantom: above the upper tooth
+/// apices (canine apex at z ≈ −38 mm), through the maxillary sinuses and nasal cavity.
+pub const LE_FORT_I_Z_MM: f64 = -33.0;
+/// Coronal plane (mm, y) of a bilateral sagittal split in the undeformed phantom: behind the
+/// lower second molars (y ≈ −44 mm) and in front of the rami's anterior border at the occlusal level.
+pub const BSSO_Y_MM: f64 = -24.0;
+/// Height (mm) of a horizontal genioplasty cut in the undeformed phantom: below the lower
+/// incisor and canine apices (z ≥ −93 mm) and above menton (z ≈ −111 mm).
+pub const GENIOPLASTY_Z_MM: f64 = -97.0;
+
 /// Landmarks every phantom carries (more may be present).
 pub const REQUIRED_LANDMARKS: [&str; 20] = [
     "nasion",

@@ -553,6 +553,15 @@ fn writes_png_previews_of_the_default_phantom() {
     let variants = [
         ("normal", PhantomParams::default()),
         (
+            "class3",
+            PhantomParams {
+                maxillary_retrusion_mm: 6.0,
+                mandibular_retrusion_mm: -4.0,
+                chin_deviation_mm: 4.0,
+                ..PhantomParams::default()
+            },
+        ),
+        (
             "deformed",
             PhantomParams {
                 mandibular_retrusion_mm: 10.0,
@@ -640,4 +649,35 @@ fn face_is_a_single_valued_height_field_for_a_cylindrical_range_scan() {
         "only {:.1} % of scan rays cross the skin once",
         100.0 * frac
     );
+}
+
+/// Soft-tissue thickness along +y at (x, z): from the skin to the first hard tissue (mm).
+fn soft_thickness_mm(m: &HeadModel, x: f64, z: f64) -> f64 {
+    let mut skin_y = None;
+    for i in 0..1200 {
+        let y = -150.0 + 0.1 * i as f64;
+        let l = m.tissue([x, y, z]).label;
+        if skin_y.is_none() && l != label::AIR {
+            skin_y = Some(y);
+        }
+        if let Some(s) = skin_y {
+            if is_hard(l) {
+                return y - s;
+            }
+        }
+    }
+    panic!("no bone behind the skin at x = {x}, z = {z}");
+}
+
+#[test]
+fn soft_tissue_is_thin_over_the_forehead_and_thick_over_chin_lips_and_cheeks() {
+    let m = HeadModel::new(&PhantomParams::default());
+    let forehead = soft_thickness_mm(&m, 0.0, 45.0);
+    assert!((4.5..=7.5).contains(&forehead), "forehead {forehead} mm");
+    let chin = soft_thickness_mm(&m, 0.0, -101.0);
+    assert!((9.0..=16.0).contains(&chin), "chin {chin} mm");
+    let lip = soft_thickness_mm(&m, 0.0, -56.0);
+    assert!((9.0..=16.0).contains(&lip), "upper lip {lip} mm");
+    let cheek = soft_thickness_mm(&m, 38.0, -25.0);
+    assert!((9.0..=25.0).contains(&cheek), "cheek {cheek} mm");
 }
