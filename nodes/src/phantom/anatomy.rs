@@ -430,13 +430,15 @@ impl HeadModel {
             // Face mask with eye sockets, refilled by the closed eyelids.
             let mut face = sdf::superellipsoid(q, [0.0, -52.0, -16.0], [60.0, 36.0, 38.0], 2.5);
             let socket = {
-                let f = (((q[0] - EYE_C[0]) / 15.5).powi(2) + ((q[2] - EYE_C[2]) / 12.5).powi(2))
-                    .sqrt();
+                // Centred lateral of the globe: the lateral canthus lies well behind the cornea.
+                let f = (((q[0] - EYE_C[0] - 3.0) / 18.5).powi(2)
+                    + ((q[2] - EYE_C[2]) / 12.5).powi(2))
+                .sqrt();
                 ((f - 1.0) * 12.5).max(q[1] - EYE_C[1])
             };
-            face = face.max(-socket);
+            face = -sdf::smin(-face, socket, 5.0);
             let brow = sdf::ellipsoid(q, [0.0, -66.0, 17.0], [47.0, 22.5, 9.5]);
-            let cheek = sdf::ellipsoid(q, [42.0, -56.0, -34.0], [22.0, 25.0, 26.0]);
+            let cheek = sdf::ellipsoid(q, [44.0, -46.0, -34.0], [19.0, 32.0, 24.0]);
             let upper_lip_body = sdf::ellipsoid(q, [0.0, -79.0, -49.0], [27.0, 18.0, 12.0]);
             let lids = sdf::sphere(q, EYE_C, EYE_R + SKIN_MM);
             face = sdf::smin(face, brow, 6.0);
@@ -454,6 +456,12 @@ impl HeadModel {
     #[inline]
     fn lower_skin(&self, q: V3, mandible: f64) -> f64 {
         let mut s = mandible - 9.5;
+        // Masseter over the ramus.
+        s = sdf::smin(
+            s,
+            sdf::ellipsoid(q, [49.0, -14.0, -58.0], [11.0, 22.0, 30.0]),
+            8.0,
+        );
         s = sdf::smin(s, Self::lip(&self.lower_lip, q, -70.5), 4.0);
         s = sdf::smin(
             s,

@@ -589,6 +589,8 @@ fn writes_png_previews_of_the_default_phantom() {
             ("axial_upper_teeth", SliceAxis::Axial, k_of(-60.0)),
             ("axial_mandible", SliceAxis::Axial, k_of(-85.0)),
             ("axial_vault", SliceAxis::Axial, k_of(60.0)),
+            ("axial_nose_base", SliceAxis::Axial, k_of(-40.0)),
+            ("axial_chin", SliceAxis::Axial, k_of(-100.0)),
             ("coronal_eyes", SliceAxis::Coronal, j_of(-60.0)),
             ("coronal_condyles", SliceAxis::Coronal, j_of(4.0)),
             ("coronal_molars", SliceAxis::Coronal, j_of(-45.0)),
@@ -680,4 +682,42 @@ fn soft_tissue_is_thin_over_the_forehead_and_thick_over_chin_lips_and_cheeks() {
     assert!((9.0..=16.0).contains(&lip), "upper lip {lip} mm");
     let cheek = soft_thickness_mm(&m, 38.0, -25.0);
     assert!((9.0..=25.0).contains(&cheek), "cheek {cheek} mm");
+}
+
+#[test]
+fn surgical_cut_levels_clear_the_teeth() {
+    let m = HeadModel::new(&PhantomParams::default());
+    let mut lower_below_cut_bone = 0;
+    for xi in 0..=70 {
+        let x = -35.0 + xi as f64;
+        for yi in 0..=90 {
+            let y = -100.0 + yi as f64;
+            for zi in 0..=100 {
+                let z = -120.0 + zi as f64;
+                if m.in_tooth([x, y, z], true) {
+                    assert!(
+                        z < LE_FORT_I_Z_MM - 2.0,
+                        "upper tooth above the Le Fort I level at {z}"
+                    );
+                }
+                if m.in_tooth([x, y, z], false) {
+                    assert!(
+                        z > GENIOPLASTY_Z_MM + 2.0,
+                        "lower tooth below the genioplasty level at {z}"
+                    );
+                    assert!(
+                        y < BSSO_Y_MM - 2.0,
+                        "lower tooth behind the sagittal split at y = {y}"
+                    );
+                }
+                if z < GENIOPLASTY_Z_MM && m.mandible_sdf([x, y, z]) < 0.0 {
+                    lower_below_cut_bone += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        lower_below_cut_bone > 500,
+        "the chin segment must contain bone"
+    );
 }
