@@ -242,6 +242,14 @@ impl HeadModel {
         sdf::capsule(s, [0.0, 0.0, -24.0], [0.0, 1.0, -106.0], 5.5).min(naso)
     }
 
+    /// Inferior and middle nasal conchae (mucosa-covered), attached to the lateral walls.
+    #[inline]
+    fn turbinates(q: V3) -> f64 {
+        let inferior = sdf::capsule(q, [11.5, -74.0, -33.0], [11.5, -22.0, -30.0], 4.5);
+        let middle = sdf::capsule(q, [8.5, -66.0, -15.0], [8.5, -28.0, -12.0], 3.2);
+        inferior.min(middle)
+    }
+
     /// Air spaces inside the head (nasal cavity, maxillary sinuses, pharynx).
     #[inline]
     fn airway(&self, q: V3) -> f64 {
@@ -329,13 +337,12 @@ impl HeadModel {
                 .min(Self::sinus(q))
                 .min(glenoid);
             d = d.max(-cav);
-            // Nasal bones, bony septum and anterior nasal spine.
+            // Nasal bones and anterior nasal spine.
             if x < 14.0 && y < -8.0 && z < 16.0 && z > -48.0 {
                 let nasal_bones =
                     sdf::round_cone(q, [0.0, -78.5, 11.0], [0.0, -88.0, -12.0], 4.5, 2.5);
-                let septum = (x - 0.5).max(Self::nasal_cavity(q)).max(-72.0 - y);
                 let ans = sdf::capsule(q, [0.0, -80.0, -40.0], [0.0, -91.0, -39.5], 1.8);
-                d = d.min(nasal_bones).min(septum).min(ans);
+                d = d.min(nasal_bones).min(ans);
             }
         }
         if y > 0.0 && z < -22.0 && x < 28.0 {
@@ -549,6 +556,20 @@ impl HeadModel {
         if bone < 0.0 {
             return Self::bone(bone, 1600.0);
         }
+        if Self::nasal_cavity(qu) < 0.0 {
+            // Septum: cartilage in front, a thin bony plate (vomer) behind, shown with the
+            // partial-volume intensity of a 1 mm plate, so labelled cancellous.
+            if qu[0] < 1.0 {
+                return if qu[1] < -50.0 {
+                    Tissue::new(CARTILAGE, 110.0)
+                } else {
+                    Tissue::new(CANCELLOUS, 450.0)
+                };
+            }
+            if Self::turbinates(qu) < 0.0 {
+                return Tissue::new(MUSCLE, 40.0);
+            }
+        }
         if self.airway(qu) < 0.0 {
             return Tissue::new(AIR, -1000.0);
         }
@@ -572,9 +593,6 @@ impl HeadModel {
         }
         let depth = -skin;
         if Self::nose(qu) < -SKIN_MM && qu[1] < -86.0 && depth > SKIN_MM {
-            return Tissue::new(CARTILAGE, 110.0);
-        }
-        if qu[0] < 1.0 && qu[1] < -70.0 && Self::nasal_cavity(qu) < 0.0 {
             return Tissue::new(CARTILAGE, 110.0);
         }
         if Self::ear(qu) < -1.5 && depth > 1.5 {
