@@ -146,9 +146,11 @@ impl HeadModel {
         let [_, y, z] = p;
         match frame {
             Frame::Upper => {
-                let w = sdf::smoothstep(-28.0, -42.0, z)
-                    * sdf::smoothstep(-8.0, -24.0, y)
-                    * (1.0 - sdf::smoothstep(-74.0, -88.0, z));
+                // Ramps are wide enough that the pull-back stays one-to-one at the range
+                // limits (see `deformation_fields_are_one_to_one_at_the_range_limits`).
+                let w = sdf::smoothstep(-24.0, -50.0, z)
+                    * sdf::smoothstep(-2.0, -40.0, y)
+                    * (1.0 - sdf::smoothstep(-72.0, -100.0, z));
                 [0.0, self.max_retrusion_mm * w, self.short_face_mm * w]
             }
             Frame::Mandible => {

@@ -721,3 +721,62 @@ fn surgical_cut_levels_clear_the_teeth() {
         "the chin segment must contain bone"
     );
 }
+
+#[test]
+fn deformation_fields_are_one_to_one_at_the_range_limits() {
+    use super::anatomy::Frame;
+    let extremes = [
+        (20.0, 15.0, 12.0, 15.0),
+        (-10.0, -10.0, -10.0, -15.0),
+        (20.0, -10.0, 12.0, 0.0),
+        (-10.0, 15.0, -10.0, 0.0),
+    ];
+    for (mr, xr, sf, cd) in extremes {
+        let m = HeadModel::new(&PhantomParams {
+            mandibular_retrusion_mm: mr,
+            maxillary_retrusion_mm: xr,
+            short_face_mm: sf,
+            chin_deviation_mm: cd,
+            ..PhantomParams::default()
+        });
+        let mut min_det = f64::INFINITY;
+        for frame in [Frame::Upper, Frame::Mandible] {
+            for yi in 0..=60 {
+                for zi in 0..=70 {
+                    let p = [10.0, -110.0 + 2.0 * yi as f64, -130.0 + 2.0 * zi as f64];
+                    let h = 0.05;
+                    let mut j = [[0.0; 3]; 3];
+                    for a in 0..3 {
+                        let mut e = [0.0; 3];
+                        e[a] = h;
+                        let (dp, dm) = (
+                            m.displacement(frame, add(p, e, 1.0)),
+                            m.displacement(frame, add(p, e, -1.0)),
+                        );
+                        for r in 0..3 {
+                            j[r][a] = f64::from(u8::from(r == a)) - (dp[r] - dm[r]) / (2.0 * h);
+                        }
+                    }
+                    let det = j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
+                        - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
+                        + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0]);
+                    min_det = min_det.min(det);
+                }
+            }
+        }
+        assert!(
+            min_det > 0.05,
+            "pull-back folds (det {min_det:.3}) at {:?}",
+            (mr, xr, sf, cd)
+        );
+        // The extremes still generate with every landmark.
+        head_phantom(&PhantomParams {
+            mandibular_retrusion_mm: mr,
+            maxillary_retrusion_mm: xr,
+            short_face_mm: sf,
+            chin_deviation_mm: cd,
+            ..coarse(4.0)
+        })
+        .unwrap();
+    }
+}
