@@ -546,8 +546,8 @@ impl HeadModel {
             .or_else(|| self.teeth.eval(qm, false));
         if let Some(t) = tooth {
             return match t {
-                ToothTissue::Enamel => Tissue::new(TEETH, 2400.0),
-                ToothTissue::Dentine => Tissue::new(TEETH, 1900.0),
+                ToothTissue::Enamel => Tissue::new(TEETH, 2500.0),
+                ToothTissue::Dentine => Tissue::new(TEETH, 2000.0),
                 ToothTissue::Metal => Tissue::new(METAL, 6000.0),
             };
         }

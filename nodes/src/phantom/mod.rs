@@ -19,6 +19,12 @@
 //! from the fossae) and the chin (below the lower incisor apices, z < −94 mm) are separate or
 //! separable bone structures; see the test `mandible_and_maxilla_are_separate_bone_components`.
 //!
+//! Landmarks ([`REQUIRED_LANDMARKS`]): on the skin `glabella`, `nasion`, `pronasale`,
+//! `subnasale`, `labrale_superius`, `labrale_inferius`, `pogonion`, `exocanthion_r/l`,
+//! `tragus_r/l`; on hard tissue `i_point` (upper incisal point), `molar_17`/`molar_27` (centre
+//! of the occlusal surface), `condyle_r/l` (top of the condyle), `gonion_r/l`, `pogonion_bone`,
+//! `menton`. Suffix `_r` is the patient's right (−x). All follow the deformities.
+//!
 //! The anatomy is exactly mirror symmetric about x = 0 unless `chin_deviation_mm ≠ 0`; the seed
 //! only drives noise and streak artefacts. See also: [`PhantomParams`] for the deformities.
 

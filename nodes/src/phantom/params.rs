@@ -26,11 +26,13 @@ pub struct PhantomParams {
     /// Adds metal fillings to the first molars and streak artefacts radiating from them in
     /// axial slices. Default false.
     pub metal_artifacts: bool,
-    /// Posterior displacement of the mandibular body and chin in mm (rami and condyles stay in
-    /// the joint; soft tissue follows). Default 0; range [−10, 20] (negative = prognathism).
+    /// Posterior displacement of the mandibular body and chin in mm (full in front of y = −40 mm;
+    /// rami and condyles stay in the joint; soft tissue follows). Default 0; range [−10, 20]
+    /// (negative = prognathism).
     pub mandibular_retrusion_mm: f64,
     /// Posterior displacement of the maxilla below the Le Fort I level, with the upper teeth and
-    /// upper lip, in mm. Default 0; range [−10, 15] (negative = maxillary protrusion).
+    /// upper lip, in mm (ramping in between z = −24 and −50 mm and y = −2 and −40 mm).
+    /// Default 0; range [−10, 15] (negative = maxillary protrusion).
     pub maxillary_retrusion_mm: f64,
     /// Reduction of the lower face height in mm: the dento-alveolar maxilla, both dental arches
     /// and the mandibular body move up by this amount (vertical maxillary deficiency). Default 0;
