@@ -36,6 +36,8 @@ mod mandible;
 mod params;
 pub mod preview;
 mod sdf;
+mod skin;
+mod skull;
 #[cfg(test)]
 mod tests;
 

@@ -106,8 +106,13 @@ fn same_seed_gives_identical_bytes_and_another_seed_gives_other_noise() {
         ..coarse(3.0)
     };
     let a = head_phantom(&p).unwrap();
-    let b = head_phantom(&p).unwrap();
-    assert_eq!(a, b);
+    let b = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| head_phantom(&p))
+        .unwrap();
+    assert_eq!(a, b, "output must not depend on the thread count");
     let c = head_phantom(&PhantomParams { seed: 2, ..p }).unwrap();
     assert_ne!(ct_data(&a), ct_data(&c));
     // The anatomy does not depend on the seed.
