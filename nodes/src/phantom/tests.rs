@@ -534,7 +534,7 @@ fn metal_artifacts_add_fillings_and_streaks_only_near_them() {
 }
 
 #[test]
-#[ignore = "slow in the dev profile (~10 s): full-resolution generation timing"]
+#[ignore = "timing report only (~1–2 s on 2 cores, load-dependent); run by hand"]
 fn default_phantom_generates_in_a_few_seconds() {
     let t = Instant::now();
     let ph = head_phantom(&PhantomParams::default()).unwrap();
