@@ -11,6 +11,7 @@ pub mod isosurface;
 pub mod landmarks_io;
 pub mod mesh_io;
 pub mod mesh_ops;
+pub mod phantom;
 pub mod rangescan;
 pub mod registration;
 pub mod types;
