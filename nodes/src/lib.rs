@@ -4,7 +4,9 @@
 //! (+x patient left, +y posterior, +z superior; the face looks along −y).
 
 pub mod error;
+pub mod segmentation;
 pub mod types;
+pub mod volume_io;
 
 pub use error::{Error, Result};
 pub use types::*;

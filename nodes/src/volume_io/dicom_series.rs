@@ -1,0 +1,315 @@
+//! DICOM CT series: one single-frame file per slice, sorted by position along the slice normal.
+//!
+//! Geometry: ImageOrientationPatient gives the LPS directions of the rows (+column index) and
+//! columns (+row index); the slice normal is their cross product. Slices are sorted by
+//! ImagePositionPatient projected on the normal (file names and InstanceNumber are ignored),
+//! and the first sorted slice's position is the origin. PixelSpacing is (between rows,
+//! between columns) in mm. Axis-aligned orientations (including flips) are re-indexed to LPS;
+//! oblique or sheared (gantry-tilt) series are rejected.
+//!
+//! Values: `stored · RescaleSlope + RescaleIntercept`, i.e. HU for CT; stored samples are
+//! masked / sign-extended to BitsStored. Only uncompressed transfer syntaxes (implicit VR LE,
+//! explicit VR LE/BE) are supported.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use dicom_core::value::{PrimitiveValue, Value};
+use dicom_dictionary_std::tags;
+use dicom_object::{DefaultDicomObject, OpenFileOptions, Tag};
+
+use super::orient::reorient_to_lps;
+use super::samples::{f32_to_voxels, n_voxels_checked};
+use crate::error::{Error, Result};
+use crate::types::Volume;
+
+/// Relative tolerance on slice-spacing uniformity (fraction of the mean spacing).
+pub const SLICE_SPACING_REL_TOLERANCE: f64 = 0.01;
+/// Absolute tolerance (mm) for equal geometry between slices and for duplicate positions.
+pub const GEOMETRY_TOLERANCE_MM: f64 = 1e-3;
+
+const UNCOMPRESSED: [&str; 3] = ["1.2.840.10008.1.2", "1.2.840.10008.1.2.1", "1.2.840.10008.1.2.2"];
+
+struct Slice {
+    path: PathBuf,
+    series_uid: String,
+    rows: usize,
+    cols: usize,
+    spacing_rc_mm: [f64; 2],
+    iop: [f64; 6],
+    ipp: Option<[f64; 3]>,
+    thickness_mm: Option<f64>,
+    hu: Vec<f32>,
+}
+
+/// True when `path` starts with the 128-byte preamble and "DICM" magic.
+pub fn is_dicom_file(path: &Path) -> bool {
+    let mut buf = [0u8; 132];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut buf))
+        .is_ok()
+        && &buf[128..132] == b"DICM"
+}
+
+/// Reads all DICOM files of a folder (files without the DICM magic are skipped) as one series.
+pub fn read_dicom_series_dir(dir: &Path) -> Result<Volume> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut files = Vec::new();
+    for entry in rd {
+        let p = entry.map_err(|e| Error::io(dir, e))?.path();
+        if p.is_file() && is_dicom_file(&p) {
+            files.push(p);
+        }
+    }
+    files.sort();
+    if files.is_empty() {
+        return Err(Error::format(dir, "folder holds no DICOM files (no 'DICM' magic found)"));
+    }
+    read_dicom_series(&files)
+}
+
+/// Reads the given DICOM files (any order) as one series volume.
+pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
+    let mut slices = Vec::with_capacity(files.len());
+    for f in files {
+        if let Some(s) = read_slice(f)? {
+            slices.push(s);
+        }
+    }
+    let Some(first) = slices.first() else {
+        let p = files.first().cloned().unwrap_or_default();
+        return Err(Error::format(p, "no image slices among the DICOM files (only DICOMDIR or non-image objects)"));
+    };
+    let p0 = first.path.clone();
+    if let Some(other) = slices.iter().find(|s| s.series_uid != first.series_uid) {
+        return Err(Error::format(
+            &p0,
+            format!(
+                "files belong to more than one series (SeriesInstanceUID {} and {}); put one series per folder (other: {})",
+                first.series_uid,
+                other.series_uid,
+                other.path.display()
+            ),
+        ));
+    }
+    for s in &slices[1..] {
+        let same = s.rows == first.rows
+            && s.cols == first.cols
+            && (0..2).all(|a| (s.spacing_rc_mm[a] - first.spacing_rc_mm[a]).abs() <= GEOMETRY_TOLERANCE_MM)
+            && (0..6).all(|a| (s.iop[a] - first.iop[a]).abs() <= 1e-4);
+        if !same {
+            return Err(Error::format(
+                &s.path,
+                format!(
+                    "inconsistent slice: {}×{} @ {:?} mm, orientation {:?}, but first slice is {}×{} @ {:?} mm, {:?} ({})",
+                    s.cols, s.rows, s.spacing_rc_mm, s.iop, first.cols, first.rows, first.spacing_rc_mm, first.iop,
+                    p0.display()
+                ),
+            ));
+        }
+    }
+    let (iop, spacing_rc_mm, thickness_mm, first_ipp) =
+        (first.iop, first.spacing_rc_mm, first.thickness_mm, first.ipp);
+    let r = [iop[0], iop[1], iop[2]];
+    let c = [iop[3], iop[4], iop[5]];
+    let n = cross(r, c);
+    let nn = dot(n, n).sqrt();
+    if !(nn > 0.5) {
+        return Err(Error::format(&p0, format!("ImageOrientationPatient {iop:?} is degenerate")));
+    }
+    let n = [n[0] / nn, n[1] / nn, n[2] / nn];
+    let (positions, spacing_z) = if slices.len() == 1 {
+        (vec![first_ipp.unwrap_or([0.0; 3])], thickness_mm.filter(|t| *t > 0.0).unwrap_or(1.0))
+    } else {
+        let mut pos = Vec::with_capacity(slices.len());
+        for s in &slices {
+            pos.push(s.ipp.ok_or_else(|| {
+                Error::format(&s.path, "slice lacks ImagePositionPatient; cannot order the series")
+            })?);
+        }
+        let mut order: Vec<usize> = (0..slices.len()).collect();
+        order.sort_by(|&a, &b| dot(pos[a], n).total_cmp(&dot(pos[b], n)));
+        let sorted_pos: Vec<[f64; 3]> = order.iter().map(|&i| pos[i]).collect();
+        let mut sorted = Vec::with_capacity(slices.len());
+        let mut taken: Vec<Option<Slice>> = slices.into_iter().map(Some).collect();
+        for &i in &order {
+            sorted.extend(taken[i].take());
+        }
+        slices = sorted;
+        let s: Vec<f64> = sorted_pos.iter().map(|p| dot(*p, n)).collect();
+        let gaps: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+        if let Some(k) = gaps.iter().position(|&g| g <= GEOMETRY_TOLERANCE_MM) {
+            return Err(Error::format(
+                &slices[k + 1].path,
+                format!("duplicate slice position {:?} (also in {})", sorted_pos[k + 1], slices[k].path.display()),
+            ));
+        }
+        let mean = (s[s.len() - 1] - s[0]) / gaps.len() as f64;
+        let tol = (SLICE_SPACING_REL_TOLERANCE * mean).max(GEOMETRY_TOLERANCE_MM);
+        if let Some(k) = gaps.iter().position(|&g| (g - mean).abs() > tol) {
+            return Err(Error::format(
+                &slices[k + 1].path,
+                format!(
+                    "non-uniform slice spacing: gap {:.4} mm before this slice, mean {mean:.4} mm; missing slices or a \
+                     mixed series (resample to uniform spacing first)",
+                    gaps[k]
+                ),
+            ));
+        }
+        // In-plane drift of the positions means a sheared (tilted-gantry) stack.
+        for (k, p) in sorted_pos.iter().enumerate() {
+            let d = [p[0] - sorted_pos[0][0], p[1] - sorted_pos[0][1], p[2] - sorted_pos[0][2]];
+            let along = dot(d, n);
+            let off = [d[0] - along * n[0], d[1] - along * n[1], d[2] - along * n[2]];
+            if dot(off, off).sqrt() > tol.max(0.01 * spacing_rc_mm[0]) {
+                return Err(Error::format(
+                    &slices[k].path,
+                    "slice positions drift in-plane (gantry tilt); resample the series first",
+                ));
+            }
+        }
+        (sorted_pos, mean)
+    };
+    let first = &slices[0];
+    let dims = [first.cols, first.rows, slices.len()];
+    let n_vox = n_voxels_checked(dims, &p0)?;
+    let mut hu = Vec::with_capacity(n_vox);
+    for s in &slices {
+        hu.extend_from_slice(&s.hu);
+    }
+    let data = f32_to_voxels(hu);
+    let dir = [r, c, n];
+    let spacing = [first.spacing_rc_mm[1], first.spacing_rc_mm[0], spacing_z];
+    reorient_to_lps(data, dims, dir, spacing, positions[0], &p0)
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn get_str(obj: &DefaultDicomObject, tag: Tag) -> Option<String> {
+    let e = obj.element_opt(tag).ok()??;
+    e.to_str().ok().map(|s| s.trim().trim_end_matches('\0').to_string())
+}
+fn get_floats(obj: &DefaultDicomObject, tag: Tag) -> Option<Vec<f64>> {
+    let e = obj.element_opt(tag).ok()??;
+    e.to_multi_float64().ok()
+}
+fn get_int(obj: &DefaultDicomObject, tag: Tag) -> Option<i64> {
+    let e = obj.element_opt(tag).ok()??;
+    e.to_int::<i64>().ok()
+}
+
+/// Parses one file; `Ok(None)` for objects without pixel data (DICOMDIR, reports).
+fn read_slice(path: &Path) -> Result<Option<Slice>> {
+    let obj = OpenFileOptions::new()
+        .open_file(path)
+        .map_err(|e| Error::format(path, format!("cannot parse DICOM: {e}")))?;
+    let ts = obj.meta().transfer_syntax().to_string();
+    let Ok(Some(pixel)) = obj.element_opt(tags::PIXEL_DATA) else {
+        return Ok(None);
+    };
+    if !UNCOMPRESSED.contains(&ts.as_str()) {
+        return Err(Error::format(
+            path,
+            format!("transfer syntax {ts} (compressed) is not supported; decompress the series first (e.g. gdcmconv --raw)"),
+        ));
+    }
+    let req = |tag: Tag, name: &str| {
+        get_int(&obj, tag).ok_or_else(|| Error::format(path, format!("DICOM slice lacks {name}")))
+    };
+    let rows = req(tags::ROWS, "Rows")?;
+    let cols = req(tags::COLUMNS, "Columns")?;
+    if !(1..=65535).contains(&rows) || !(1..=65535).contains(&cols) {
+        return Err(Error::format(path, format!("invalid image size {cols}×{rows}")));
+    }
+    let (rows, cols) = (rows as usize, cols as usize);
+    let spp = get_int(&obj, tags::SAMPLES_PER_PIXEL).unwrap_or(1);
+    if spp != 1 {
+        return Err(Error::format(path, format!("SamplesPerPixel = {spp}; only greyscale CT is supported")));
+    }
+    if get_int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1) > 1 {
+        return Err(Error::format(path, "multi-frame DICOM is not supported; use one file per slice"));
+    }
+    let bits_alloc = req(tags::BITS_ALLOCATED, "BitsAllocated")?;
+    let bits_stored = get_int(&obj, tags::BITS_STORED).unwrap_or(bits_alloc);
+    let signed = get_int(&obj, tags::PIXEL_REPRESENTATION).unwrap_or(0) == 1;
+    if !(bits_alloc == 8 || bits_alloc == 16) || !(1..=bits_alloc).contains(&bits_stored) {
+        return Err(Error::format(
+            path,
+            format!("BitsAllocated {bits_alloc} / BitsStored {bits_stored} unsupported (8 or 16 bits)"),
+        ));
+    }
+    let slope = get_floats(&obj, tags::RESCALE_SLOPE).and_then(|v| v.first().copied()).unwrap_or(1.0);
+    let intercept = get_floats(&obj, tags::RESCALE_INTERCEPT).and_then(|v| v.first().copied()).unwrap_or(0.0);
+    if !(slope.is_finite() && intercept.is_finite()) || slope == 0.0 {
+        return Err(Error::format(path, format!("invalid RescaleSlope {slope} / RescaleIntercept {intercept}")));
+    }
+    let spacing = get_floats(&obj, tags::PIXEL_SPACING)
+        .ok_or_else(|| Error::format(path, "DICOM slice lacks PixelSpacing"))?;
+    if spacing.len() != 2 || spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(Error::format(path, format!("invalid PixelSpacing {spacing:?}")));
+    }
+    let iop = get_floats(&obj, tags::IMAGE_ORIENTATION_PATIENT).unwrap_or_else(|| vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    if iop.len() != 6 || iop.iter().any(|v| !v.is_finite()) {
+        return Err(Error::format(path, format!("invalid ImageOrientationPatient {iop:?}")));
+    }
+    let ipp = match get_floats(&obj, tags::IMAGE_POSITION_PATIENT) {
+        None => None,
+        Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => Some([v[0], v[1], v[2]]),
+        Some(v) => return Err(Error::format(path, format!("invalid ImagePositionPatient {v:?}"))),
+    };
+    let n = rows * cols;
+    let stored: Vec<i64> = match pixel.value() {
+        Value::Primitive(PrimitiveValue::U16(v)) if bits_alloc == 16 => v.iter().take(n).map(|&x| x as i64).collect(),
+        Value::Primitive(PrimitiveValue::I16(v)) if bits_alloc == 16 => v.iter().take(n).map(|&x| x as u16 as i64).collect(),
+        Value::Primitive(PrimitiveValue::U8(v)) => {
+            if bits_alloc == 8 {
+                v.iter().take(n).map(|&x| x as i64).collect()
+            } else {
+                let be = ts == "1.2.840.10008.1.2.2";
+                v.chunks_exact(2)
+                    .take(n)
+                    .map(|b| if be { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) } as i64)
+                    .collect()
+            }
+        }
+        Value::PixelSequence(_) => {
+            return Err(Error::format(path, "encapsulated (compressed) pixel data is not supported"));
+        }
+        _ => return Err(Error::format(path, "PixelData has an unexpected value representation")),
+    };
+    if stored.len() != n {
+        return Err(Error::format(
+            path,
+            format!("truncated PixelData: {} samples, {cols}×{rows} = {n} needed", stored.len()),
+        ));
+    }
+    let mask = (1i64 << bits_stored) - 1;
+    let sign_bit = 1i64 << (bits_stored - 1);
+    let hu = stored
+        .into_iter()
+        .map(|raw| {
+            let mut v = raw & mask;
+            if signed && v & sign_bit != 0 {
+                v -= 1 << bits_stored;
+            }
+            (v as f64 * slope + intercept) as f32
+        })
+        .collect();
+    let thickness_mm = get_floats(&obj, tags::SLICE_THICKNESS).and_then(|v| v.first().copied());
+    Ok(Some(Slice {
+        path: path.to_path_buf(),
+        series_uid: get_str(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default(),
+        rows,
+        cols,
+        spacing_rc_mm: [spacing[0], spacing[1]],
+        iop: std::array::from_fn(|a| iop[a]),
+        ipp,
+        thickness_mm,
+        hu,
+    }))
+}
