@@ -30,7 +30,7 @@ pub mod raw;
 mod samples;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 use std::path::Path;
 
