@@ -2,7 +2,7 @@
 //!
 //! | item | what |
 //! |---|---|
-//! | [`histogram`] | intensity histogram with automatic maxima/minima ([`Histogram`]) |
+//! | [`histogram()`] | intensity histogram with automatic maxima/minima ([`Histogram`]) |
 //! | [`TissueTable`] | tissues with labels, centroids, E, ν (RON; default Table 5.5) |
 //! | [`segment`] | training regions → centroids → label, E and ν volumes ([`Segmentation`]) |
 //! | [`material_at`] | the piecewise-linear HU → (E, ν) map |
@@ -18,7 +18,8 @@ pub mod tissue_table;
 mod tests;
 
 pub use self::classify::{
-    dice, material_at, segment, ClassSummary, MaterialKnot, Segmentation, SegmentationParams, TrainingBox,
+    dice, material_at, segment, ClassSummary, MaterialKnot, Segmentation, SegmentationParams,
+    TrainingBox,
 };
 pub use self::histogram::{histogram, Histogram, HistogramParams};
 pub use self::preview::write_label_preview_png;

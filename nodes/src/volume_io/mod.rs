@@ -38,7 +38,9 @@ pub use self::dicom_series::{is_dicom_file, read_dicom_series, read_dicom_series
 pub use self::metaimage::{read_metaimage, write_metaimage};
 pub use self::nifti_io::{read_nifti, write_nifti};
 pub use self::orient::flip_volume_axes;
-pub use self::raw::{numbered_slice_files, read_raw, read_raw_slices, write_raw, RawDtype, RawParams};
+pub use self::raw::{
+    numbered_slice_files, read_raw, read_raw_slices, write_raw, RawDtype, RawParams,
+};
 use crate::error::{Error, Result};
 use crate::types::Volume;
 
@@ -46,7 +48,7 @@ use crate::types::Volume;
 ///
 /// * a folder: a DICOM series if it holds DICOM files, else numbered raw slice files
 ///   (`hint` required, see [`numbered_slice_files`]);
-/// * `.nii`, `.nii.gz`, `.hdr`, `.img`: NIfTI;
+/// * `.nii`, `.nii.gz`, `.hdr`, `.img` (reads the sibling `.hdr`): NIfTI;
 /// * `.mhd`, `.mha`: MetaImage;
 /// * a file with the DICOM magic: a single-slice volume;
 /// * any other file: raw, which needs `hint`.
@@ -73,8 +75,14 @@ pub fn read_volume(path: &Path, hint: Option<&RawParams>) -> Result<Volume> {
         .map(|n| n.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     let ends = |s: &str| name.ends_with(s);
-    if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") || ends(".img") || ends(".img.gz") {
+    if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
         return read_nifti(path);
+    }
+    if ends(".img") || ends(".img.gz") {
+        // NIfTI pair: the header file carries the geometry.
+        let s = path.to_string_lossy();
+        let cut = s.len() - if ends(".img") { 4 } else { 7 };
+        return read_nifti(Path::new(&format!("{}.hdr", &s[..cut])));
     }
     if ends(".mhd") || ends(".mha") {
         return read_metaimage(path);

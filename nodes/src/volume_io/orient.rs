@@ -42,7 +42,10 @@ pub(crate) fn reorient_to_lps(
         let w = (0..3)
             .max_by(|&x, &y| u[x].abs().total_cmp(&u[y].abs()))
             .unwrap_or(0);
-        let off_axis = (0..3).filter(|&x| x != w).map(|x| u[x].abs()).fold(0.0, f64::max);
+        let off_axis = (0..3)
+            .filter(|&x| x != w)
+            .map(|x| u[x].abs())
+            .fold(0.0, f64::max);
         if off_axis > AXIS_TOLERANCE {
             return Err(Error::format(
                 path,
@@ -58,15 +61,22 @@ pub(crate) fn reorient_to_lps(
         if !(step[a].is_finite() && step[a] > 0.0) {
             return Err(Error::format(
                 path,
-                format!("voxel spacing along file axis {a} must be positive, got {}", step[a]),
+                format!(
+                    "voxel spacing along file axis {a} must be positive, got {}",
+                    step[a]
+                ),
             ));
         }
     }
-    if world_axis[0] == world_axis[1] || world_axis[1] == world_axis[2] || world_axis[0] == world_axis[2]
+    if world_axis[0] == world_axis[1]
+        || world_axis[1] == world_axis[2]
+        || world_axis[0] == world_axis[2]
     {
         return Err(Error::format(
             path,
-            format!("file axes map onto the same world axis ({world_axis:?}); orientation is singular"),
+            format!(
+                "file axes map onto the same world axis ({world_axis:?}); orientation is singular"
+            ),
         ));
     }
     let mut out_dims = [0usize; 3];
@@ -81,7 +91,10 @@ pub(crate) fn reorient_to_lps(
         }
     }
     if origin.iter().any(|o| !o.is_finite()) {
-        return Err(Error::format(path, format!("volume origin is not finite: {origin:?}")));
+        return Err(Error::format(
+            path,
+            format!("volume origin is not finite: {origin:?}"),
+        ));
     }
     let identity = world_axis == [0, 1, 2] && flip == [false; 3];
     let data = if identity {
