@@ -18,10 +18,10 @@ use crate::types::Volume;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HistogramParams {
-    /// Number of equal-width bins. Default 420; range 2..=1_000_000.
+    /// Number of equal-width bins. Default 520 (10 HU wide); range 2..=1_000_000.
     pub bins: usize,
     /// Intensity range [low, high) in HU that is binned; voxels outside are counted separately.
-    /// Default [−1100, 3100] HU; finite, low < high.
+    /// Default [−1100, 4100] HU (covers the thesis's metal peak at ≈ 3126 HU); finite, low < high.
     pub range_hu: [f64; 2],
     /// Standard deviation of the Gaussian smoothing, in bins (0 = none). Default 2; range 0..=bins.
     pub smoothing_sigma_bins: f64,

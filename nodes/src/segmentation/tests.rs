@@ -450,3 +450,34 @@ fn real_headsq_histogram_has_air_soft_tissue_peaks_and_a_bone_tail() {
     write_label_preview_png(&ct, &seg.labels, k, 6, &path).unwrap();
     eprintln!("preview: {}", path.display());
 }
+
+#[test]
+#[ignore = "prints timings on the 7.4 M-voxel cthead, asserts nothing; run with --ignored --nocapture"]
+fn timing_cthead_read_histogram_segment() {
+    let Some(data) = crate::volume_io::tests::data_dir() else {
+        return;
+    };
+    let t0 = std::time::Instant::now();
+    let ct = crate::volume_io::read_volume(&data.join("cthead/cthead_hu.nii.gz"), None).unwrap();
+    let t1 = std::time::Instant::now();
+    let h = histogram(&ct, &HistogramParams::default()).unwrap();
+    let t2 = std::time::Instant::now();
+    let mut table = TissueTable::thesis_default();
+    table
+        .tissues
+        .retain(|t| t.name != "fat" && t.name != "metal");
+    table.tissues[1].centroid_hu = Some(40.0);
+    let seg = segment(&ct, &table, None, Some(&h), &SegmentationParams::default()).unwrap();
+    let t3 = std::time::Instant::now();
+    eprintln!(
+        "cthead: read {:?}, histogram {:?}, segment {:?}; maxima {:?}; classes {:?}",
+        t1 - t0,
+        t2 - t1,
+        t3 - t2,
+        h.maxima_hu,
+        seg.classes
+            .iter()
+            .map(|c| (c.name.clone(), c.voxel_count))
+            .collect::<Vec<_>>()
+    );
+}
