@@ -14,7 +14,9 @@ pub mod mesh_ops;
 pub mod phantom;
 pub mod rangescan;
 pub mod registration;
+pub mod segmentation;
 pub mod types;
+pub mod volume_io;
 
 pub use error::{Error, Result};
 pub use types::*;
