@@ -24,21 +24,11 @@ pub struct PortSpec {
 impl PortSpec {
     /// A required input or an output.
     pub const fn new(name: &'static str, ty: PortType, doc: &'static str) -> Self {
-        Self {
-            name,
-            ty,
-            optional: false,
-            doc,
-        }
+        Self { name, ty, optional: false, doc }
     }
     /// An optional input.
     pub const fn optional(name: &'static str, ty: PortType, doc: &'static str) -> Self {
-        Self {
-            name,
-            ty,
-            optional: true,
-            doc,
-        }
+        Self { name, ty, optional: true, doc }
     }
 }
 
@@ -111,18 +101,13 @@ pub struct Ctx<'a> {
 impl Ctx<'_> {
     /// A required input of type `T`.
     pub fn input<T: FromData>(&self, port: &str) -> Result<&T, NodeError> {
-        self.inputs
-            .get(port)
-            .and_then(|d| T::from_data(d))
-            .ok_or_else(|| NodeError::Input(port.into()))
+        self.inputs.get(port).and_then(|d| T::from_data(d)).ok_or_else(|| NodeError::Input(port.into()))
     }
     /// An optional input of type `T`.
     pub fn input_opt<T: FromData>(&self, port: &str) -> Result<Option<&T>, NodeError> {
         match self.inputs.get(port) {
             None => Ok(None),
-            Some(d) => T::from_data(d)
-                .map(Some)
-                .ok_or_else(|| NodeError::Input(port.into())),
+            Some(d) => T::from_data(d).map(Some).ok_or_else(|| NodeError::Input(port.into())),
         }
     }
 }

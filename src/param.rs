@@ -57,26 +57,33 @@ pub enum ParamKind {
     Record {
         /// Name of the Rust type, for docs.
         type_name: &'static str,
-        /// Deserialises the RON text, returning ron's error on failure.
-        check: fn(&str) -> Result<(), ron::error::SpannedError>,
+        /// Deserialises the RON text into the node's type and re-serialises it canonically
+        /// (so comments and layout do not change the cache key); ron's error on failure.
+        canon: fn(&str) -> Result<String, ron::error::SpannedError>,
     },
+}
+
+/// A number for messages: plain when moderate, scientific when huge or tiny.
+fn num(x: f64) -> String {
+    if x != 0.0 && (x.abs() >= 1e7 || x.abs() < 1e-4) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 impl ParamKind {
     /// Human description of the accepted values.
     pub fn describe(&self) -> String {
         match self {
-            ParamKind::Float { min, max } => format!("float in [{min}, {max}]"),
+            ParamKind::Float { min, max } if *min <= -1e300 && *max >= 1e300 => "any finite float".into(),
+            ParamKind::Float { min, max } => format!("float in [{}, {}]", num(*min), num(*max)),
             ParamKind::Int { min, max } => format!("integer in [{min}, {max}]"),
             ParamKind::Bool => "bool".into(),
             ParamKind::Str => "string".into(),
-            ParamKind::Choice(c) => format!(
-                "one of {}",
-                c.iter()
-                    .map(|s| format!("\"{s}\""))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            ParamKind::Choice(c) => {
+                format!("one of {}", c.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", "))
+            }
             ParamKind::Path => "input path (relative to the graph file)".into(),
             ParamKind::OutPath => "output path (relative to the graph file)".into(),
             ParamKind::Floats { len, min, max } => {
@@ -110,48 +117,16 @@ pub struct ParamSpec {
 
 impl ParamSpec {
     /// A float parameter with a default.
-    pub fn float(
-        name: &'static str,
-        default: f64,
-        min: f64,
-        max: f64,
-        unit: &'static str,
-        doc: &'static str,
-    ) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Float { min, max },
-            default: Some(PValue::Float(default)),
-            unit,
-            doc,
-        }
+    pub fn float(name: &'static str, default: f64, min: f64, max: f64, unit: &'static str, doc: &'static str) -> Self {
+        Self { name, kind: ParamKind::Float { min, max }, default: Some(PValue::Float(default)), unit, doc }
     }
     /// An integer parameter with a default.
-    pub fn int(
-        name: &'static str,
-        default: i64,
-        min: i64,
-        max: i64,
-        unit: &'static str,
-        doc: &'static str,
-    ) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Int { min, max },
-            default: Some(PValue::Int(default)),
-            unit,
-            doc,
-        }
+    pub fn int(name: &'static str, default: i64, min: i64, max: i64, unit: &'static str, doc: &'static str) -> Self {
+        Self { name, kind: ParamKind::Int { min, max }, default: Some(PValue::Int(default)), unit, doc }
     }
     /// A bool parameter with a default.
     pub fn bool(name: &'static str, default: bool, doc: &'static str) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Bool,
-            default: Some(PValue::Bool(default)),
-            unit: "",
-            doc,
-        }
+        Self { name, kind: ParamKind::Bool, default: Some(PValue::Bool(default)), unit: "", doc }
     }
     /// A choice parameter with a default.
     pub fn choice(
@@ -160,43 +135,19 @@ impl ParamSpec {
         options: &'static [&'static str],
         doc: &'static str,
     ) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Choice(options),
-            default: Some(PValue::Str(default.into())),
-            unit: "",
-            doc,
-        }
+        Self { name, kind: ParamKind::Choice(options), default: Some(PValue::Str(default.into())), unit: "", doc }
     }
     /// A string parameter with a default.
     pub fn string(name: &'static str, default: &str, doc: &'static str) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Str,
-            default: Some(PValue::Str(default.into())),
-            unit: "",
-            doc,
-        }
+        Self { name, kind: ParamKind::Str, default: Some(PValue::Str(default.into())), unit: "", doc }
     }
     /// A required input path.
     pub fn path(name: &'static str, doc: &'static str) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Path,
-            default: None,
-            unit: "",
-            doc,
-        }
+        Self { name, kind: ParamKind::Path, default: None, unit: "", doc }
     }
     /// An output path with a default.
     pub fn out_path(name: &'static str, default: &str, doc: &'static str) -> Self {
-        Self {
-            name,
-            kind: ParamKind::OutPath,
-            default: Some(PValue::Str(default.into())),
-            unit: "",
-            doc,
-        }
+        Self { name, kind: ParamKind::OutPath, default: Some(PValue::Str(default.into())), unit: "", doc }
     }
     /// A fixed-length float array with a default.
     pub fn floats<const N: usize>(
@@ -276,10 +227,7 @@ impl PValue {
             PValue::Strs(v) => format!("{v:?}"),
             PValue::Record(r) => {
                 if r.len() > 60 {
-                    format!(
-                        "{}…",
-                        &r[..r.char_indices().nth(60).map(|(i, _)| i).unwrap_or(r.len())]
-                    )
+                    format!("{}…", &r[..r.char_indices().nth(60).map(|(i, _)| i).unwrap_or(r.len())])
                 } else {
                     r.clone()
                 }
@@ -299,9 +247,7 @@ pub struct ParamAccessError(pub String);
 
 impl Params {
     fn get(&self, name: &str) -> Result<&PValue, ParamAccessError> {
-        self.0
-            .get(name)
-            .ok_or_else(|| ParamAccessError(name.into()))
+        self.0.get(name).ok_or_else(|| ParamAccessError(name.into()))
     }
     /// A float parameter (integers written for floats are accepted at validation).
     pub fn f64(&self, name: &str) -> Result<f64, ParamAccessError> {
@@ -364,14 +310,9 @@ impl Params {
         }
     }
     /// A record parameter deserialised into its serde type.
-    pub fn record<T: serde::de::DeserializeOwned>(
-        &self,
-        name: &str,
-    ) -> Result<T, ParamAccessError> {
+    pub fn record<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T, ParamAccessError> {
         match self.get(name)? {
-            PValue::Record(text) => {
-                ron::from_str(text).map_err(|e| ParamAccessError(format!("{name}: {e}")))
-            }
+            PValue::Record(text) => ron::from_str(text).map_err(|e| ParamAccessError(format!("{name}: {e}"))),
             _ => Err(ParamAccessError(name.into())),
         }
     }
@@ -387,14 +328,8 @@ pub fn convert(
     base: &std::path::Path,
 ) -> Result<PValue, ConvertError> {
     convert_inner(spec, v, record_text, base).map_err(|e| match e {
-        Inner::Msg(message) => ConvertError {
-            message,
-            offset_in_value: None,
-        },
-        Inner::At(message, off) => ConvertError {
-            message,
-            offset_in_value: Some(off),
-        },
+        Inner::Msg(message) => ConvertError { message, offset_in_value: None },
+        Inner::At(message, off) => ConvertError { message, offset_in_value: Some(off) },
     })
 }
 
@@ -418,22 +353,13 @@ impl From<String> for Inner {
     }
 }
 
-fn convert_inner(
-    spec: &ParamSpec,
-    v: &SValue,
-    record_text: &str,
-    base: &std::path::Path,
-) -> Result<PValue, Inner> {
-    if let ParamKind::Record { check, .. } = &spec.kind {
-        check(record_text).map_err(|e| {
-            let off =
-                crate::graph::ron_span::offset_of(record_text, e.span.start.line, e.span.start.col);
+fn convert_inner(spec: &ParamSpec, v: &SValue, record_text: &str, base: &std::path::Path) -> Result<PValue, Inner> {
+    if let ParamKind::Record { canon, .. } = &spec.kind {
+        let text = canon(record_text).map_err(|e| {
+            let off = crate::graph::ron_span::offset_of(record_text, e.span.start.line, e.span.start.col);
             Inner::At(e.code.to_string(), off)
         })?;
-        let canon: ron::Value = ron::from_str(record_text).map_err(|e| e.to_string())?;
-        return Ok(PValue::Record(
-            ron::to_string(&canon).map_err(|e| e.to_string())?,
-        ));
+        return Ok(PValue::Record(text));
     }
     convert_plain(spec, v, base).map_err(Inner::Msg)
 }
@@ -451,18 +377,14 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
                 return Err(format!("`{}` must be finite, got {x}", spec.name));
             }
             if x < *min || x > *max {
-                return Err(format!(
-                    "`{}` = {x} is outside [{min}, {max}] {}",
-                    spec.name, spec.unit
-                ));
+                return Err(format!("`{}` = {x} is outside [{min}, {max}] {}", spec.name, spec.unit));
             }
             Ok(PValue::Float(x))
         }
         ParamKind::Int { min, max } => match v.kind {
-            VKind::Int(i) if i < *min || i > *max => Err(format!(
-                "`{}` = {i} is outside [{min}, {max}] {}",
-                spec.name, spec.unit
-            )),
+            VKind::Int(i) if i < *min || i > *max => {
+                Err(format!("`{}` = {i} is outside [{min}, {max}] {}", spec.name, spec.unit))
+            }
             VKind::Int(i) => Ok(PValue::Int(i)),
             _ => Err(want()),
         },
@@ -483,10 +405,7 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
             let s = v.as_str().ok_or_else(want)?;
             let p = base.join(s);
             if matches!(spec.kind, ParamKind::Path) && !p.exists() {
-                return Err(format!(
-                    "file `{s}` does not exist (looked for {})",
-                    p.display()
-                ));
+                return Err(format!("file `{s}` does not exist (looked for {})", p.display()));
             }
             Ok(PValue::Path(p))
         }
@@ -505,10 +424,7 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
                     _ => return Err(want()),
                 };
                 if !x.is_finite() || x < *min || x > *max {
-                    return Err(format!(
-                        "element {x} of `{}` is outside [{min}, {max}] {}",
-                        spec.name, spec.unit
-                    ));
+                    return Err(format!("element {x} of `{}` is outside [{min}, {max}] {}", spec.name, spec.unit));
                 }
                 out.push(x);
             }
@@ -527,10 +443,7 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
                     return Err(want());
                 };
                 if i < *min || i > *max {
-                    return Err(format!(
-                        "element {i} of `{}` is outside [{min}, {max}] {}",
-                        spec.name, spec.unit
-                    ));
+                    return Err(format!("element {i} of `{}` is outside [{min}, {max}] {}", spec.name, spec.unit));
                 }
                 out.push(i);
             }
@@ -548,4 +461,16 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
         }
         ParamKind::Record { .. } => unreachable!("records are converted by convert_inner"),
     }
+}
+
+/// The `canon` function of a [`ParamKind::Record`] for a serde type `T`.
+pub fn canon_ron<T: serde::de::DeserializeOwned + Serialize>(text: &str) -> Result<String, ron::error::SpannedError> {
+    let v: T = ron::from_str(text)?;
+    ron::to_string(&v).map_err(|code| ron::error::SpannedError {
+        code,
+        span: ron::error::Span {
+            start: ron::error::Position { line: 1, col: 1 },
+            end: ron::error::Position { line: 1, col: 1 },
+        },
+    })
 }

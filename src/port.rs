@@ -160,19 +160,9 @@ impl Data {
                 v.dims[0], v.dims[1], v.dims[2], v.spacing_mm[0], v.spacing_mm[1], v.spacing_mm[2]
             ),
             Data::LabelVolume(v) => {
-                format!(
-                    "LabelVolume {}×{}×{}, {} labels",
-                    v.dims[0],
-                    v.dims[1],
-                    v.dims[2],
-                    v.names.len()
-                )
+                format!("LabelVolume {}×{}×{}, {} labels", v.dims[0], v.dims[1], v.dims[2], v.names.len())
             }
-            Data::TriMesh(m) => format!(
-                "TriMesh {} vertices, {} triangles",
-                m.n_vertices(),
-                m.n_triangles()
-            ),
+            Data::TriMesh(m) => format!("TriMesh {} vertices, {} triangles", m.n_vertices(), m.n_triangles()),
             Data::HeightField(h) => format!("HeightField {} angles × {} slices", h.n_phi, h.n_z),
             Data::Landmarks(l) => {
                 format!("Landmarks ({}): {}", l.points.len(), l.names().join(", "))
@@ -225,17 +215,11 @@ mod tests {
 
     #[test]
     fn encoding_round_trips_and_hash_tracks_content() {
-        let a = Data::Scalar(Scalar {
-            value: 1.5,
-            unit: "mm".into(),
-        });
+        let a = Data::Scalar(Scalar { value: 1.5, unit: "mm".into() });
         let b = Data::decode(&a.encode()).unwrap();
         assert_eq!(a, b);
         assert_eq!(a.content_hash(), b.content_hash());
-        let c = Data::Scalar(Scalar {
-            value: 1.5000001,
-            unit: "mm".into(),
-        });
+        let c = Data::Scalar(Scalar { value: 1.5000001, unit: "mm".into() });
         assert_ne!(a.content_hash(), c.content_hash());
         assert_eq!(unhex(&hex(&a.content_hash())), Some(a.content_hash()));
     }

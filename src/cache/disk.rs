@@ -66,10 +66,7 @@ pub enum CacheError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CacheError + '_ {
-    move |source| CacheError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| CacheError::Io { path: path.to_path_buf(), source }
 }
 
 /// A disk cache rooted at a folder.
@@ -98,14 +95,10 @@ impl DiskCache {
             let d = root.join(sub);
             std::fs::create_dir_all(&d).map_err(io(&d))?;
         }
-        let probe = root
-            .join("tmp")
-            .join(format!("probe-{}", std::process::id()));
+        let probe = root.join("tmp").join(format!("probe-{}", std::process::id()));
         std::fs::write(&probe, b"ok").map_err(io(&probe))?;
         let _ = std::fs::remove_file(&probe);
-        Ok(Self {
-            root: root.to_path_buf(),
-        })
+        Ok(Self { root: root.to_path_buf() })
     }
 
     /// The cache folder.
@@ -115,17 +108,11 @@ impl DiskCache {
 
     fn entry_path(&self, key: &Hash) -> PathBuf {
         let k = hex(key);
-        self.root
-            .join("entries")
-            .join(&k[..2])
-            .join(format!("{k}.json"))
+        self.root.join("entries").join(&k[..2]).join(format!("{k}.json"))
     }
 
     fn blob_path(&self, hash: &str) -> PathBuf {
-        self.root
-            .join("blobs")
-            .join(&hash[..2.min(hash.len())])
-            .join(hash)
+        self.root.join("blobs").join(&hash[..2.min(hash.len())]).join(hash)
     }
 
     /// Writes `bytes` to `dest` atomically (temp file, fsync, rename).
@@ -136,13 +123,8 @@ impl DiskCache {
         let tmp = self.root.join("tmp").join(format!(
             "{}-{}-{}",
             std::process::id(),
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_nanos())
-                .unwrap_or(0),
-            dest.file_name()
-                .map(|f| f.to_string_lossy().into_owned())
-                .unwrap_or_default()
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0),
+            dest.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
         ));
         let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
         f.write_all(bytes).map_err(io(&tmp))?;
@@ -166,9 +148,7 @@ impl DiskCache {
 
     /// Whether a blob exists with the recorded size (its content is verified on read).
     pub fn has_blob(&self, hash: &str, size: u64) -> bool {
-        std::fs::metadata(self.blob_path(hash))
-            .map(|m| m.len() == size)
-            .unwrap_or(false)
+        std::fs::metadata(self.blob_path(hash)).map(|m| m.len() == size).unwrap_or(false)
     }
 
     /// Reads and verifies a blob.
@@ -178,17 +158,11 @@ impl DiskCache {
         let actual = hex(blake3::hash(&bytes).as_bytes());
         if actual != hash {
             let _ = std::fs::remove_file(&p);
-            return Err(CacheError::Corrupt {
-                hash: hash.into(),
-                why: format!("content hashes to {actual}"),
-            });
+            return Err(CacheError::Corrupt { hash: hash.into(), why: format!("content hashes to {actual}") });
         }
         Data::decode(&bytes).map_err(|why| {
             let _ = std::fs::remove_file(&p);
-            CacheError::Corrupt {
-                hash: hash.into(),
-                why,
-            }
+            CacheError::Corrupt { hash: hash.into(), why }
         })
     }
 
@@ -241,11 +215,7 @@ impl DiskCache {
         let blobs = Self::walk(&self.root.join("blobs"));
         Stats {
             entries: Self::walk(&self.root.join("entries")).len(),
-            blob_bytes: blobs
-                .iter()
-                .filter_map(|b| std::fs::metadata(b).ok())
-                .map(|m| m.len())
-                .sum(),
+            blob_bytes: blobs.iter().filter_map(|b| std::fs::metadata(b).ok()).map(|m| m.len()).sum(),
             blobs: blobs.len(),
             tmp_files: Self::walk(&self.root.join("tmp")).len(),
         }
@@ -260,13 +230,9 @@ impl DiskCache {
         let mut entries: Vec<(PathBuf, Entry)> = Self::walk(&self.root.join("entries"))
             .into_iter()
             .filter_map(|p| {
-                let e = std::fs::read(&p)
-                    .ok()
-                    .and_then(|b| serde_json::from_slice::<Entry>(&b).ok());
+                let e = std::fs::read(&p).ok().and_then(|b| serde_json::from_slice::<Entry>(&b).ok());
                 match e {
-                    Some(e) if e.outputs.iter().all(|o| self.has_blob(&o.hash, o.size)) => {
-                        Some((p, e))
-                    }
+                    Some(e) if e.outputs.iter().all(|o| self.has_blob(&o.hash, o.size)) => Some((p, e)),
                     _ => {
                         let _ = std::fs::remove_file(&p);
                         None
@@ -280,12 +246,7 @@ impl DiskCache {
             let mut total = 0u64;
             let mut seen = std::collections::HashSet::new();
             entries.retain(|(p, e)| {
-                let add: u64 = e
-                    .outputs
-                    .iter()
-                    .filter(|o| !seen.contains(&o.hash))
-                    .map(|o| o.size)
-                    .sum();
+                let add: u64 = e.outputs.iter().filter(|o| !seen.contains(&o.hash)).map(|o| o.size).sum();
                 if total + add > limit {
                     let _ = std::fs::remove_file(p);
                     removed += 1;
@@ -297,16 +258,11 @@ impl DiskCache {
                 }
             });
         }
-        let live: std::collections::HashSet<String> = entries
-            .iter()
-            .flat_map(|(_, e)| e.outputs.iter().map(|o| o.hash.clone()))
-            .collect();
+        let live: std::collections::HashSet<String> =
+            entries.iter().flat_map(|(_, e)| e.outputs.iter().map(|o| o.hash.clone())).collect();
         let mut freed = 0;
         for b in Self::walk(&self.root.join("blobs")) {
-            let name = b
-                .file_name()
-                .map(|f| f.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            let name = b.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
             if !live.contains(&name) {
                 freed += std::fs::metadata(&b).map(|m| m.len()).unwrap_or(0);
                 let _ = std::fs::remove_file(&b);

@@ -1,6 +1,12 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
+mod fn_node;
+mod imaging;
+mod mesh;
+mod registration;
 mod util;
+
+pub use fn_node::FnNode;
 
 use crate::node::Node;
 use std::collections::BTreeMap;
@@ -17,15 +23,15 @@ impl Catalog {
     pub fn standard() -> Self {
         let mut c = Catalog::default();
         util::register(&mut c);
+        imaging::register(&mut c);
+        mesh::register(&mut c);
+        registration::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).
     pub fn register(&mut self, node: impl Node + 'static) {
         let kind = node.spec().kind;
-        assert!(
-            self.kinds.insert(kind, Arc::new(node)).is_none(),
-            "node kind `{kind}` registered twice"
-        );
+        assert!(self.kinds.insert(kind, Arc::new(node)).is_none(), "node kind `{kind}` registered twice");
     }
     /// Looks a kind up.
     pub fn get(&self, kind: &str) -> Option<Arc<dyn Node>> {

@@ -39,13 +39,7 @@ impl Node for Constant {
     }
     fn run(&self, ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         let value = ctx.params.f64("value")?;
-        Ok(outputs([(
-            "value",
-            Data::Scalar(Scalar {
-                value,
-                unit: ctx.params.str("unit")?.into(),
-            }),
-        )]))
+        Ok(outputs([("value", Data::Scalar(Scalar { value, unit: ctx.params.str("unit")?.into() }))]))
     }
 }
 
@@ -86,20 +80,12 @@ impl Node for Math {
             "add" => a.value + b,
             "sub" => a.value - b,
             "mul" => a.value * b,
-            "div" if b == 0.0 => {
-                return Err(NodeError::Other("division by zero: input `b` is 0".into()))
-            }
+            "div" if b == 0.0 => return Err(NodeError::Other("division by zero: input `b` is 0".into())),
             "div" => a.value / b,
             "min" => a.value.min(b),
             _ => a.value.max(b),
         };
-        Ok(outputs([(
-            "value",
-            Data::Scalar(Scalar {
-                value: v,
-                unit: a.unit.clone(),
-            }),
-        )]))
+        Ok(outputs([("value", Data::Scalar(Scalar { value: v, unit: a.unit.clone() }))]))
     }
 }
 
@@ -153,11 +139,7 @@ fn spec_collect() -> NodeSpec {
             PortSpec::optional("c", PortType::Scalar, "third value"),
             PortSpec::optional("d", PortType::Scalar, "fourth value"),
         ],
-        outputs: vec![PortSpec::new(
-            "table",
-            PortType::Table,
-            "one row per connected input",
-        )],
+        outputs: vec![PortSpec::new("table", PortType::Table, "one row per connected input")],
         params: vec![],
         weight: 1,
         cache: CachePolicy::Default,
@@ -172,11 +154,7 @@ impl Node for CollectScalars {
         let mut t = Table::new(&["input", "value", "unit"]);
         for port in ["a", "b", "c", "d"] {
             if let Some(s) = ctx.input_opt::<Scalar>(port)? {
-                t.push(vec![
-                    Cell::Text(port.into()),
-                    Cell::Num(s.value),
-                    Cell::Text(s.unit.clone()),
-                ]);
+                t.push(vec![Cell::Text(port.into()), Cell::Num(s.value), Cell::Text(s.unit.clone())]);
             }
         }
         Ok(outputs([("table", Data::Table(t))]))

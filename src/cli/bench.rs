@@ -13,9 +13,14 @@ pub fn synthetic_graph(n: usize) -> String {
     for i in 1..n {
         let a = (i - 1) / 2;
         if i % 3 == 0 && i >= 2 {
-            s += &format!("  \"n{i}\": (kind: \"Math\", inputs: {{ a: \"n{a}\", b: \"n{}\" }}, params: {{ op: \"add\" }}),\n", i - 2);
+            s += &format!(
+                "  \"n{i}\": (kind: \"Math\", inputs: {{ a: \"n{a}\", b: \"n{}\" }}, params: {{ op: \"add\" }}),\n",
+                i - 2
+            );
         } else {
-            s += &format!("  \"n{i}\": (kind: \"Math\", inputs: {{ a: \"n{a}\" }}, params: {{ op: \"add\", b: {i}.0 }}),\n");
+            s += &format!(
+                "  \"n{i}\": (kind: \"Math\", inputs: {{ a: \"n{a}\" }}, params: {{ op: \"add\", b: {i}.0 }}),\n"
+            );
         }
     }
     s + "})\n"
@@ -45,7 +50,13 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
         for &i in &graph.order {
             let gn = &graph.nodes[i];
             let inputs = gn.inputs.iter().map(|e| (e.port.clone(), values[e.from].clone().expect("topo"))).collect();
-            let ctx = faceflow::node::Ctx { node: &gn.name, params: &gn.params, inputs: &inputs, graph_dir: &graph.dir, progress: &|_, _| {} };
+            let ctx = faceflow::node::Ctx {
+                node: &gn.name,
+                params: &gn.params,
+                inputs: &inputs,
+                graph_dir: &graph.dir,
+                progress: &|_, _| {},
+            };
             let o = gn.node.run(&ctx).expect("math runs");
             values[i] = o.into_values().next().map(std::sync::Arc::new);
         }

@@ -40,7 +40,13 @@ pub fn nodes(catalog: &Catalog, json: bool, only: Option<&str>) -> i32 {
         let s = n.spec();
         println!("{} [{}] v{} (weight {})\n  {}", s.kind, s.category, s.version, s.weight, s.doc);
         for p in &s.inputs {
-            println!("  in   {:<16} {:<12}{} {}", p.name, p.ty.name(), if p.optional { " (optional)" } else { "" }, p.doc);
+            println!(
+                "  in   {:<16} {:<12}{} {}",
+                p.name,
+                p.ty.name(),
+                if p.optional { " (optional)" } else { "" },
+                p.doc
+            );
         }
         for p in &s.outputs {
             println!("  out  {:<16} {:<12} {}", p.name, p.ty.name(), p.doc);

@@ -33,23 +33,9 @@ impl NodeRecord {
             key: hex(key),
             kind: spec.kind.into(),
             version: spec.version,
-            params: gn
-                .params
-                .0
-                .iter()
-                .map(|(k, v)| (k.clone(), v.display()))
-                .collect(),
-            inputs: gn
-                .inputs
-                .iter()
-                .zip(input_hashes)
-                .map(|(e, h)| (e.port.clone(), hex(h)))
-                .collect(),
-            files: gn
-                .file_hashes
-                .iter()
-                .map(|(k, h)| (k.clone(), hex(h)))
-                .collect(),
+            params: gn.params.0.iter().map(|(k, v)| (k.clone(), v.display())).collect(),
+            inputs: gn.inputs.iter().zip(input_hashes).map(|(e, h)| (e.port.clone(), hex(h))).collect(),
+            files: gn.file_hashes.iter().map(|(k, h)| (k.clone(), hex(h))).collect(),
             outputs: BTreeMap::new(),
         }
     }
@@ -65,15 +51,8 @@ pub struct Manifest {
 /// A stable id for a graph file (its canonical path), used for the manifest and recording ids.
 pub fn graph_id(graph: &Graph) -> String {
     let canon = std::fs::canonicalize(&graph.path).unwrap_or_else(|_| graph.path.clone());
-    let stem = graph
-        .path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    format!(
-        "{stem}-{}",
-        &hex(blake3::hash(canon.to_string_lossy().as_bytes()).as_bytes())[..16]
-    )
+    let stem = graph.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    format!("{stem}-{}", &hex(blake3::hash(canon.to_string_lossy().as_bytes()).as_bytes())[..16])
 }
 
 impl Manifest {
@@ -97,10 +76,7 @@ impl Manifest {
     }
     /// Writes the manifest atomically.
     pub fn write(&self, disk: &DiskCache, graph: &Graph) -> Result<(), crate::cache::CacheError> {
-        disk.write_atomic(
-            &disk.manifest_path(&graph_id(graph)),
-            &serde_json::to_vec_pretty(self).expect("serialises"),
-        )
+        disk.write_atomic(&disk.manifest_path(&graph_id(graph)), &serde_json::to_vec_pretty(self).expect("serialises"))
     }
 }
 
@@ -119,11 +95,7 @@ pub struct PlanLine {
 pub type Plan = Vec<PlanLine>;
 
 /// Says per node whether the next run takes it from the cache or runs it, and why.
-pub fn explain(
-    graph: &Graph,
-    disk: Option<&DiskCache>,
-    memory: Option<&crate::cache::MemoryCache>,
-) -> Plan {
+pub fn explain(graph: &Graph, disk: Option<&DiskCache>, memory: Option<&crate::cache::MemoryCache>) -> Plan {
     let prev = disk.map(|d| Manifest::read(d, graph)).unwrap_or_default();
     let mut known: Vec<Option<BTreeMap<String, Hash>>> = vec![None; graph.nodes.len()];
     let mut plan = vec![];
@@ -135,32 +107,19 @@ pub fn explain(
         for e in &gn.inputs {
             match known[e.from].as_ref().and_then(|m| m.get(&e.from_port)) {
                 Some(h) => hashes.push(*h),
-                None => reasons.push(format!(
-                    "upstream `{}` will run (unless its output is unchanged)",
-                    graph.nodes[e.from].name
-                )),
+                None => reasons
+                    .push(format!("upstream `{}` will run (unless its output is unchanged)", graph.nodes[e.from].name)),
             }
         }
         reasons.dedup();
         if reasons.is_empty() {
             let key = node_key(gn, &hashes);
-            let entry = memory
-                .and_then(|m| m.entry(&key).cloned())
-                .or_else(|| disk.and_then(|d| d.entry(&key)));
+            let entry = memory.and_then(|m| m.entry(&key).cloned()).or_else(|| disk.and_then(|d| d.entry(&key)));
             if gn.cache == crate::node::CachePolicy::Always {
                 reasons.push("cache policy Always: recomputed every run".into());
             } else if let Some(e) = entry {
-                known[i] = Some(
-                    e.outputs
-                        .iter()
-                        .filter_map(|o| Some((o.port.clone(), unhex(&o.hash)?)))
-                        .collect(),
-                );
-                plan.push(PlanLine {
-                    node: gn.name.clone(),
-                    cached: true,
-                    reasons,
-                });
+                known[i] = Some(e.outputs.iter().filter_map(|o| Some((o.port.clone(), unhex(&o.hash)?))).collect());
+                plan.push(PlanLine { node: gn.name.clone(), cached: true, reasons });
                 continue;
             }
             if reasons.is_empty() {
@@ -169,21 +128,12 @@ pub fn explain(
         }
         let _ = params_bytes; // keys cover params; explanations compare displayed values
         let _ = spec;
-        plan.push(PlanLine {
-            node: gn.name.clone(),
-            cached: false,
-            reasons,
-        });
+        plan.push(PlanLine { node: gn.name.clone(), cached: false, reasons });
     }
     plan
 }
 
-fn why_changed(
-    gn: &GraphNode,
-    hashes: &[Hash],
-    prev: Option<&NodeRecord>,
-    key: &Hash,
-) -> Vec<String> {
+fn why_changed(gn: &GraphNode, hashes: &[Hash], prev: Option<&NodeRecord>, key: &Hash) -> Vec<String> {
     let Some(prev) = prev else {
         return vec!["never run before".into()];
     };
@@ -193,10 +143,7 @@ fn why_changed(
         r.push(format!("kind changed ({} → {})", prev.kind, now.kind));
     }
     if prev.version != now.version {
-        r.push(format!(
-            "implementation version changed ({} → {})",
-            prev.version, now.version
-        ));
+        r.push(format!("implementation version changed ({} → {})", prev.version, now.version));
     }
     for (k, v) in &now.params {
         match prev.params.get(k) {

@@ -28,12 +28,7 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self {
-            jobs: std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(2),
-            load_cached_outputs: false,
-        }
+        Self { jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2), load_cached_outputs: false }
     }
 }
 
@@ -67,11 +62,7 @@ pub struct RunReport {
 impl RunReport {
     /// Names of nodes that ran, in execution-start order.
     pub fn executed(&self) -> Vec<&str> {
-        self.outcomes
-            .iter()
-            .filter(|(_, o)| matches!(o, NodeOutcome::Ran { .. }))
-            .map(|(n, _)| n.as_str())
-            .collect()
+        self.outcomes.iter().filter(|(_, o)| matches!(o, NodeOutcome::Ran { .. })).map(|(n, _)| n.as_str()).collect()
     }
     /// Names of failed nodes with their errors.
     pub fn failures(&self) -> Vec<(&str, &str)> {
@@ -85,9 +76,7 @@ impl RunReport {
     }
     /// True when no node failed or was blocked.
     pub fn ok(&self) -> bool {
-        self.outcomes
-            .iter()
-            .all(|(_, o)| matches!(o, NodeOutcome::Cached | NodeOutcome::Ran { .. }))
+        self.outcomes.iter().all(|(_, o)| matches!(o, NodeOutcome::Cached | NodeOutcome::Ran { .. }))
     }
 }
 
@@ -130,10 +119,7 @@ struct JobResult {
 impl Engine {
     /// An engine with an optional disk cache.
     pub fn new(disk: Option<DiskCache>) -> Self {
-        Self {
-            memory: MemoryCache::default(),
-            disk,
-        }
+        Self { memory: MemoryCache::default(), disk }
     }
 
     fn lookup(&self, key: &Hash) -> Option<Entry> {
@@ -148,10 +134,7 @@ impl Engine {
         if let Some(v) = self.memory.value(&h) {
             return Ok(v);
         }
-        let disk = self
-            .disk
-            .as_ref()
-            .ok_or("value is not in memory and there is no disk cache")?;
+        let disk = self.disk.as_ref().ok_or("value is not in memory and there is no disk cache")?;
         let v = Arc::new(disk.read_blob(&h).map_err(|e| e.to_string())?);
         self.memory.put_value(h, v.clone());
         Ok(v)
@@ -163,11 +146,7 @@ impl Engine {
         let n = graph.nodes.len();
         let jobs = opts.jobs.max(1);
         let _ = events.send(Event::RunStart { n_nodes: n });
-        let prev = self
-            .disk
-            .as_ref()
-            .map(|d| Manifest::read(d, graph))
-            .unwrap_or_default();
+        let prev = self.disk.as_ref().map(|d| Manifest::read(d, graph)).unwrap_or_default();
         let mut manifest = Manifest::default();
         let mut state: Vec<State> = (0..n).map(|_| State::Waiting).collect();
         let mut force = vec![false; n];
@@ -203,20 +182,18 @@ impl Engine {
                         };
                         let t = Instant::now();
                         // A panicking node must not take the run down: report it as that node's failure.
-                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            gn.node.run(&ctx)
-                        }))
-                        .unwrap_or_else(|p| {
-                            let msg = p
-                                .downcast_ref::<String>()
-                                .cloned()
-                                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
-                            Err(crate::node::NodeError::Other(format!(
-                                "internal error (panic): {}",
-                                msg.unwrap_or_default()
-                            )))
-                        })
-                        .map_err(|e| e.to_string());
+                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| gn.node.run(&ctx)))
+                            .unwrap_or_else(|p| {
+                                let msg = p
+                                    .downcast_ref::<String>()
+                                    .cloned()
+                                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
+                                Err(crate::node::NodeError::Other(format!(
+                                    "internal error (panic): {}",
+                                    msg.unwrap_or_default()
+                                )))
+                            })
+                            .map_err(|e| e.to_string());
                         let _ = res_tx.send(JobResult {
                             idx: job.idx,
                             key: job.key,
@@ -242,12 +219,8 @@ impl Engine {
                         let mut ready = true;
                         for e in &gn.inputs {
                             match &state[e.from] {
-                                State::Done(outs) => hashes.push(
-                                    outs.iter()
-                                        .find(|o| o.port == e.from_port)
-                                        .expect("validated port")
-                                        .hash,
-                                ),
+                                State::Done(outs) => hashes
+                                    .push(outs.iter().find(|o| o.port == e.from_port).expect("validated port").hash),
                                 State::Failed => {
                                     state[i] = State::Blocked(graph.nodes[e.from].name.clone());
                                     ready = false;
@@ -265,10 +238,7 @@ impl Engine {
                             }
                         }
                         if let State::Blocked(by) = &state[i] {
-                            let _ = events.send(Event::Blocked {
-                                node: gn.name.clone(),
-                                by: by.clone(),
-                            });
+                            let _ = events.send(Event::Blocked { node: gn.name.clone(), by: by.clone() });
                             outcome[i] = Some(NodeOutcome::Blocked(by.clone()));
                             progressed = true;
                             continue;
@@ -277,9 +247,7 @@ impl Engine {
                             continue;
                         }
                         let key = node_key(gn, &hashes);
-                        manifest
-                            .nodes
-                            .insert(gn.name.clone(), NodeRecord::new(gn, &key, &hashes));
+                        manifest.nodes.insert(gn.name.clone(), NodeRecord::new(gn, &key, &hashes));
                         if gn.cache != CachePolicy::Always && !force[i] {
                             if let Some(entry) = self.lookup(&key) {
                                 let mut outs: Vec<OutRef> = entry
@@ -301,10 +269,7 @@ impl Engine {
                                     }
                                 }
                                 self.memory.put_entry(key, entry);
-                                let _ = events.send(Event::Cached {
-                                    node: gn.name.clone(),
-                                    outputs: loaded,
-                                });
+                                let _ = events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
                                 outcome[i] = Some(NodeOutcome::Cached);
                                 state[i] = State::Done(outs);
                                 progressed = true;
@@ -320,14 +285,8 @@ impl Engine {
                         let mut inputs = BTreeMap::new();
                         let mut corrupt = None;
                         for e in &gn.inputs {
-                            let State::Done(outs) = &state[e.from] else {
-                                unreachable!("checked ready")
-                            };
-                            let o = outs
-                                .iter()
-                                .find(|o| o.port == e.from_port)
-                                .expect("validated port")
-                                .clone();
+                            let State::Done(outs) = &state[e.from] else { unreachable!("checked ready") };
+                            let o = outs.iter().find(|o| o.port == e.from_port).expect("validated port").clone();
                             let d = match o.data {
                                 Some(d) => d,
                                 None => match self.load(&o.hash) {
@@ -342,9 +301,8 @@ impl Engine {
                         }
                         if let Some((up, msg)) = corrupt {
                             let up_name = graph.nodes[up].name.clone();
-                            let _ = events.send(Event::Warning {
-                                message: format!("node `{up_name}`: {msg}; recomputing it"),
-                            });
+                            let _ = events
+                                .send(Event::Warning { message: format!("node `{up_name}`: {msg}; recomputing it") });
                             if let Some(rec) = manifest.nodes.get(&up_name) {
                                 if let Some(k) = unhex(&rec.key) {
                                     self.memory.remove_entry(&k);
@@ -362,52 +320,33 @@ impl Engine {
                         used += w;
                         running += 1;
                         started.push(i);
-                        let _ = events.send(Event::Start {
-                            node: gn.name.clone(),
-                            kind: gn.node.spec().kind.into(),
-                        });
+                        let _ = events.send(Event::Start { node: gn.name.clone(), kind: gn.node.spec().kind.into() });
                         state[i] = State::Running;
-                        job_tx
-                            .send(Job {
-                                idx: i,
-                                key,
-                                inputs,
-                            })
-                            .expect("workers alive while the scope runs");
+                        job_tx.send(Job { idx: i, key, inputs }).expect("workers alive while the scope runs");
                         progressed = true;
                     }
                 }
                 if running == 0 {
                     break;
                 }
-                let r = res_rx
-                    .recv()
-                    .expect("a worker holds a sender while jobs are running");
+                let r = res_rx.recv().expect("a worker holds a sender while jobs are running");
                 running -= 1;
                 let gn = &graph.nodes[r.idx];
                 used -= (gn.node.spec().weight as usize).clamp(1, jobs);
                 match r.result {
-                    Ok(outs) => {
-                        match self.finish(graph, r.idx, &r.key, outs, r.secs, &prev, events) {
-                            Ok(refs) => {
-                                outcome[r.idx] = Some(NodeOutcome::Ran { secs: r.secs });
-                                state[r.idx] = State::Done(refs);
-                            }
-                            Err(e) => {
-                                let _ = events.send(Event::Failed {
-                                    node: gn.name.clone(),
-                                    error: e.clone(),
-                                });
-                                outcome[r.idx] = Some(NodeOutcome::Failed(e));
-                                state[r.idx] = State::Failed;
-                            }
+                    Ok(outs) => match self.finish(graph, r.idx, &r.key, outs, r.secs, &prev, events) {
+                        Ok(refs) => {
+                            outcome[r.idx] = Some(NodeOutcome::Ran { secs: r.secs });
+                            state[r.idx] = State::Done(refs);
                         }
-                    }
+                        Err(e) => {
+                            let _ = events.send(Event::Failed { node: gn.name.clone(), error: e.clone() });
+                            outcome[r.idx] = Some(NodeOutcome::Failed(e));
+                            state[r.idx] = State::Failed;
+                        }
+                    },
                     Err(e) => {
-                        let _ = events.send(Event::Failed {
-                            node: gn.name.clone(),
-                            error: e.clone(),
-                        });
+                        let _ = events.send(Event::Failed { node: gn.name.clone(), error: e.clone() });
                         outcome[r.idx] = Some(NodeOutcome::Failed(e));
                         state[r.idx] = State::Failed;
                     }
@@ -416,25 +355,16 @@ impl Engine {
             drop(job_tx);
         });
 
-        let mut report = RunReport {
-            secs: t0.elapsed().as_secs_f64(),
-            ..Default::default()
-        };
+        let mut report = RunReport { secs: t0.elapsed().as_secs_f64(), ..Default::default() };
         // Executed nodes in start order first, so tests can read execution order; others in topo order.
         let mut order: Vec<usize> = started.clone();
         order.extend(graph.order.iter().copied().filter(|i| !started.contains(i)));
         for i in order {
             let name = graph.nodes[i].name.clone();
             if let State::Done(outs) = &state[i] {
-                report.hashes.insert(
-                    name.clone(),
-                    outs.iter().map(|o| (o.port.clone(), o.hash)).collect(),
-                );
+                report.hashes.insert(name.clone(), outs.iter().map(|o| (o.port.clone(), o.hash)).collect());
                 if let Some(rec) = manifest.nodes.get_mut(&name) {
-                    rec.outputs = outs
-                        .iter()
-                        .map(|o| (o.port.clone(), hex(&o.hash)))
-                        .collect();
+                    rec.outputs = outs.iter().map(|o| (o.port.clone(), hex(&o.hash))).collect();
                 }
             }
             if let Some(o) = outcome[i].clone() {
@@ -443,9 +373,7 @@ impl Engine {
         }
         if let Some(d) = &self.disk {
             if let Err(e) = manifest.merge_into(prev, graph).write(d, graph) {
-                let _ = events.send(Event::Warning {
-                    message: format!("could not record the run manifest: {e}"),
-                });
+                let _ = events.send(Event::Warning { message: format!("could not record the run manifest: {e}") });
             }
         }
         let _ = events.send(Event::RunEnd);
@@ -468,12 +396,7 @@ impl Engine {
         let spec = gn.node.spec();
         for o in &spec.outputs {
             match outs.get(o.name) {
-                None => {
-                    return Err(format!(
-                        "node produced no `{}` output (catalog bug)",
-                        o.name
-                    ))
-                }
+                None => return Err(format!("node produced no `{}` output (catalog bug)", o.name)),
                 Some(d) if d.port_type() != o.ty => {
                     return Err(format!(
                         "output `{}` is {} but is declared {} (catalog bug)",
@@ -494,18 +417,9 @@ impl Engine {
             let h = *blake3::hash(&bytes).as_bytes();
             let d = Arc::new(data);
             self.memory.put_value(hex(&h), d.clone());
-            records.push(OutRecord {
-                port: port.clone(),
-                ty: d.port_type(),
-                hash: hex(&h),
-                size: bytes.len() as u64,
-            });
+            records.push(OutRecord { port: port.clone(), ty: d.port_type(), hash: hex(&h), size: bytes.len() as u64 });
             event_outs.push((port.clone(), d.clone()));
-            refs.push(OutRef {
-                port,
-                hash: h,
-                data: Some(d),
-            });
+            refs.push(OutRef { port, hash: h, data: Some(d) });
             blobs.push((hex(&h), bytes));
         }
         let entry = Entry {
@@ -521,30 +435,22 @@ impl Engine {
         };
         if gn.cache == CachePolicy::Default {
             if let Some(disk) = &self.disk {
-                let stored = blobs
-                    .iter()
-                    .try_for_each(|(h, b)| disk.put_blob(h, b))
-                    .and_then(|_| disk.put_entry(key, &entry));
+                let stored =
+                    blobs.iter().try_for_each(|(h, b)| disk.put_blob(h, b)).and_then(|_| disk.put_entry(key, &entry));
                 if let Err(e) = stored {
-                    let _ = events.send(Event::Warning {
-                        message: format!("node `{}`: not cached on disk: {e}", gn.name),
-                    });
+                    let _ =
+                        events.send(Event::Warning { message: format!("node `{}`: not cached on disk: {e}", gn.name) });
                 }
             }
         }
         if gn.cache != CachePolicy::Always {
             self.memory.put_entry(*key, entry);
         }
-        let unchanged = prev.nodes.get(&gn.name).is_some_and(|r| {
-            refs.iter()
-                .all(|o| r.outputs.get(&o.port).is_some_and(|h| *h == hex(&o.hash)))
-        });
-        let _ = events.send(Event::End {
-            node: gn.name.clone(),
-            secs,
-            outputs: event_outs,
-            unchanged,
-        });
+        let unchanged = prev
+            .nodes
+            .get(&gn.name)
+            .is_some_and(|r| refs.iter().all(|o| r.outputs.get(&o.port).is_some_and(|h| *h == hex(&o.hash))));
+        let _ = events.send(Event::End { node: gn.name.clone(), secs, outputs: event_outs, unchanged });
         Ok(refs)
     }
 }

@@ -50,13 +50,7 @@ pub struct Diag {
 impl Diag {
     /// A diagnostic without help text.
     pub fn new(file: FileId, span: Span, node: Option<&str>, message: impl Into<String>) -> Self {
-        Self {
-            file,
-            span,
-            node: node.map(String::from),
-            message: message.into(),
-            help: None,
-        }
+        Self { file, span, node: node.map(String::from), message: message.into(), help: None }
     }
     /// Adds help text.
     pub fn help(mut self, help: impl Into<String>) -> Self {
@@ -70,16 +64,8 @@ impl Diag {
     /// `file:line:col: node `x`: message` on one line.
     pub fn headline(&self, sources: &SourceMap) -> String {
         let (l, c) = self.line_col(sources);
-        let node = self
-            .node
-            .as_ref()
-            .map(|n| format!("node `{n}`: "))
-            .unwrap_or_default();
-        format!(
-            "{}:{l}:{c}: {node}{}",
-            sources.path(self.file).display(),
-            self.message
-        )
+        let node = self.node.as_ref().map(|n| format!("node `{n}`: ")).unwrap_or_default();
+        format!("{}:{l}:{c}: {node}{}", sources.path(self.file).display(), self.message)
     }
     /// Renders with a source snippet (miette's graphical handler, no colours when not a terminal).
     pub fn render(&self, sources: &SourceMap) -> String {
@@ -96,13 +82,12 @@ impl Diag {
             help: self.help.clone(),
         };
         let mut out = String::new();
-        let handler = miette::GraphicalReportHandler::new_themed(
-            if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let handler =
+            miette::GraphicalReportHandler::new_themed(if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
                 miette::GraphicalTheme::unicode()
             } else {
                 miette::GraphicalTheme::unicode_nocolor()
-            },
-        );
+            });
         if handler.render_report(&mut out, &report).is_err() {
             return report.headline;
         }
@@ -139,11 +124,7 @@ fn levenshtein(a: &str, b: &str) -> usize {
     for (i, ca) in a.chars().enumerate() {
         let mut cur = vec![i + 1];
         for (j, cb) in b.iter().enumerate() {
-            cur.push(
-                (prev[j] + usize::from(ca != *cb))
-                    .min(prev[j + 1] + 1)
-                    .min(cur[j] + 1),
-            );
+            cur.push((prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
         }
         prev = cur;
     }

@@ -77,11 +77,7 @@ pub struct SyntaxError {
 
 /// Parses one RON value (with surrounding whitespace and comments) from `src`.
 pub fn parse(src: &str) -> Result<SValue, SyntaxError> {
-    let mut p = Parser {
-        src,
-        bytes: src.as_bytes(),
-        pos: 0,
-    };
+    let mut p = Parser { src, bytes: src.as_bytes(), pos: 0 };
     p.skip_ws()?;
     // RON allows a leading `#![enable(...)]` attribute; skip it.
     while p.peek() == Some(b'#') {
@@ -114,10 +110,7 @@ impl Parser<'_> {
 
     fn err_here(&self, msg: &str) -> SyntaxError {
         let end = (self.pos + 1).min(self.bytes.len()).max(self.pos);
-        SyntaxError {
-            message: msg.to_string(),
-            span: self.pos..end,
-        }
+        SyntaxError { message: msg.to_string(), span: self.pos..end }
     }
 
     fn skip_ws(&mut self) -> Result<(), SyntaxError> {
@@ -222,9 +215,7 @@ impl Parser<'_> {
                 VKind::Map(entries)
             }
             Some(b'(') => self.paren(None)?,
-            Some(c) if c == b'-' || c == b'+' || c == b'.' || c.is_ascii_digit() => {
-                self.number()?
-            }
+            Some(c) if c == b'-' || c == b'+' || c == b'.' || c.is_ascii_digit() => self.number()?,
             Some(c) if c.is_ascii_alphabetic() || c == b'_' => {
                 let id = self.ident();
                 match id.as_str() {
@@ -246,10 +237,7 @@ impl Parser<'_> {
             }
             Some(_) => return Err(self.err_here("expected a value")),
         };
-        Ok(SValue {
-            kind,
-            span: start..self.pos,
-        })
+        Ok(SValue { kind, span: start..self.pos })
     }
 
     /// Map keys are values; bare identifiers are accepted as string keys for convenience.
@@ -258,10 +246,7 @@ impl Parser<'_> {
         let start = self.pos;
         if matches!(self.peek(), Some(c) if c.is_ascii_alphabetic() || c == b'_') {
             let id = self.ident();
-            return Ok(SValue {
-                kind: VKind::Str(id),
-                span: start..self.pos,
-            });
+            return Ok(SValue { kind: VKind::Str(id), span: start..self.pos });
         }
         self.value()
     }
@@ -341,11 +326,7 @@ impl Parser<'_> {
         if self.src[self.pos..].starts_with("inf") {
             self.pos += 3;
             let neg = self.bytes[start] == b'-';
-            return Ok(VKind::Float(if neg {
-                f64::NEG_INFINITY
-            } else {
-                f64::INFINITY
-            }));
+            return Ok(VKind::Float(if neg { f64::NEG_INFINITY } else { f64::INFINITY }));
         }
         let mut is_float = false;
         while let Some(c) = self.peek() {
@@ -362,25 +343,16 @@ impl Parser<'_> {
             }
             self.pos += 1;
         }
-        let text: String = self.src[start..self.pos]
-            .chars()
-            .filter(|&c| c != '_')
-            .collect();
+        let text: String = self.src[start..self.pos].chars().filter(|&c| c != '_').collect();
         let span = start..self.pos;
         if is_float {
             text.parse::<f64>()
                 .map(VKind::Float)
-                .map_err(|_| SyntaxError {
-                    message: format!("`{text}` is not a number"),
-                    span,
-                })
+                .map_err(|_| SyntaxError { message: format!("`{text}` is not a number"), span })
         } else {
             text.parse::<i64>()
                 .map(VKind::Int)
-                .map_err(|_| SyntaxError {
-                    message: format!("`{text}` is not an integer (or is out of range)"),
-                    span,
-                })
+                .map_err(|_| SyntaxError { message: format!("`{text}` is not an integer (or is out of range)"), span })
         }
     }
 
@@ -391,20 +363,14 @@ impl Parser<'_> {
         loop {
             let rest = &self.src[self.pos..];
             let Some(c) = rest.chars().next() else {
-                return Err(SyntaxError {
-                    message: "unterminated string".into(),
-                    span: start..start + 1,
-                });
+                return Err(SyntaxError { message: "unterminated string".into(), span: start..start + 1 });
             };
             self.pos += c.len_utf8();
             match c {
                 '"' => return Ok(out),
                 '\\' => {
                     let Some(e) = self.src[self.pos..].chars().next() else {
-                        return Err(SyntaxError {
-                            message: "unterminated string".into(),
-                            span: start..start + 1,
-                        });
+                        return Err(SyntaxError { message: "unterminated string".into(), span: start..start + 1 });
                     };
                     self.pos += e.len_utf8();
                     match e {
@@ -447,10 +413,7 @@ impl Parser<'_> {
                 self.pos += i + close.len();
                 Ok(s)
             }
-            None => Err(SyntaxError {
-                message: "unterminated raw string".into(),
-                span: start..start + 1,
-            }),
+            None => Err(SyntaxError { message: "unterminated raw string".into(), span: start..start + 1 }),
         }
     }
 }
@@ -460,12 +423,7 @@ pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(src.len());
     let before = &src[..offset];
     let line = before.matches('\n').count() + 1;
-    let col = before
-        .rsplit('\n')
-        .next()
-        .map(|l| l.chars().count())
-        .unwrap_or(0)
-        + 1;
+    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
     (line, col)
 }
 
@@ -474,11 +432,7 @@ pub fn offset_of(src: &str, line: usize, col: usize) -> usize {
     let mut off = 0;
     for (i, l) in src.split_inclusive('\n').enumerate() {
         if i + 1 == line {
-            return off
-                + l.char_indices()
-                    .nth(col.saturating_sub(1))
-                    .map(|(b, _)| b)
-                    .unwrap_or(l.len());
+            return off + l.char_indices().nth(col.saturating_sub(1)).map(|(b, _)| b).unwrap_or(l.len());
         }
         off += l.len();
     }
@@ -494,9 +448,7 @@ mod tests {
         let src = r#"// head
         Graph(version: 1, /* c */ nodes: { "a": (kind: "K", params: { x: 1.5, y: [1, 2], z: Some(3) }) })"#;
         let v = parse(src).unwrap();
-        let VKind::Struct(Some(name), fields) = &v.kind else {
-            panic!("not a struct: {v:?}")
-        };
+        let VKind::Struct(Some(name), fields) = &v.kind else { panic!("not a struct: {v:?}") };
         assert_eq!(name, "Graph");
         assert_eq!(fields[0].0, "version");
         assert_eq!(fields[0].2.kind, VKind::Int(1));

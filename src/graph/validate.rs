@@ -46,10 +46,7 @@ pub struct GraphNode {
 
 impl std::fmt::Debug for GraphNode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("GraphNode")
-            .field("name", &self.name)
-            .field("kind", &self.node.spec().kind)
-            .finish()
+        f.debug_struct("GraphNode").field("name", &self.name).field("kind", &self.node.spec().kind).finish()
     }
 }
 
@@ -125,27 +122,14 @@ pub fn load(path: &Path, catalog: &Catalog) -> Result<Graph, LoadError> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut sources = SourceMap::default();
     let file = sources.add(path, text);
-    let mut v = Validator {
-        catalog,
-        sources,
-        diags: vec![],
-        dir: dir.clone(),
-        files: vec![path.to_path_buf()],
-    };
+    let mut v = Validator { catalog, sources, diags: vec![], dir: dir.clone(), files: vec![path.to_path_buf()] };
     let nodes = v.graph(file);
     let order = v.order(&nodes);
     if !v.diags.is_empty() {
         v.diags.sort_by_key(|d| (d.file, d.span.start));
         return Err(LoadError::Invalid(v.diags, v.sources));
     }
-    Ok(Graph {
-        path: path.to_path_buf(),
-        dir,
-        nodes,
-        order,
-        sources: v.sources,
-        files: v.files,
-    })
+    Ok(Graph { path: path.to_path_buf(), dir, nodes, order, sources: v.sources, files: v.files })
 }
 
 struct Validator<'a> {
@@ -168,13 +152,7 @@ struct Decl {
 }
 
 impl Validator<'_> {
-    fn err(
-        &mut self,
-        file: FileId,
-        span: Span,
-        node: Option<&str>,
-        msg: impl Into<String>,
-    ) -> &mut Diag {
+    fn err(&mut self, file: FileId, span: Span, node: Option<&str>, msg: impl Into<String>) -> &mut Diag {
         self.diags.push(Diag::new(file, span, node, msg));
         self.diags.last_mut().expect("just pushed")
     }
@@ -188,13 +166,8 @@ impl Validator<'_> {
             }
         };
         let VKind::Struct(name, fields) = &root.kind else {
-            self.err(
-                file,
-                root.span.clone(),
-                None,
-                "a graph file holds one `Graph(version: 1, nodes: { ... })`",
-            )
-            .help = Some("see the README's graph-file section for a complete example".into());
+            self.err(file, root.span.clone(), None, "a graph file holds one `Graph(version: 1, nodes: { ... })`")
+                .help = Some("see the README's graph-file section for a complete example".into());
             return vec![];
         };
         if let Some(n) = name {
@@ -216,16 +189,10 @@ impl Validator<'_> {
                 "description" => {}
                 other => {
                     let hint = suggest(other, ["version", "nodes", "description"]);
-                    let d = self.err(
-                        file,
-                        fspan.clone(),
-                        None,
-                        format!("unknown graph field `{other}`"),
-                    );
-                    d.help = Some(hint.map_or(
-                        "fields are `version`, `nodes` and `description`".into(),
-                        |h| format!("did you mean `{h}`?"),
-                    ));
+                    let d = self.err(file, fspan.clone(), None, format!("unknown graph field `{other}`"));
+                    d.help = Some(hint.map_or("fields are `version`, `nodes` and `description`".into(), |h| {
+                        format!("did you mean `{h}`?")
+                    }));
                 }
             }
         }
@@ -237,10 +204,7 @@ impl Validator<'_> {
                     file,
                     span,
                     None,
-                    format!(
-                        "unsupported graph schema version; this build reads version {}",
-                        super::SCHEMA_VERSION
-                    ),
+                    format!("unsupported graph schema version; this build reads version {}", super::SCHEMA_VERSION),
                 );
             }
             None => {
@@ -253,12 +217,7 @@ impl Validator<'_> {
             }
         }
         let Some(nodes_v) = nodes_v else {
-            self.err(
-                file,
-                root.span.start..root.span.start + 1,
-                None,
-                "missing `nodes: { ... }`",
-            );
+            self.err(file, root.span.start..root.span.start + 1, None, "missing `nodes: { ... }`");
             return vec![];
         };
         let VKind::Map(entries) = &nodes_v.kind else {
@@ -266,10 +225,7 @@ impl Validator<'_> {
                 file,
                 nodes_v.span.clone(),
                 None,
-                format!(
-                    "`nodes` must be a map from node name to node, found {}",
-                    nodes_v.shape()
-                ),
+                format!("`nodes` must be a map from node name to node, found {}", nodes_v.shape()),
             );
             return vec![];
         };
@@ -280,8 +236,7 @@ impl Validator<'_> {
                 continue;
             };
             if let Some(prev) = decls.iter().find(|d| d.name == name) {
-                let (l, c) =
-                    super::ron_span::line_col(self.sources.text(file), prev.name_span.start);
+                let (l, c) = super::ron_span::line_col(self.sources.text(file), prev.name_span.start);
                 self.err(
                     file,
                     k.span.clone(),
@@ -291,12 +246,7 @@ impl Validator<'_> {
                 continue;
             }
             if name.is_empty() || name.contains(['.', '/']) {
-                self.err(
-                    file,
-                    k.span.clone(),
-                    Some(name),
-                    "node names must be non-empty and contain no `.` or `/`",
-                );
+                self.err(file, k.span.clone(), Some(name), "node names must be non-empty and contain no `.` or `/`");
             }
             decls.push(self.node(file, name, k.span.clone(), val));
         }
@@ -318,10 +268,7 @@ impl Validator<'_> {
                 file,
                 val.span.clone(),
                 Some(name),
-                format!(
-                    "a node is `(kind: \"...\", params: {{...}}, inputs: {{...}})`, found {}",
-                    val.shape()
-                ),
+                format!("a node is `(kind: \"...\", params: {{...}}, inputs: {{...}})`, found {}", val.shape()),
             );
             return decl;
         };
@@ -336,12 +283,9 @@ impl Validator<'_> {
                     if let VKind::Map(entries) = &v.kind {
                         for (k, t) in entries {
                             match (k.as_str(), t.as_str()) {
-                                (Some(port), Some(target)) => decl.inputs.push((
-                                    port.into(),
-                                    k.span.clone(),
-                                    target.into(),
-                                    t.span.clone(),
-                                )),
+                                (Some(port), Some(target)) => {
+                                    decl.inputs.push((port.into(), k.span.clone(), target.into(), t.span.clone()))
+                                }
                                 _ => {
                                     self.err(
                                         file,
@@ -364,16 +308,10 @@ impl Validator<'_> {
                 "cache" => cache = Some(v),
                 other => {
                     let hint = suggest(other, ["kind", "params", "inputs", "cache"]);
-                    self.err(
-                        file,
-                        fspan.clone(),
-                        Some(name),
-                        format!("unknown node field `{other}`"),
-                    )
-                    .help = Some(hint.map_or(
-                        "node fields are `kind`, `params`, `inputs` and `cache`".into(),
-                        |h| format!("did you mean `{h}`?"),
-                    ));
+                    self.err(file, fspan.clone(), Some(name), format!("unknown node field `{other}`")).help =
+                        Some(hint.map_or("node fields are `kind`, `params`, `inputs` and `cache`".into(), |h| {
+                            format!("did you mean `{h}`?")
+                        }));
                 }
             }
         }
@@ -382,27 +320,13 @@ impl Validator<'_> {
             return decl;
         };
         let Some(kind_name) = kind.as_str() else {
-            self.err(
-                file,
-                kind.span.clone(),
-                Some(name),
-                "`kind` is a string such as \"IsoSurface\"",
-            );
+            self.err(file, kind.span.clone(), Some(name), "`kind` is a string such as \"IsoSurface\"");
             return decl;
         };
         let Some(node) = self.catalog.get(kind_name) else {
             let hint = suggest(kind_name, self.catalog.kinds());
-            self.err(
-                file,
-                kind.span.clone(),
-                Some(name),
-                format!("unknown node kind `{kind_name}`"),
-            )
-            .help = Some(
-                hint.map_or("`faceflow nodes` lists every kind".into(), |h| {
-                    format!("did you mean `{h}`?")
-                }),
-            );
+            self.err(file, kind.span.clone(), Some(name), format!("unknown node kind `{kind_name}`")).help =
+                Some(hint.map_or("`faceflow nodes` lists every kind".into(), |h| format!("did you mean `{h}`?")));
             return decl;
         };
         decl.cache = node.spec().cache;
@@ -412,12 +336,7 @@ impl Validator<'_> {
                 VKind::Ident(s) if s == "Always" => decl.cache = CachePolicy::Always,
                 VKind::Ident(s) if s == "NeverStore" => decl.cache = CachePolicy::NeverStore,
                 _ => {
-                    self.err(
-                        file,
-                        c.span.clone(),
-                        Some(name),
-                        "`cache` is one of Default, Always, NeverStore",
-                    );
+                    self.err(file, c.span.clone(), Some(name), "`cache` is one of Default, Always, NeverStore");
                 }
             }
         }
@@ -436,69 +355,47 @@ impl Validator<'_> {
         decl: &mut Decl,
     ) {
         let spec = node.spec();
+        let errors_before = self.diags.len();
         let mut values: BTreeMap<String, PValue> = BTreeMap::new();
         let mut seen: HashMap<String, Span> = HashMap::new();
         let entries: Vec<(String, Span, SValue)> = match given.map(|g| &g.kind) {
             None => vec![],
-            Some(VKind::Map(e)) => e
-                .iter()
-                .filter_map(|(k, v)| Some((k.as_str()?.to_string(), k.span.clone(), v.clone())))
-                .collect(),
+            Some(VKind::Map(e)) => {
+                e.iter().filter_map(|(k, v)| Some((k.as_str()?.to_string(), k.span.clone(), v.clone()))).collect()
+            }
             Some(VKind::Struct(None, f)) => f.clone(),
             Some(_) => {
                 let g = given.expect("matched Some");
-                self.err(
-                    file,
-                    g.span.clone(),
-                    Some(name),
-                    format!("`params` must be a map, found {}", g.shape()),
-                );
+                self.err(file, g.span.clone(), Some(name), format!("`params` must be a map, found {}", g.shape()));
                 vec![]
             }
         };
         for (pname, pspan, pval) in entries {
             if seen.insert(pname.clone(), pspan.clone()).is_some() {
-                self.err(
-                    file,
-                    pspan,
-                    Some(name),
-                    format!("parameter `{pname}` is given twice"),
-                );
+                self.err(file, pspan, Some(name), format!("parameter `{pname}` is given twice"));
                 continue;
             }
             let Some(ps) = spec.params.iter().find(|p| p.name == pname) else {
                 let hint = suggest(&pname, spec.params.iter().map(|p| p.name));
                 let all: Vec<&str> = spec.params.iter().map(|p| p.name).collect();
-                self.err(
-                    file,
-                    pspan,
-                    Some(name),
-                    format!("unknown parameter `{pname}` for {}", spec.kind),
-                )
-                .help = Some(match hint {
-                    Some(h) => format!("did you mean `{h}`?"),
-                    None if all.is_empty() => format!("{} takes no parameters", spec.kind),
-                    None => format!("{} takes: {}", spec.kind, all.join(", ")),
-                });
+                self.err(file, pspan, Some(name), format!("unknown parameter `{pname}` for {}", spec.kind)).help =
+                    Some(match hint {
+                        Some(h) => format!("did you mean `{h}`?"),
+                        None if all.is_empty() => format!("{} takes no parameters", spec.kind),
+                        None => format!("{} takes: {}", spec.kind, all.join(", ")),
+                    });
                 continue;
             };
             // `include("file.ron")` substitutes the value read from another file.
             let (vfile, value) = match &pval.kind {
-                VKind::Tuple(Some(f), items) if f == "include" => {
-                    match self.include(file, name, &pval, items) {
-                        Some(x) => x,
-                        None => continue,
-                    }
-                }
+                VKind::Tuple(Some(f), items) if f == "include" => match self.include(file, name, &pval, items) {
+                    Some(x) => x,
+                    None => continue,
+                },
                 _ => (file, pval.clone()),
             };
             let text = self.sources.text(vfile)[value.span.clone()].to_string();
-            let base = self
-                .sources
-                .path(vfile)
-                .parent()
-                .map(Path::to_path_buf)
-                .unwrap_or_else(|| self.dir.clone());
+            let base = self.sources.path(vfile).parent().map(Path::to_path_buf).unwrap_or_else(|| self.dir.clone());
             match convert(ps, &value, &text, &base) {
                 Ok(pv) => {
                     if let (ParamKind::Path, PValue::Path(p)) = (&ps.kind, &pv) {
@@ -522,13 +419,8 @@ impl Validator<'_> {
                         Some(off) => value.span.start + off..value.span.start + off + 1,
                         None => value.span.clone(),
                     };
-                    self.err(
-                        vfile,
-                        span,
-                        Some(name),
-                        format!("parameter `{pname}`: {}", e.message),
-                    )
-                    .help = Some(format!("`{pname}`: {} — {}", ps.kind.describe(), ps.doc));
+                    self.err(vfile, span, Some(name), format!("parameter `{pname}`: {}", e.message)).help =
+                        Some(format!("`{pname}`: {} — {}", ps.kind.describe(), ps.doc));
                 }
             }
         }
@@ -548,70 +440,32 @@ impl Validator<'_> {
                         file,
                         name_span.clone(),
                         Some(name),
-                        format!(
-                            "missing required parameter `{}` ({})",
-                            ps.name,
-                            ps.kind.describe()
-                        ),
+                        format!("missing required parameter `{}` ({})", ps.name, ps.kind.describe()),
                     )
                     .help = Some(ps.doc.to_string());
                 }
             }
         }
         decl.params = Params(values);
-        if seen.len()
-            == spec
-                .params
-                .iter()
-                .filter(|p| seen.contains_key(p.name))
-                .count()
-        {
+        // Cross-parameter checks only make sense once every parameter is individually valid.
+        if self.diags.len() == errors_before {
             for (pname, msg) in node.check(&decl.params) {
-                let span = seen
-                    .get(pname)
-                    .cloned()
-                    .unwrap_or_else(|| name_span.clone());
-                self.err(
-                    file,
-                    span,
-                    Some(name),
-                    format!("parameter `{pname}`: {msg}"),
-                );
+                let span = seen.get(pname).cloned().unwrap_or_else(|| name_span.clone());
+                self.err(file, span, Some(name), format!("parameter `{pname}`: {msg}"));
             }
         }
     }
 
-    fn include(
-        &mut self,
-        file: FileId,
-        node: &str,
-        at: &SValue,
-        items: &[SValue],
-    ) -> Option<(FileId, SValue)> {
+    fn include(&mut self, file: FileId, node: &str, at: &SValue, items: &[SValue]) -> Option<(FileId, SValue)> {
         let [arg] = items else {
-            self.err(
-                file,
-                at.span.clone(),
-                Some(node),
-                "include takes one path: include(\"file.ron\")",
-            );
+            self.err(file, at.span.clone(), Some(node), "include takes one path: include(\"file.ron\")");
             return None;
         };
         let Some(rel) = arg.as_str() else {
-            self.err(
-                file,
-                arg.span.clone(),
-                Some(node),
-                "include takes a string path",
-            );
+            self.err(file, arg.span.clone(), Some(node), "include takes a string path");
             return None;
         };
-        let base = self
-            .sources
-            .path(file)
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
+        let base = self.sources.path(file).parent().map(Path::to_path_buf).unwrap_or_default();
         let path = base.join(rel);
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
@@ -630,23 +484,14 @@ impl Validator<'_> {
         match parse(self.sources.text(id)) {
             Ok(v) => Some((id, v)),
             Err(e) => {
-                self.err(
-                    id,
-                    e.span,
-                    Some(node),
-                    format!("syntax error in included file: {}", e.message),
-                );
+                self.err(id, e.span, Some(node), format!("syntax error in included file: {}", e.message));
                 None
             }
         }
     }
 
     fn link(&mut self, file: FileId, decls: Vec<Decl>) -> Vec<GraphNode> {
-        let index: HashMap<&str, usize> = decls
-            .iter()
-            .enumerate()
-            .map(|(i, d)| (d.name.as_str(), i))
-            .collect();
+        let index: HashMap<&str, usize> = decls.iter().enumerate().map(|(i, d)| (d.name.as_str(), i)).collect();
         let mut out = vec![];
         for d in &decls {
             let Some(node) = &d.node else { continue };
@@ -662,10 +507,9 @@ impl Validator<'_> {
                         Some(&d.name),
                         format!("unknown input port `{port}` on {}", spec.kind),
                     )
-                    .help = Some(hint.map_or(
-                        format!("inputs of {}: {}", spec.kind, all.join(", ")),
-                        |h| format!("did you mean `{h}`?"),
-                    ));
+                    .help = Some(hint.map_or(format!("inputs of {}: {}", spec.kind, all.join(", ")), |h| {
+                        format!("did you mean `{h}`?")
+                    }));
                     continue;
                 };
                 let (tnode, tport) = match target.split_once('.') {
@@ -678,14 +522,12 @@ impl Validator<'_> {
                         file,
                         tspan.clone(),
                         Some(&d.name),
-                        format!(
-                            "input `{port}` refers to `{tnode}`, which is not a node in this graph"
-                        ),
+                        format!("input `{port}` refers to `{tnode}`, which is not a node in this graph"),
                     )
-                    .help = Some(hint.map_or(
-                        "connect it to a declared node as \"node\" or \"node.port\"".into(),
-                        |h| format!("did you mean `{h}`?"),
-                    ));
+                    .help =
+                        Some(hint.map_or("connect it to a declared node as \"node\" or \"node.port\"".into(), |h| {
+                            format!("did you mean `{h}`?")
+                        }));
                     continue;
                 };
                 let Some(up) = &decls[from].node else {
@@ -703,8 +545,7 @@ impl Validator<'_> {
                                 Some(&d.name),
                                 format!("`{tnode}` ({}) has no output `{p}`", up.spec().kind),
                             )
-                            .help =
-                                Some(format!("outputs of {}: {}", up.spec().kind, all.join(", ")));
+                            .help = Some(format!("outputs of {}: {}", up.spec().kind, all.join(", ")));
                             continue;
                         }
                     },
@@ -712,26 +553,34 @@ impl Validator<'_> {
                         [o] => o,
                         _ => {
                             let all: Vec<&str> = outs.iter().map(|o| o.name).collect();
-                            let compatible: Vec<&str> = outs
-                                .iter()
-                                .filter(|o| o.ty == ip.ty)
-                                .map(|o| o.name)
-                                .collect();
-                            self.err(file, tspan.clone(), Some(&d.name), format!("`{tnode}` has several outputs ({}); name one as \"{tnode}.port\"", all.join(", "))).help =
-                                Some(format!("outputs of type {}: {}", ip.ty, compatible.join(", ")));
+                            let compatible: Vec<&str> = outs.iter().filter(|o| o.ty == ip.ty).map(|o| o.name).collect();
+                            self.err(
+                                file,
+                                tspan.clone(),
+                                Some(&d.name),
+                                format!(
+                                    "`{tnode}` has several outputs ({}); name one as \"{tnode}.port\"",
+                                    all.join(", ")
+                                ),
+                            )
+                            .help = Some(format!("outputs of type {}: {}", ip.ty, compatible.join(", ")));
                             continue;
                         }
                     },
                 };
                 if op.ty != ip.ty {
-                    self.err(file, tspan.clone(), Some(&d.name), format!("port type mismatch: input `{port}` takes {}, but `{tnode}.{}` gives {}", ip.ty, op.name, op.ty));
+                    self.err(
+                        file,
+                        tspan.clone(),
+                        Some(&d.name),
+                        format!(
+                            "port type mismatch: input `{port}` takes {}, but `{tnode}.{}` gives {}",
+                            ip.ty, op.name, op.ty
+                        ),
+                    );
                     continue;
                 }
-                edges.push(Edge {
-                    port: port.clone(),
-                    from,
-                    from_port: op.name.to_string(),
-                });
+                edges.push(Edge { port: port.clone(), from, from_port: op.name.to_string() });
             }
             for ip in &spec.inputs {
                 if !ip.optional && !d.inputs.iter().any(|(p, ..)| p == ip.name) {
@@ -741,25 +590,31 @@ impl Validator<'_> {
                         Some(&d.name),
                         format!("required input `{}` ({}) is not connected", ip.name, ip.ty),
                     )
-                    .help = Some(format!(
-                        "add `inputs: {{ {}: \"some_node.port\" }}`: {}",
-                        ip.name, ip.doc
-                    ));
+                    .help = Some(format!("add `inputs: {{ {}: \"some_node.port\" }}`: {}", ip.name, ip.doc));
                 }
             }
             edges.sort_by(|a, b| a.port.cmp(&b.port));
             out.push((d, edges));
         }
-        // Only fully declared nodes make it into the graph; indices must match the decls'.
-        if out.len() != decls.len() {
-            return vec![];
-        }
+        // Nodes whose kind is unknown are dropped; remap indices so cycles among the rest are still found.
+        let remap: Vec<Option<usize>> = {
+            let mut next = 0;
+            decls
+                .iter()
+                .map(|d| {
+                    d.node.as_ref().map(|_| {
+                        next += 1;
+                        next - 1
+                    })
+                })
+                .collect()
+        };
         out.into_iter()
             .map(|(d, inputs)| GraphNode {
                 name: d.name.clone(),
-                node: d.node.clone().expect("filtered above"),
+                node: d.node.clone().expect("only declared kinds reach here"),
                 params: d.params.clone(),
-                inputs,
+                inputs: inputs.into_iter().filter_map(|e| Some(Edge { from: remap[e.from]?, ..e })).collect(),
                 cache: d.cache,
                 file_hashes: d.file_hashes.clone(),
                 span: (file, d.name_span.clone()),
@@ -785,11 +640,8 @@ impl Validator<'_> {
                 members.sort_unstable();
                 let cycle = cycle_path(nodes, &members);
                 let first = &nodes[cycle[0]];
-                let names: Vec<&str> = cycle
-                    .iter()
-                    .chain(std::iter::once(&cycle[0]))
-                    .map(|&i| nodes[i].name.as_str())
-                    .collect();
+                let names: Vec<&str> =
+                    cycle.iter().chain(std::iter::once(&cycle[0])).map(|&i| nodes[i].name.as_str()).collect();
                 self.err(
                     first.span.0,
                     first.span.1.clone(),
@@ -804,10 +656,8 @@ impl Validator<'_> {
         }
         // Kahn's algorithm with a min-heap on file index keeps the order deterministic.
         let mut indeg: Vec<usize> = nodes.iter().map(|n| n.inputs.len()).collect();
-        let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<usize>> = (0..nodes.len())
-            .filter(|&i| indeg[i] == 0)
-            .map(std::cmp::Reverse)
-            .collect();
+        let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<usize>> =
+            (0..nodes.len()).filter(|&i| indeg[i] == 0).map(std::cmp::Reverse).collect();
         let mut order = vec![];
         while let Some(std::cmp::Reverse(i)) = heap.pop() {
             order.push(i);
@@ -833,9 +683,10 @@ fn cycle_path(nodes: &[GraphNode], members: &[usize]) -> Vec<usize> {
     let mut cur = start;
     // Follow downstream edges within the SCC until we return to start.
     for _ in 0..members.len() {
-        let next = members.iter().copied().find(|&m| {
-            nodes[m].inputs.iter().any(|e| e.from == cur) && (m == start || !path.contains(&m))
-        });
+        let next = members
+            .iter()
+            .copied()
+            .find(|&m| nodes[m].inputs.iter().any(|e| e.from == cur) && (m == start || !path.contains(&m)));
         match next {
             Some(n) if n == start => break,
             Some(n) => {

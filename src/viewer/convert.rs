@@ -34,16 +34,10 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
             let pos: Vec<[f32; 3]> = m.positions.iter().map(|p| p.map(|x| x as f32)).collect();
             let normals = m.normals.clone().unwrap_or_else(|| m.compute_normals());
             let mut mesh = rerun::Mesh3D::new(pos)
-                .with_triangle_indices(
-                    m.triangles
-                        .iter()
-                        .map(|t| rerun::datatypes::UVec3D::from(*t)),
-                )
+                .with_triangle_indices(m.triangles.iter().map(|t| rerun::datatypes::UVec3D::from(*t)))
                 .with_vertex_normals(normals.iter().map(|n| n.map(|x| x as f32)));
             if let Some(c) = &m.colors {
-                mesh = mesh.with_vertex_colors(
-                    c.iter().map(|c| rerun::Rgba32::from_rgb(c[0], c[1], c[2])),
-                );
+                mesh = mesh.with_vertex_colors(c.iter().map(|c| rerun::Rgba32::from_rgb(c[0], c[1], c[2])));
             }
             if let Some(uv) = &m.uv {
                 mesh = mesh.with_vertex_texcoords(uv.iter().copied());
@@ -51,16 +45,11 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
             rec.log(path, &mesh).map_err(e)
         }
         Data::HeightField(h) => {
-            let bytes: Vec<u8> = h
-                .r_mm
-                .iter()
-                .flat_map(|r| (if r.is_finite() { *r as f32 } else { 0.0 }).to_le_bytes())
-                .collect();
-            let img = rerun::DepthImage::new(
-                bytes,
-                ImageFormat::depth([h.n_phi as u32, h.n_z as u32], ChannelDatatype::F32),
-            )
-            .with_meter(1.0);
+            let bytes: Vec<u8> =
+                h.r_mm.iter().flat_map(|r| (if r.is_finite() { *r as f32 } else { 0.0 }).to_le_bytes()).collect();
+            let img =
+                rerun::DepthImage::new(bytes, ImageFormat::depth([h.n_phi as u32, h.n_z as u32], ChannelDatatype::F32))
+                    .with_meter(1.0);
             rec.log(format!("{path}/r_mm"), &img).map_err(e)?;
             let mut pts = vec![];
             for s in 0..h.n_z {
@@ -71,26 +60,12 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
                     }
                 }
             }
-            rec.log(
-                format!("{path}/points"),
-                &rerun::Points3D::new(pts).with_radii([0.4]),
-            )
-            .map_err(e)
+            rec.log(format!("{path}/points"), &rerun::Points3D::new(pts).with_radii([0.4])).map_err(e)
         }
         Data::Landmarks(l) => {
-            let pts: Vec<[f32; 3]> = l
-                .points
-                .iter()
-                .map(|p| p.position_mm.map(|x| x as f32))
-                .collect();
+            let pts: Vec<[f32; 3]> = l.points.iter().map(|p| p.position_mm.map(|x| x as f32)).collect();
             let labels: Vec<String> = l.points.iter().map(|p| p.name.clone()).collect();
-            rec.log(
-                path,
-                &rerun::Points3D::new(pts)
-                    .with_labels(labels)
-                    .with_radii([1.5]),
-            )
-            .map_err(e)
+            rec.log(path, &rerun::Points3D::new(pts).with_labels(labels).with_radii([1.5])).map_err(e)
         }
         Data::Transform(t) => {
             let m = t.matrix;
@@ -99,36 +74,21 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
                 [m[0][1] as f32, m[1][1] as f32, m[2][1] as f32],
                 [m[0][2] as f32, m[1][2] as f32, m[2][2] as f32],
             ];
-            let tr = rerun::Transform3D::from_translation_mat3x3(
-                [m[0][3] as f32, m[1][3] as f32, m[2][3] as f32],
-                mat,
-            );
+            let tr = rerun::Transform3D::from_translation_mat3x3([m[0][3] as f32, m[1][3] as f32, m[2][3] as f32], mat);
             rec.log(path, &tr).map_err(e)?;
             let text = m
                 .iter()
-                .map(|r| {
-                    format!(
-                        "{:>12.6} {:>12.6} {:>12.6} {:>12.6}",
-                        r[0], r[1], r[2], r[3]
-                    )
-                })
+                .map(|r| format!("{:>12.6} {:>12.6} {:>12.6} {:>12.6}", r[0], r[1], r[2], r[3]))
                 .collect::<Vec<_>>()
                 .join("\n");
-            rec.log(format!("{path}/matrix"), &rerun::TextDocument::new(text))
-                .map_err(e)
+            rec.log(format!("{path}/matrix"), &rerun::TextDocument::new(text)).map_err(e)
         }
         Data::Scalar(s) => rec.log(path, &rerun::Scalars::new([s.value])).map_err(e),
-        Data::Table(t) => rec
-            .log(path, &rerun::TextDocument::from_markdown(t.to_markdown()))
-            .map_err(e),
+        Data::Table(t) => rec.log(path, &rerun::TextDocument::from_markdown(t.to_markdown())).map_err(e),
     }
 }
 
-fn log_volume(
-    rec: &RecordingStream,
-    path: &str,
-    v: &Volume,
-) -> Result<(), rerun::RecordingStreamError> {
+fn log_volume(rec: &RecordingStream, path: &str, v: &Volume) -> Result<(), rerun::RecordingStreamError> {
     let [nx, ny, nz] = v.dims;
     let shape = vec![nz as u64, ny as u64, nx as u64];
     let buffer = match &v.data {
@@ -142,65 +102,31 @@ fn log_volume(
     // Mid slices, windowed to the value range, for a quick look without slicing the tensor.
     let (lo, hi) = match &v.data {
         VoxelData::I16(_) => (-1000.0, 2000.0),
-        VoxelData::F32(d) => d.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| {
-            (a.min(x as f64), b.max(x as f64))
-        }),
+        VoxelData::F32(d) => d.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x as f64), b.max(x as f64))),
     };
     let scale = |x: f64| (((x - lo) / (hi - lo).max(1e-12)).clamp(0.0, 1.0) * 255.0) as u8;
-    let axial: Vec<u8> = (0..ny)
-        .flat_map(|j| (0..nx).map(move |i| (i, j)))
-        .map(|(i, j)| scale(v.at(i, j, nz / 2)))
-        .collect();
-    rec.log(
-        format!("{path}/axial"),
-        &rerun::Image::from_l8(axial, [nx as u32, ny as u32]),
-    )?;
-    let sagittal: Vec<u8> = (0..nz)
-        .rev()
-        .flat_map(|k| (0..ny).map(move |j| (j, k)))
-        .map(|(j, k)| scale(v.at(nx / 2, j, k)))
-        .collect();
-    rec.log(
-        format!("{path}/sagittal"),
-        &rerun::Image::from_l8(sagittal, [ny as u32, nz as u32]),
-    )?;
-    let coronal: Vec<u8> = (0..nz)
-        .rev()
-        .flat_map(|k| (0..nx).map(move |i| (i, k)))
-        .map(|(i, k)| scale(v.at(i, ny / 2, k)))
-        .collect();
-    rec.log(
-        format!("{path}/coronal"),
-        &rerun::Image::from_l8(coronal, [nx as u32, nz as u32]),
-    )
+    let axial: Vec<u8> =
+        (0..ny).flat_map(|j| (0..nx).map(move |i| (i, j))).map(|(i, j)| scale(v.at(i, j, nz / 2))).collect();
+    rec.log(format!("{path}/axial"), &rerun::Image::from_l8(axial, [nx as u32, ny as u32]))?;
+    let sagittal: Vec<u8> =
+        (0..nz).rev().flat_map(|k| (0..ny).map(move |j| (j, k))).map(|(j, k)| scale(v.at(nx / 2, j, k))).collect();
+    rec.log(format!("{path}/sagittal"), &rerun::Image::from_l8(sagittal, [ny as u32, nz as u32]))?;
+    let coronal: Vec<u8> =
+        (0..nz).rev().flat_map(|k| (0..nx).map(move |i| (i, k))).map(|(i, k)| scale(v.at(i, ny / 2, k))).collect();
+    rec.log(format!("{path}/coronal"), &rerun::Image::from_l8(coronal, [nx as u32, nz as u32]))
 }
 
-fn log_labels(
-    rec: &RecordingStream,
-    path: &str,
-    l: &LabelVolume,
-) -> Result<(), rerun::RecordingStreamError> {
-    let ctx: Vec<(u16, &str, rerun::Rgba32)> = l
-        .names
-        .iter()
-        .map(|(v, n)| (*v as u16, n.as_str(), label_color(*v)))
-        .collect();
+fn log_labels(rec: &RecordingStream, path: &str, l: &LabelVolume) -> Result<(), rerun::RecordingStreamError> {
+    let ctx: Vec<(u16, &str, rerun::Rgba32)> =
+        l.names.iter().map(|(v, n)| (*v as u16, n.as_str(), label_color(*v))).collect();
     rec.log_static(path, &rerun::AnnotationContext::new(ctx))?;
     let [nx, ny, nz] = l.dims;
-    let axial: Vec<u8> = (0..ny * nx)
-        .map(|p| l.labels[p + nx * ny * (nz / 2)])
-        .collect();
+    let axial: Vec<u8> = (0..ny * nx).map(|p| l.labels[p + nx * ny * (nz / 2)]).collect();
     rec.log(
         format!("{path}/axial"),
-        &rerun::SegmentationImage::new(
-            axial,
-            ImageFormat::segmentation([nx as u32, ny as u32], ChannelDatatype::U8),
-        ),
+        &rerun::SegmentationImage::new(axial, ImageFormat::segmentation([nx as u32, ny as u32], ChannelDatatype::U8)),
     )?;
-    let sagittal: Vec<u8> = (0..nz)
-        .rev()
-        .flat_map(|k| (0..ny).map(move |j| l.labels[l.index(nx / 2, j, k)]))
-        .collect();
+    let sagittal: Vec<u8> = (0..nz).rev().flat_map(|k| (0..ny).map(move |j| l.labels[l.index(nx / 2, j, k)])).collect();
     rec.log(
         format!("{path}/sagittal"),
         &rerun::SegmentationImage::new(

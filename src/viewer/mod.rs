@@ -44,8 +44,7 @@ pub struct Viewer {
 impl Viewer {
     /// Opens a recording whose id is derived from the graph, so re-runs of one graph share it.
     pub fn open(target: &Target, recording_id: &str) -> Result<Self, String> {
-        let b =
-            rerun::RecordingStreamBuilder::new("faceflow").recording_id(recording_id.to_string());
+        let b = rerun::RecordingStreamBuilder::new("faceflow").recording_id(recording_id.to_string());
         let rec = match target {
             Target::Spawn => b.spawn(),
             Target::Connect(None) => b.connect_grpc(),
@@ -55,10 +54,7 @@ impl Viewer {
         .map_err(|e| format!("cannot open the Rerun recording: {e}"))?;
         // LPS: +x left, +y posterior, +z superior — right-handed with z up.
         let _ = rec.log_static("/", &rerun::ViewCoordinates::LEFT_HAND_Z_UP());
-        Ok(Self {
-            rec,
-            step: std::sync::atomic::AtomicI64::new(0),
-        })
+        Ok(Self { rec, step: std::sync::atomic::AtomicI64::new(0) })
     }
 
     /// Sets the `run` timeline for what follows.
@@ -80,10 +76,8 @@ impl Viewer {
 
     /// Appends a line to the node's text log.
     pub fn log_text(&self, node: &str, level: &str, text: &str) {
-        let _ = self.rec.log(
-            format!("/{node}/log"),
-            &rerun::TextLog::new(text.to_string()).with_level(level.to_string()),
-        );
+        let _ =
+            self.rec.log(format!("/{node}/log"), &rerun::TextLog::new(text.to_string()).with_level(level.to_string()));
     }
 
     /// Flushes everything to the sink.

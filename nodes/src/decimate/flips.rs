@@ -13,21 +13,13 @@ fn in_circle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
     let (adx, ady) = (a[0] - d[0], a[1] - d[1]);
     let (bdx, bdy) = (b[0] - d[0], b[1] - d[1]);
     let (cdx, cdy) = (c[0] - d[0], c[1] - d[1]);
-    let (ad, bd, cd) = (
-        adx * adx + ady * ady,
-        bdx * bdx + bdy * bdy,
-        cdx * cdx + cdy * cdy,
-    );
+    let (ad, bd, cd) = (adx * adx + ady * ady, bdx * bdx + bdy * bdy, cdx * cdx + cdy * cdy);
     adx * (bdy * cd - bd * cdy) - ady * (bdx * cd - bd * cdx) + ad * (bdx * cdy - bdy * cdx)
 }
 
 /// Alive triangles having the edge {a, b}.
 fn edge_triangles(dm: &DynMesh, a: u32, b: u32) -> Vec<usize> {
-    dm.vtris[a as usize]
-        .iter()
-        .map(|&t| t as usize)
-        .filter(|&t| dm.tris[t].contains(&b))
-        .collect()
+    dm.vtris[a as usize].iter().map(|&t| t as usize).filter(|&t| dm.tris[t].contains(&b)).collect()
 }
 
 /// Lawson flips starting from the `seeds` edges (those of freshly re-triangulated holes) and
@@ -73,10 +65,7 @@ pub(super) fn delaunay_flips(
             continue;
         }
         // New triangles (c, a, d) and (d, b, c) must both be proper (convex quad).
-        let scale = (0..2)
-            .map(|k| (pa[k] - pb[k]).abs())
-            .fold(0.0, f64::max)
-            .powi(2);
+        let scale = (0..2).map(|k| (pa[k] - pb[k]).abs()).fold(0.0, f64::max).powi(2);
         if orient2(pc, pa, pd) <= 1e-12 * scale || orient2(pd, pb, pc) <= 1e-12 * scale {
             continue;
         }
@@ -92,10 +81,6 @@ pub(super) fn delaunay_flips(
 
 /// Size⁴ of the quad, so the in-circle tolerance is scale-free.
 fn in_circle_scale(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
-    let l = [a, b, c]
-        .iter()
-        .flat_map(|p| [(p[0] - d[0]).abs(), (p[1] - d[1]).abs()])
-        .fold(0.0, f64::max)
-        .max(1e-300);
+    let l = [a, b, c].iter().flat_map(|p| [(p[0] - d[0]).abs(), (p[1] - d[1]).abs()]).fold(0.0, f64::max).max(1e-300);
     l.powi(4)
 }

@@ -49,9 +49,8 @@ mod retriangulate;
 mod topology;
 
 pub use self::quality::{
-    chart_orientation, check_manifold, min_angle_histogram, min_angles_deg,
-    point_triangle_distance_mm, surface_distance, vertex_to_surface_mm, ChartOrientation,
-    SurfaceDistance,
+    chart_orientation, check_manifold, min_angle_histogram, min_angles_deg, point_triangle_distance_mm,
+    surface_distance, vertex_to_surface_mm, ChartOrientation, SurfaceDistance,
 };
 
 use self::criteria::{boundary_deviation_rad, normal_deviation_rad};
@@ -109,36 +108,22 @@ impl DecimateParams {
     pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(Error::invalid(m));
         if !(self.max_angle_rad > 0.0 && self.max_angle_rad < PI / 2.0) {
-            return bad(format!(
-                "max_angle_rad must lie in (0, π/2), got {}",
-                self.max_angle_rad
-            ));
+            return bad(format!("max_angle_rad must lie in (0, π/2), got {}", self.max_angle_rad));
         }
         if !(1..=100_000).contains(&self.max_iterations) {
-            return bad(format!(
-                "max_iterations must be in 1..=100000, got {}",
-                self.max_iterations
-            ));
+            return bad(format!("max_iterations must be in 1..=100000, got {}", self.max_iterations));
         }
         if !(self.relax_factor > 1.0 && self.relax_factor.is_finite()) {
-            return bad(format!(
-                "relax_factor must be > 1, got {}",
-                self.relax_factor
-            ));
+            return bad(format!("relax_factor must be > 1, got {}", self.relax_factor));
         }
-        if !(self.max_relaxed_angle_rad >= self.max_angle_rad
-            && self.max_relaxed_angle_rad <= PI / 2.0)
-        {
+        if !(self.max_relaxed_angle_rad >= self.max_angle_rad && self.max_relaxed_angle_rad <= PI / 2.0) {
             return bad(format!(
                 "max_relaxed_angle_rad must lie in [max_angle_rad, π/2], got {}",
                 self.max_relaxed_angle_rad
             ));
         }
         if !(self.phi_scale_mm >= 0.0 && self.phi_scale_mm.is_finite()) {
-            return bad(format!(
-                "phi_scale_mm must be ≥ 0 (0 = auto), got {}",
-                self.phi_scale_mm
-            ));
+            return bad(format!("phi_scale_mm must be ≥ 0 (0 = auto), got {}", self.phi_scale_mm));
         }
         Ok(())
     }
@@ -211,10 +196,7 @@ impl DecimateOutput {
 /// Chart (φ rad, z mm) of points about a vertical axis through `axis_xy_mm`, with
 /// φ = atan2(dx, −dy) as in [`crate::HeightField::chart_of`] (φ = 0 towards −y, the face).
 pub fn cylindrical_chart(positions: &[[f64; 3]], axis_xy_mm: [f64; 2]) -> Vec<[f64; 2]> {
-    positions
-        .iter()
-        .map(|p| [(p[0] - axis_xy_mm[0]).atan2(-(p[1] - axis_xy_mm[1])), p[2]])
-        .collect()
+    positions.iter().map(|p| [(p[0] - axis_xy_mm[0]).atan2(-(p[1] - axis_xy_mm[1])), p[2]]).collect()
 }
 
 /// Least-squares ρ̄ with $|e|^2 \approx \bar\rho^2\Delta\varphi^2 + \Delta z^2$ over all edges.
@@ -225,9 +207,7 @@ fn estimate_phi_scale_mm(mesh: &TriMesh, chart: &[[f64; 2]]) -> f64 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
             let p = local_chart(chart, 1.0, a as u32, &[b as u32])[0];
             let (dphi, dz) = (p[0], chart[b][1] - chart[a][1]);
-            let l2: f64 = (0..3)
-                .map(|c| (mesh.positions[a][c] - mesh.positions[b][c]).powi(2))
-                .sum();
+            let l2: f64 = (0..3).map(|c| (mesh.positions[a][c] - mesh.positions[b][c]).powi(2)).sum();
             num += dphi * dphi * (l2 - dz * dz);
             den += dphi.powi(4);
         }
@@ -250,17 +230,9 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         Error::invalid("decimation needs the mesh's (φ, z) chart; set TriMesh::chart (e.g. with cylindrical_chart)")
     })?;
     check_manifold(mesh).map_err(|e| Error::invalid(format!("decimation input: {e}")))?;
-    let phi_scale = if params.phi_scale_mm > 0.0 {
-        params.phi_scale_mm
-    } else {
-        estimate_phi_scale_mm(mesh, chart)
-    };
+    let phi_scale = if params.phi_scale_mm > 0.0 { params.phi_scale_mm } else { estimate_phi_scale_mm(mesh, chart) };
     let orient_in = chart_orientation(mesh, phi_scale)?;
-    let sign = if orient_in.n_ccw >= orient_in.n_cw {
-        1.0
-    } else {
-        -1.0
-    };
+    let sign = if orient_in.n_ccw >= orient_in.n_cw { 1.0 } else { -1.0 };
     let pos = &mesh.positions;
     let n = mesh.n_vertices();
     let mut dm = DynMesh::new(n, &mesh.triangles);
@@ -312,11 +284,7 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         }
         cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         // 2. Independent set.
-        let budget = if target > 0 {
-            (n_alive + isolated).saturating_sub(target)
-        } else {
-            usize::MAX
-        };
+        let budget = if target > 0 { (n_alive + isolated).saturating_sub(target) } else { usize::MAX };
         let mut marked = vec![false; n];
         let mut order = vec![];
         for &(_, v) in &cands {
@@ -371,40 +339,20 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
     // Isolated input vertices (no triangle) are never candidates and are kept as they were.
     let keep: Vec<bool> = (0..n).map(|v| alive[v] || isolated_in[v]).collect();
     let out = compact(mesh, &dm, &keep);
-    check_manifold(&out.0)
-        .map_err(|e| Error::Numerical(format!("decimation broke manifoldness (a bug): {e}")))?;
+    check_manifold(&out.0).map_err(|e| Error::Numerical(format!("decimation broke manifoldness (a bug): {e}")))?;
     let orient_out = chart_orientation(&out.0, phi_scale)?;
-    let flipped_out = if sign > 0.0 {
-        orient_out.n_cw
-    } else {
-        orient_out.n_ccw
-    } + orient_out.n_degenerate;
-    let flipped_in = if sign > 0.0 {
-        orient_in.n_cw
-    } else {
-        orient_in.n_ccw
-    } + orient_in.n_degenerate;
+    let flipped_out = if sign > 0.0 { orient_out.n_cw } else { orient_out.n_ccw } + orient_out.n_degenerate;
+    let flipped_in = if sign > 0.0 { orient_in.n_cw } else { orient_in.n_ccw } + orient_in.n_degenerate;
     if flipped_out > flipped_in {
         return Err(Error::Numerical(format!(
             "decimation produced {flipped_out} flipped chart triangles (input had {flipped_in}); this is a bug"
         )));
     }
-    Ok(DecimateOutput {
-        mesh: out.0,
-        kept_vertices: out.1,
-        stats,
-        phi_scale_mm: phi_scale,
-    })
+    Ok(DecimateOutput { mesh: out.0, kept_vertices: out.1, stats, phi_scale_mm: phi_scale })
 }
 
 /// New triangles (global ids) filling `v`'s hole, or `None` if removal must be skipped.
-fn plan_removal(
-    dm: &DynMesh,
-    chart: &[[f64; 2]],
-    phi_scale: f64,
-    sign: f64,
-    v: u32,
-) -> Option<Vec<[u32; 3]>> {
+fn plan_removal(dm: &DynMesh, chart: &[[f64; 2]], phi_scale: f64, sign: f64, v: u32) -> Option<Vec<[u32; 3]>> {
     let ring = dm.ring(v)?;
     let ids = &ring.verts;
     let poly = local_chart(chart, phi_scale, v, ids);
@@ -414,8 +362,7 @@ fn plan_removal(
     // Polygon edges already exist, except the boundary chord last → first.
     let is_ring_edge = |a: usize, b: usize| {
         let d = (a + k - b) % k;
-        (d == 1 || d == k - 1)
-            && !(ring.boundary && ((a == 0 && b == k - 1) || (a == k - 1 && b == 0)))
+        (d == 1 || d == k - 1) && !(ring.boundary && ((a == 0 && b == k - 1) || (a == k - 1 && b == 0)))
     };
     for t in &local {
         for e in 0..3 {
@@ -445,19 +392,12 @@ fn compact(mesh: &TriMesh, dm: &DynMesh, keep: &[bool]) -> (TriMesh, Vec<u32>) {
     }
     let out = TriMesh {
         positions: sel(&mesh.positions, &kept),
-        triangles: dm
-            .alive_triangles()
-            .map(|t| t.map(|i| map[i as usize]))
-            .collect(),
+        triangles: dm.alive_triangles().map(|t| t.map(|i| map[i as usize])).collect(),
         normals: mesh.normals.as_deref().map(|v| sel(v, &kept)),
         chart: mesh.chart.as_deref().map(|v| sel(v, &kept)),
         uv: mesh.uv.as_deref().map(|v| sel(v, &kept)),
         colors: mesh.colors.as_deref().map(|v| sel(v, &kept)),
-        attributes: mesh
-            .attributes
-            .iter()
-            .map(|(k, a)| (k.clone(), sel(a, &kept)))
-            .collect(),
+        attributes: mesh.attributes.iter().map(|(k, a)| (k.clone(), sel(a, &kept))).collect(),
     };
     (out, kept)
 }

@@ -15,9 +15,7 @@ pub fn check_manifold(mesh: &TriMesh) -> Result<()> {
     let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
         if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-            return Err(Error::invalid(format!(
-                "triangle {t} {tri:?} repeats a vertex"
-            )));
+            return Err(Error::invalid(format!("triangle {t} {tri:?} repeats a vertex")));
         }
         for k in 0..3 {
             let e = (tri[k], tri[(k + 1) % 3]);
@@ -39,10 +37,7 @@ pub fn check_manifold(mesh: &TriMesh) -> Result<()> {
             continue;
         }
         // One fan: following a → b visits every star edge from one start.
-        let start = f
-            .iter()
-            .find(|e| !f.iter().any(|g| g.1 == e.0))
-            .unwrap_or(&f[0]);
+        let start = f.iter().find(|e| !f.iter().any(|g| g.1 == e.0)).unwrap_or(&f[0]);
         let mut cur = *start;
         let mut seen = 1;
         while let Some(n) = f.iter().find(|e| e.0 == cur.1) {
@@ -85,15 +80,8 @@ impl ChartOrientation {
 
 /// Counts triangle windings in the chart (φ scaled by `phi_scale_mm`, Δφ wrapped per triangle).
 pub fn chart_orientation(mesh: &TriMesh, phi_scale_mm: f64) -> Result<ChartOrientation> {
-    let chart = mesh
-        .chart
-        .as_ref()
-        .ok_or_else(|| Error::invalid("mesh has no (φ, z) chart"))?;
-    let mut o = ChartOrientation {
-        n_ccw: 0,
-        n_cw: 0,
-        n_degenerate: 0,
-    };
+    let chart = mesh.chart.as_ref().ok_or_else(|| Error::invalid("mesh has no (φ, z) chart"))?;
+    let mut o = ChartOrientation { n_ccw: 0, n_cw: 0, n_degenerate: 0 };
     for t in &mesh.triangles {
         let p = super::retriangulate::local_chart(chart, phi_scale_mm, t[0], t);
         let a = orient2(p[0], p[1], p[2]);
@@ -122,9 +110,7 @@ pub fn min_angles_deg(mesh: &TriMesh) -> Vec<f64> {
                     let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
                     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
                     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-                    super::criteria::angle_between(u, v)
-                        .unwrap_or(0.0)
-                        .to_degrees()
+                    super::criteria::angle_between(u, v).unwrap_or(0.0).to_degrees()
                 })
                 .fold(180.0, f64::min)
         })
@@ -146,11 +132,7 @@ pub fn point_triangle_distance_mm(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64
     let sub = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
     let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
     let at = |s: [f64; 3], v: f64, w: f64, e1: [f64; 3], e2: [f64; 3]| {
-        [
-            s[0] + v * e1[0] + w * e2[0],
-            s[1] + v * e1[1] + w * e2[1],
-            s[2] + v * e1[2] + w * e2[2],
-        ]
+        [s[0] + v * e1[0] + w * e2[0], s[1] + v * e1[1] + w * e2[1], s[2] + v * e1[2] + w * e2[2]]
     };
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
     let (d1, d2) = (dot(ab, ap), dot(ac, ap));

@@ -20,12 +20,7 @@ fn wrap(d: f64) -> f64 {
 }
 
 /// Planar coordinates (ρ̄·Δφ, z) of `ids` relative to φ of `centre`, Δφ wrapped across the seam.
-pub(super) fn local_chart(
-    chart: &[[f64; 2]],
-    phi_scale_mm: f64,
-    centre: u32,
-    ids: &[u32],
-) -> Vec<[f64; 2]> {
+pub(super) fn local_chart(chart: &[[f64; 2]], phi_scale_mm: f64, centre: u32, ids: &[u32]) -> Vec<[f64; 2]> {
     let phi0 = chart[centre as usize][0];
     ids.iter()
         .map(|&i| {
@@ -76,10 +71,7 @@ pub(super) fn triangulate_polygon(poly: &[[f64; 2]], sign: f64) -> Option<Vec<[u
     let result = std::panic::catch_unwind(|| {
         let mut conflict = false;
         let cdt =
-            ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, edges, |_| {
-                conflict = true
-            })
-            .ok()?;
+            ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, edges, |_| conflict = true).ok()?;
         if conflict || cdt.num_vertices() != k || cdt.num_constraints() != k {
             return None;
         }

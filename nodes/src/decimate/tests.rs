@@ -58,22 +58,12 @@ fn decimation_collapses_flat_regions_keeps_curved_ones_and_stays_valid() {
         assert!(w[1].n_vertices <= w[0].n_vertices);
         assert_eq!(w[0].n_vertices - w[1].n_vertices, w[1].n_removed);
     }
-    let count =
-        |mm: &TriMesh, f: fn([f64; 3]) -> bool| mm.positions.iter().filter(|p| f(**p)).count();
+    let count = |mm: &TriMesh, f: fn([f64; 3]) -> bool| mm.positions.iter().filter(|p| f(**p)).count();
     let (flat0, flat1) = (count(&mesh, in_flat), count(m, in_flat));
     let (bump0, bump1) = (count(&mesh, in_bump), count(m, in_bump));
-    eprintln!(
-        "flat region {flat0} -> {flat1}, bump {bump0} -> {bump1}, ρ̄ = {:.2} mm",
-        out.phi_scale_mm
-    );
-    assert!(
-        (flat1 as f64) < 0.1 * flat0 as f64,
-        "flat region kept {flat1} of {flat0}"
-    );
-    assert!(
-        (bump1 as f64) > 0.9 * bump0 as f64,
-        "bump kept only {bump1} of {bump0}"
-    );
+    eprintln!("flat region {flat0} -> {flat1}, bump {bump0} -> {bump1}, ρ̄ = {:.2} mm", out.phi_scale_mm);
+    assert!((flat1 as f64) < 0.1 * flat0 as f64, "flat region kept {flat1} of {flat0}");
+    assert!((bump1 as f64) > 0.9 * bump0 as f64, "bump kept only {bump1} of {bump0}");
     let d = surface_distance(m, &mesh);
     let hist = min_angle_histogram(m, 12);
     eprintln!(
@@ -92,35 +82,21 @@ fn one_pass_removes_an_independent_set_and_keeps_attributes() {
     let n = mesh.n_vertices();
     mesh.uv = Some((0..n).map(|i| [i as f32, 0.5]).collect());
     mesh.colors = Some((0..n).map(|i| [(i % 256) as u8, 1, 2]).collect());
-    mesh.attributes
-        .insert("id".into(), (0..n).map(|i| i as f64).collect());
-    let out = decimate(
-        &mesh,
-        &DecimateParams {
-            max_iterations: 1,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    mesh.attributes.insert("id".into(), (0..n).map(|i| i as f64).collect());
+    let out = decimate(&mesh, &DecimateParams { max_iterations: 1, ..Default::default() }).unwrap();
     let kept: HashSet<u32> = out.kept_vertices.iter().copied().collect();
     assert!(out.stats[1].n_removed > 50);
     for t in &mesh.triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            assert!(
-                kept.contains(&a) || kept.contains(&b),
-                "neighbours {a} and {b} both removed"
-            );
+            assert!(kept.contains(&a) || kept.contains(&b), "neighbours {a} and {b} both removed");
         }
     }
     let m = &out.mesh;
     for (new, &old) in out.kept_vertices.iter().enumerate() {
         assert_eq!(m.attributes["id"][new], old as f64);
         assert_eq!(m.uv.as_ref().unwrap()[new][0], old as f32);
-        assert_eq!(
-            m.chart.as_ref().unwrap()[new],
-            mesh.chart.as_ref().unwrap()[old as usize]
-        );
+        assert_eq!(m.chart.as_ref().unwrap()[new], mesh.chart.as_ref().unwrap()[old as usize]);
         assert_eq!(m.positions[new], mesh.positions[old as usize]);
     }
 }
@@ -128,53 +104,25 @@ fn one_pass_removes_an_independent_set_and_keeps_attributes() {
 #[test]
 fn target_mode_reaches_the_requested_vertex_count_by_relaxing_the_threshold() {
     let mesh = sector_mesh(41, 41);
-    let p = DecimateParams {
-        target_vertex_count: 100,
-        max_iterations: 200,
-        ..Default::default()
-    };
+    let p = DecimateParams { target_vertex_count: 100, max_iterations: 200, ..Default::default() };
     let out = decimate(&mesh, &p).unwrap();
     eprintln!("{}", out.stats_table().to_markdown());
     let nv = out.mesh.n_vertices();
     assert!((90..=100).contains(&nv), "{nv} vertices");
     assert!(out.stats.last().unwrap().angle_threshold_rad > p.max_angle_rad);
     check_manifold(&out.mesh).unwrap();
-    assert_eq!(
-        chart_orientation(&out.mesh, out.phi_scale_mm)
-            .unwrap()
-            .n_flipped(),
-        0
-    );
+    assert_eq!(chart_orientation(&out.mesh, out.phi_scale_mm).unwrap().n_flipped(), 0);
 }
 
 #[test]
 fn bad_inputs_are_rejected() {
     let mut mesh = sector_mesh(5, 5);
-    assert!(decimate(
-        &mesh,
-        &DecimateParams {
-            max_angle_rad: 0.0,
-            ..Default::default()
-        }
-    )
-    .is_err());
-    assert!(decimate(
-        &mesh,
-        &DecimateParams {
-            relax_factor: 1.0,
-            ..Default::default()
-        }
-    )
-    .is_err());
+    assert!(decimate(&mesh, &DecimateParams { max_angle_rad: 0.0, ..Default::default() }).is_err());
+    assert!(decimate(&mesh, &DecimateParams { relax_factor: 1.0, ..Default::default() }).is_err());
     mesh.chart = None;
-    let e = decimate(&mesh, &DecimateParams::default())
-        .unwrap_err()
-        .to_string();
+    let e = decimate(&mesh, &DecimateParams::default()).unwrap_err().to_string();
     assert!(e.contains("chart"), "{e}");
-    let bad = TriMesh::new(
-        vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-        vec![[0, 1, 2], [0, 1, 2]],
-    );
+    let bad = TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2], [0, 1, 2]]);
     assert!(check_manifold(&bad).is_err());
 }
 
@@ -195,10 +143,7 @@ fn fran_lps() -> Option<TriMesh> {
         *p = [p[0], -p[2], p[1]];
     }
     let n = m.n_vertices() as f64;
-    let c = m
-        .positions
-        .iter()
-        .fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
+    let c = m.positions.iter().fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
     m.chart = Some(cylindrical_chart(&m.positions, c));
     Some(m)
 }
@@ -220,22 +165,12 @@ fn the_real_face_decimates_validly() {
         min_angle_histogram(&out.mesh, 12)
     );
     assert!(out.mesh.n_vertices() < face.n_vertices());
-    let p = DecimateParams {
-        max_angle_rad: PI / 20.0,
-        ..Default::default()
-    };
+    let p = DecimateParams { max_angle_rad: PI / 20.0, ..Default::default() };
     let out = decimate(&face, &p).unwrap();
     let d = surface_distance(&out.mesh, &face);
-    eprintln!(
-        "fran_cut, θ = π/20:\n{}\ndistance {d:?}",
-        out.stats_table().to_markdown()
-    );
+    eprintln!("fran_cut, θ = π/20:\n{}\ndistance {d:?}", out.stats_table().to_markdown());
     check_manifold(&out.mesh).unwrap();
-    let p = DecimateParams {
-        target_vertex_count: 1000,
-        max_iterations: 500,
-        ..Default::default()
-    };
+    let p = DecimateParams { target_vertex_count: 1000, max_iterations: 500, ..Default::default() };
     let out = decimate(&face, &p).unwrap();
     let d = surface_distance(&out.mesh, &face);
     let last = out.stats.last().unwrap();
@@ -249,12 +184,7 @@ fn the_real_face_decimates_validly() {
     // Best effort: at θ = π/4 a few removals are still refused by the validity checks.
     assert!(out.mesh.n_vertices() <= 1010);
     check_manifold(&out.mesh).unwrap();
-    assert!(
-        chart_orientation(&out.mesh, out.phi_scale_mm)
-            .unwrap()
-            .n_flipped()
-            <= o.n_flipped()
-    );
+    assert!(chart_orientation(&out.mesh, out.phi_scale_mm).unwrap().n_flipped() <= o.n_flipped());
 }
 
 #[test]
@@ -268,16 +198,10 @@ fn lawson_flip_replaces_a_non_delaunay_diagonal() {
     assert_eq!(tris, vec![[2, 0, 3], [3, 1, 2]]);
     assert!(!dm.has_edge(0, 1) && dm.has_edge(2, 3));
     // Already Delaunay: nothing happens; and the mirrored winding (sign −1) flips the same way.
-    assert_eq!(
-        super::flips::delaunay_flips(&mut dm, &chart, 1.0, 1.0, vec![(2, 3)]),
-        0
-    );
+    assert_eq!(super::flips::delaunay_flips(&mut dm, &chart, 1.0, 1.0, vec![(2, 3)]), 0);
     let mirrored: Vec<[f64; 2]> = chart.iter().map(|c| [c[0], -c[1]]).collect();
     let mut dm = super::topology::DynMesh::new(4, &[[0, 1, 2], [1, 0, 3]]);
-    assert_eq!(
-        super::flips::delaunay_flips(&mut dm, &mirrored, 1.0, -1.0, vec![(0, 1)]),
-        1
-    );
+    assert_eq!(super::flips::delaunay_flips(&mut dm, &mirrored, 1.0, -1.0, vec![(0, 1)]), 1);
 }
 
 /// Production order (THESIS §6.3): derivatives by central differences on the scan grid, then
@@ -285,8 +209,7 @@ fn lawson_flip_replaces_a_non_delaunay_diagonal() {
 #[test]
 fn grid_derivatives_survive_decimation() {
     use crate::derivatives::{
-        heightfield_derivatives, mesh_derivatives_from_heightfield, GridDerivativeParams,
-        MeshDerivatives,
+        heightfield_derivatives, mesh_derivatives_from_heightfield, GridDerivativeParams, MeshDerivatives,
     };
     let (n_phi, n_z) = (31, 31);
     let mut mesh = sector_mesh(n_phi, n_z);
@@ -298,11 +221,7 @@ fn grid_derivatives_survive_decimation() {
         z0_mm: -40.0,
         dz_mm: 80.0 / (n_z - 1) as f64,
         axis_xy_mm: [0.0, 0.0],
-        r_mm: mesh
-            .positions
-            .iter()
-            .map(|p| (p[0] * p[0] + p[1] * p[1]).sqrt())
-            .collect(),
+        r_mm: mesh.positions.iter().map(|p| (p[0] * p[0] + p[1] * p[1]).sqrt()).collect(),
     };
     let d = heightfield_derivatives(&hf, &GridDerivativeParams::default()).unwrap();
     let md = mesh_derivatives_from_heightfield(&mesh, &hf, &d).unwrap();
@@ -311,10 +230,7 @@ fn grid_derivatives_survive_decimation() {
     let kept = MeshDerivatives::from_attributes(&out.mesh).unwrap();
     assert!(out.mesh.n_vertices() < mesh.n_vertices() / 2);
     for (new, &old) in out.kept_vertices.iter().enumerate() {
-        assert_eq!(
-            kept.dpos_dphi_mm_per_rad[new],
-            md.dpos_dphi_mm_per_rad[old as usize]
-        );
+        assert_eq!(kept.dpos_dphi_mm_per_rad[new], md.dpos_dphi_mm_per_rad[old as usize]);
         assert_eq!(kept.dpos_dz[new], md.dpos_dz[old as usize]);
     }
 }

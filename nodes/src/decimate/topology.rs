@@ -26,11 +26,7 @@ impl DynMesh {
                 vtris[v as usize].push(t as u32);
             }
         }
-        Self {
-            tris: triangles.to_vec(),
-            tri_alive: vec![true; triangles.len()],
-            vtris,
-        }
+        Self { tris: triangles.to_vec(), tri_alive: vec![true; triangles.len()], vtris }
     }
 
     /// Ordered one-ring, or `None` when the star is not a single fan (non-manifold vertex) or empty.
@@ -79,9 +75,7 @@ impl DynMesh {
 
     /// True when an alive triangle has the edge {a, b}.
     pub fn has_edge(&self, a: u32, b: u32) -> bool {
-        self.vtris[a as usize]
-            .iter()
-            .any(|&t| self.tris[t as usize].contains(&b))
+        self.vtris[a as usize].iter().any(|&t| self.tris[t as usize].contains(&b))
     }
 
     /// True when an alive triangle has exactly these three vertices (any order).
@@ -133,10 +127,6 @@ impl DynMesh {
 
     /// Alive triangles in storage order.
     pub fn alive_triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
-        self.tris
-            .iter()
-            .zip(&self.tri_alive)
-            .filter(|(_, a)| **a)
-            .map(|(t, _)| *t)
+        self.tris.iter().zip(&self.tri_alive).filter(|(_, a)| **a).map(|(t, _)| *t)
     }
 }

@@ -71,17 +71,11 @@ fn diff1(f: impl Fn(usize) -> f64, i: usize, n: usize, h: f64, wrap: bool) -> f6
 /// $\partial x/\partial\varphi = r_\varphi(\sin\varphi, -\cos\varphi, 0) + r(\cos\varphi, \sin\varphi, 0)$,
 /// $\partial x/\partial z = r_z(\sin\varphi, -\cos\varphi, 0) + (0, 0, 1)$.
 /// For a pure cylinder this is eq. 4.63 exactly.
-pub fn heightfield_derivatives(
-    hf: &HeightField,
-    params: &GridDerivativeParams,
-) -> Result<HeightFieldDerivatives> {
+pub fn heightfield_derivatives(hf: &HeightField, params: &GridDerivativeParams) -> Result<HeightFieldDerivatives> {
     params.validate()?;
     let (np, nz) = (hf.n_phi, hf.n_z);
     if np == 0 || nz == 0 || hf.r_mm.len() != np * nz {
-        return Err(Error::invalid(format!(
-            "height field has {} samples for a {np}×{nz} grid",
-            hf.r_mm.len()
-        )));
+        return Err(Error::invalid(format!("height field has {} samples for a {np}×{nz} grid", hf.r_mm.len())));
     }
     if !(hf.dphi_rad > 0.0 && hf.dz_mm > 0.0) {
         return Err(Error::invalid(format!(
@@ -126,9 +120,10 @@ pub fn mesh_derivatives_from_heightfield(
     hf: &HeightField,
     d: &HeightFieldDerivatives,
 ) -> Result<MeshDerivatives> {
-    let chart = mesh.chart.as_ref().ok_or_else(|| {
-        Error::invalid("mesh has no (φ, z) chart; build it from the height field")
-    })?;
+    let chart = mesh
+        .chart
+        .as_ref()
+        .ok_or_else(|| Error::invalid("mesh has no (φ, z) chart; build it from the height field"))?;
     let mut out = MeshDerivatives {
         dpos_dphi_mm_per_rad: Vec::with_capacity(chart.len()),
         dpos_dz: Vec::with_capacity(chart.len()),

@@ -16,8 +16,7 @@ mod grid;
 mod one_ring;
 
 pub use self::grid::{
-    heightfield_derivatives, mesh_derivatives_from_heightfield, GridDerivativeParams,
-    HeightFieldDerivatives,
+    heightfield_derivatives, mesh_derivatives_from_heightfield, GridDerivativeParams, HeightFieldDerivatives,
 };
 pub use self::one_ring::{one_ring_derivatives, OneRingParams};
 
@@ -25,11 +24,7 @@ use crate::{Error, Result, TriMesh};
 use serde::{Deserialize, Serialize};
 
 /// Attribute names for the x, y, z components of ∂x/∂φ (mm/rad) on a [`TriMesh`].
-pub const DPOS_DPHI_ATTRS: [&str; 3] = [
-    "dpos_dphi_x_mm_per_rad",
-    "dpos_dphi_y_mm_per_rad",
-    "dpos_dphi_z_mm_per_rad",
-];
+pub const DPOS_DPHI_ATTRS: [&str; 3] = ["dpos_dphi_x_mm_per_rad", "dpos_dphi_y_mm_per_rad", "dpos_dphi_z_mm_per_rad"];
 /// Attribute names for the x, y, z components of ∂x/∂z (mm/mm) on a [`TriMesh`].
 pub const DPOS_DZ_ATTRS: [&str; 3] = ["dpos_dz_x", "dpos_dz_y", "dpos_dz_z"];
 
@@ -55,14 +50,8 @@ impl MeshDerivatives {
             )));
         }
         for k in 0..3 {
-            mesh.attributes.insert(
-                DPOS_DPHI_ATTRS[k].into(),
-                self.dpos_dphi_mm_per_rad.iter().map(|d| d[k]).collect(),
-            );
-            mesh.attributes.insert(
-                DPOS_DZ_ATTRS[k].into(),
-                self.dpos_dz.iter().map(|d| d[k]).collect(),
-            );
+            mesh.attributes.insert(DPOS_DPHI_ATTRS[k].into(), self.dpos_dphi_mm_per_rad.iter().map(|d| d[k]).collect());
+            mesh.attributes.insert(DPOS_DZ_ATTRS[k].into(), self.dpos_dz.iter().map(|d| d[k]).collect());
         }
         Ok(())
     }
@@ -70,20 +59,10 @@ impl MeshDerivatives {
     /// Reads the derivatives back from a mesh's attributes; `None` if any of the six is absent.
     pub fn from_attributes(mesh: &TriMesh) -> Option<Self> {
         let get = |names: [&str; 3]| -> Option<Vec<[f64; 3]>> {
-            let cols: Vec<&Vec<f64>> = names
-                .iter()
-                .map(|n| mesh.attributes.get(*n))
-                .collect::<Option<_>>()?;
-            Some(
-                (0..cols[0].len())
-                    .map(|i| [cols[0][i], cols[1][i], cols[2][i]])
-                    .collect(),
-            )
+            let cols: Vec<&Vec<f64>> = names.iter().map(|n| mesh.attributes.get(*n)).collect::<Option<_>>()?;
+            Some((0..cols[0].len()).map(|i| [cols[0][i], cols[1][i], cols[2][i]]).collect())
         };
-        Some(Self {
-            dpos_dphi_mm_per_rad: get(DPOS_DPHI_ATTRS)?,
-            dpos_dz: get(DPOS_DZ_ATTRS)?,
-        })
+        Some(Self { dpos_dphi_mm_per_rad: get(DPOS_DPHI_ATTRS)?, dpos_dz: get(DPOS_DZ_ATTRS)? })
     }
 }
 

@@ -22,11 +22,7 @@ pub struct OneRingParams {
 
 impl Default for OneRingParams {
     fn default() -> Self {
-        Self {
-            refit_center: false,
-            two_ring_fallback: true,
-            min_rcond: 1e-6,
-        }
+        Self { refit_center: false, two_ring_fallback: true, min_rcond: 1e-6 }
     }
 }
 
@@ -34,10 +30,7 @@ impl OneRingParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if !(self.min_rcond > 0.0 && self.min_rcond < 1.0) {
-            return Err(Error::invalid(format!(
-                "min_rcond must lie in (0, 1), got {}",
-                self.min_rcond
-            )));
+            return Err(Error::invalid(format!("min_rcond must lie in (0, 1), got {}", self.min_rcond)));
         }
         Ok(())
     }
@@ -63,9 +56,10 @@ fn dphi(a: f64, b: f64) -> f64 {
 pub fn one_ring_derivatives(mesh: &TriMesh, params: &OneRingParams) -> Result<MeshDerivatives> {
     params.validate()?;
     mesh.sanity_check().map_err(Error::invalid)?;
-    let chart = mesh.chart.as_ref().ok_or_else(|| {
-        Error::invalid("one-ring derivatives need the mesh's (φ, z) chart; compute it first")
-    })?;
+    let chart = mesh
+        .chart
+        .as_ref()
+        .ok_or_else(|| Error::invalid("one-ring derivatives need the mesh's (φ, z) chart; compute it first"))?;
     let n = mesh.n_vertices();
     let mut nbrs: Vec<Vec<usize>> = vec![vec![]; n];
     for t in &mesh.triangles {
@@ -79,10 +73,7 @@ pub fn one_ring_derivatives(mesh: &TriMesh, params: &OneRingParams) -> Result<Me
         l.sort_unstable();
         l.dedup();
     }
-    let mut out = MeshDerivatives {
-        dpos_dphi_mm_per_rad: vec![[0.0; 3]; n],
-        dpos_dz: vec![[0.0; 3]; n],
-    };
+    let mut out = MeshDerivatives { dpos_dphi_mm_per_rad: vec![[0.0; 3]; n], dpos_dz: vec![[0.0; 3]; n] };
     for v in 0..n {
         let mut ring = nbrs[v].clone();
         let mut sol = solve(mesh, chart, v, &ring, params);

@@ -15,10 +15,7 @@ fn ref_derivs(phi: f64, z: f64) -> ([f64; 3], [f64; 3]) {
     let h = 1e-5;
     let (a, b) = (pos(phi + h, z), pos(phi - h, z));
     let (c, d) = (pos(phi, z + h), pos(phi, z - h));
-    (
-        [0, 1, 2].map(|k| (a[k] - b[k]) / (2.0 * h)),
-        [0, 1, 2].map(|k| (c[k] - d[k]) / (2.0 * h)),
-    )
+    ([0, 1, 2].map(|k| (a[k] - b[k]) / (2.0 * h)), [0, 1, 2].map(|k| (c[k] - d[k]) / (2.0 * h)))
 }
 
 fn field(n_phi: usize, n_z: usize, dphi: f64, dz: f64) -> HeightField {
@@ -32,10 +29,7 @@ fn field(n_phi: usize, n_z: usize, dphi: f64, dz: f64) -> HeightField {
         axis_xy_mm: [2.0, -3.0],
         r_mm: vec![],
     };
-    hf.r_mm = (0..n_z)
-        .flat_map(|s| (0..n_phi).map(move |a| (a, s)))
-        .map(|(a, s)| r_of(hf.phi(a), hf.z(s)))
-        .collect();
+    hf.r_mm = (0..n_z).flat_map(|s| (0..n_phi).map(move |a| (a, s))).map(|(a, s)| r_of(hf.phi(a), hf.z(s))).collect();
     hf
 }
 
@@ -94,9 +88,7 @@ fn borders_void_samples_and_the_seam_are_handled() {
     for a in [0, 17, n - 1] {
         let phi = cyl.phi(a);
         let du = d.dpos_dphi_mm_per_rad[a + n];
-        assert!(
-            (du[0] - 80.0 * phi.cos()).abs() < 1e-12 && (du[1] - 80.0 * phi.sin()).abs() < 1e-12
-        );
+        assert!((du[0] - 80.0 * phi.cos()).abs() < 1e-12 && (du[1] - 80.0 * phi.sin()).abs() < 1e-12);
         assert_eq!(d.dpos_dz[a + n], [0.0, 0.0, 1.0]);
     }
 }
@@ -108,17 +100,11 @@ fn grid_mesh(hf: &HeightField, jitter: f64) -> TriMesh {
         for a in 0..hf.n_phi {
             // Deterministic jitter so the mesh is unstructured in the chart.
             let (ja, js) = if a > 0 && s > 0 && a + 1 < hf.n_phi && s + 1 < hf.n_z {
-                (
-                    ((a * 7 + s * 13) % 11) as f64 / 11.0 - 0.5,
-                    ((a * 5 + s * 3) % 7) as f64 / 7.0 - 0.5,
-                )
+                (((a * 7 + s * 13) % 11) as f64 / 11.0 - 0.5, ((a * 5 + s * 3) % 7) as f64 / 7.0 - 0.5)
             } else {
                 (0.0, 0.0)
             };
-            let (phi, z) = (
-                hf.phi(a) + jitter * ja * hf.dphi_rad,
-                hf.z(s) + jitter * js * hf.dz_mm,
-            );
+            let (phi, z) = (hf.phi(a) + jitter * ja * hf.dphi_rad, hf.z(s) + jitter * js * hf.dz_mm);
             pos.push(pos_fn(phi, z));
             chart.push([phi, z]);
         }
@@ -147,36 +133,14 @@ fn one_ring_least_squares_is_exact_for_affine_charts_and_first_order_otherwise()
     let mut mesh = grid_mesh(&hf, 0.6);
     // Affine in the chart: x = a + B (φ, z) — recovered to rounding.
     let chart = mesh.chart.clone().unwrap();
-    mesh.positions = chart
-        .iter()
-        .map(|c| {
-            [
-                1.0 + 50.0 * c[0] + 0.2 * c[1],
-                -2.0 * c[0] + c[1],
-                3.0 + 0.5 * c[1],
-            ]
-        })
-        .collect();
+    mesh.positions =
+        chart.iter().map(|c| [1.0 + 50.0 * c[0] + 0.2 * c[1], -2.0 * c[0] + c[1], 3.0 + 0.5 * c[1]]).collect();
     for refit in [false, true] {
-        let d = one_ring_derivatives(
-            &mesh,
-            &OneRingParams {
-                refit_center: refit,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let d = one_ring_derivatives(&mesh, &OneRingParams { refit_center: refit, ..Default::default() }).unwrap();
         for v in 0..mesh.n_vertices() {
             let (du, dv) = (d.dpos_dphi_mm_per_rad[v], d.dpos_dz[v]);
-            assert!(
-                (du[0] - 50.0).abs() < 1e-8 && (du[1] + 2.0).abs() < 1e-8 && du[2].abs() < 1e-8,
-                "{v}: {du:?}"
-            );
-            assert!(
-                (dv[0] - 0.2).abs() < 1e-9
-                    && (dv[1] - 1.0).abs() < 1e-9
-                    && (dv[2] - 0.5).abs() < 1e-9
-            );
+            assert!((du[0] - 50.0).abs() < 1e-8 && (du[1] + 2.0).abs() < 1e-8 && du[2].abs() < 1e-8, "{v}: {du:?}");
+            assert!((dv[0] - 0.2).abs() < 1e-9 && (dv[1] - 1.0).abs() < 1e-9 && (dv[2] - 0.5).abs() < 1e-9);
         }
     }
     // Curved surface: error shrinks about linearly with the mesh size.

@@ -35,9 +35,7 @@ impl ParamTriangle {
     /// Builds the geometry constants; fails for clockwise, degenerate or non-finite triangles.
     pub fn new(vertices: [[f64; 2]; 3]) -> Result<Self> {
         if vertices.iter().flatten().any(|x| !x.is_finite()) {
-            return Err(Error::invalid(format!(
-                "triangle vertex is not finite: {vertices:?}; check the (u, v) chart"
-            )));
+            return Err(Error::invalid(format!("triangle vertex is not finite: {vertices:?}; check the (u, v) chart")));
         }
         let mut a = [0.0; 3];
         let mut b = [0.0; 3];
@@ -53,23 +51,14 @@ impl ParamTriangle {
         }
         let [p1, p2, p3] = vertices;
         let twice_area = (p2[0] - p1[0]) * (p3[1] - p1[1]) - (p3[0] - p1[0]) * (p2[1] - p1[1]);
-        let scale = b
-            .iter()
-            .chain(c.iter())
-            .fold(0.0_f64, |m, x| m.max(x.abs()));
+        let scale = b.iter().chain(c.iter()).fold(0.0_f64, |m, x| m.max(x.abs()));
         if twice_area <= 1e-12 * scale * scale || scale == 0.0 {
             return Err(Error::invalid(format!(
                 "triangle {vertices:?} is clockwise or degenerate (2A = {twice_area:e}); \
                  list its vertices counter-clockwise in (u, v) and remove zero-area triangles"
             )));
         }
-        Ok(Self {
-            vertices,
-            a,
-            b,
-            c,
-            area: 0.5 * twice_area,
-        })
+        Ok(Self { vertices, a, b, c, area: 0.5 * twice_area })
     }
 
     /// Barycentric coordinates `(r, s, t)` of a point (eq. 4.1).
@@ -99,14 +88,7 @@ impl ParamTriangle {
         let (b, c) = (self.b, self.c);
         let d = 4.0 * self.area * self.area;
         [
-            [
-                b[0] * b[0],
-                b[1] * b[1],
-                b[2] * b[2],
-                2.0 * b[0] * b[1],
-                2.0 * b[1] * b[2],
-                2.0 * b[2] * b[0],
-            ],
+            [b[0] * b[0], b[1] * b[1], b[2] * b[2], 2.0 * b[0] * b[1], 2.0 * b[1] * b[2], 2.0 * b[2] * b[0]],
             [
                 b[0] * c[0],
                 b[1] * c[1],
@@ -115,14 +97,7 @@ impl ParamTriangle {
                 b[1] * c[2] + b[2] * c[1],
                 b[2] * c[0] + b[0] * c[2],
             ],
-            [
-                c[0] * c[0],
-                c[1] * c[1],
-                c[2] * c[2],
-                2.0 * c[0] * c[1],
-                2.0 * c[1] * c[2],
-                2.0 * c[2] * c[0],
-            ],
+            [c[0] * c[0], c[1] * c[1], c[2] * c[2], 2.0 * c[0] * c[1], 2.0 * c[1] * c[2], 2.0 * c[2] * c[0]],
         ]
         .map(|row| row.map(|x| x / d))
     }
@@ -237,14 +212,7 @@ mod tests {
         let t = tri();
         let rst = [0.2, 0.3, 0.5];
         let [r, s, tt] = rst;
-        let hess = [
-            2.0 * s,
-            0.0,
-            6.0 * s + 6.0 * tt,
-            2.0 * r - 2.0 * tt,
-            6.0 * tt - 2.0 * r,
-            -2.0 * s,
-        ];
+        let hess = [2.0 * s, 0.0, 6.0 * s + 6.0 * tt, 2.0 * r - 2.0 * tt, 6.0 * tt - 2.0 * r, -2.0 * s];
         let grad = [
             2.0 * r * s - 2.0 * s * tt,
             r * r + 3.0 * tt * tt - 2.0 * r * tt,
@@ -284,14 +252,7 @@ mod tests {
         let jet = f(r, s, tt);
         // Gradient in (r, s, t) treated as independent, by central differences of the polynomial.
         let h = 1e-6;
-        let ev = |p: [f64; 3]| {
-            f(
-                Jet2::constant(p[0]),
-                Jet2::constant(p[1]),
-                Jet2::constant(p[2]),
-            )
-            .v
-        };
+        let ev = |p: [f64; 3]| f(Jet2::constant(p[0]), Jet2::constant(p[1]), Jet2::constant(p[2])).v;
         let grad: [f64; 3] = std::array::from_fn(|i| {
             let mut a = rst;
             let mut b = rst;

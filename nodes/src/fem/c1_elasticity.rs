@@ -31,8 +31,7 @@ use super::p6::PrismValues;
 use super::prism_mesh::PrismMesh;
 use super::quadrature::{IntervalRule, PrismRule, TriangleRule};
 use super::sparse::{
-    assemble, mat_vec, DirichletSystem, ElementMatrix, Factorization, FactorizationKind,
-    SparseMatrix,
+    assemble, mat_vec, DirichletSystem, ElementMatrix, Factorization, FactorizationKind, SparseMatrix,
 };
 use crate::{Error, Result};
 
@@ -136,9 +135,7 @@ impl C1DofLayout {
             }
         }
         if let Some(i) = (0..n).find(|&i| !top[i] && !bottom[i]) {
-            return Err(Error::invalid(format!(
-                "node {i} belongs to no prism; remove unused nodes"
-            )));
+            return Err(Error::invalid(format!("node {i} belongs to no prism; remove unused nodes")));
         }
         let skin: Vec<bool> = (0..n).map(|i| top[i] && !bottom[i]).collect();
         let mut prism_kind = Vec::with_capacity(mesh.n_prisms());
@@ -147,11 +144,9 @@ impl C1DofLayout {
             prism_kind.push(match k {
                 3 => PrismKind::P12,
                 0 => PrismKind::P6,
-                _ => {
-                    return Err(Error::invalid(format!(
-                        "prism {e} has {k} of 3 top nodes on the skin; a prism's top face must be all skin or all interior"
-                    )))
-                }
+                _ => return Err(Error::invalid(format!(
+                    "prism {e} has {k} of 3 top nodes on the skin; a prism's top face must be all skin or all interior"
+                ))),
             });
         }
         let mut node_offset = Vec::with_capacity(n);
@@ -165,14 +160,7 @@ impl C1DofLayout {
             C1Formulation::MixedNodalPressure => n,
             C1Formulation::MixedElementPressure => mesh.n_prisms(),
         };
-        Ok(Self {
-            node_offset,
-            skin,
-            prism_kind,
-            n_u: next,
-            n_dofs: next + n_p,
-            formulation,
-        })
+        Ok(Self { node_offset, skin, prism_kind, n_u: next, n_dofs: next + n_p, formulation })
     }
 
     /// Whether `node` is a skin (C¹) node.
@@ -192,16 +180,12 @@ impl C1DofLayout {
 
     /// DOF of `∂U_c/∂u` (`d = 1`) or `∂U_c/∂v` (`d = 2`) at a skin node.
     pub fn derivative_dof(&self, node: u32, c: usize, d: usize) -> Option<usize> {
-        (self.skin[node as usize] && (1..=2).contains(&d))
-            .then(|| self.node_offset[node as usize] + 3 * c + d)
+        (self.skin[node as usize] && (1..=2).contains(&d)).then(|| self.node_offset[node as usize] + 3 * c + d)
     }
 
     /// Value DOFs `[x, y, z]` of each listed node, flattened (for prescribing displacements).
     pub fn node_value_dofs(&self, nodes: &[u32]) -> Vec<usize> {
-        nodes
-            .iter()
-            .flat_map(|&n| (0..3).map(move |c| self.value_dof(n, c)))
-            .collect()
+        nodes.iter().flat_map(|&n| (0..3).map(move |c| self.value_dof(n, c))).collect()
     }
 
     /// Pressure DOF of `node` (nodal-pressure formulation only).
@@ -239,9 +223,7 @@ impl C1DofLayout {
         }
         match self.formulation {
             C1Formulation::Displacement => {}
-            C1Formulation::MixedNodalPressure => {
-                dofs.extend(prism.iter().map(|&n| self.n_u + n as usize))
-            }
+            C1Formulation::MixedNodalPressure => dofs.extend(prism.iter().map(|&n| self.n_u + n as usize)),
             C1Formulation::MixedElementPressure => dofs.push(self.n_u + e),
         }
         dofs
@@ -325,8 +307,7 @@ fn element_pressure_matrix(
     // (deviatoric block, ∫ ∂_c φ_a per local u DOF, volume)
     let (block, div, volume, nu) = match kind {
         PrismKind::P12 => {
-            let pv = P12Values::new(&p12_geometry(mesh, chart, e), &tab.triangle, &tab.thickness)
-                .map_err(wrap)?;
+            let pv = P12Values::new(&p12_geometry(mesh, chart, e), &tab.triangle, &tab.thickness).map_err(wrap)?;
             let block = p12_element_matrix(&pv, dev_lambda, m.shear_mpa, 0.0, false);
             let mut div = vec![0.0; 36];
             for (g, w) in pv.gradients.iter().zip(&pv.jxw) {
@@ -339,8 +320,7 @@ fn element_pressure_matrix(
             (block, div, pv.volume(), 36)
         }
         PrismKind::P6 => {
-            let pv = PrismValues::new(&mesh.prisms[e].map(|n| mesh.nodes[n as usize]), &tab.p6)
-                .map_err(wrap)?;
+            let pv = PrismValues::new(&mesh.prisms[e].map(|n| mesh.nodes[n as usize]), &tab.p6).map_err(wrap)?;
             let mut block = vec![0.0; 18 * 18];
             add_isotropic_block(&mut block, 18, &pv, dev_lambda, m.shear_mpa);
             let mut div = vec![0.0; 18];
@@ -436,10 +416,7 @@ pub fn assemble_c1_elasticity(
                     k
                 }
             };
-            Ok(ElementMatrix {
-                dofs: layout.element_dofs(e, &mesh.prisms[e], kind),
-                values,
-            })
+            Ok(ElementMatrix { dofs: layout.element_dofs(e, &mesh.prisms[e], kind), values })
         })
         .collect::<Result<_>>()?;
     Ok((assemble(layout.n_dofs, &elements)?, layout))
@@ -502,19 +479,10 @@ impl C1ElasticModel {
         let system = DirichletSystem::new(&k, prescribed_dofs)?;
         let kind = match params.formulation {
             C1Formulation::Displacement => FactorizationKind::Cholesky,
-            C1Formulation::MixedNodalPressure | C1Formulation::MixedElementPressure => {
-                FactorizationKind::Lu
-            }
+            C1Formulation::MixedNodalPressure | C1Formulation::MixedElementPressure => FactorizationKind::Lu,
         };
         let factorization = Factorization::new(system.k_ff(), kind)?;
-        Ok(Self {
-            mesh: mesh.clone(),
-            chart: chart.clone(),
-            params: params.clone(),
-            layout,
-            system,
-            factorization,
-        })
+        Ok(Self { mesh: mesh.clone(), chart: chart.clone(), params: params.clone(), layout, system, factorization })
     }
 
     /// Solves for the prescribed values (order of `prescribed_dofs`).
@@ -532,9 +500,8 @@ impl C1ElasticModel {
         }
         let dofs = self.system.expand(&u_f, values);
         let l = &self.layout;
-        let displacement_mm = (0..self.mesh.n_nodes() as u32)
-            .map(|n| [0, 1, 2].map(|c| dofs[l.value_dof(n, c)]))
-            .collect();
+        let displacement_mm =
+            (0..self.mesh.n_nodes() as u32).map(|n| [0, 1, 2].map(|c| dofs[l.value_dof(n, c)])).collect();
         let pressure_mpa = dofs[l.n_u..].to_vec();
         let tab = Tabulation::new(&self.params)?;
         let per: Vec<(f64, f64)> = (0..self.mesh.n_prisms())

@@ -27,10 +27,7 @@ fn curved_block(n: usize, nu: f64) -> (PrismMesh, SkinChart) {
     for k in 0..2 {
         for j in 0..n {
             for i in 0..n {
-                for tri in [
-                    [(i, j), (i + 1, j), (i + 1, j + 1)],
-                    [(i, j), (i + 1, j + 1), (i, j + 1)],
-                ] {
+                for tri in [[(i, j), (i + 1, j), (i + 1, j + 1)], [(i, j), (i + 1, j + 1), (i, j + 1)]] {
                     let b = tri.map(|(a, c)| id(a, c, k));
                     let t = tri.map(|(a, c)| id(a, c, k + 1));
                     prisms.push([b[0], b[1], b[2], t[0], t[1], t[2]]);
@@ -41,27 +38,13 @@ fn curved_block(n: usize, nu: f64) -> (PrismMesh, SkinChart) {
     }
     let np = prisms.len();
     (
-        PrismMesh {
-            nodes,
-            prisms,
-            youngs_modulus_pa: vec![5e3; np],
-            poisson_ratio: vec![nu; np],
-        },
-        SkinChart {
-            top_uv,
-            tangents_mm: tangents,
-        },
+        PrismMesh { nodes, prisms, youngs_modulus_pa: vec![5e3; np], poisson_ratio: vec![nu; np] },
+        SkinChart { top_uv, tangents_mm: tangents },
     )
 }
 
 /// Global DOF vector of `u = A x + c` (values; chart derivatives `A ∂x/∂u`, `A ∂x/∂v` at skin nodes).
-fn linear_field(
-    mesh: &PrismMesh,
-    chart: &SkinChart,
-    layout: &C1DofLayout,
-    a: &[[f64; 3]; 3],
-    c: [f64; 3],
-) -> Vec<f64> {
+fn linear_field(mesh: &PrismMesh, chart: &SkinChart, layout: &C1DofLayout, a: &[[f64; 3]; 3], c: [f64; 3]) -> Vec<f64> {
     let mut u = vec![0.0; layout.n_u];
     let mul = |v: [f64; 3], i: usize| (0..3).map(|m| a[i][m] * v[m]).sum::<f64>();
     for (n, x) in mesh.nodes.iter().enumerate() {
@@ -84,13 +67,7 @@ fn layout_classifies_skin_nodes_and_prism_kinds() {
     let l = C1DofLayout::new(&mesh, C1Formulation::MixedNodalPressure).unwrap();
     let n_skin = (0..mesh.n_nodes() as u32).filter(|&n| l.is_skin(n)).count();
     assert_eq!(n_skin, 9);
-    assert_eq!(
-        l.prism_kind
-            .iter()
-            .filter(|k| **k == PrismKind::P12)
-            .count(),
-        8
-    );
+    assert_eq!(l.prism_kind.iter().filter(|k| **k == PrismKind::P12).count(), 8);
     assert_eq!(l.n_u, 9 * 9 + 3 * 18);
     assert_eq!(l.n_dofs, l.n_u + 27);
 }
@@ -107,29 +84,14 @@ fn rigid_motion_of_the_skull_moves_the_free_skin_rigidly_including_its_derivativ
         let (mesh, chart) = curved_block(3, nu);
         let layout = C1DofLayout::new(&mesh, formulation).unwrap();
         let exact = linear_field(&mesh, &chart, &layout, &w, c);
-        let bottom: Vec<u32> = (0..mesh.n_nodes() as u32)
-            .filter(|&n| mesh.nodes[n as usize][2] == 0.0)
-            .collect();
-        let dofs: Vec<usize> = bottom
-            .iter()
-            .flat_map(|&n| (0..3).map(move |i| (n, i)))
-            .map(|(n, i)| layout.value_dof(n, i))
-            .collect();
+        let bottom: Vec<u32> = (0..mesh.n_nodes() as u32).filter(|&n| mesh.nodes[n as usize][2] == 0.0).collect();
+        let dofs: Vec<usize> =
+            bottom.iter().flat_map(|&n| (0..3).map(move |i| (n, i))).map(|(n, i)| layout.value_dof(n, i)).collect();
         let values: Vec<f64> = dofs.iter().map(|&d| exact[d]).collect();
-        let params = C1ElasticityParams {
-            formulation,
-            ..Default::default()
-        };
-        let sol = C1ElasticModel::new(&mesh, &chart, &dofs, &params)
-            .unwrap()
-            .solve(&values)
-            .unwrap();
+        let params = C1ElasticityParams { formulation, ..Default::default() };
+        let sol = C1ElasticModel::new(&mesh, &chart, &dofs, &params).unwrap().solve(&values).unwrap();
         for (d, e) in exact.iter().enumerate() {
-            assert!(
-                (sol.dofs[d] - e).abs() < 1e-10,
-                "{formulation:?} dof {d}: {} vs {e}",
-                sol.dofs[d]
-            );
+            assert!((sol.dofs[d] - e).abs() < 1e-10, "{formulation:?} dof {d}: {} vs {e}", sol.dofs[d]);
         }
         assert!(sol.pressure_mpa.iter().all(|p| p.abs() < 1e-10));
         assert!(sol.volume_change_mm3.abs() < 1e-12);
@@ -138,11 +100,7 @@ fn rigid_motion_of_the_skull_moves_the_free_skin_rigidly_including_its_derivativ
 
 #[test]
 fn patch_test_linear_fields_are_exact_with_constant_nodal_pressure() {
-    let a = [
-        [0.01, 0.02, -0.03],
-        [0.005, -0.01, 0.0],
-        [0.02, 0.01, 0.015],
-    ];
+    let a = [[0.01, 0.02, -0.03], [0.005, -0.01, 0.0], [0.02, 0.01, 0.015]];
     let c = [0.1, 0.0, -0.1];
     let tr = a[0][0] + a[1][1] + a[2][2];
     for (formulation, nu) in [
@@ -156,12 +114,7 @@ fn patch_test_linear_fields_are_exact_with_constant_nodal_pressure() {
         let layout = C1DofLayout::new(&mesh, formulation).unwrap();
         let exact = linear_field(&mesh, &chart, &layout, &a, c);
         let on_boundary = |p: [f64; 3], node: u32| {
-            p[0] == 0.0
-                || p[1] == 0.0
-                || p[0] == 1.0
-                || p[1] == 1.0
-                || p[2] == 0.0
-                || layout.is_skin(node)
+            p[0] == 0.0 || p[1] == 0.0 || p[0] == 1.0 || p[1] == 1.0 || p[2] == 0.0 || layout.is_skin(node)
         };
         let mut dofs = Vec::new();
         for (node, p) in mesh.nodes.iter().enumerate() {
@@ -173,23 +126,14 @@ fn patch_test_linear_fields_are_exact_with_constant_nodal_pressure() {
             }
         }
         let values: Vec<f64> = dofs.iter().map(|&d| exact[d]).collect();
-        let params = C1ElasticityParams {
-            formulation,
-            ..Default::default()
-        };
-        let sol = C1ElasticModel::new(&mesh, &chart, &dofs, &params)
-            .unwrap()
-            .solve(&values)
-            .unwrap();
+        let params = C1ElasticityParams { formulation, ..Default::default() };
+        let sol = C1ElasticModel::new(&mesh, &chart, &dofs, &params).unwrap().solve(&values).unwrap();
         for (d, e) in exact.iter().enumerate() {
             assert!((sol.dofs[d] - e).abs() < 1e-11, "{formulation:?} dof {d}");
         }
         let m = Moduli::new(5e3, nu);
         for p in &sol.pressure_mpa {
-            assert!(
-                (p + tr / m.inverse_bulk_per_mpa).abs() < 1e-9,
-                "pressure {p}"
-            );
+            assert!((p + tr / m.inverse_bulk_per_mpa).abs() < 1e-9, "pressure {p}");
         }
         assert!((sol.volume_change_mm3 / sol.volume_mm3 - tr).abs() < 1e-12);
     }
@@ -224,10 +168,7 @@ fn lame_c1(n_phi: usize, n_r: usize, nu: f64, formulation: C1Formulation) -> (f6
             [[-ro * f.sin(), ro * f.cos(), 0.0], [0.0, 0.0, 1.0]]
         })
         .collect();
-    let chart = SkinChart {
-        top_uv,
-        tangents_mm,
-    };
+    let chart = SkinChart { top_uv, tangents_mm };
     let layout = C1DofLayout::new(&mesh, formulation).unwrap();
     let mut dofs = Vec::new();
     let mut values = Vec::new();
@@ -249,20 +190,11 @@ fn lame_c1(n_phi: usize, n_r: usize, nu: f64, formulation: C1Formulation) -> (f6
             values.push(v);
         }
     }
-    let params = C1ElasticityParams {
-        formulation,
-        ..Default::default()
-    };
-    let sol = C1ElasticModel::new(&mesh, &chart, &dofs, &params)
-        .unwrap()
-        .solve(&values)
-        .unwrap();
+    let params = C1ElasticityParams { formulation, ..Default::default() };
+    let sol = C1ElasticModel::new(&mesh, &chart, &dofs, &params).unwrap().solve(&values).unwrap();
     if n_r == 1 {
         let pmax = sol.pressure_mpa.iter().fold(0.0_f64, |m, p| m.max(p.abs()));
-        eprintln!(
-            "  residuals u {:.2e} p {:.2e}, max |p| {pmax:.3e} MPa",
-            sol.residual_u, sol.residual_p
-        );
+        eprintln!("  residuals u {:.2e} p {:.2e}, max |p| {pmax:.3e} MPa", sol.residual_u, sol.residual_p);
     }
     let (a, b) = if nu == 0.5 {
         (0.0, ui * ri)
@@ -287,32 +219,23 @@ fn lame_cylinder_with_a_p12_skin_layer_matches_the_analytic_solution() {
     // The thesis's nodal P6 pressure converges too, but more slowly (equal-order P6/P6 below the skin).
     let (e16, _) = lame_c1(16, 2, 0.5, C1Formulation::MixedNodalPressure);
     let (e32, dv) = lame_c1(32, 4, 0.5, C1Formulation::MixedNodalPressure);
-    assert!(
-        e32 < 0.12 && e32 < 0.5 * e16 && dv < 1e-10,
-        "mixed (nodal p) ν=0.5: {e16} → {e32}"
-    );
+    assert!(e32 < 0.12 && e32 < 0.5 * e16 && dv < 1e-10, "mixed (nodal p) ν=0.5: {e16} → {e32}");
 }
 
 #[test]
 #[ignore = "convergence study (~30 s); run with --ignored --nocapture for the table"]
 fn lame_p12_convergence_table() {
     for nu in [0.3, 0.45, 0.49, 0.4999, 0.5] {
-        for formulation in [
-            C1Formulation::Displacement,
-            C1Formulation::MixedNodalPressure,
-            C1Formulation::MixedElementPressure,
-        ] {
+        for formulation in
+            [C1Formulation::Displacement, C1Formulation::MixedNodalPressure, C1Formulation::MixedElementPressure]
+        {
             if nu == 0.5 && formulation == C1Formulation::Displacement {
                 continue;
             }
             let mut last: Option<f64> = None;
             for (n_phi, n_r) in [(16, 2), (32, 4), (64, 8)] {
                 let (e, dv) = lame_c1(n_phi, n_r, nu, formulation);
-                let exact = if nu == 0.5 {
-                    0.0
-                } else {
-                    2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu))
-                };
+                let exact = if nu == 0.5 { 0.0 } else { 2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu)) };
                 eprintln!("P12 ν={nu:<7} {formulation:?} n_phi={n_phi:<4} n_r={n_r:<3} max|Δu_r|/u_i={e:.3e} |ΔV|/V={dv:.3e} (exact {exact:.3e}) rate={:?}", last.map(|l| (l / e).log2()));
                 last = Some(e);
             }
@@ -323,11 +246,9 @@ fn lame_p12_convergence_table() {
 #[test]
 #[ignore = "diagnostic: single-layer (all-P12) Lamé, isolates the P12/P6 pairing from the P6/P6 layers"]
 fn lame_single_p12_layer_pressure_spaces() {
-    for formulation in [
-        C1Formulation::Displacement,
-        C1Formulation::MixedNodalPressure,
-        C1Formulation::MixedElementPressure,
-    ] {
+    for formulation in
+        [C1Formulation::Displacement, C1Formulation::MixedNodalPressure, C1Formulation::MixedElementPressure]
+    {
         for nu in [0.3, 0.49, 0.4999, 0.5] {
             if nu == 0.5 && formulation == C1Formulation::Displacement {
                 continue;

@@ -25,11 +25,7 @@ pub struct ElasticCurveParams {
 
 impl Default for ElasticCurveParams {
     fn default() -> Self {
-        Self {
-            n_elements: 16,
-            alpha: 1.0,
-            beta: 1.0,
-        }
+        Self { n_elements: 16, alpha: 1.0, beta: 1.0 }
     }
 }
 
@@ -37,22 +33,13 @@ impl ElasticCurveParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if !(1..=100_000).contains(&self.n_elements) {
-            return Err(Error::invalid(format!(
-                "n_elements {} must be in 1..=100000",
-                self.n_elements
-            )));
+            return Err(Error::invalid(format!("n_elements {} must be in 1..=100000", self.n_elements)));
         }
         if !(self.alpha >= 0.0 && self.alpha.is_finite()) {
-            return Err(Error::invalid(format!(
-                "alpha {} must be finite and ≥ 0",
-                self.alpha
-            )));
+            return Err(Error::invalid(format!("alpha {} must be finite and ≥ 0", self.alpha)));
         }
         if !(self.beta > 0.0 && self.beta.is_finite()) {
-            return Err(Error::invalid(format!(
-                "beta {} must be finite and > 0",
-                self.beta
-            )));
+            return Err(Error::invalid(format!("beta {} must be finite and > 0", self.beta)));
         }
         Ok(())
     }
@@ -63,24 +50,9 @@ impl ElasticCurveParams {
 pub fn hermite_basis(xi: f64, h: f64) -> [[f64; 4]; 3] {
     let (x2, x3) = (xi * xi, xi * xi * xi);
     [
-        [
-            1.0 - 3.0 * x2 + 2.0 * x3,
-            h * (xi - 2.0 * x2 + x3),
-            3.0 * x2 - 2.0 * x3,
-            h * (x3 - x2),
-        ],
-        [
-            (-6.0 * xi + 6.0 * x2) / h,
-            1.0 - 4.0 * xi + 3.0 * x2,
-            (6.0 * xi - 6.0 * x2) / h,
-            3.0 * x2 - 2.0 * xi,
-        ],
-        [
-            (-6.0 + 12.0 * xi) / (h * h),
-            (-4.0 + 6.0 * xi) / h,
-            (6.0 - 12.0 * xi) / (h * h),
-            (6.0 * xi - 2.0) / h,
-        ],
+        [1.0 - 3.0 * x2 + 2.0 * x3, h * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, h * (x3 - x2)],
+        [(-6.0 * xi + 6.0 * x2) / h, 1.0 - 4.0 * xi + 3.0 * x2, (6.0 * xi - 6.0 * x2) / h, 3.0 * x2 - 2.0 * xi],
+        [(-6.0 + 12.0 * xi) / (h * h), (-4.0 + 6.0 * xi) / h, (6.0 - 12.0 * xi) / (h * h), (6.0 * xi - 2.0) / h],
     ]
 }
 
@@ -131,18 +103,12 @@ impl ElasticCurveSolution {
         let m = ((u / h).floor() as usize).min(n - 1);
         let xi = (u - m as f64 * h) / h;
         let phi = hermite_basis(xi, h)[0];
-        phi[0] * self.values[m]
-            + phi[1] * self.slopes[m]
-            + phi[2] * self.values[m + 1]
-            + phi[3] * self.slopes[m + 1]
+        phi[0] * self.values[m] + phi[1] * self.slopes[m] + phi[2] * self.values[m + 1] + phi[3] * self.slopes[m + 1]
     }
 }
 
 /// Solves the clamped elastic curve with the linear load approximation (eq. 3.45).
-pub fn solve_elastic_curve(
-    params: &ElasticCurveParams,
-    f: impl Fn(f64) -> f64,
-) -> Result<ElasticCurveSolution> {
+pub fn solve_elastic_curve(params: &ElasticCurveParams, f: impl Fn(f64) -> f64) -> Result<ElasticCurveSolution> {
     params.validate()?;
     let n = params.n_elements;
     let h = 1.0 / n as f64;
@@ -156,10 +122,7 @@ pub fn solve_elastic_curve(
         for (d, v) in dofs.iter().zip(fe) {
             load[*d] += v;
         }
-        elements.push(ElementMatrix {
-            dofs,
-            values: ke.iter().flatten().copied().collect(),
-        });
+        elements.push(ElementMatrix { dofs, values: ke.iter().flatten().copied().collect() });
     }
     let k = assemble(n_dofs, &elements)?;
     let sys = DirichletSystem::new(&k, &[0, 1, n_dofs - 2, n_dofs - 1])?;
@@ -210,19 +173,13 @@ pub fn ritz_bernstein(alpha: f64, beta: f64, f: impl Fn(f64) -> f64) -> Result<[
             }
         }
     }
-    let a = k
-        .cholesky()
-        .ok_or_else(|| Error::Numerical("Ritz matrix is not positive definite".into()))?
-        .solve(&b);
+    let a = k.cholesky().ok_or_else(|| Error::Numerical("Ritz matrix is not positive definite".into()))?.solve(&b);
     Ok(std::array::from_fn(|i| a[i]))
 }
 
 /// Evaluates the Ritz solution `Σ a_i B_{i+1}^8(u)`.
 pub fn ritz_evaluate(a: &[f64; 5], u: f64) -> f64 {
-    a.iter()
-        .enumerate()
-        .map(|(i, ai)| ai * bernstein(8, i as i32 + 2, u)[0])
-        .sum()
+    a.iter().enumerate().map(|(i, ai)| ai * bernstein(8, i as i32 + 2, u)[0]).sum()
 }
 
 #[cfg(test)]
@@ -250,10 +207,7 @@ mod tests {
                         w * h * (alpha * p[1][i] * p[1][j] + beta * p[2][i] * p[2][j])
                     })
                     .sum();
-                assert!(
-                    (q - k[i][j]).abs() < 1e-12 * k[i][j].abs().max(1.0),
-                    "{i},{j}"
-                );
+                assert!((q - k[i][j]).abs() < 1e-12 * k[i][j].abs().max(1.0), "{i},{j}");
             }
         }
         // §25.1 printed values for h = α = β = 1.
@@ -282,18 +236,9 @@ mod tests {
     #[test]
     fn hermite_fem_reproduces_the_derived_convergence_table() {
         // §25.1 [derived]: ω(0.5) × 1e4 for 2, 4, 8, 16, 32 elements.
-        let table = [
-            (2, 4.862964),
-            (4, 4.225075),
-            (8, 4.480875),
-            (16, 4.546413),
-            (32, 4.563099),
-        ];
+        let table = [(2, 4.862964), (4, 4.225075), (8, 4.480875), (16, 4.546413), (32, 4.563099)];
         for (n, expected) in table {
-            let params = ElasticCurveParams {
-                n_elements: n,
-                ..Default::default()
-            };
+            let params = ElasticCurveParams { n_elements: n, ..Default::default() };
             let sol = solve_elastic_curve(&params, load).unwrap();
             let mid = sol.values[n / 2] * 1e4;
             assert!((mid - expected).abs() < 2e-6, "n={n}: {mid} vs {expected}");
@@ -314,10 +259,7 @@ mod tests {
         // Errors w.r.t. Ritz at u = 0.5 shrink monotonically from 4 elements on (Fig. 3.7).
         let mut last = f64::INFINITY;
         for n in [4, 8, 16, 32, 64, 128] {
-            let p = ElasticCurveParams {
-                n_elements: n,
-                ..Default::default()
-            };
+            let p = ElasticCurveParams { n_elements: n, ..Default::default() };
             let err = (solve_elastic_curve(&p, load).unwrap().values[n / 2] - ritz_mid).abs();
             assert!(err < last, "n={n}");
             last = err;
@@ -328,10 +270,7 @@ mod tests {
 
     #[test]
     fn invalid_curve_parameters_are_rejected() {
-        let p = ElasticCurveParams {
-            beta: 0.0,
-            ..Default::default()
-        };
+        let p = ElasticCurveParams { beta: 0.0, ..Default::default() };
         assert!(solve_elastic_curve(&p, load).is_err());
     }
 }

@@ -26,8 +26,8 @@ use super::p6::PrismValues;
 use super::prism_mesh::PrismMesh;
 use super::quadrature::PrismRule;
 use super::sparse::{
-    assemble, mat_vec, norm, solve_pcg_jacobi, DirichletSystem, ElementMatrix, Factorization,
-    FactorizationKind, PcgParams, SparseMatrix,
+    assemble, mat_vec, norm, solve_pcg_jacobi, DirichletSystem, ElementMatrix, Factorization, FactorizationKind,
+    PcgParams, SparseMatrix,
 };
 use crate::{Error, Result};
 
@@ -107,10 +107,7 @@ impl ElasticityParams {
     }
 
     fn pcg_params(&self) -> PcgParams {
-        PcgParams {
-            relative_tolerance: self.pcg_relative_tolerance,
-            max_iterations: self.pcg_max_iterations,
-        }
+        PcgParams { relative_tolerance: self.pcg_relative_tolerance, max_iterations: self.pcg_max_iterations }
     }
 
     fn rule(&self) -> Result<PrismRule> {
@@ -144,13 +141,7 @@ impl Moduli {
 
 /// Adds `∫ [λ' ∂_i N_a ∂_j N_b + G (δ_ij ∇N_a·∇N_b + ∂_j N_a ∂_i N_b)]` into an 18×18 block
 /// (row-major, stride `n`), i.e. `BᵀCB` with `λ' = λ` (displacement) or `λ' = −2G/3` (deviatoric).
-pub(super) fn add_isotropic_block(
-    k: &mut [f64],
-    n: usize,
-    pv: &PrismValues,
-    lambda: f64,
-    shear: f64,
-) {
+pub(super) fn add_isotropic_block(k: &mut [f64], n: usize, pv: &PrismValues, lambda: f64, shear: f64) {
     for (g, w) in pv.gradients.iter().zip(&pv.jxw) {
         for a in 0..6 {
             for b in 0..6 {
@@ -236,10 +227,8 @@ pub fn assemble_elasticity(mesh: &PrismMesh, params: &ElasticityParams) -> Resul
         .map(|e| {
             let x = prism_nodes(mesh, e);
             let (y, nu) = (mesh.youngs_modulus_pa[e], mesh.poisson_ratio[e]);
-            let mut dofs: Vec<usize> = mesh.prisms[e]
-                .iter()
-                .flat_map(|&n| (0..3).map(move |c| 3 * n as usize + c))
-                .collect();
+            let mut dofs: Vec<usize> =
+                mesh.prisms[e].iter().flat_map(|&n| (0..3).map(move |c| 3 * n as usize + c)).collect();
             let values = match params.formulation {
                 Formulation::Displacement => displacement_element_matrix(&x, y, nu, &rule),
                 Formulation::MixedConstantPressure => {
@@ -266,10 +255,7 @@ pub struct PrescribedComponent {
 }
 
 /// Prescribes all three components of each listed node.
-pub fn prescribe_nodes(
-    nodes: &[u32],
-    displacement_mm: &[[f64; 3]],
-) -> Result<Vec<PrescribedComponent>> {
+pub fn prescribe_nodes(nodes: &[u32], displacement_mm: &[[f64; 3]]) -> Result<Vec<PrescribedComponent>> {
     if nodes.len() != displacement_mm.len() {
         return Err(Error::invalid(format!(
             "{} nodes but {} displacement vectors; give one vector per node",
@@ -280,13 +266,7 @@ pub fn prescribe_nodes(
     Ok(nodes
         .iter()
         .zip(displacement_mm)
-        .flat_map(|(&node, d)| {
-            (0..3).map(move |c| PrescribedComponent {
-                node,
-                component: c as u8,
-                value_mm: d[c],
-            })
-        })
+        .flat_map(|(&node, d)| (0..3).map(move |c| PrescribedComponent { node, component: c as u8, value_mm: d[c] }))
         .collect())
 }
 
@@ -341,11 +321,7 @@ impl std::fmt::Debug for ElasticModel {
 
 impl ElasticModel {
     /// Assembles, eliminates the prescribed `(node, component)` pairs and factorises.
-    pub fn new(
-        mesh: &PrismMesh,
-        prescribed: &[(u32, u8)],
-        params: &ElasticityParams,
-    ) -> Result<Self> {
+    pub fn new(mesh: &PrismMesh, prescribed: &[(u32, u8)], params: &ElasticityParams) -> Result<Self> {
         let k = assemble_elasticity(mesh, params)?;
         let mut dofs = Vec::with_capacity(prescribed.len());
         for &(node, c) in prescribed {
@@ -367,17 +343,11 @@ impl ElasticModel {
                     ))
                 })?,
             )),
-            (ElasticSolver::Direct, Formulation::MixedConstantPressure) => Solver::Direct(
-                Box::new(Factorization::new(system.k_ff(), FactorizationKind::Lu)?),
-            ),
+            (ElasticSolver::Direct, Formulation::MixedConstantPressure) => {
+                Solver::Direct(Box::new(Factorization::new(system.k_ff(), FactorizationKind::Lu)?))
+            }
         };
-        Ok(Self {
-            mesh: mesh.clone(),
-            params: params.clone(),
-            system,
-            solver,
-            prescribed: prescribed.to_vec(),
-        })
+        Ok(Self { mesh: mesh.clone(), params: params.clone(), system, solver, prescribed: prescribed.to_vec() })
     }
 
     /// Solves for prescribed values (mm) in the order given to [`ElasticModel::new`].
@@ -402,18 +372,12 @@ impl ElasticModel {
         self.postprocess(&full, ru.sqrt(), rp.sqrt())
     }
 
-    fn postprocess(
-        &self,
-        full: &[f64],
-        residual_u: f64,
-        residual_p: f64,
-    ) -> Result<ElasticSolution> {
+    fn postprocess(&self, full: &[f64], residual_u: f64, residual_p: f64) -> Result<ElasticSolution> {
         let mesh = &self.mesh;
         let rule = self.params.rule()?;
         let n_u = 3 * mesh.n_nodes();
-        let displacement_mm: Vec<[f64; 3]> = (0..mesh.n_nodes())
-            .map(|n| [full[3 * n], full[3 * n + 1], full[3 * n + 2]])
-            .collect();
+        let displacement_mm: Vec<[f64; 3]> =
+            (0..mesh.n_nodes()).map(|n| [full[3 * n], full[3 * n + 1], full[3 * n + 2]]).collect();
         let per: Vec<(f64, f64, f64)> = (0..mesh.n_prisms())
             .into_par_iter()
             .map(|e| {

@@ -9,14 +9,7 @@ use super::prism_mesh::PrismMesh;
 use super::quadrature::PrismRule;
 
 fn sample_prism() -> [[f64; 3]; 6] {
-    [
-        [0.0, 0.0, 0.0],
-        [2.0, 0.1, 0.2],
-        [0.3, 1.5, -0.1],
-        [0.2, -0.1, 1.8],
-        [2.1, 0.3, 2.2],
-        [0.4, 1.7, 1.9],
-    ]
+    [[0.0, 0.0, 0.0], [2.0, 0.1, 0.2], [0.3, 1.5, -0.1], [0.2, -0.1, 1.8], [2.1, 0.3, 2.2], [0.4, 1.7, 1.9]]
 }
 
 fn rigid_modes(x: &[[f64; 3]; 6]) -> Vec<Vec<f64>> {
@@ -27,16 +20,8 @@ fn rigid_modes(x: &[[f64; 3]; 6]) -> Vec<Vec<f64>> {
     for axis in 0..3 {
         let mut m = vec![0.0; 18];
         for (a, p) in x.iter().enumerate() {
-            let w = [
-                f64::from(u8::from(axis == 0)),
-                f64::from(u8::from(axis == 1)),
-                f64::from(u8::from(axis == 2)),
-            ];
-            let r = [
-                w[1] * p[2] - w[2] * p[1],
-                w[2] * p[0] - w[0] * p[2],
-                w[0] * p[1] - w[1] * p[0],
-            ];
+            let w = [f64::from(u8::from(axis == 0)), f64::from(u8::from(axis == 1)), f64::from(u8::from(axis == 2))];
+            let r = [w[1] * p[2] - w[2] * p[1], w[2] * p[0] - w[0] * p[2], w[0] * p[1] - w[1] * p[0]];
             m[3 * a..3 * a + 3].copy_from_slice(&r);
         }
         modes.push(m);
@@ -63,9 +48,7 @@ fn displacement_element_is_symmetric_psd_with_exactly_six_rigid_modes() {
         }
     }
     for m in rigid_modes(&x) {
-        let km: f64 = (0..18)
-            .map(|i| (0..18).map(|j| k[i * 18 + j] * m[j]).sum::<f64>().powi(2))
-            .sum();
+        let km: f64 = (0..18).map(|i| (0..18).map(|j| k[i * 18 + j] * m[j]).sum::<f64>().powi(2)).sum();
         assert!(km.sqrt() < 1e-12 * kmax, "rigid mode energy {km}");
     }
     let e = eigenvalues(&k, 18);
@@ -108,17 +91,9 @@ fn block_mesh(n: usize, nz: usize, nu: f64, rng: &mut ChaCha8Rng) -> (PrismMesh,
                 let d = if on_b {
                     [0.0; 3]
                 } else {
-                    [
-                        rng.random_range(-h..h),
-                        rng.random_range(-h..h),
-                        rng.random_range(-h..h),
-                    ]
+                    [rng.random_range(-h..h), rng.random_range(-h..h), rng.random_range(-h..h)]
                 };
-                nodes.push([
-                    i as f64 / n as f64 + d[0],
-                    j as f64 / n as f64 + d[1],
-                    k as f64 / nz as f64 + d[2],
-                ]);
+                nodes.push([i as f64 / n as f64 + d[0], j as f64 / n as f64 + d[1], k as f64 / nz as f64 + d[2]]);
                 boundary.push(on_b);
             }
         }
@@ -127,10 +102,7 @@ fn block_mesh(n: usize, nz: usize, nu: f64, rng: &mut ChaCha8Rng) -> (PrismMesh,
     for k in 0..nz {
         for j in 0..n {
             for i in 0..n {
-                for tri in [
-                    [(i, j), (i + 1, j), (i + 1, j + 1)],
-                    [(i, j), (i + 1, j + 1), (i, j + 1)],
-                ] {
+                for tri in [[(i, j), (i + 1, j), (i + 1, j + 1)], [(i, j), (i + 1, j + 1), (i, j + 1)]] {
                     let b = tri.map(|(a, c)| id(a, c, k) as u32);
                     let t = tri.map(|(a, c)| id(a, c, k + 1) as u32);
                     prisms.push([b[0], b[1], b[2], t[0], t[1], t[2]]);
@@ -153,12 +125,10 @@ fn block_mesh(n: usize, nz: usize, nu: f64, rng: &mut ChaCha8Rng) -> (PrismMesh,
 #[test]
 fn patch_test_linear_fields_are_reproduced_exactly_with_constant_pressure() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let a: [[f64; 3]; 3] =
-        std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-0.01..0.01)));
+    let a: [[f64; 3]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-0.01..0.01)));
     let c = [0.1, -0.2, 0.05];
-    let field = |p: [f64; 3]| -> [f64; 3] {
-        std::array::from_fn(|i| c[i] + (0..3).map(|j| a[i][j] * p[j]).sum::<f64>())
-    };
+    let field =
+        |p: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| c[i] + (0..3).map(|j| a[i][j] * p[j]).sum::<f64>()) };
     let tr = a[0][0] + a[1][1] + a[2][2];
     for (formulation, nu) in [
         (Formulation::Displacement, 0.3),
@@ -167,35 +137,20 @@ fn patch_test_linear_fields_are_reproduced_exactly_with_constant_pressure() {
         (Formulation::MixedConstantPressure, 0.4999),
     ] {
         let (mesh, boundary) = block_mesh(3, 2, nu, &mut rng);
-        let fixed: Vec<u32> = (0..mesh.n_nodes() as u32)
-            .filter(|&i| boundary[i as usize])
-            .collect();
-        let disp: Vec<[f64; 3]> = fixed
-            .iter()
-            .map(|&i| field(mesh.nodes[i as usize]))
-            .collect();
-        let params = ElasticityParams {
-            formulation,
-            ..Default::default()
-        };
-        let sol =
-            solve_elasticity(&mesh, &prescribe_nodes(&fixed, &disp).unwrap(), &params).unwrap();
+        let fixed: Vec<u32> = (0..mesh.n_nodes() as u32).filter(|&i| boundary[i as usize]).collect();
+        let disp: Vec<[f64; 3]> = fixed.iter().map(|&i| field(mesh.nodes[i as usize])).collect();
+        let params = ElasticityParams { formulation, ..Default::default() };
+        let sol = solve_elasticity(&mesh, &prescribe_nodes(&fixed, &disp).unwrap(), &params).unwrap();
         for (i, u) in sol.displacement_mm.iter().enumerate() {
             let e = field(mesh.nodes[i]);
             for d in 0..3 {
-                assert!(
-                    (u[d] - e[d]).abs() < 1e-12,
-                    "{formulation:?} ν={nu} node {i}: {u:?} vs {e:?}"
-                );
+                assert!((u[d] - e[d]).abs() < 1e-12, "{formulation:?} ν={nu} node {i}: {u:?} vs {e:?}");
             }
         }
         for (e, p) in sol.pressure_mpa.iter().enumerate() {
             let m = Moduli::new(mesh.youngs_modulus_pa[e], nu);
             let exact = -tr / m.inverse_bulk_per_mpa;
-            assert!(
-                (p - exact).abs() < 1e-9 * exact.abs().max(1e-3),
-                "{formulation:?} prism {e}: {p} vs {exact}"
-            );
+            assert!((p - exact).abs() < 1e-9 * exact.abs().max(1e-3), "{formulation:?} prism {e}: {p} vs {exact}");
         }
         for (dv, v) in sol.volume_change_mm3.iter().zip(&sol.volume_mm3) {
             assert!((dv / v - tr).abs() < 1e-12);
@@ -208,18 +163,11 @@ fn pcg_and_cholesky_agree_on_a_displacement_problem() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let (mesh, _) = block_mesh(3, 2, 0.45, &mut rng);
     // Clamp the bottom, shear the top.
-    let bottom: Vec<u32> = (0..mesh.n_nodes() as u32)
-        .filter(|&i| mesh.nodes[i as usize][2] == 0.0)
-        .collect();
-    let top: Vec<u32> = (0..mesh.n_nodes() as u32)
-        .filter(|&i| mesh.nodes[i as usize][2] == 1.0)
-        .collect();
+    let bottom: Vec<u32> = (0..mesh.n_nodes() as u32).filter(|&i| mesh.nodes[i as usize][2] == 0.0).collect();
+    let top: Vec<u32> = (0..mesh.n_nodes() as u32).filter(|&i| mesh.nodes[i as usize][2] == 1.0).collect();
     let mut pres = prescribe_nodes(&bottom, &vec![[0.0; 3]; bottom.len()]).unwrap();
     pres.extend(prescribe_nodes(&top, &vec![[0.1, 0.0, -0.05]; top.len()]).unwrap());
-    let mut params = ElasticityParams {
-        formulation: Formulation::Displacement,
-        ..Default::default()
-    };
+    let mut params = ElasticityParams { formulation: Formulation::Displacement, ..Default::default() };
     let direct = solve_elasticity(&mesh, &pres, &params).unwrap();
     params.solver = ElasticSolver::Pcg;
     params.pcg_relative_tolerance = 1e-12;
@@ -240,23 +188,14 @@ fn invalid_meshes_and_parameters_are_rejected() {
     mesh.poisson_ratio[0] = 0.6;
     assert!(assemble_elasticity(&mesh, &params).is_err());
     mesh.poisson_ratio[0] = 0.5;
-    let disp = ElasticityParams {
-        formulation: Formulation::Displacement,
-        ..Default::default()
-    };
+    let disp = ElasticityParams { formulation: Formulation::Displacement, ..Default::default() };
     assert!(assemble_elasticity(&mesh, &disp).is_err());
     assert!(assemble_elasticity(&mesh, &params).is_ok());
     mesh.prisms[0][0] = 99;
     assert!(mesh.validate().is_err());
-    let bad = ElasticityParams {
-        thickness_gauss_points: 0,
-        ..Default::default()
-    };
+    let bad = ElasticityParams { thickness_gauss_points: 0, ..Default::default() };
     assert!(bad.validate().is_err());
-    let bad = ElasticityParams {
-        solver: ElasticSolver::Pcg,
-        ..Default::default()
-    };
+    let bad = ElasticityParams { solver: ElasticSolver::Pcg, ..Default::default() };
     assert!(bad.validate().is_err());
 }
 
@@ -278,10 +217,7 @@ pub(super) fn annulus(n_phi: usize, n_r: usize, nu: f64) -> (PrismMesh, Vec<u32>
     let mut prisms = Vec::new();
     for k in 0..n_r {
         for j in 0..n_phi {
-            for tri in [
-                [(j, 0), (j + 1, 0), (j + 1, 1)],
-                [(j, 0), (j + 1, 1), (j, 1)],
-            ] {
+            for tri in [[(j, 0), (j + 1, 0), (j + 1, 1)], [(j, 0), (j + 1, 1), (j, 1)]] {
                 let b = tri.map(|(a, l)| id(k, a, l));
                 let t = tri.map(|(a, l)| id(k + 1, a, l));
                 prisms.push([b[0], b[1], b[2], t[0], t[1], t[2]]);
@@ -290,15 +226,7 @@ pub(super) fn annulus(n_phi: usize, n_r: usize, nu: f64) -> (PrismMesh, Vec<u32>
     }
     let np = prisms.len();
     let inner = (0..2 * n_phi as u32).collect();
-    (
-        PrismMesh {
-            nodes,
-            prisms,
-            youngs_modulus_pa: vec![3000.0; np],
-            poisson_ratio: vec![nu; np],
-        },
-        inner,
-    )
+    (PrismMesh { nodes, prisms, youngs_modulus_pa: vec![3000.0; np], poisson_ratio: vec![nu; np] }, inner)
 }
 
 /// Solves the plane-strain Lamé problem; returns (max |u_r − exact| / u_i, |ΔV|/V).
@@ -314,30 +242,15 @@ fn lame(n_phi: usize, n_r: usize, nu: f64, formulation: Formulation) -> (f64, f6
     };
     let mut pres = Vec::new();
     for n in 0..mesh.n_nodes() as u32 {
-        pres.push(PrescribedComponent {
-            node: n,
-            component: 2,
-            value_mm: 0.0,
-        });
+        pres.push(PrescribedComponent { node: n, component: 2, value_mm: 0.0 });
     }
     for &n in &inner {
         let p = mesh.nodes[n as usize];
         let r = p[0].hypot(p[1]);
-        pres.push(PrescribedComponent {
-            node: n,
-            component: 0,
-            value_mm: ui * p[0] / r,
-        });
-        pres.push(PrescribedComponent {
-            node: n,
-            component: 1,
-            value_mm: ui * p[1] / r,
-        });
+        pres.push(PrescribedComponent { node: n, component: 0, value_mm: ui * p[0] / r });
+        pres.push(PrescribedComponent { node: n, component: 1, value_mm: ui * p[1] / r });
     }
-    let params = ElasticityParams {
-        formulation,
-        ..Default::default()
-    };
+    let params = ElasticityParams { formulation, ..Default::default() };
     let sol = solve_elasticity(&mesh, &pres, &params).unwrap();
     let mut err = 0.0_f64;
     for (p, u) in mesh.nodes.iter().zip(&sol.displacement_mm) {
@@ -353,30 +266,21 @@ fn lame_cylinder_matches_the_analytic_solution_and_mixed_form_does_not_lock() {
     for nu in [0.3, 0.45] {
         let (e_d, _) = lame(32, 4, nu, Formulation::Displacement);
         let (e_m, _) = lame(32, 4, nu, Formulation::MixedConstantPressure);
-        assert!(
-            e_d < 0.03 && e_m < 0.03,
-            "ν={nu}: displacement {e_d}, mixed {e_m}"
-        );
+        assert!(e_d < 0.03 && e_m < 0.03, "ν={nu}: displacement {e_d}, mixed {e_m}");
     }
     // Near and at incompressibility: mixed stays accurate and volume-preserving; displacement locks.
     let (e_m, dv_m) = lame(32, 4, 0.5, Formulation::MixedConstantPressure);
     assert!(e_m < 0.03 && dv_m < 1e-10, "mixed ν=0.5: {e_m} {dv_m}");
     let (e_m, _) = lame(32, 4, 0.4999, Formulation::MixedConstantPressure);
     let (e_d, _) = lame(32, 4, 0.4999, Formulation::Displacement);
-    assert!(
-        e_m < 0.03 && e_d > 3.0 * e_m,
-        "ν=0.4999: mixed {e_m}, displacement {e_d}"
-    );
+    assert!(e_m < 0.03 && e_d > 3.0 * e_m, "ν=0.4999: mixed {e_m}, displacement {e_d}");
 }
 
 #[test]
 #[ignore = "convergence study (~10 s); run with --ignored --nocapture for the table"]
 fn lame_convergence_table() {
     for nu in [0.3, 0.45, 0.49, 0.4999, 0.5] {
-        for formulation in [
-            Formulation::Displacement,
-            Formulation::MixedConstantPressure,
-        ] {
+        for formulation in [Formulation::Displacement, Formulation::MixedConstantPressure] {
             if nu == 0.5 && formulation == Formulation::Displacement {
                 continue;
             }
@@ -385,11 +289,7 @@ fn lame_convergence_table() {
                 let (e, dv) = lame(n_phi, n_r, nu, formulation);
                 let rate = last.map(|l: f64| (l / e).log2());
                 // Exact ΔV/V = ε_V = 2A (zero at ν = 0.5).
-                let exact = if nu == 0.5 {
-                    0.0
-                } else {
-                    2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu))
-                };
+                let exact = if nu == 0.5 { 0.0 } else { 2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu)) };
                 eprintln!("ν={nu:<7} {formulation:?} n_phi={n_phi:<4} n_r={n_r:<3} max|Δu_r|/u_i={e:.3e} |ΔV|/V={dv:.3e} (exact {exact:.3e}) rate={rate:?}");
                 last = Some(e);
             }
@@ -419,22 +319,13 @@ fn one_factorised_model_superposes_prescribed_displacements() {
     // §25.6: the solve for summed boundary values equals the sum of the solves, with one factorisation.
     let mut rng = ChaCha8Rng::seed_from_u64(13);
     let (mesh, _) = block_mesh(3, 2, 0.49, &mut rng);
-    let bottom: Vec<u32> = (0..mesh.n_nodes() as u32)
-        .filter(|&i| mesh.nodes[i as usize][2] == 0.0)
-        .collect();
-    let pairs: Vec<(u32, u8)> = bottom
-        .iter()
-        .flat_map(|&n| (0..3).map(move |c| (n, c)))
-        .collect();
+    let bottom: Vec<u32> = (0..mesh.n_nodes() as u32).filter(|&i| mesh.nodes[i as usize][2] == 0.0).collect();
+    let pairs: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
     let model = ElasticModel::new(&mesh, &pairs, &ElasticityParams::default()).unwrap();
     let v1: Vec<f64> = pairs.iter().map(|_| rng.random_range(-0.1..0.1)).collect();
     let v2: Vec<f64> = pairs.iter().map(|_| rng.random_range(-0.1..0.1)).collect();
     let sum: Vec<f64> = v1.iter().zip(&v2).map(|(a, b)| 0.6 * a + 0.3 * b).collect();
-    let (s1, s2, s) = (
-        model.solve(&v1).unwrap(),
-        model.solve(&v2).unwrap(),
-        model.solve(&sum).unwrap(),
-    );
+    let (s1, s2, s) = (model.solve(&v1).unwrap(), model.solve(&v2).unwrap(), model.solve(&sum).unwrap());
     for n in 0..mesh.n_nodes() {
         for d in 0..3 {
             let lin = 0.6 * s1.displacement_mm[n][d] + 0.3 * s2.displacement_mm[n][d];

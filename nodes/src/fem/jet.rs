@@ -28,19 +28,11 @@ pub struct Jet2 {
 impl Jet2 {
     /// A constant (all derivatives zero).
     pub fn constant(v: f64) -> Self {
-        Self {
-            v,
-            ..Self::default()
-        }
+        Self { v, ..Self::default() }
     }
     /// An affine function `v + du·u + dv·v` evaluated at a point (second derivatives zero).
     pub fn affine(v: f64, du: f64, dv: f64) -> Self {
-        Self {
-            v,
-            du,
-            dv,
-            ..Self::default()
-        }
+        Self { v, du, dv, ..Self::default() }
     }
     /// Multiplies every component by `k`.
     pub fn scale(self, k: f64) -> Self {
@@ -126,9 +118,6 @@ impl Mul<f64> for Jet2 {
 impl Add<f64> for Jet2 {
     type Output = Jet2;
     fn add(self, k: f64) -> Jet2 {
-        Jet2 {
-            v: self.v + k,
-            ..self
-        }
+        Jet2 { v: self.v + k, ..self }
     }
 }

@@ -63,10 +63,7 @@ pub fn p12_point(top: &N9Star, p: [f64; 4]) -> P12Point {
         values[9 + k] = (1.0 - z) * l[k];
         reference_gradients[9 + k] = [(1.0 - z) * dl[k][0], (1.0 - z) * dl[k][1], -l[k]];
     }
-    P12Point {
-        values,
-        reference_gradients,
-    }
+    P12Point { values, reference_gradients }
 }
 
 /// Per-component geometry coefficients in P12 order (see module docs).
@@ -99,25 +96,15 @@ impl P12Values {
     /// weights summing to 1/2; interval rule on `[0, 1]`).
     pub fn new(g: &P12Geometry, triangle: &TriangleRule, thickness: &IntervalRule) -> Result<Self> {
         let top = N9Star::new(
-            ParamTriangle::new(g.top_uv)
-                .map_err(|e| Error::invalid(format!("top face (u, v) triangle: {e}")))?,
+            ParamTriangle::new(g.top_uv).map_err(|e| Error::invalid(format!("top face (u, v) triangle: {e}")))?,
         );
         let coef = geometry_coefficients(g);
         let scale = g
             .nodes_mm
             .iter()
-            .flat_map(|a| {
-                g.nodes_mm
-                    .iter()
-                    .map(move |b| (Vector3::from(*a) - Vector3::from(*b)).norm())
-            })
+            .flat_map(|a| g.nodes_mm.iter().map(move |b| (Vector3::from(*a) - Vector3::from(*b)).norm()))
             .fold(0.0_f64, f64::max);
-        let mut out = Self {
-            gradients: Vec::new(),
-            values: Vec::new(),
-            pressure_values: Vec::new(),
-            jxw: Vec::new(),
-        };
+        let mut out = Self { gradients: Vec::new(), values: Vec::new(), pressure_values: Vec::new(), jxw: Vec::new() };
         let mut sign = 0.0;
         for (tp, tw) in triangle.points.iter().zip(&triangle.weights) {
             for (z, zw) in thickness.points.iter().zip(&thickness.weights) {
@@ -139,10 +126,7 @@ impl P12Values {
                     )));
                 }
                 sign = det.signum();
-                let jit = j
-                    .try_inverse()
-                    .ok_or_else(|| Error::Numerical("singular P12 Jacobian".into()))?
-                    .transpose();
+                let jit = j.try_inverse().ok_or_else(|| Error::Numerical("singular P12 Jacobian".into()))?.transpose();
                 out.gradients.push(std::array::from_fn(|a| {
                     let v = jit * Vector3::from(pt.reference_gradients[a]);
                     [v[0], v[1], v[2]]
@@ -171,11 +155,7 @@ pub fn p12_element_matrix(
     mixed: bool,
 ) -> Vec<f64> {
     let n = if mixed { 42 } else { 36 };
-    let lambda = if mixed {
-        -2.0 * shear_mpa / 3.0
-    } else {
-        lame_lambda_mpa
-    };
+    let lambda = if mixed { -2.0 * shear_mpa / 3.0 } else { lame_lambda_mpa };
     let mut k = vec![0.0; n * n];
     for q in 0..pv.jxw.len() {
         let (g, w) = (&pv.gradients[q], pv.jxw[q]);
@@ -225,14 +205,7 @@ mod tests {
         let top: [[f64; 3]; 3] = top_uv.map(|[u, v]| [u, v, h(u, v)]);
         let tangents = top_uv.map(|[u, _]| [[1.0, 0.0, 0.2 * u], [0.0, 1.0, 0.05]]);
         P12Geometry {
-            nodes_mm: [
-                [0.1, 0.0, 0.0],
-                [1.1, 0.2, 0.1],
-                [0.2, 0.9, -0.1],
-                top[0],
-                top[1],
-                top[2],
-            ],
+            nodes_mm: [[0.1, 0.0, 0.0], [1.1, 0.2, 0.1], [0.2, 0.9, -0.1], top[0], top[1], top[2]],
             top_uv,
             top_tangents_mm: tangents,
         }
@@ -243,8 +216,7 @@ mod tests {
         let g = geometry();
         let top = N9Star::new(ParamTriangle::new(g.top_uv).unwrap());
         let p = p12_point(&top, [0.2, 0.3, 0.5, 0.4]);
-        let unity =
-            p.values[0] + p.values[3] + p.values[6] + p.values[9] + p.values[10] + p.values[11];
+        let unity = p.values[0] + p.values[3] + p.values[6] + p.values[9] + p.values[10] + p.values[11];
         assert!((unity - 1.0).abs() < 1e-14);
         // Bottom face (ζ = 0): only the linear bottom functions, equal to (r, s, t): C⁰ with P6 neighbours.
         let b = p12_point(&top, [0.2, 0.3, 0.5, 0.0]);
@@ -266,10 +238,7 @@ mod tests {
     }
 
     fn rules() -> (TriangleRule, IntervalRule) {
-        (
-            TriangleRule::vertex_collapsed(4).unwrap(),
-            IntervalRule::gauss_legendre(3).unwrap(),
-        )
+        (TriangleRule::vertex_collapsed(4).unwrap(), IntervalRule::gauss_legendre(3).unwrap())
     }
 
     /// Element DOF vector of the linear field `u = A x + c` (values and chart derivatives).
@@ -299,10 +268,7 @@ mod tests {
         assert_eq!(e.iter().filter(|v| v.abs() < tol).count(), 6, "{e}");
         assert!(e.iter().all(|v| *v > -tol));
         // Rigid rotation about z and a translation: zero force.
-        for (a, c) in [
-            ([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0; 3]], [0.0; 3]),
-            ([[0.0; 3]; 3], [1.0, 2.0, 3.0]),
-        ] {
+        for (a, c) in [([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0; 3]], [0.0; 3]), ([[0.0; 3]; 3], [1.0, 2.0, 3.0])] {
             let u = nalgebra::DVector::from_vec(linear_dofs(&g, &a, c));
             assert!((&m * &u).norm() < 1e-10 * m.abs().max() * u.norm());
         }
@@ -322,11 +288,7 @@ mod tests {
         let g = geometry();
         let (tr, th) = rules();
         let pv = P12Values::new(&g, &tr, &th).unwrap();
-        let a = [
-            [0.01, 0.02, -0.03],
-            [0.005, -0.01, 0.0],
-            [0.02, 0.01, 0.015],
-        ];
+        let a = [[0.01, 0.02, -0.03], [0.005, -0.01, 0.0], [0.02, 0.01, 0.015]];
         let u = linear_dofs(&g, &a, [0.1, 0.2, 0.3]);
         for grad in &pv.gradients {
             for i in 0..3 {

@@ -12,14 +12,7 @@ use crate::{Error, Result};
 /// P6 values at `(r, s, t, ζ)`.
 pub fn p6_values(p: [f64; 4]) -> [f64; 6] {
     let [r, s, t, z] = p;
-    [
-        r * (1.0 - z),
-        s * (1.0 - z),
-        t * (1.0 - z),
-        r * z,
-        s * z,
-        t * z,
-    ]
+    [r * (1.0 - z), s * (1.0 - z), t * (1.0 - z), r * z, s * z, t * z]
 }
 
 /// P6 derivatives with respect to the independent reference coordinates `(r, s, ζ)`
@@ -82,10 +75,7 @@ impl PrismValues {
                 )));
             }
             sign = det.signum();
-            let jinv_t = j
-                .try_inverse()
-                .ok_or_else(|| Error::Numerical("singular prism Jacobian".into()))?
-                .transpose();
+            let jinv_t = j.try_inverse().ok_or_else(|| Error::Numerical("singular prism Jacobian".into()))?.transpose();
             let g: [[f64; 3]; 6] = std::array::from_fn(|a| {
                 let v = jinv_t * Vector3::from(dref[a]);
                 [v[0], v[1], v[2]]
@@ -94,11 +84,7 @@ impl PrismValues {
             values.push(p6_values(*p));
             jxw.push(det.abs() * w);
         }
-        Ok(Self {
-            gradients,
-            values,
-            jxw,
-        })
+        Ok(Self { gradients, values, jxw })
     }
 
     /// Volume of the prism (mm³).
@@ -146,14 +132,7 @@ mod tests {
 
     #[test]
     fn prism_volume_and_gradients_are_exact_for_a_sheared_prism() {
-        let x = [
-            [0.0, 0.0, 0.0],
-            [2.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.5, 0.2, 3.0],
-            [2.5, 0.2, 3.0],
-            [0.5, 1.2, 3.0],
-        ];
+        let x = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.5, 0.2, 3.0], [2.5, 0.2, 3.0], [0.5, 1.2, 3.0]];
         let rule = PrismRule::new(2, 2).unwrap();
         let pv = PrismValues::new(&x, &rule).unwrap();
         assert!((pv.volume() - 3.0).abs() < 1e-13);

@@ -28,9 +28,7 @@ use serde::{Deserialize, Serialize};
 use super::barycentric::ParamTriangle;
 use super::jet::Jet2;
 use super::quadrature::TriangleRule;
-use super::sparse::{
-    assemble, DirichletSystem, ElementMatrix, Factorization, FactorizationKind, SparseMatrix,
-};
+use super::sparse::{assemble, DirichletSystem, ElementMatrix, Factorization, FactorizationKind, SparseMatrix};
 use super::triangle_shape::{N9Star, N12};
 use crate::{Error, Result};
 
@@ -56,10 +54,7 @@ pub struct PlateMembraneParams {
 
 impl Default for PlateMembraneParams {
     fn default() -> Self {
-        Self {
-            element: SurfaceElement::N9Star,
-            quadrature_order: 5,
-        }
+        Self { element: SurfaceElement::N9Star, quadrature_order: 5 }
     }
 }
 
@@ -92,12 +87,7 @@ pub struct SurfaceMesh {
 impl SurfaceMesh {
     /// Checks sizes, indices and tensor ranges.
     pub fn validate(&self) -> Result<()> {
-        let Self {
-            nodes_uv,
-            triangles,
-            alpha,
-            beta,
-        } = self;
+        let Self { nodes_uv, triangles, alpha, beta } = self;
         if triangles.is_empty() {
             return Err(Error::invalid("surface mesh has no triangles"));
         }
@@ -111,10 +101,7 @@ impl SurfaceMesh {
         }
         for (t, tri) in triangles.iter().enumerate() {
             if tri.iter().any(|&i| i as usize >= nodes_uv.len()) {
-                return Err(Error::invalid(format!(
-                    "triangle {t} references a node ≥ {}",
-                    nodes_uv.len()
-                )));
+                return Err(Error::invalid(format!("triangle {t} references a node ≥ {}", nodes_uv.len())));
             }
             let [a11, a12, a22] = alpha[t];
             if !(a11 >= 0.0 && a22 >= 0.0 && a11 * a22 >= a12 * a12)
@@ -173,18 +160,11 @@ impl EdgeTable {
     }
     /// Edges with exactly two owners.
     pub fn interior_edges(&self) -> impl Iterator<Item = ([u32; 2], [(usize, usize); 2])> + '_ {
-        self.edges
-            .iter()
-            .filter(|(_, o)| o.len() == 2)
-            .map(|(e, o)| (*e, [o[0], o[1]]))
+        self.edges.iter().filter(|(_, o)| o.len() == 2).map(|(e, o)| (*e, [o[0], o[1]]))
     }
     /// Edges with one owner (the mesh boundary), as sorted node pairs.
     pub fn boundary_edges(&self) -> impl Iterator<Item = (usize, [u32; 2])> + '_ {
-        self.edges
-            .iter()
-            .enumerate()
-            .filter(|(_, (_, o))| o.len() == 1)
-            .map(|(i, (e, _))| (i, *e))
+        self.edges.iter().enumerate().filter(|(_, (_, o))| o.len() == 1).map(|(i, (e, _))| (i, *e))
     }
 }
 
@@ -220,10 +200,7 @@ impl SurfaceDofs {
     }
     /// Local-to-global DOFs of a triangle, in the element's local order.
     pub fn element_dofs(&self, tri: &[u32; 3]) -> Vec<usize> {
-        let mut dofs: Vec<usize> = tri
-            .iter()
-            .flat_map(|&n| (0..3).map(move |d| 3 * n as usize + d))
-            .collect();
+        let mut dofs: Vec<usize> = tri.iter().flat_map(|&n| (0..3).map(move |d| 3 * n as usize + d)).collect();
         if self.element == SurfaceElement::N12 {
             for k in 0..3 {
                 dofs.extend(self.edge_dof(tri[(k + 1) % 3], tri[(k + 2) % 3]));
@@ -268,9 +245,7 @@ pub fn plate_element_matrix(
         for i in 0..n {
             for j in 0..n {
                 let (fi, fj) = (f[i], f[j]);
-                let s = a11 * fi.du * fj.du
-                    + a12 * (fi.du * fj.dv + fi.dv * fj.du)
-                    + a22 * fi.dv * fj.dv;
+                let s = a11 * fi.du * fj.du + a12 * (fi.du * fj.dv + fi.dv * fj.du) + a22 * fi.dv * fj.dv;
                 let b = b11 * fi.duu * fj.duu + 2.0 * b12 * fi.duv * fj.duv + b22 * fi.dvv * fj.dvv;
                 k[i * n + j] += jxw * (s + b);
             }
@@ -292,24 +267,15 @@ pub fn assemble_plate_membrane(
     mesh.validate()?;
     params.validate()?;
     let rule = TriangleRule::vertex_collapsed(params.quadrature_order)?;
-    let dofs = SurfaceDofs {
-        element: params.element,
-        n_nodes: mesh.nodes_uv.len(),
-        edges: EdgeTable::new(&mesh.triangles),
-    };
+    let dofs =
+        SurfaceDofs { element: params.element, n_nodes: mesh.nodes_uv.len(), edges: EdgeTable::new(&mesh.triangles) };
     let elements: Vec<ElementMatrix> = (0..mesh.triangles.len())
         .into_par_iter()
         .map(|t| {
             let tri = triangle(mesh, t)?;
             Ok(ElementMatrix {
                 dofs: dofs.element_dofs(&mesh.triangles[t]),
-                values: plate_element_matrix(
-                    tri,
-                    mesh.alpha[t],
-                    mesh.beta[t],
-                    params.element,
-                    &rule,
-                ),
+                values: plate_element_matrix(tri, mesh.alpha[t], mesh.beta[t], params.element, &rule),
             })
         })
         .collect::<Result<_>>()?;
@@ -359,11 +325,7 @@ pub fn evaluate_surface(
 ) -> Result<Jet2> {
     let tri = triangle(mesh, t)?;
     let f = shape_values(dofs.element, tri)(rst);
-    Ok(dofs
-        .element_dofs(&mesh.triangles[t])
-        .iter()
-        .zip(f)
-        .fold(Jet2::default(), |acc, (&d, s)| acc + s * solution[d]))
+    Ok(dofs.element_dofs(&mesh.triangles[t]).iter().zip(f).fold(Jet2::default(), |acc, (&d, s)| acc + s * solution[d]))
 }
 
 /// A factorised plate–membrane system for a fixed set of prescribed DOFs.
@@ -378,24 +340,13 @@ pub struct PlateMembraneModel {
 impl PlateMembraneModel {
     /// Assembles, eliminates `constrained_dofs` and factorises (Cholesky; K is SPD once rigid
     /// translation — and for β-only, tilt — is constrained).
-    pub fn new(
-        mesh: &SurfaceMesh,
-        params: &PlateMembraneParams,
-        constrained_dofs: &[usize],
-    ) -> Result<Self> {
+    pub fn new(mesh: &SurfaceMesh, params: &PlateMembraneParams, constrained_dofs: &[usize]) -> Result<Self> {
         let (k, dofs) = assemble_plate_membrane(mesh, params)?;
         let system = DirichletSystem::new(&k, constrained_dofs)?;
-        let factorization = Factorization::new(system.k_ff(), FactorizationKind::Cholesky)
-            .map_err(|e| {
-                Error::Numerical(format!(
-                    "{e} (fix enough DOFs to remove rigid translation of the surface)"
-                ))
-            })?;
-        Ok(Self {
-            dofs,
-            system,
-            factorization,
-        })
+        let factorization = Factorization::new(system.k_ff(), FactorizationKind::Cholesky).map_err(|e| {
+            Error::Numerical(format!("{e} (fix enough DOFs to remove rigid translation of the surface)"))
+        })?;
+        Ok(Self { dofs, system, factorization })
     }
 
     /// Solves one system per right-hand side (e.g. the x, y, z components) with one factorisation.
@@ -409,17 +360,10 @@ impl PlateMembraneModel {
                 values.len()
             )));
         }
-        let rhs: Vec<Vec<f64>> = loads
-            .iter()
-            .zip(values)
-            .map(|(l, v)| self.system.reduced_rhs(l, v))
-            .collect::<Result<_>>()?;
+        let rhs: Vec<Vec<f64>> =
+            loads.iter().zip(values).map(|(l, v)| self.system.reduced_rhs(l, v)).collect::<Result<_>>()?;
         let sol = self.factorization.solve_many(&rhs)?;
-        Ok(sol
-            .iter()
-            .zip(values)
-            .map(|(u, v)| self.system.expand(u, v))
-            .collect())
+        Ok(sol.iter().zip(values).map(|(u, v)| self.system.expand(u, v)).collect())
     }
 }
 
@@ -427,9 +371,8 @@ impl PlateMembraneModel {
 /// `(i, j)–(i+1, j+1)` diagonal into two CCW triangles.
 pub fn structured_square_mesh(n: usize, a: f64) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
     let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-    let nodes = (0..=n)
-        .flat_map(|j| (0..=n).map(move |i| [a * i as f64 / n as f64, a * j as f64 / n as f64]))
-        .collect();
+    let nodes =
+        (0..=n).flat_map(|j| (0..=n).map(move |i| [a * i as f64 / n as f64, a * j as f64 / n as f64])).collect();
     let mut tris = Vec::new();
     for j in 0..n {
         for i in 0..n {
@@ -448,12 +391,7 @@ mod tests {
     fn square(n: usize, alpha: f64, beta: f64) -> SurfaceMesh {
         let (nodes_uv, triangles) = structured_square_mesh(n, 1.0);
         let nt = triangles.len();
-        SurfaceMesh {
-            nodes_uv,
-            triangles,
-            alpha: vec![[alpha, 0.0, alpha]; nt],
-            beta: vec![[beta; 3]; nt],
-        }
+        SurfaceMesh { nodes_uv, triangles, alpha: vec![[alpha, 0.0, alpha]; nt], beta: vec![[beta; 3]; nt] }
     }
 
     fn boundary(n: usize) -> impl Fn(usize) -> (bool, bool) {
@@ -466,16 +404,9 @@ mod tests {
 
     /// Centre deflection of the clamped plate (β only) or the membrane (α only).
     fn centre(n: usize, element: SurfaceElement, case: &str) -> f64 {
-        let (alpha, beta) = if case == "membrane" {
-            (1.0, 0.0)
-        } else {
-            (0.0, 1.0)
-        };
+        let (alpha, beta) = if case == "membrane" { (1.0, 0.0) } else { (0.0, 1.0) };
         let mesh = square(n, alpha, beta);
-        let params = PlateMembraneParams {
-            element,
-            ..Default::default()
-        };
+        let params = PlateMembraneParams { element, ..Default::default() };
         let on_b = boundary(n);
         let (_, dofs) = assemble_plate_membrane(&mesh, &params).unwrap();
         let mut fixed = Vec::new();
@@ -500,11 +431,7 @@ mod tests {
         }
         if case != "membrane" {
             // Clamped: the normal derivative also vanishes at the edge midpoints (N12 DOFs).
-            fixed.extend(
-                dofs.edges
-                    .boundary_edges()
-                    .filter_map(|(_, e)| dofs.edge_dof(e[0], e[1])),
-            );
+            fixed.extend(dofs.edges.boundary_edges().filter_map(|(_, e)| dofs.edge_dof(e[0], e[1])));
         }
         let model = PlateMembraneModel::new(&mesh, &params, &fixed).unwrap();
         let centre_node = (n / 2) * (n + 1) + n / 2;
@@ -515,9 +442,7 @@ mod tests {
         } else {
             consistent_load(&mesh, &model.dofs, &params, |_| 1.0).unwrap()
         };
-        let u = model
-            .solve_many(&[load], &[vec![0.0; fixed.len()]])
-            .unwrap();
+        let u = model.solve_many(&[load], &[vec![0.0; fixed.len()]]).unwrap();
         u[0][model.dofs.node_dof(centre_node as u32, 0)]
     }
 
@@ -526,27 +451,16 @@ mod tests {
         let tri = ParamTriangle::new([[0.0, 0.0], [2.0, 1.0 / 3.0], [0.5, 1.0]]).unwrap();
         let rule = TriangleRule::vertex_collapsed(5).unwrap();
         for element in [SurfaceElement::N9Star, SurfaceElement::N12] {
-            let n = if element == SurfaceElement::N9Star {
-                9
-            } else {
-                12
-            };
+            let n = if element == SurfaceElement::N9Star { 9 } else { 12 };
             // (α, β, expected zero modes): constants only; constants + linears (plate).
-            for (alpha, beta, zeros) in [
-                ([1.0, 0.2, 0.8], [0.5, 0.3, 0.7], 1),
-                ([0.0; 3], [1.0; 3], 3),
-            ] {
+            for (alpha, beta, zeros) in [([1.0, 0.2, 0.8], [0.5, 0.3, 0.7], 1), ([0.0; 3], [1.0; 3], 3)] {
                 let k = plate_element_matrix(tri, alpha, beta, element, &rule);
                 let m = DMatrix::from_row_slice(n, n, &k);
                 assert!((&m - m.transpose()).abs().max() < 1e-12 * m.abs().max());
                 let e = m.symmetric_eigen().eigenvalues;
                 let tol = 1e-9 * e.max();
                 assert!(e.iter().all(|v| *v > -tol), "{element:?}: {e}");
-                assert_eq!(
-                    e.iter().filter(|v| v.abs() < tol).count(),
-                    zeros,
-                    "{element:?} β={beta:?}: {e}"
-                );
+                assert_eq!(e.iter().filter(|v| v.abs() < tol).count(), zeros, "{element:?} β={beta:?}: {e}");
             }
         }
     }
@@ -564,18 +478,8 @@ mod tests {
         );
         let scale = reference.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let diff = |rule: TriangleRule| {
-            let k = plate_element_matrix(
-                tri,
-                [1.0, 0.0, 1.0],
-                [1.0; 3],
-                SurfaceElement::N9Star,
-                &rule,
-            );
-            k.iter()
-                .zip(&reference)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-                / scale
+            let k = plate_element_matrix(tri, [1.0, 0.0, 1.0], [1.0; 3], SurfaceElement::N9Star, &rule);
+            k.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale
         };
         for d in [4, 5, 8, 14, 20, 30] {
             eprintln!(
@@ -584,10 +488,7 @@ mod tests {
             );
         }
         for n in [2, 3, 4, 5, 6, 8] {
-            eprintln!(
-                "vertex-collapsed n={n}: rel. max diff {:.3e}",
-                diff(TriangleRule::vertex_collapsed(n).unwrap())
-            );
+            eprintln!("vertex-collapsed n={n}: rel. max diff {:.3e}", diff(TriangleRule::vertex_collapsed(n).unwrap()));
         }
     }
 
@@ -611,11 +512,7 @@ mod tests {
                 &TriangleRule::vertex_collapsed(12).unwrap(),
             );
             let scale = kr.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-            let diff = k
-                .iter()
-                .zip(&kr)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let diff = k.iter().zip(&kr).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(diff < 1e-5 * scale, "{element:?}: {diff} / {scale}");
         }
     }
@@ -625,17 +522,11 @@ mod tests {
         // −Δw = 1: w(½,½) = 0.0736713; ∇⁴w = 1 clamped: 0.00126532; unit point load: 0.0056114
         // (Timoshenko prints 0.00560). Tolerances are the measured n = 16 errors with ~40 % margin;
         // the 8 → 16 error ratio must show at least second-order convergence (≥ 3.3).
-        for (element, tol) in [
-            (SurfaceElement::N9Star, [1e-5, 1.5e-2, 2.7e-2]),
-            (SurfaceElement::N12, [1e-5, 1.1e-3, 7e-3]),
-        ] {
-            for ((case, exact), tol) in [
-                ("membrane", 0.073_671_3),
-                ("uniform", 0.001_265_32),
-                ("point", 0.005_611_4),
-            ]
-            .iter()
-            .zip(tol)
+        for (element, tol) in
+            [(SurfaceElement::N9Star, [1e-5, 1.5e-2, 2.7e-2]), (SurfaceElement::N12, [1e-5, 1.1e-3, 7e-3])]
+        {
+            for ((case, exact), tol) in
+                [("membrane", 0.073_671_3), ("uniform", 0.001_265_32), ("point", 0.005_611_4)].iter().zip(tol)
             {
                 let e8 = (centre(8, element, case) / exact - 1.0).abs();
                 let e16 = (centre(16, element, case) / exact - 1.0).abs();
@@ -651,19 +542,13 @@ mod tests {
     #[ignore = "convergence study (~20 s); run with --ignored --nocapture for the table"]
     fn plate_membrane_convergence_table() {
         for element in [SurfaceElement::N9Star, SurfaceElement::N12] {
-            for (case, exact) in [
-                ("membrane", 0.073_671_3),
-                ("uniform", 0.001_265_32),
-                ("point", 0.005_611_4),
-            ] {
+            for (case, exact) in [("membrane", 0.073_671_3), ("uniform", 0.001_265_32), ("point", 0.005_611_4)] {
                 let mut last: Option<f64> = None;
                 for n in [2, 4, 8, 16, 32] {
                     let w = centre(n, element, case);
                     let err = (w / exact - 1.0).abs();
                     let rate = last.map(|l| (l / err).log2());
-                    eprintln!(
-                        "{element:?} {case:<8} n={n:<3} w={w:.7e} rel.err={err:.3e} rate={rate:?}"
-                    );
+                    eprintln!("{element:?} {case:<8} n={n:<3} w={w:.7e} rel.err={err:.3e} rate={rate:?}");
                     last = Some(err);
                 }
             }
@@ -675,10 +560,7 @@ mod tests {
         let mut mesh = square(2, 1.0, 1.0);
         mesh.alpha[0] = [1.0, 2.0, 1.0];
         assert!(mesh.validate().is_err());
-        let bad = PlateMembraneParams {
-            quadrature_order: 1,
-            ..Default::default()
-        };
+        let bad = PlateMembraneParams { quadrature_order: 1, ..Default::default() };
         assert!(bad.validate().is_err());
     }
 }

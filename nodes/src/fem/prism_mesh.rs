@@ -40,12 +40,7 @@ impl PrismMesh {
 
     /// Checks sizes, indices, finiteness and material ranges.
     pub fn validate(&self) -> Result<()> {
-        let Self {
-            nodes,
-            prisms,
-            youngs_modulus_pa,
-            poisson_ratio,
-        } = self;
+        let Self { nodes, prisms, youngs_modulus_pa, poisson_ratio } = self;
         if prisms.is_empty() {
             return Err(Error::invalid("prism mesh has no prisms"));
         }
@@ -58,10 +53,7 @@ impl PrismMesh {
             )));
         }
         if let Some(i) = nodes.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
-            return Err(Error::invalid(format!(
-                "node {i} has a non-finite coordinate {:?}",
-                nodes[i]
-            )));
+            return Err(Error::invalid(format!("node {i} has a non-finite coordinate {:?}", nodes[i])));
         }
         for (e, p) in prisms.iter().enumerate() {
             if let Some(bad) = p.iter().find(|&&n| n as usize >= nodes.len()) {
@@ -83,14 +75,10 @@ impl PrismMesh {
         }
         for (e, (&y, &nu)) in youngs_modulus_pa.iter().zip(poisson_ratio).enumerate() {
             if !(y > 0.0 && y.is_finite()) {
-                return Err(Error::invalid(format!(
-                    "prism {e}: Young's modulus {y} Pa must be finite and > 0"
-                )));
+                return Err(Error::invalid(format!("prism {e}: Young's modulus {y} Pa must be finite and > 0")));
             }
             if !(0.0..=0.5).contains(&nu) {
-                return Err(Error::invalid(format!(
-                    "prism {e}: Poisson ratio {nu} must lie in [0, 0.5]"
-                )));
+                return Err(Error::invalid(format!("prism {e}: Poisson ratio {nu} must lie in [0, 0.5]")));
             }
         }
         Ok(())

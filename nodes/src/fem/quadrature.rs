@@ -36,9 +36,7 @@ impl IntervalRule {
     /// `n`-point Gauss–Legendre rule, exact for polynomials of degree `2n − 1`.
     pub fn gauss_legendre(n: usize) -> Result<Self> {
         if n == 0 || n > 64 {
-            return Err(Error::invalid(format!(
-                "Gauss–Legendre point count {n} is outside 1..=64; pick 1..=64"
-            )));
+            return Err(Error::invalid(format!("Gauss–Legendre point count {n} is outside 1..=64; pick 1..=64")));
         }
         let mut points = Vec::with_capacity(n);
         let mut weights = Vec::with_capacity(n);
@@ -102,11 +100,7 @@ pub struct TriangleRule {
 impl TriangleRule {
     /// The cheapest tabulated rule that is exact for polynomials of degree `degree` (≤ 30).
     pub fn with_degree(degree: usize) -> Result<Self> {
-        let mut rule = Self {
-            points: Vec::new(),
-            weights: Vec::new(),
-            degree: 0,
-        };
+        let mut rule = Self { points: Vec::new(), weights: Vec::new(), degree: 0 };
         match degree {
             0 | 1 => {
                 rule.push_centroid(1.0);
@@ -133,11 +127,7 @@ impl TriangleRule {
                 rule.push_orbit3(0.459_292_588_292_723, 0.095_091_634_267_285);
                 rule.push_orbit3(0.170_569_307_751_760, 0.103_217_370_534_718);
                 rule.push_orbit3(0.050_547_228_317_031, 0.032_458_497_623_198);
-                rule.push_orbit6(
-                    0.008_394_777_409_958,
-                    0.263_112_829_634_638,
-                    0.027_230_314_174_435,
-                );
+                rule.push_orbit6(0.008_394_777_409_958, 0.263_112_829_634_638, 0.027_230_314_174_435);
                 rule.degree = 8;
             }
             9..=30 => return Self::collapsed_gauss(degree / 2 + 1),
@@ -167,11 +157,7 @@ impl TriangleRule {
                 weights.push(wx * wy * (1.0 - xi));
             }
         }
-        Ok(Self {
-            points,
-            weights,
-            degree: 2 * n - 2,
-        })
+        Ok(Self { points, weights, degree: 2 * n - 2 })
     }
 
     /// Vertex-collapsed (Duffy) rule for integrands with direction-dependent limits at the three
@@ -198,20 +184,14 @@ impl TriangleRule {
                 let sub_area = 0.5 / 6.0;
                 for (xi, wx) in g.points.iter().zip(&g.weights) {
                     for (eta, wy) in g.points.iter().zip(&g.weights) {
-                        let p: [f64; 3] = std::array::from_fn(|i| {
-                            v[i] + xi * (m[i] - v[i]) + xi * eta * (c[i] - m[i])
-                        });
+                        let p: [f64; 3] = std::array::from_fn(|i| v[i] + xi * (m[i] - v[i]) + xi * eta * (c[i] - m[i]));
                         points.push(p);
                         weights.push(wx * wy * xi * 2.0 * sub_area);
                     }
                 }
             }
         }
-        Ok(Self {
-            points,
-            weights,
-            degree: 2 * n - 2,
-        })
+        Ok(Self { points, weights, degree: 2 * n - 2 })
     }
 
     fn push_centroid(&mut self, w: f64) {
@@ -231,14 +211,7 @@ impl TriangleRule {
     /// The 6-point orbit of `(a, b, 1 − a − b)`.
     fn push_orbit6(&mut self, a: f64, b: f64, w: f64) {
         let c = 1.0 - a - b;
-        for p in [
-            [a, b, c],
-            [a, c, b],
-            [b, a, c],
-            [b, c, a],
-            [c, a, b],
-            [c, b, a],
-        ] {
+        for p in [[a, b, c], [a, c, b], [b, a, c], [b, c, a], [c, a, b], [c, b, a]] {
             self.points.push(p);
             self.weights.push(w);
         }
@@ -287,12 +260,7 @@ mod tests {
             let g = IntervalRule::gauss_legendre(n).unwrap();
             assert!((g.weights.iter().sum::<f64>() - 1.0).abs() < 1e-14);
             for k in 0..(2 * n) as i32 {
-                let q: f64 = g
-                    .points
-                    .iter()
-                    .zip(&g.weights)
-                    .map(|(x, w)| w * x.powi(k))
-                    .sum();
+                let q: f64 = g.points.iter().zip(&g.weights).map(|(x, w)| w * x.powi(k)).sum();
                 assert!((q - 1.0 / f64::from(k + 1)).abs() < 1e-14, "n={n} k={k}");
             }
             if n > 5 {
@@ -300,12 +268,7 @@ mod tests {
             }
             // Not exact one degree higher (the rule's degree is sharp).
             let k = 2 * n as i32;
-            let q: f64 = g
-                .points
-                .iter()
-                .zip(&g.weights)
-                .map(|(x, w)| w * x.powi(k))
-                .sum();
+            let q: f64 = g.points.iter().zip(&g.weights).map(|(x, w)| w * x.powi(k)).sum();
             assert!((q - 1.0 / f64::from(k + 1)).abs() > 1e-12);
         }
     }
@@ -315,10 +278,7 @@ mod tests {
         for d in [1, 2, 4, 5, 8, 10, 14] {
             let rule = TriangleRule::with_degree(d).unwrap();
             assert!(rule.degree >= d);
-            assert!(
-                (rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14,
-                "degree {d}"
-            );
+            assert!((rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14, "degree {d}");
             for p in &rule.points {
                 assert!(p.iter().all(|x| *x >= 0.0) && (p.iter().sum::<f64>() - 1.0).abs() < 1e-14);
             }
@@ -351,32 +311,17 @@ mod tests {
                         .zip(&rule.weights)
                         .map(|(p, w)| w * p[0].powi(i as i32) * p[1].powi(j as i32))
                         .sum();
-                    assert!(
-                        (q - exact_monomial(i, j)).abs() < 1e-14,
-                        "n={n} r^{i} s^{j}"
-                    );
+                    assert!((q - exact_monomial(i, j)).abs() < 1e-14, "n={n} r^{i} s^{j}");
                 }
             }
         }
         // f = s/(s + t), degree-0 homogeneous at vertex R: ∫_T f = 1/4 by symmetry s ↔ t.
         let f = |p: &[f64; 3]| p[1] / (p[1] + p[2]);
-        let q = |rule: &TriangleRule| {
-            rule.points
-                .iter()
-                .zip(&rule.weights)
-                .map(|(p, w)| w * f(p))
-                .sum::<f64>()
-        };
+        let q = |rule: &TriangleRule| rule.points.iter().zip(&rule.weights).map(|(p, w)| w * f(p)).sum::<f64>();
         assert!((q(&TriangleRule::vertex_collapsed(4).unwrap()) - 0.25).abs() < 1e-14);
         // g = s²/(s + t) ... non-symmetric check against the collapsed rule at high order.
         let g = |p: &[f64; 3]| p[1] * p[1] / (p[1] + p[2]) + p[0] * p[2] / (p[0] + p[2]);
-        let qg = |rule: &TriangleRule| {
-            rule.points
-                .iter()
-                .zip(&rule.weights)
-                .map(|(p, w)| w * g(p))
-                .sum::<f64>()
-        };
+        let qg = |rule: &TriangleRule| rule.points.iter().zip(&rule.weights).map(|(p, w)| w * g(p)).sum::<f64>();
         let reference = qg(&TriangleRule::vertex_collapsed(12).unwrap());
         assert!((qg(&TriangleRule::vertex_collapsed(5).unwrap()) - reference).abs() < 1e-10);
     }
@@ -385,12 +330,8 @@ mod tests {
     fn prism_rule_has_reference_volume_and_is_exact_for_tensor_monomials() {
         let rule = PrismRule::new(4, 3).unwrap();
         assert!((rule.weights.iter().sum::<f64>() - 0.5).abs() < 1e-14);
-        let q: f64 = rule
-            .points
-            .iter()
-            .zip(&rule.weights)
-            .map(|(p, w)| w * p[0].powi(2) * p[1].powi(2) * p[3].powi(5))
-            .sum();
+        let q: f64 =
+            rule.points.iter().zip(&rule.weights).map(|(p, w)| w * p[0].powi(2) * p[1].powi(2) * p[3].powi(5)).sum();
         assert!((q - exact_monomial(2, 2) / 6.0).abs() < 1e-15);
     }
 

@@ -81,12 +81,7 @@ pub fn mat_vec(k: &SparseMatrix, x: &[f64]) -> Vec<f64> {
 
 /// Euclidean norm of `K x − b`.
 pub fn residual_norm(k: &SparseMatrix, x: &[f64], b: &[f64]) -> f64 {
-    mat_vec(k, x)
-        .iter()
-        .zip(b)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt()
+    mat_vec(k, x).iter().zip(b).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()
 }
 
 /// Diagonal of a square sparse matrix.
@@ -128,24 +123,16 @@ impl DirichletSystem {
     pub fn new(k: &SparseMatrix, constrained_dofs: &[usize]) -> Result<Self> {
         let n = k.nrows();
         if k.ncols() != n {
-            return Err(Error::invalid(format!(
-                "stiffness matrix is {}×{}; it must be square",
-                n,
-                k.ncols()
-            )));
+            return Err(Error::invalid(format!("stiffness matrix is {}×{}; it must be square", n, k.ncols())));
         }
         // slot[g] = free index, or constrained index + n (UNSET never survives).
         let mut slot = vec![UNSET; n];
         for (ci, &g) in constrained_dofs.iter().enumerate() {
             if g >= n {
-                return Err(Error::invalid(format!(
-                    "prescribed DOF {g} is out of range for a system of {n} DOFs"
-                )));
+                return Err(Error::invalid(format!("prescribed DOF {g} is out of range for a system of {n} DOFs")));
             }
             if slot[g] != UNSET {
-                return Err(Error::invalid(format!(
-                    "DOF {g} is prescribed twice; give each DOF one value"
-                )));
+                return Err(Error::invalid(format!("DOF {g} is prescribed twice; give each DOF one value")));
             }
             slot[g] = n + ci;
         }
@@ -181,13 +168,7 @@ impl DirichletSystem {
             .map_err(|e| Error::Numerical(format!("building K_ff failed: {e:?}")))?;
         let k_fc = SparseColMat::try_new_from_triplets(nf, nc, &fc)
             .map_err(|e| Error::Numerical(format!("building K_fc failed: {e:?}")))?;
-        Ok(Self {
-            n_dofs: n,
-            free_dofs,
-            constrained_dofs: constrained_dofs.to_vec(),
-            k_ff,
-            k_fc,
-        })
+        Ok(Self { n_dofs: n, free_dofs, constrained_dofs: constrained_dofs.to_vec(), k_ff, k_fc })
     }
 
     /// The free-free block `K_ff`.
@@ -216,19 +197,10 @@ impl DirichletSystem {
             )));
         }
         if !r_global.is_empty() && r_global.len() != self.n_dofs {
-            return Err(Error::invalid(format!(
-                "load vector has {} entries for {} DOFs",
-                r_global.len(),
-                self.n_dofs
-            )));
+            return Err(Error::invalid(format!("load vector has {} entries for {} DOFs", r_global.len(), self.n_dofs)));
         }
         let kfc_uc = mat_vec(&self.k_fc, u_c);
-        Ok(self
-            .free_dofs
-            .iter()
-            .zip(kfc_uc)
-            .map(|(&g, k)| r_global.get(g).copied().unwrap_or(0.0) - k)
-            .collect())
+        Ok(self.free_dofs.iter().zip(kfc_uc).map(|(&g, k)| r_global.get(g).copied().unwrap_or(0.0) - k).collect())
     }
 
     /// Scatters free and prescribed values back into a global vector.
@@ -267,10 +239,7 @@ pub struct Factorization {
 
 impl std::fmt::Debug for Factorization {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Factorization")
-            .field("n", &self.n)
-            .field("kind", &self.kind)
-            .finish_non_exhaustive()
+        f.debug_struct("Factorization").field("n", &self.n).field("kind", &self.kind).finish_non_exhaustive()
     }
 }
 
@@ -325,13 +294,10 @@ impl Factorization {
             Inner::Llt(f) => f.solve_in_place(x.as_mut()),
             Inner::Lu(f) => f.solve_in_place(x.as_mut()),
         }
-        let out: Vec<Vec<f64>> = (0..rhs.len())
-            .map(|j| (0..self.n).map(|i| x[(i, j)]).collect())
-            .collect();
+        let out: Vec<Vec<f64>> = (0..rhs.len()).map(|j| (0..self.n).map(|i| x[(i, j)]).collect()).collect();
         if out.iter().flatten().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(
-                "solution is not finite: the matrix is numerically singular; check the constraints"
-                    .into(),
+                "solution is not finite: the matrix is numerically singular; check the constraints".into(),
             ));
         }
         Ok(out)
@@ -350,10 +316,7 @@ pub struct PcgParams {
 
 impl Default for PcgParams {
     fn default() -> Self {
-        Self {
-            relative_tolerance: 1e-10,
-            max_iterations: 20_000,
-        }
+        Self { relative_tolerance: 1e-10, max_iterations: 20_000 }
     }
 }
 
@@ -385,12 +348,7 @@ pub struct PcgOutcome {
 }
 
 /// Jacobi-preconditioned conjugate gradients for SPD `K` (the thesis solver, §17).
-pub fn solve_pcg_jacobi(
-    k: &SparseMatrix,
-    b: &[f64],
-    x0: Option<&[f64]>,
-    params: &PcgParams,
-) -> Result<PcgOutcome> {
+pub fn solve_pcg_jacobi(k: &SparseMatrix, b: &[f64], x0: Option<&[f64]>, params: &PcgParams) -> Result<PcgOutcome> {
     params.validate()?;
     let n = k.nrows();
     if k.ncols() != n || b.len() != n || x0.is_some_and(|x| x.len() != n) {
@@ -413,11 +371,7 @@ pub fn solve_pcg_jacobi(
     let b_norm = norm(b);
     let mut x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
     if b_norm == 0.0 {
-        return Ok(PcgOutcome {
-            solution: vec![0.0; n],
-            iterations: 0,
-            relative_residual: 0.0,
-        });
+        return Ok(PcgOutcome { solution: vec![0.0; n], iterations: 0, relative_residual: 0.0 });
     }
     let kx = mat_vec(k, &x);
     let mut r: Vec<f64> = b.iter().zip(&kx).map(|(b, k)| b - k).collect();
@@ -428,11 +382,7 @@ pub fn solve_pcg_jacobi(
     for it in 0..params.max_iterations {
         if norm(&r) <= tol {
             let rel = residual_norm(k, &x, b) / b_norm;
-            return Ok(PcgOutcome {
-                solution: x,
-                iterations: it,
-                relative_residual: rel,
-            });
+            return Ok(PcgOutcome { solution: x, iterations: it, relative_residual: rel });
         }
         let kp = mat_vec(k, &p);
         let pkp: f64 = p.iter().zip(&kp).map(|(a, b)| a * b).sum();
@@ -474,10 +424,7 @@ mod tests {
         (0..n - 1)
             .map(|e| {
                 let k = rng.random_range(0.5..2.0);
-                ElementMatrix {
-                    dofs: vec![e, e + 1],
-                    values: vec![k, -k, -k, k],
-                }
+                ElementMatrix { dofs: vec![e, e + 1], values: vec![k, -k, -k, k] }
             })
             .collect()
     }
@@ -501,10 +448,7 @@ mod tests {
 
     #[test]
     fn assembly_rejects_bad_elements() {
-        let bad = ElementMatrix {
-            dofs: vec![0, 7],
-            values: vec![1.0; 4],
-        };
+        let bad = ElementMatrix { dofs: vec![0, 7], values: vec![1.0; 4] };
         assert!(assemble(3, &[bad]).is_err());
     }
 
@@ -544,46 +488,26 @@ mod tests {
         let mut els = chain(n, &mut rng);
         // Add a mass term so K is SPD without constraints.
         for i in 0..n {
-            els.push(ElementMatrix {
-                dofs: vec![i],
-                values: vec![0.1],
-            });
+            els.push(ElementMatrix { dofs: vec![i], values: vec![0.1] });
         }
         let k = assemble(n, &els).unwrap();
         let f = Factorization::new(&k, FactorizationKind::Cholesky).unwrap();
-        let rhs: Vec<Vec<f64>> = (0..5)
-            .map(|_| (0..n).map(|_| rng.random_range(-1.0..1.0)).collect())
-            .collect();
+        let rhs: Vec<Vec<f64>> = (0..5).map(|_| (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
         let xs = f.solve_many(&rhs).unwrap();
         for (x, b) in xs.iter().zip(&rhs) {
             assert!(residual_norm(&k, x, b) < 1e-12 * n as f64 * norm(b));
         }
         let pcg = solve_pcg_jacobi(&k, &rhs[0], None, &PcgParams::default()).unwrap();
-        let diff: f64 = pcg
-            .solution
-            .iter()
-            .zip(&xs[0])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let diff: f64 = pcg.solution.iter().zip(&xs[0]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(diff < 1e-8, "pcg vs cholesky {diff}");
         assert!(pcg.relative_residual < 1e-10);
     }
 
     #[test]
     fn cholesky_rejects_an_indefinite_matrix_and_lu_solves_it() {
-        let k = assemble(
-            2,
-            &[ElementMatrix {
-                dofs: vec![0, 1],
-                values: vec![1.0, 2.0, 2.0, 1.0],
-            }],
-        )
-        .unwrap();
+        let k = assemble(2, &[ElementMatrix { dofs: vec![0, 1], values: vec![1.0, 2.0, 2.0, 1.0] }]).unwrap();
         assert!(Factorization::new(&k, FactorizationKind::Cholesky).is_err());
-        let x = Factorization::new(&k, FactorizationKind::Lu)
-            .unwrap()
-            .solve(&[3.0, 3.0])
-            .unwrap();
+        let x = Factorization::new(&k, FactorizationKind::Lu).unwrap().solve(&[3.0, 3.0]).unwrap();
         assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15);
         assert!(solve_pcg_jacobi(&k, &[3.0, -3.0], None, &PcgParams::default()).is_err());
         let mut rng = ChaCha8Rng::seed_from_u64(4);

@@ -111,10 +111,7 @@ impl N9Star {
     pub fn new(triangle: ParamTriangle) -> Self {
         let (y, z) = y_and_z(&triangle);
         let y_minus_z = std::array::from_fn(|i| std::array::from_fn(|k| y[i][k] - z[i][k]));
-        Self {
-            triangle,
-            y_minus_z,
-        }
+        Self { triangle, y_minus_z }
     }
 
     /// The nine functions at `rst`.
@@ -188,10 +185,7 @@ mod tests {
             for (i, j) in jets.iter().enumerate().take(9) {
                 for (d, v) in [j.v, j.du, j.dv].iter().enumerate() {
                     let e = f64::from(u8::from(i == 3 * k + d));
-                    assert!(
-                        (v - e).abs() < 1e-12,
-                        "function {i}, vertex {k}, dof {d}: {v}"
-                    );
+                    assert!((v - e).abs() < 1e-12, "function {i}, vertex {k}, dof {d}: {v}");
                 }
             }
         }
@@ -205,9 +199,7 @@ mod tests {
         assert!((s - 1.0).abs() < 1e-15);
         let f = n9(&t, rst);
         let planar = f[0] + f[3] + f[6];
-        assert!(
-            (planar.v - 1.0).abs() < 1e-15 && planar.du.abs() < 1e-14 && planar.duu.abs() < 1e-13
-        );
+        assert!((planar.v - 1.0).abs() < 1e-15 && planar.du.abs() < 1e-14 && planar.duu.abs() < 1e-13);
     }
 
     #[test]
@@ -311,19 +303,14 @@ mod tests {
         // §25.2: the shared edge is S_a T_a = R_b T_b, i.e. edge 0 of `a` and edge 1 of `b`.
         let (a, b) = (tri_a(), tri_b());
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let g: Vec<[f64; 3]> = (0..4)
-            .map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
-            .collect();
+        let g: Vec<[f64; 3]> = (0..4).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0))).collect();
         // Global nodes: 0 = R_a, 1 = S_a = R_b, 2 = T_a = T_b, 3 = S_b.
         let dofs_a: Vec<f64> = [0, 1, 2].iter().flat_map(|&i| g[i]).collect();
         let dofs_b: Vec<f64> = [1, 3, 2].iter().flat_map(|&i| g[i]).collect();
         let n = a.outward_normal(0);
         let (sa, sb) = (N9Star::new(a), N9Star::new(b));
         let (na, nb) = (N12::new(a), N12::new(b));
-        assert_eq!(
-            na.signs[0], -nb.signs[1],
-            "exactly one side owns the global edge normal"
-        );
+        assert_eq!(na.signs[0], -nb.signs[1], "exactly one side owns the global edge normal");
         let d_edge: f64 = rng.random_range(-1.0..1.0);
         let mut n9c_jump = 0.0_f64;
         for lam in [0.1, 0.27, 0.5, 0.81] {
@@ -334,28 +321,19 @@ mod tests {
             let (ra, rb) = (a.barycentric(p), b.barycentric(p));
             let (va, da) = field(&sa.eval(ra), &dofs_a, n);
             let (vb, db) = field(&sb.eval(rb), &dofs_b, n);
-            assert!(
-                (va - vb).abs() < 1e-12 && (da - db).abs() < 1e-12,
-                "N9*: λ={lam}: {da} vs {db}"
-            );
+            assert!((va - vb).abs() < 1e-12 && (da - db).abs() < 1e-12, "N9*: λ={lam}: {da} vs {db}");
             let mut da12 = dofs_a.clone();
             da12.extend([d_edge, 0.3, -0.2]);
             let mut db12 = dofs_b.clone();
             db12.extend([0.7, d_edge, 0.1]);
             let (va, da) = field(&na.eval(ra), &da12, n);
             let (vb, db) = field(&nb.eval(rb), &db12, n);
-            assert!(
-                (va - vb).abs() < 1e-12 && (da - db).abs() < 1e-12,
-                "N12: λ={lam}: {da} vs {db}"
-            );
+            assert!((va - vb).abs() < 1e-12 && (da - db).abs() < 1e-12, "N12: λ={lam}: {da} vs {db}");
             let (_, da) = field(&n9c(&a, ra), &dofs_a, n);
             let (_, db) = field(&n9c(&b, rb), &dofs_b, n);
             n9c_jump = n9c_jump.max((da - db).abs());
         }
-        assert!(
-            n9c_jump > 1e-3,
-            "N9c should not be C¹ across edges ({n9c_jump})"
-        );
+        assert!(n9c_jump > 1e-3, "N9c should not be C¹ across edges ({n9c_jump})");
     }
 
     #[test]
@@ -373,17 +351,11 @@ mod tests {
                 }
             }
             let edges = EdgeTable::new(&tris);
-            let node_dofs: Vec<[f64; 3]> = nodes
-                .iter()
-                .map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
-                .collect();
-            let edge_dofs: Vec<f64> = (0..edges.len())
-                .map(|_| rng.random_range(-1.0..1.0))
-                .collect();
-            let geo: Vec<ParamTriangle> = tris
-                .iter()
-                .map(|t| ParamTriangle::new(t.map(|i| nodes[i as usize])).unwrap())
-                .collect();
+            let node_dofs: Vec<[f64; 3]> =
+                nodes.iter().map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0))).collect();
+            let edge_dofs: Vec<f64> = (0..edges.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let geo: Vec<ParamTriangle> =
+                tris.iter().map(|t| ParamTriangle::new(t.map(|i| nodes[i as usize])).unwrap()).collect();
             for (edge, owners) in edges.interior_edges() {
                 let [(ta, _), (tb, _)] = owners;
                 let [p0, p1] = edge.map(|i| nodes[i as usize]);
@@ -395,10 +367,7 @@ mod tests {
                     let mut vals = Vec::new();
                     for &t in &[ta, tb] {
                         let rst = geo[t].barycentric(p);
-                        let dofs: Vec<f64> = tris[t]
-                            .iter()
-                            .flat_map(|&i| node_dofs[i as usize])
-                            .collect();
+                        let dofs: Vec<f64> = tris[t].iter().flat_map(|&i| node_dofs[i as usize]).collect();
                         let (v9, d9) = field(&N9Star::new(geo[t]).eval(rst), &dofs, n);
                         let mut d12 = dofs.clone();
                         for k in 0..3 {

@@ -12,14 +12,7 @@ fn corner_offset(q: u8) -> [i64; 3] {
 }
 
 /// The six Freudenthal tetrahedra: chains 0 ⊂ e_a ⊂ e_a + e_b ⊂ 7 over the axis permutations.
-const TETS: [[u8; 4]; 6] = [
-    [0, 1, 3, 7],
-    [0, 1, 5, 7],
-    [0, 2, 3, 7],
-    [0, 2, 6, 7],
-    [0, 4, 5, 7],
-    [0, 4, 6, 7],
-];
+const TETS: [[u8; 4]; 6] = [[0, 1, 3, 7], [0, 1, 5, 7], [0, 2, 3, 7], [0, 2, 6, 7], [0, 4, 5, 7], [0, 4, 6, 7]];
 
 /// Oriented cut polygon (3 or 4 cube-corner pairs) per tetrahedron and inside-case (bit i set
 /// when tetrahedron vertex i is inside).
@@ -36,25 +29,15 @@ fn cut_table() -> &'static CutTable {
         };
         let sub = |a: [i64; 3], b: [i64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let cross = |u: [i64; 3], v: [i64; 3]| {
-            [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ]
+            [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
         };
         let dot = |u: [i64; 3], v: [i64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
         TETS.iter()
             .map(|tet| {
                 (0..16u8)
                     .map(|case| {
-                        let inside: Vec<u8> = (0..4)
-                            .filter(|i| case >> i & 1 == 1)
-                            .map(|i| tet[i])
-                            .collect();
-                        let outside: Vec<u8> = (0..4)
-                            .filter(|i| case >> i & 1 == 0)
-                            .map(|i| tet[i])
-                            .collect();
+                        let inside: Vec<u8> = (0..4).filter(|i| case >> i & 1 == 1).map(|i| tet[i]).collect();
+                        let outside: Vec<u8> = (0..4).filter(|i| case >> i & 1 == 0).map(|i| tet[i]).collect();
                         // Polygon vertices are edge midpoints (doubled: corner sums); the
                         // orientation sign is the same for any cut position along the edges.
                         let mut poly: Vec<[u8; 2]>;
@@ -62,11 +45,8 @@ fn cut_table() -> &'static CutTable {
                         match inside.len() {
                             1 | 3 => {
                                 let lone_inside = inside.len() == 1;
-                                let (lone, others) = if lone_inside {
-                                    (inside[0], &outside)
-                                } else {
-                                    (outside[0], &inside)
-                                };
+                                let (lone, others) =
+                                    if lone_inside { (inside[0], &outside) } else { (outside[0], &inside) };
                                 poly = others.iter().map(|&o| [lone, o]).collect();
                                 let three_lone = sum(&[lone, lone, lone]);
                                 dir = if lone_inside {
@@ -156,24 +136,15 @@ fn build_grid(vol: &Volume, p: &IsoParams) -> Result<Grid> {
     }
     let iso = p.iso_value_hu;
     // Padding value: the darkest sample, or one "contrast" below iso if everything is inside.
-    let pad_value = if vmin < iso {
-        vmin
-    } else {
-        iso - (vmax - iso).max(1.0)
-    };
+    let pad_value = if vmin < iso { vmin } else { iso - (vmax - iso).max(1.0) };
     let first_voxel = [lo[0] - pad, lo[1] - pad, lo[2] - pad];
     let mut f = vec![pad_value; n[0] * n[1] * n[2]];
     for c in 0..n[2] {
         for b in 0..n[1] {
             for a in 0..n[0] {
-                let v = [
-                    a as i64 + first_voxel[0],
-                    b as i64 + first_voxel[1],
-                    c as i64 + first_voxel[2],
-                ];
+                let v = [a as i64 + first_voxel[0], b as i64 + first_voxel[1], c as i64 + first_voxel[2]];
                 if (0..3).all(|k| v[k] >= lo[k] && v[k] <= hi[k]) {
-                    f[a + n[0] * (b + n[1] * c)] =
-                        vol.at(v[0] as usize, v[1] as usize, v[2] as usize);
+                    f[a + n[0] * (b + n[1] * c)] = vol.at(v[0] as usize, v[1] as usize, v[2] as usize);
                 }
             }
         }
@@ -193,11 +164,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
     let table = cut_table();
     let n = g.n;
     let world = |a: i64, b: i64, c: i64| {
-        vol.world_mm([
-            (a + g.first_voxel[0]) as f64,
-            (b + g.first_voxel[1]) as f64,
-            (c + g.first_voxel[2]) as f64,
-        ])
+        vol.world_mm([(a + g.first_voxel[0]) as f64, (b + g.first_voxel[1]) as f64, (c + g.first_voxel[2]) as f64])
     };
     let grad = |a: usize, b: usize, c: usize| {
         let mut out = [0.0; 3];
@@ -230,8 +197,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                 let mut mask = 0u8;
                 for q in 0..8u8 {
                     let o = corner_offset(q);
-                    val[q as usize] =
-                        g.f[g.idx(a + o[0] as usize, b + o[1] as usize, c + o[2] as usize)];
+                    val[q as usize] = g.f[g.idx(a + o[0] as usize, b + o[1] as usize, c + o[2] as usize)];
                     if val[q as usize] >= iso {
                         mask |= 1 << q;
                     }
@@ -240,9 +206,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                     continue;
                 }
                 for (t, tet) in TETS.iter().enumerate() {
-                    let case = (0..4).fold(0usize, |acc, i| {
-                        acc | (((mask >> tet[i]) & 1) as usize) << i
-                    });
+                    let case = (0..4).fold(0usize, |acc, i| acc | (((mask >> tet[i]) & 1) as usize) << i);
                     let poly = &table[t][case];
                     if poly.is_empty() {
                         continue;
@@ -250,20 +214,11 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                     let mut ids = [0u32; 4];
                     for (slot, e) in poly.iter().enumerate() {
                         // Lower corner is the one with fewer bits (the chain is nested).
-                        let (u, v) = if e[0].count_ones() < e[1].count_ones() {
-                            (e[0], e[1])
-                        } else {
-                            (e[1], e[0])
-                        };
+                        let (u, v) = if e[0].count_ones() < e[1].count_ones() { (e[0], e[1]) } else { (e[1], e[0]) };
                         let ou = corner_offset(u);
-                        let (ua, ub, uc) =
-                            (a + ou[0] as usize, b + ou[1] as usize, c + ou[2] as usize);
+                        let (ua, ub, uc) = (a + ou[0] as usize, b + ou[1] as usize, c + ou[2] as usize);
                         let key = (ua + n[0] * ub) * 8 + (u ^ v) as usize;
-                        let slot_id = if uc == c {
-                            &mut ids_z0[key]
-                        } else {
-                            &mut ids_z1[key]
-                        };
+                        let slot_id = if uc == c { &mut ids_z0[key] } else { &mut ids_z1[key] };
                         if *slot_id == u32::MAX {
                             let ov = corner_offset(v);
                             let (fu, fv) = (val[u as usize], val[v as usize]);
@@ -271,8 +226,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                             let pu = world(ua as i64, ub as i64, uc as i64);
                             let pv = world(a as i64 + ov[0], b as i64 + ov[1], c as i64 + ov[2]);
                             let gu = grad(ua, ub, uc);
-                            let gv =
-                                grad(a + ov[0] as usize, b + ov[1] as usize, c + ov[2] as usize);
+                            let gv = grad(a + ov[0] as usize, b + ov[1] as usize, c + ov[2] as usize);
                             let mut pos = [0.0; 3];
                             let mut nrm = [0.0; 3];
                             for k in 0..3 {
@@ -310,11 +264,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
     let fallback = mesh.compute_normals();
     for (nv, fb) in normals.iter_mut().zip(&fallback) {
         let l = (nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]).sqrt();
-        *nv = if l > 1e-12 {
-            [nv[0] / l, nv[1] / l, nv[2] / l]
-        } else {
-            *fb
-        };
+        *nv = if l > 1e-12 { [nv[0] / l, nv[1] / l, nv[2] / l] } else { *fb };
     }
     mesh.normals = Some(normals);
     if p.largest_component_only {
@@ -331,9 +281,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
 /// `p.smoothing_iterations` (e.g. 10) to fair them.
 pub fn isosurface_labels(labels: &LabelVolume, label_set: &[u8], p: &IsoParams) -> Result<TriMesh> {
     if label_set.is_empty() {
-        return Err(Error::invalid(
-            "isosurface_labels needs at least one label value in label_set",
-        ));
+        return Err(Error::invalid("isosurface_labels needs at least one label value in label_set"));
     }
     if labels.labels.len() != labels.dims.iter().product::<usize>() {
         return Err(Error::invalid(format!(
@@ -350,19 +298,7 @@ pub fn isosurface_labels(labels: &LabelVolume, label_set: &[u8], p: &IsoParams) 
         dims: labels.dims,
         spacing_mm: labels.spacing_mm,
         origin_mm: labels.origin_mm,
-        data: VoxelData::F32(
-            labels
-                .labels
-                .iter()
-                .map(|&l| if in_set[l as usize] { 1.0 } else { 0.0 })
-                .collect(),
-        ),
+        data: VoxelData::F32(labels.labels.iter().map(|&l| if in_set[l as usize] { 1.0 } else { 0.0 }).collect()),
     };
-    isosurface(
-        &mask,
-        &IsoParams {
-            iso_value_hu: 0.5,
-            ..p.clone()
-        },
-    )
+    isosurface(&mask, &IsoParams { iso_value_hu: 0.5, ..p.clone() })
 }

@@ -55,10 +55,7 @@ impl IsoParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if !self.iso_value_hu.is_finite() {
-            return Err(Error::invalid(format!(
-                "iso_value_hu must be finite, got {}",
-                self.iso_value_hu
-            )));
+            return Err(Error::invalid(format!("iso_value_hu must be finite, got {}", self.iso_value_hu)));
         }
         if self.smoothing_iterations > 1000 {
             return Err(Error::invalid(format!(

@@ -6,12 +6,7 @@ use crate::{LabelVolume, TriMesh, Volume, VoxelData};
 use std::f64::consts::PI;
 
 /// A volume sampling `f(x, y, z)` (mm) on a grid.
-fn field(
-    dims: [usize; 3],
-    spacing_mm: [f64; 3],
-    origin_mm: [f64; 3],
-    f: impl Fn([f64; 3]) -> f64,
-) -> Volume {
+fn field(dims: [usize; 3], spacing_mm: [f64; 3], origin_mm: [f64; 3], f: impl Fn([f64; 3]) -> f64) -> Volume {
     let mut data = Vec::with_capacity(dims.iter().product());
     for k in 0..dims[2] {
         for j in 0..dims[1] {
@@ -25,12 +20,7 @@ fn field(
             }
         }
     }
-    Volume {
-        dims,
-        spacing_mm,
-        origin_mm,
-        data: VoxelData::F32(data),
-    }
+    Volume { dims, spacing_mm, origin_mm, data: VoxelData::F32(data) }
 }
 
 fn sphere_sdf(r: f64, c: [f64; 3]) -> impl Fn([f64; 3]) -> f64 {
@@ -38,10 +28,7 @@ fn sphere_sdf(r: f64, c: [f64; 3]) -> impl Fn([f64; 3]) -> f64 {
 }
 
 fn at_zero() -> IsoParams {
-    IsoParams {
-        iso_value_hu: 0.0,
-        ..Default::default()
-    }
+    IsoParams { iso_value_hu: 0.0, ..Default::default() }
 }
 
 fn assert_closed_sphere_like(m: &TriMesh, chi: i64) {
@@ -49,43 +36,27 @@ fn assert_closed_sphere_like(m: &TriMesh, chi: i64) {
     let r = edge_manifold_report(m);
     assert!(r.is_watertight(), "{r:?}");
     assert_eq!(r.euler_characteristic, chi, "{r:?}");
-    assert!(
-        signed_volume(m) > 0.0,
-        "outward orientation gives positive volume"
-    );
+    assert!(signed_volume(m) > 0.0, "outward orientation gives positive volume");
 }
 
 #[test]
 fn sphere_distance_field_gives_area_and_volume_within_one_percent() {
     let r = 16.0;
     // Anisotropic spacing and an off-grid centre exercise the world mapping.
-    let v = field(
-        [30, 36, 28],
-        [1.2, 1.0, 1.4],
-        [-17.0, -18.3, -19.1],
-        sphere_sdf(r, [0.3, -0.2, 0.4]),
-    );
+    let v = field([30, 36, 28], [1.2, 1.0, 1.4], [-17.0, -18.3, -19.1], sphere_sdf(r, [0.3, -0.2, 0.4]));
     let m = isosurface(&v, &at_zero()).unwrap();
     assert_closed_sphere_like(&m, 2);
     let area = surface_area(&m);
     let vol = signed_volume(&m);
     let (a0, v0) = (4.0 * PI * r * r, 4.0 / 3.0 * PI * r.powi(3));
-    eprintln!(
-        "sphere: {} tris, area {area:.2} vs {a0:.2}, volume {vol:.1} vs {v0:.1}",
-        m.n_triangles()
-    );
+    eprintln!("sphere: {} tris, area {area:.2} vs {a0:.2}, volume {vol:.1} vs {v0:.1}", m.n_triangles());
     assert!((area / a0 - 1.0).abs() < 0.01, "area {area} vs {a0}");
     assert!((vol / v0 - 1.0).abs() < 0.01, "volume {vol} vs {v0}");
     let h = crate::mesh_ops::min_angle_histogram(&m, 6);
     eprintln!("sphere min-angle histogram (10° bins): {h:?}");
     // Vertices on the sphere, gradient normals radial and agreeing with the face orientation.
     let fnorm = m.compute_normals();
-    for ((p, n), fnv) in m
-        .positions
-        .iter()
-        .zip(m.normals.as_ref().unwrap())
-        .zip(&fnorm)
-    {
+    for ((p, n), fnv) in m.positions.iter().zip(m.normals.as_ref().unwrap()).zip(&fnorm) {
         let d = [p[0] - 0.3, p[1] + 0.2, p[2] - 0.4];
         let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         assert!((l - r).abs() < 0.1, "vertex off the sphere by {}", l - r);
@@ -101,14 +72,7 @@ fn partial_volume_ball_is_close_to_analytic() {
     let v = field([32, 32, 32], [1.0; 3], [-15.5; 3], |p| {
         (r + 0.5 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).clamp(0.0, 1.0)
     });
-    let m = isosurface(
-        &v,
-        &IsoParams {
-            iso_value_hu: 0.5,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let m = isosurface(&v, &IsoParams { iso_value_hu: 0.5, ..Default::default() }).unwrap();
     assert_closed_sphere_like(&m, 2);
     let vol = signed_volume(&m);
     let v0 = 4.0 / 3.0 * PI * r.powi(3);
@@ -132,76 +96,35 @@ fn torus_has_euler_characteristic_zero_and_analytic_volume() {
 #[test]
 fn object_touching_the_border_is_closed_only_with_close_borders() {
     // Ball centred on the x = 0 face of the grid: half of it is cut off.
-    let v = field(
-        [12, 24, 24],
-        [1.0; 3],
-        [0.0, -11.5, -11.5],
-        sphere_sdf(9.0, [0.0; 3]),
-    );
+    let v = field([12, 24, 24], [1.0; 3], [0.0, -11.5, -11.5], sphere_sdf(9.0, [0.0; 3]));
     let closed = isosurface(&v, &at_zero()).unwrap();
     assert_closed_sphere_like(&closed, 2);
-    let open = isosurface(
-        &v,
-        &IsoParams {
-            close_borders: false,
-            ..at_zero()
-        },
-    )
-    .unwrap();
+    let open = isosurface(&v, &IsoParams { close_borders: false, ..at_zero() }).unwrap();
     let r = edge_manifold_report(&open);
-    assert!(
-        r.n_boundary_edges > 0 && r.n_nonmanifold_edges == 0 && r.n_misoriented_edges == 0,
-        "{r:?}"
-    );
+    assert!(r.n_boundary_edges > 0 && r.n_nonmanifold_edges == 0 && r.n_misoriented_edges == 0, "{r:?}");
     assert_eq!(r.euler_characteristic, 1, "a disc");
 }
 
 #[test]
 fn largest_component_roi_and_smoothing_options_work() {
-    let two = |p: [f64; 3]| {
-        sphere_sdf(8.0, [-10.0, 0.0, 0.0])(p).max(sphere_sdf(4.0, [10.0, 0.0, 0.0])(p))
-    };
+    let two = |p: [f64; 3]| sphere_sdf(8.0, [-10.0, 0.0, 0.0])(p).max(sphere_sdf(4.0, [10.0, 0.0, 0.0])(p));
     let v = field([48, 24, 24], [1.0; 3], [-23.5, -11.5, -11.5], two);
     let both = isosurface(&v, &at_zero()).unwrap();
-    assert_eq!(
-        crate::mesh_ops::connected_components(&both).n_components(),
-        2
-    );
-    let big = isosurface(
-        &v,
-        &IsoParams {
-            largest_component_only: true,
-            ..at_zero()
-        },
-    )
-    .unwrap();
+    assert_eq!(crate::mesh_ops::connected_components(&both).n_components(), 2);
+    let big = isosurface(&v, &IsoParams { largest_component_only: true, ..at_zero() }).unwrap();
     assert_closed_sphere_like(&big, 2);
     let v_big = 4.0 / 3.0 * PI * 512.0;
     assert!((signed_volume(&big) / v_big - 1.0).abs() < 0.02);
     // ROI around the small ball only.
-    let roi = IsoParams {
-        roi_mm: Some([2.0, -8.0, -8.0, 20.0, 8.0, 8.0]),
-        ..at_zero()
-    };
+    let roi = IsoParams { roi_mm: Some([2.0, -8.0, -8.0, 20.0, 8.0, 8.0]), ..at_zero() };
     let small = isosurface(&v, &roi).unwrap();
     assert_closed_sphere_like(&small, 2);
     assert!(small.positions.iter().all(|p| p[0] > 5.0));
     // Taubin smoothing keeps the volume (no shrinkage) within 1.5%.
-    let sm = isosurface(
-        &v,
-        &IsoParams {
-            smoothing_iterations: 10,
-            largest_component_only: true,
-            ..at_zero()
-        },
-    )
-    .unwrap();
+    let sm =
+        isosurface(&v, &IsoParams { smoothing_iterations: 10, largest_component_only: true, ..at_zero() }).unwrap();
     assert_closed_sphere_like(&sm, 2);
-    assert!(
-        (signed_volume(&sm) / v_big - 1.0).abs() < 0.015,
-        "{}",
-        signed_volume(&sm) / v_big
-    );
+    assert!((signed_volume(&sm) / v_big - 1.0).abs() < 0.015, "{}", signed_volume(&sm) / v_big);
 }
 
 #[test]
@@ -215,13 +138,7 @@ fn label_surface_of_a_box_is_closed_and_has_about_the_box_volume() {
             }
         }
     }
-    let lv = LabelVolume {
-        dims,
-        spacing_mm: [1.0; 3],
-        origin_mm: [0.0; 3],
-        labels,
-        names: vec![],
-    };
+    let lv = LabelVolume { dims, spacing_mm: [1.0; 3], origin_mm: [0.0; 3], labels, names: vec![] };
     let m = isosurface_labels(&lv, &[2, 3], &IsoParams::default()).unwrap();
     assert_closed_sphere_like(&m, 2);
     let vol = signed_volume(&m);
@@ -233,40 +150,16 @@ fn label_surface_of_a_box_is_closed_and_has_about_the_box_volume() {
 #[test]
 fn bad_inputs_are_errors_not_panics() {
     let v = field([4, 4, 4], [1.0; 3], [0.0; 3], |_| 0.0);
-    assert!(isosurface(
-        &v,
-        &IsoParams {
-            iso_value_hu: f64::NAN,
-            ..Default::default()
-        }
-    )
-    .is_err());
-    assert!(isosurface(
-        &v,
-        &IsoParams {
-            roi_mm: Some([10.0, 10.0, 10.0, 20.0, 20.0, 20.0]),
-            ..Default::default()
-        }
-    )
-    .is_err());
+    assert!(isosurface(&v, &IsoParams { iso_value_hu: f64::NAN, ..Default::default() }).is_err());
+    assert!(isosurface(&v, &IsoParams { roi_mm: Some([10.0, 10.0, 10.0, 20.0, 20.0, 20.0]), ..Default::default() })
+        .is_err());
     let mut bad = v.clone();
     bad.data = VoxelData::F32(vec![f32::NAN; 64]);
     assert!(isosurface(&bad, &at_zero()).is_err());
     bad.data = VoxelData::F32(vec![0.0; 3]);
     assert!(isosurface(&bad, &at_zero()).is_err());
     // Nothing crosses: empty mesh.
-    assert_eq!(
-        isosurface(
-            &v,
-            &IsoParams {
-                iso_value_hu: 5.0,
-                ..Default::default()
-            }
-        )
-        .unwrap()
-        .n_triangles(),
-        0
-    );
+    assert_eq!(isosurface(&v, &IsoParams { iso_value_hu: 5.0, ..Default::default() }).unwrap().n_triangles(), 0);
 }
 
 #[test]
@@ -278,15 +171,8 @@ fn real_headsq_skin_and_bone_surfaces_are_watertight() {
     let v = crate::rangescan::tests::read_headsq(&d);
     for iso in [-300.0, 300.0] {
         let t = std::time::Instant::now();
-        let m = isosurface(
-            &v,
-            &IsoParams {
-                iso_value_hu: iso,
-                largest_component_only: true,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let m = isosurface(&v, &IsoParams { iso_value_hu: iso, largest_component_only: true, ..Default::default() })
+            .unwrap();
         let secs = t.elapsed().as_secs_f64();
         let r = edge_manifold_report(&m);
         eprintln!(
@@ -299,9 +185,8 @@ fn real_headsq_skin_and_bone_surfaces_are_watertight() {
         );
         assert!(r.is_watertight(), "{r:?}");
         assert!(signed_volume(&m) > 0.0);
-        let out = std::env::var_os("FACEFLOW_PREVIEW_DIR")
-            .map(std::path::PathBuf::from)
-            .unwrap_or_else(std::env::temp_dir);
+        let out =
+            std::env::var_os("FACEFLOW_PREVIEW_DIR").map(std::path::PathBuf::from).unwrap_or_else(std::env::temp_dir);
         std::fs::create_dir_all(&out).unwrap();
         let img = crate::rangescan::render_mesh_front(&m, 0.5).unwrap();
         img.save(out.join(format!("headsq_iso_{iso}.png"))).unwrap();
@@ -323,28 +208,12 @@ fn timing_on_cthead() {
             data[i + nx * ny * k] = i16::from_be_bytes([b[2 * i], b[2 * i + 1]]) - 1024;
         }
     }
-    let v = Volume {
-        dims: [nx, ny, nz],
-        spacing_mm: [1.0, 1.0, 2.0],
-        origin_mm: [0.0; 3],
-        data: VoxelData::I16(data),
-    };
+    let v = Volume { dims: [nx, ny, nz], spacing_mm: [1.0, 1.0, 2.0], origin_mm: [0.0; 3], data: VoxelData::I16(data) };
     for iso in [-300.0, 300.0] {
         let t = std::time::Instant::now();
-        let m = isosurface(
-            &v,
-            &IsoParams {
-                iso_value_hu: iso,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let m = isosurface(&v, &IsoParams { iso_value_hu: iso, ..Default::default() }).unwrap();
         let secs = t.elapsed().as_secs_f64();
         let r = edge_manifold_report(&m);
-        eprintln!(
-            "cthead iso {iso}: {} tris, watertight {}, {secs:.2} s",
-            m.n_triangles(),
-            r.is_watertight()
-        );
+        eprintln!("cthead iso {iso}: {} tris, watertight {}, {secs:.2} s", m.n_triangles(), r.is_watertight());
     }
 }

@@ -19,10 +19,7 @@ use std::path::Path;
 /// `*.fcsv` (Slicer fiducial CSV), `*.ron` or `*.json` (serialized [`Landmarks`]).
 pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().to_lowercase()).unwrap_or_default();
     let parsed = if name.ends_with(".mrk.json") {
         parse_slicer_markups_json(&text)
     } else if name.ends_with(".fcsv") {
@@ -42,9 +39,7 @@ pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
 /// Writes landmarks as RON (`.ron`) or JSON (any other extension, e.g. `.json`).
 pub fn write_landmarks(path: &Path, landmarks: &Landmarks) -> Result<()> {
     check_landmarks(landmarks).map_err(Error::invalid)?;
-    let is_ron = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    let is_ron = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"));
     let text = if is_ron {
         ron::ser::to_string_pretty(landmarks, ron::ser::PrettyConfig::default())
             .map_err(|e| Error::format(path, format!("cannot serialize landmarks: {e}")))?
@@ -60,15 +55,10 @@ pub fn check_landmarks(landmarks: &Landmarks) -> std::result::Result<(), String>
     let mut seen = std::collections::BTreeSet::new();
     for (i, l) in landmarks.points.iter().enumerate() {
         if l.name.is_empty() {
-            return Err(format!(
-                "landmark {i} has an empty name; give every point a label"
-            ));
+            return Err(format!("landmark {i} has an empty name; give every point a label"));
         }
         if !seen.insert(l.name.as_str()) {
-            return Err(format!(
-                "landmark name '{}' occurs twice; rename one so names are unique",
-                l.name
-            ));
+            return Err(format!("landmark name '{}' occurs twice; rename one so names are unique", l.name));
         }
         if l.position_mm.iter().any(|c| !c.is_finite()) {
             return Err(format!("landmark '{}' has a non-finite position", l.name));

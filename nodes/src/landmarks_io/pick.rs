@@ -30,28 +30,13 @@ pub struct PairedPoints {
 
 /// Pairs landmarks by name; an empty `names` means every name present in both sets, in
 /// source order.
-pub fn paired_points(
-    source: &Landmarks,
-    target: &Landmarks,
-    names: &[String],
-) -> Result<PairedPoints> {
+pub fn paired_points(source: &Landmarks, target: &Landmarks, names: &[String]) -> Result<PairedPoints> {
     let names: Vec<String> = if names.is_empty() {
-        source
-            .points
-            .iter()
-            .filter(|l| target.get(&l.name).is_some())
-            .map(|l| l.name.clone())
-            .collect()
+        source.points.iter().filter(|l| target.get(&l.name).is_some()).map(|l| l.name.clone()).collect()
     } else {
         names.to_vec()
     };
-    let source_mm = pick_points(source, &names)
-        .map_err(|e| Error::invalid(format!("source landmarks: {e}")))?;
-    let target_mm = pick_points(target, &names)
-        .map_err(|e| Error::invalid(format!("target landmarks: {e}")))?;
-    Ok(PairedPoints {
-        names,
-        source_mm,
-        target_mm,
-    })
+    let source_mm = pick_points(source, &names).map_err(|e| Error::invalid(format!("source landmarks: {e}")))?;
+    let target_mm = pick_points(target, &names).map_err(|e| Error::invalid(format!("target landmarks: {e}")))?;
+    Ok(PairedPoints { names, source_mm, target_mm })
 }

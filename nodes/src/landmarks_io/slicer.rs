@@ -21,9 +21,7 @@ fn frame_is_ras(s: &str) -> std::result::Result<bool, String> {
     match s.trim().to_ascii_uppercase().as_str() {
         "RAS" | "0" => Ok(true),
         "LPS" | "1" => Ok(false),
-        other => Err(format!(
-            "unknown coordinate system '{other}'; Slicer files use RAS or LPS"
-        )),
+        other => Err(format!("unknown coordinate system '{other}'; Slicer files use RAS or LPS")),
     }
 }
 
@@ -31,10 +29,8 @@ fn frame_is_ras(s: &str) -> std::result::Result<bool, String> {
 /// `label`, in LPS mm. Points with `positionStatus` "undefined" or "missing" are skipped.
 pub fn parse_slicer_markups_json(text: &str) -> Parsed {
     let root: Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
-    let markups = root
-        .get("markups")
-        .and_then(Value::as_array)
-        .ok_or("no 'markups' array; is this a Slicer .mrk.json file?")?;
+    let markups =
+        root.get("markups").and_then(Value::as_array).ok_or("no 'markups' array; is this a Slicer .mrk.json file?")?;
     let mut out = Landmarks::default();
     for (m_idx, m) in markups.iter().enumerate() {
         let ras = match m.get("coordinateSystem").and_then(Value::as_str) {
@@ -44,11 +40,7 @@ pub fn parse_slicer_markups_json(text: &str) -> Parsed {
         let scale = match m.get("coordinateUnits").and_then(Value::as_str) {
             None | Some("mm") => 1.0,
             Some("um") => 1e-3,
-            Some(u) => {
-                return Err(format!(
-                    "markup {m_idx}: unsupported coordinateUnits '{u}'; expected mm or um"
-                ))
-            }
+            Some(u) => return Err(format!("markup {m_idx}: unsupported coordinateUnits '{u}'; expected mm or um")),
         };
         let Some(points) = m.get("controlPoints").and_then(Value::as_array) else {
             continue;
@@ -71,9 +63,8 @@ pub fn parse_slicer_markups_json(text: &str) -> Parsed {
                 .ok_or_else(|| format!("control point '{label}' has no 3-element 'position'"))?;
             let mut p = [0.0; 3];
             for (k, v) in pos.iter().enumerate() {
-                p[k] = v.as_f64().ok_or_else(|| {
-                    format!("control point '{label}' has a non-numeric coordinate")
-                })? * scale;
+                p[k] =
+                    v.as_f64().ok_or_else(|| format!("control point '{label}' has a non-numeric coordinate"))? * scale;
             }
             push_unique(&mut out, label, to_lps(p, ras))?;
         }
@@ -81,15 +72,9 @@ pub fn parse_slicer_markups_json(text: &str) -> Parsed {
     Ok(out)
 }
 
-fn push_unique(
-    out: &mut Landmarks,
-    name: String,
-    position_mm: [f64; 3],
-) -> std::result::Result<(), String> {
+fn push_unique(out: &mut Landmarks, name: String, position_mm: [f64; 3]) -> std::result::Result<(), String> {
     if out.get(&name).is_some() {
-        return Err(format!(
-            "landmark label '{name}' occurs twice; rename one in Slicer so labels are unique"
-        ));
+        return Err(format!("landmark label '{name}' occurs twice; rename one in Slicer so labels are unique"));
     }
     out.points.push(Landmark { name, position_mm });
     Ok(())
@@ -99,10 +84,8 @@ fn push_unique(
 /// (default Slicer 4 layout `id,x,y,z,ow,ox,oy,oz,vis,sel,lock,label,desc,associatedNodeID`).
 pub fn parse_fcsv(text: &str) -> Parsed {
     let mut ras = true;
-    let mut cols: Vec<String> = "id,x,y,z,ow,ox,oy,oz,vis,sel,lock,label,desc,associatedNodeID"
-        .split(',')
-        .map(str::to_string)
-        .collect();
+    let mut cols: Vec<String> =
+        "id,x,y,z,ow,ox,oy,oz,vis,sel,lock,label,desc,associatedNodeID".split(',').map(str::to_string).collect();
     let mut out = Landmarks::default();
     for (line_no, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -112,9 +95,7 @@ pub fn parse_fcsv(text: &str) -> Parsed {
         if let Some(h) = line.strip_prefix('#') {
             if let Some((key, val)) = h.split_once('=') {
                 match key.trim().to_ascii_lowercase().as_str() {
-                    "coordinatesystem" => {
-                        ras = frame_is_ras(val).map_err(|e| format!("line {}: {e}", line_no + 1))?
-                    }
+                    "coordinatesystem" => ras = frame_is_ras(val).map_err(|e| format!("line {}: {e}", line_no + 1))?,
                     "columns" => cols = val.split(',').map(|c| c.trim().to_string()).collect(),
                     _ => {}
                 }
@@ -122,9 +103,7 @@ pub fn parse_fcsv(text: &str) -> Parsed {
             continue;
         }
         let find = |name: &str| {
-            cols.iter()
-                .position(|c| c == name)
-                .ok_or_else(|| format!("the columns header has no '{name}' column"))
+            cols.iter().position(|c| c == name).ok_or_else(|| format!("the columns header has no '{name}' column"))
         };
         let (ix, iy, iz, il) = (find("x")?, find("y")?, find("z")?, find("label")?);
         let fields: Vec<&str> = line.split(',').collect();

@@ -33,10 +33,7 @@ vtkMRMLMarkupsFiducialNode_0,10,20,30,0,0,0,1,1,1,0,exocanthion_r,,\n";
     let lm = parse_fcsv(ras).unwrap();
     assert_eq!(lm.get("exocanthion_r").unwrap(), [-10.0, -20.0, 30.0]);
     let lps = ras.replace("= 0", "= LPS");
-    assert_eq!(
-        parse_fcsv(&lps).unwrap().get("exocanthion_r").unwrap(),
-        [10.0, 20.0, 30.0]
-    );
+    assert_eq!(parse_fcsv(&lps).unwrap().get("exocanthion_r").unwrap(), [10.0, 20.0, 30.0]);
     let dup = format!("{ras}vtkMRMLMarkupsFiducialNode_1,1,2,3,0,0,0,1,1,1,0,exocanthion_r,,\n");
     assert!(parse_fcsv(&dup).unwrap_err().contains("twice"));
 }

@@ -25,10 +25,7 @@ use crate::TriMesh;
 use std::path::Path;
 
 fn extension(path: &Path) -> String {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase()
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
 /// Reads a mesh, choosing the format by extension (`.ply`, `.obj`, `.stl`).
@@ -38,10 +35,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh> {
         "ply" => read_ply(path),
         "obj" => read_obj(path).map(|(m, _)| m),
         "stl" => read_stl(path),
-        e => Err(Error::format(
-            path,
-            format!("unknown mesh extension '.{e}'; use .ply, .obj or .stl"),
-        )),
+        e => Err(Error::format(path, format!("unknown mesh extension '.{e}'; use .ply, .obj or .stl"))),
     }
 }
 
@@ -53,10 +47,7 @@ pub fn write_mesh(path: impl AsRef<Path>, mesh: &TriMesh) -> Result<()> {
         "ply" => write_ply(path, mesh, PlyFormat::BinaryLittleEndian),
         "obj" => write_obj(path, mesh, None),
         "stl" => write_stl(path, mesh, false),
-        e => Err(Error::format(
-            path,
-            format!("unknown mesh extension '.{e}'; use .ply, .obj or .stl"),
-        )),
+        e => Err(Error::format(path, format!("unknown mesh extension '.{e}'; use .ply, .obj or .stl"))),
     }
 }
 

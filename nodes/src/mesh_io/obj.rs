@@ -37,12 +37,8 @@ pub fn read_obj(path: impl AsRef<Path>) -> Result<(TriMesh, ObjInfo)> {
 /// `ObjInfo::n_split_vertices`). Vertices without `vt` (or `vn`) in a mesh that has them get
 /// (0, 0) (or the area-weighted normal).
 pub fn obj_from_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, ObjInfo)> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        Error::format(
-            path,
-            format!("OBJ is not UTF-8 text (byte {})", e.valid_up_to()),
-        )
-    })?;
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| Error::format(path, format!("OBJ is not UTF-8 text (byte {})", e.valid_up_to())))?;
     let mut info = ObjInfo::default();
     let mut v: Vec<[f64; 3]> = vec![];
     let mut vc: Vec<Option<[u8; 3]>> = vec![];
@@ -54,14 +50,9 @@ pub fn obj_from_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, ObjInfo)> {
         let line = raw.split('#').next().unwrap_or("").trim();
         let mut tok = line.split_whitespace();
         let Some(kw) = tok.next() else { continue };
-        let err =
-            |m: String| Error::format(path, format!("OBJ line {}: {m}: '{}'", ln + 1, raw.trim()));
+        let err = |m: String| Error::format(path, format!("OBJ line {}: {m}: '{}'", ln + 1, raw.trim()));
         let nums = |tok: std::str::SplitWhitespace| -> Result<Vec<f64>> {
-            tok.map(|s| {
-                s.parse::<f64>()
-                    .map_err(|_| err(format!("'{s}' is not a number")))
-            })
-            .collect()
+            tok.map(|s| s.parse::<f64>().map_err(|_| err(format!("'{s}' is not a number")))).collect()
         };
         match kw {
             "v" => {
@@ -71,16 +62,14 @@ pub fn obj_from_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, ObjInfo)> {
                 }
                 v.push([x[0], x[1], x[2]]);
                 // `v x y z r g b` (colour extension, components in [0, 1]).
-                vc.push((x.len() == 6).then(|| {
-                    [x[3], x[4], x[5]].map(|c| (c * 255.0).round().clamp(0.0, 255.0) as u8)
-                }));
+                vc.push(
+                    (x.len() == 6).then(|| [x[3], x[4], x[5]].map(|c| (c * 255.0).round().clamp(0.0, 255.0) as u8)),
+                );
             }
             "vt" => {
                 let x = nums(tok)?;
                 if x.is_empty() || x.iter().any(|c| !c.is_finite()) {
-                    return Err(err(
-                        "a texture coordinate needs 1 to 3 finite numbers".into()
-                    ));
+                    return Err(err("a texture coordinate needs 1 to 3 finite numbers".into()));
                 }
                 vt.push([x[0] as f32, x.get(1).copied().unwrap_or(0.0) as f32]);
             }
@@ -100,13 +89,9 @@ pub fn obj_from_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, ObjInfo)> {
                     for (k, slot) in idx.iter_mut().enumerate() {
                         match parts.next() {
                             None | Some("") if k > 0 => {}
-                            None | Some("") => {
-                                return Err(err(format!("face corner '{c}' has no vertex index")))
-                            }
+                            None | Some("") => return Err(err(format!("face corner '{c}' has no vertex index"))),
                             Some(s) => {
-                                let i: i64 = s
-                                    .parse()
-                                    .map_err(|_| err(format!("'{s}' is not an index")))?;
+                                let i: i64 = s.parse().map_err(|_| err(format!("'{s}' is not an index")))?;
                                 // 1-based, negative counts back from the latest record.
                                 let z = if i > 0 { i - 1 } else { counts[k] as i64 + i };
                                 if i == 0 || z < 0 || z >= counts[k] as i64 {
@@ -126,10 +111,7 @@ pub fn obj_from_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, ObjInfo)> {
                     corners.push(idx);
                 }
                 if corners.len() < 3 {
-                    return Err(err(format!(
-                        "a face needs at least 3 corners, got {}",
-                        corners.len()
-                    )));
+                    return Err(err(format!("a face needs at least 3 corners, got {}", corners.len())));
                 }
                 if corners.len() > 3 {
                     info.n_polygons_triangulated += 1;
@@ -178,16 +160,8 @@ pub fn obj_from_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, ObjInfo)> {
                 Some(_) => *extra.entry(*c).or_insert_with(|| {
                     positions.push(v[p]);
                     colors.push(colors[p]);
-                    uv.push(if c[1] != u32::MAX {
-                        vt[c[1] as usize]
-                    } else {
-                        [0.0; 2]
-                    });
-                    nrm.push(if c[2] != u32::MAX {
-                        vn[c[2] as usize]
-                    } else {
-                        [f64::NAN; 3]
-                    });
+                    uv.push(if c[1] != u32::MAX { vt[c[1] as usize] } else { [0.0; 2] });
+                    nrm.push(if c[2] != u32::MAX { vn[c[2] as usize] } else { [f64::NAN; 3] });
                     (positions.len() - 1) as u32
                 }),
             };

@@ -81,10 +81,7 @@ struct Body<'a> {
 
 impl Body<'_> {
     fn err(&self, msg: impl Into<String>) -> Error {
-        Error::format(
-            self.path,
-            format!("{} (PLY body byte {})", msg.into(), self.pos),
-        )
+        Error::format(self.path, format!("{} (PLY body byte {})", msg.into(), self.pos))
     }
     fn read(&mut self, ty: Ty) -> Result<f64> {
         if self.enc == Enc::Ascii {
@@ -96,13 +93,10 @@ impl Body<'_> {
                 self.pos += 1;
             }
             if start == self.pos {
-                return Err(self
-                    .err("unexpected end of ASCII data; the element counts promise more values"));
+                return Err(self.err("unexpected end of ASCII data; the element counts promise more values"));
             }
             let tok = std::str::from_utf8(&self.data[start..self.pos]).unwrap_or("?");
-            return tok
-                .parse::<f64>()
-                .map_err(|_| self.err(format!("'{tok}' is not a number")));
+            return tok.parse::<f64>().map_err(|_| self.err(format!("'{tok}' is not a number")));
         }
         let n = ty.size();
         if self.pos + n > self.data.len() {
@@ -149,8 +143,7 @@ fn parse_header<'a>(bytes: &'a [u8], path: &Path) -> Result<(Enc, Vec<Element>, 
     if bytes.get(body_start) == Some(&b'\n') {
         body_start += 1;
     }
-    let header = std::str::from_utf8(&bytes[..end])
-        .map_err(|_| ferr("PLY header is not UTF-8 text".into()))?;
+    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| ferr("PLY header is not UTF-8 text".into()))?;
     let mut enc = None;
     let mut elems: Vec<Element> = vec![];
     for (ln, line) in header.lines().enumerate().skip(1) {
@@ -167,41 +160,21 @@ fn parse_header<'a>(bytes: &'a [u8], path: &Path) -> Result<(Enc, Vec<Element>, 
                 })
             }
             Some("element") => {
-                let (Some(name), Some(count)) =
-                    (t.get(1), t.get(2).and_then(|c| c.parse::<usize>().ok()))
-                else {
+                let (Some(name), Some(count)) = (t.get(1), t.get(2).and_then(|c| c.parse::<usize>().ok())) else {
                     return Err(bad("expected 'element NAME COUNT'"));
                 };
-                elems.push(Element {
-                    name: name.to_string(),
-                    count,
-                    props: vec![],
-                });
+                elems.push(Element { name: name.to_string(), count, props: vec![] });
             }
             Some("property") => {
-                let e = elems
-                    .last_mut()
-                    .ok_or_else(|| bad("property before any element"))?;
+                let e = elems.last_mut().ok_or_else(|| bad("property before any element"))?;
                 let p = if t.get(1) == Some(&"list") {
-                    match (
-                        t.get(2).and_then(|s| Ty::parse(s)),
-                        t.get(3).and_then(|s| Ty::parse(s)),
-                        t.get(4),
-                    ) {
-                        (Some(c), Some(i), Some(n)) => Prop {
-                            name: n.to_string(),
-                            list: Some(c),
-                            ty: i,
-                        },
+                    match (t.get(2).and_then(|s| Ty::parse(s)), t.get(3).and_then(|s| Ty::parse(s)), t.get(4)) {
+                        (Some(c), Some(i), Some(n)) => Prop { name: n.to_string(), list: Some(c), ty: i },
                         _ => return Err(bad("expected 'property list COUNT_TYPE ITEM_TYPE NAME'")),
                     }
                 } else {
                     match (t.get(1).and_then(|s| Ty::parse(s)), t.get(2)) {
-                        (Some(ty), Some(n)) => Prop {
-                            name: n.to_string(),
-                            list: None,
-                            ty,
-                        },
+                        (Some(ty), Some(n)) => Prop { name: n.to_string(), list: None, ty },
                         _ => return Err(bad("expected 'property TYPE NAME'")),
                     }
                 };
@@ -217,12 +190,7 @@ fn parse_header<'a>(bytes: &'a [u8], path: &Path) -> Result<(Enc, Vec<Element>, 
 /// Parses PLY data; `path` only names the source in error messages.
 pub fn ply_from_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh> {
     let (enc, elems, body) = parse_header(bytes, path)?;
-    let mut b = Body {
-        data: body,
-        pos: 0,
-        enc,
-        path,
-    };
+    let mut b = Body { data: body, pos: 0, enc, path };
     let mut mesh = TriMesh::default();
     let mut saw_vertex = false;
     for e in &elems {
@@ -230,17 +198,12 @@ pub fn ply_from_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh> {
         let min_rec = if enc == Enc::Ascii {
             2
         } else {
-            e.props
-                .iter()
-                .map(|p| p.list.unwrap_or(p.ty).size())
-                .sum::<usize>()
-                .max(1)
+            e.props.iter().map(|p| p.list.unwrap_or(p.ty).size()).sum::<usize>().max(1)
         };
         if e.count.saturating_mul(min_rec) > body.len() {
-            return Err(b.err(format!(
-                "element '{}' declares {} records but the file is too short for them",
-                e.name, e.count
-            )));
+            return Err(
+                b.err(format!("element '{}' declares {} records but the file is too short for them", e.name, e.count))
+            );
         }
         match e.name.as_str() {
             "vertex" => {
@@ -282,38 +245,18 @@ fn skip_element(b: &mut Body, e: &Element) -> Result<()> {
 }
 
 fn read_vertices(b: &mut Body, e: &Element, mesh: &mut TriMesh) -> Result<()> {
-    let has = |names: &[&str]| {
-        names
-            .iter()
-            .all(|n| e.props.iter().any(|p| p.name == *n && p.list.is_none()))
-    };
+    let has = |names: &[&str]| names.iter().all(|n| e.props.iter().any(|p| p.name == *n && p.list.is_none()));
     if !has(&["x", "y", "z"]) {
         return Err(b.err("PLY vertex element lacks scalar x, y, z properties"));
     }
-    let uv_names = [["s", "t"], ["u", "v"], ["texture_u", "texture_v"]]
-        .into_iter()
-        .find(|n| has(n));
+    let uv_names = [["s", "t"], ["u", "v"], ["texture_u", "texture_v"]].into_iter().find(|n| has(n));
     let has_n = has(&["nx", "ny", "nz"]);
     let has_c = has(&["red", "green", "blue"]);
     let has_chart = has(&["chart_phi", "chart_z"]);
     let n = e.count;
     let mut vals = vec![0.0f64; e.props.len()];
-    let known = [
-        "x",
-        "y",
-        "z",
-        "nx",
-        "ny",
-        "nz",
-        "red",
-        "green",
-        "blue",
-        "alpha",
-        "chart_phi",
-        "chart_z",
-    ];
-    let is_known =
-        |name: &str| known.contains(&name) || uv_names.is_some_and(|u| u.contains(&name));
+    let known = ["x", "y", "z", "nx", "ny", "nz", "red", "green", "blue", "alpha", "chart_phi", "chart_z"];
+    let is_known = |name: &str| known.contains(&name) || uv_names.is_some_and(|u| u.contains(&name));
     let mut attrs: Vec<(usize, Vec<f64>)> = e
         .props
         .iter()
@@ -346,13 +289,11 @@ fn read_vertices(b: &mut Body, e: &Element, mesh: &mut TriMesh) -> Result<()> {
             nrm.push(["nx", "ny", "nz"].map(|c| vals[col(c).unwrap_or(0)]));
         }
         if has_c {
-            let is_float = e.props[col("red").unwrap_or(0)].ty == Ty::F32
-                || e.props[col("red").unwrap_or(0)].ty == Ty::F64;
+            let is_float =
+                e.props[col("red").unwrap_or(0)].ty == Ty::F32 || e.props[col("red").unwrap_or(0)].ty == Ty::F64;
             cols.push(["red", "green", "blue"].map(|c| {
                 let v = vals[col(c).unwrap_or(0)];
-                (if is_float { v * 255.0 } else { v })
-                    .round()
-                    .clamp(0.0, 255.0) as u8
+                (if is_float { v * 255.0 } else { v }).round().clamp(0.0, 255.0) as u8
             }));
         }
         if let Some(u) = uv_names {
@@ -376,10 +317,8 @@ fn read_vertices(b: &mut Body, e: &Element, mesh: &mut TriMesh) -> Result<()> {
 }
 
 fn read_faces(b: &mut Body, e: &Element, mesh: &mut TriMesh) -> Result<()> {
-    let Some(fi) = e
-        .props
-        .iter()
-        .position(|p| p.list.is_some() && (p.name == "vertex_indices" || p.name == "vertex_index"))
+    let Some(fi) =
+        e.props.iter().position(|p| p.list.is_some() && (p.name == "vertex_indices" || p.name == "vertex_index"))
     else {
         return Err(b.err("PLY face element lacks a 'vertex_indices' list property"));
     };
@@ -396,16 +335,12 @@ fn read_faces(b: &mut Body, e: &Element, mesh: &mut TriMesh) -> Result<()> {
                 for _ in 0..len {
                     let v = b.read(p.ty)?;
                     if !(v >= 0.0 && v.fract() == 0.0 && v < nv as f64) {
-                        return Err(
-                            b.err(format!("face {f} has vertex index {v}, outside 0..{nv}"))
-                        );
+                        return Err(b.err(format!("face {f} has vertex index {v}, outside 0..{nv}")));
                     }
                     poly.push(v as u32);
                 }
                 if len < 3 {
-                    return Err(b.err(format!(
-                        "face {f} has {len} vertices; faces need at least 3"
-                    )));
+                    return Err(b.err(format!("face {f} has {len} vertices; faces need at least 3")));
                 }
                 fan(&poly, &mut mesh.triangles);
             } else {
@@ -437,10 +372,7 @@ pub fn write_ply(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat) -> R
         PlyFormat::BinaryLittleEndian => "format binary_little_endian 1.0\n",
     };
     h += "comment written by faceflow (units: mm)\n";
-    h += &format!(
-        "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n",
-        mesh.n_vertices()
-    );
+    h += &format!("element vertex {}\nproperty double x\nproperty double y\nproperty double z\n", mesh.n_vertices());
     if mesh.normals.is_some() {
         h += "property double nx\nproperty double ny\nproperty double nz\n";
     }
@@ -456,10 +388,7 @@ pub fn write_ply(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat) -> R
     for name in mesh.attributes.keys() {
         h += &format!("property double {name}\n");
     }
-    h += &format!(
-        "element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
-        mesh.n_triangles()
-    );
+    h += &format!("element face {}\nproperty list uchar uint vertex_indices\nend_header\n", mesh.n_triangles());
     let mut out = h.into_bytes();
     let ascii = format == PlyFormat::Ascii;
     let mut line = String::new();

@@ -34,19 +34,10 @@ pub fn stl_from_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh> {
             ),
         ));
     } else {
-        return Err(Error::format(
-            path,
-            "not an STL file: too short for binary and no 'solid' keyword",
-        ));
+        return Err(Error::format(path, "not an STL file: too short for binary and no 'solid' keyword"));
     };
-    if let Some(i) = corners
-        .iter()
-        .position(|c| c.iter().any(|x| !x.is_finite()))
-    {
-        return Err(Error::format(
-            path,
-            format!("STL triangle {} has a non-finite vertex", i / 3),
-        ));
+    if let Some(i) = corners.iter().position(|c| c.iter().any(|x| !x.is_finite())) {
+        return Err(Error::format(path, format!("STL triangle {} has a non-finite vertex", i / 3)));
     }
     let mut index: HashMap<[u64; 3], u32> = HashMap::new();
     let mut positions = vec![];
@@ -68,8 +59,7 @@ pub fn stl_from_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh> {
 }
 
 fn binary_corners(bytes: &[u8]) -> Vec<[f64; 3]> {
-    let f =
-        |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
+    let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
     bytes[84..]
         .chunks_exact(50)
         .flat_map(|rec| {
@@ -83,23 +73,14 @@ fn binary_corners(bytes: &[u8]) -> Vec<[f64; 3]> {
 }
 
 fn ascii_corners(bytes: &[u8], path: &Path) -> Result<Vec<[f64; 3]>> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        Error::format(
-            path,
-            format!("ASCII STL is not text (byte {})", e.valid_up_to()),
-        )
-    })?;
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| Error::format(path, format!("ASCII STL is not text (byte {})", e.valid_up_to())))?;
     let mut out = vec![];
     let mut facet: Vec<[f64; 3]> = vec![];
     let mut in_facet = false;
     for (ln, line) in text.lines().enumerate() {
         let t: Vec<&str> = line.split_whitespace().collect();
-        let err = |m: &str| {
-            Error::format(
-                path,
-                format!("ASCII STL line {}: {m}: '{}'", ln + 1, line.trim()),
-            )
-        };
+        let err = |m: &str| Error::format(path, format!("ASCII STL line {}: {m}: '{}'", ln + 1, line.trim()));
         match t.first().copied() {
             Some("facet") => {
                 if in_facet {
@@ -113,10 +94,7 @@ fn ascii_corners(bytes: &[u8], path: &Path) -> Result<Vec<[f64; 3]>> {
                     return Err(err("'vertex' outside a facet"));
                 }
                 // STL coordinates are f32; parsing as f32 makes ASCII and binary files weld alike.
-                let c: Vec<f64> = t[1..]
-                    .iter()
-                    .filter_map(|s| s.parse::<f32>().ok().map(f64::from))
-                    .collect();
+                let c: Vec<f64> = t[1..].iter().filter_map(|s| s.parse::<f32>().ok().map(f64::from)).collect();
                 if c.len() != 3 || t.len() != 4 {
                     return Err(err("a vertex needs 3 numbers"));
                 }
@@ -136,10 +114,7 @@ fn ascii_corners(bytes: &[u8], path: &Path) -> Result<Vec<[f64; 3]>> {
         }
     }
     if in_facet {
-        return Err(Error::format(
-            path,
-            "ASCII STL ends inside a facet (truncated?)",
-        ));
+        return Err(Error::format(path, "ASCII STL ends inside a facet (truncated?)"));
     }
     Ok(out)
 }
@@ -153,11 +128,7 @@ pub fn write_stl(path: impl AsRef<Path>, mesh: &TriMesh, ascii: bool) -> Result<
         let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         if l > 0.0 {
             n.map(|x| x / l)

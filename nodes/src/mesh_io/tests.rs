@@ -14,20 +14,14 @@ fn tmp(name: &str) -> PathBuf {
 /// Two triangles with every kind of per-vertex data.
 fn rich_mesh() -> TriMesh {
     let mut m = TriMesh::new(
-        vec![
-            [0.0, 0.0, 0.0],
-            [1.5, 0.0, -2.25],
-            [0.1, 1.0 / 3.0, 0.0],
-            [1e-7, 2.0, 1e5],
-        ],
+        vec![[0.0, 0.0, 0.0], [1.5, 0.0, -2.25], [0.1, 1.0 / 3.0, 0.0], [1e-7, 2.0, 1e5]],
         vec![[0, 1, 2], [2, 1, 3]],
     );
     m.normals = Some(m.compute_normals());
     m.uv = Some(vec![[0.0, 0.0], [1.0, 0.0], [0.25, 1.0], [0.125, 0.5]]);
     m.colors = Some(vec![[255, 0, 0], [0, 255, 0], [0, 0, 255], [17, 34, 51]]);
     m.chart = Some(vec![[-1.0, 0.0], [0.5, 1.0], [0.0, 2.0], [3.0, -4.0]]);
-    m.attributes
-        .insert("error_mm".into(), vec![0.5, -1.0, 2.0, 0.0]);
+    m.attributes.insert("error_mm".into(), vec![0.5, -1.0, 2.0, 0.0]);
     m
 }
 
@@ -44,10 +38,7 @@ fn is_format_error(r: crate::Result<impl std::fmt::Debug>, needle: &str) {
 #[test]
 fn ply_round_trips_everything_in_ascii_and_binary() {
     let m = rich_mesh();
-    for (fmt, name) in [
-        (PlyFormat::Ascii, "a.ply"),
-        (PlyFormat::BinaryLittleEndian, "b.ply"),
-    ] {
+    for (fmt, name) in [(PlyFormat::Ascii, "a.ply"), (PlyFormat::BinaryLittleEndian, "b.ply")] {
         let p = tmp(name);
         write_ply(&p, &m, fmt).unwrap();
         assert_eq!(read_mesh(&p).unwrap(), m, "{fmt:?}");
@@ -65,32 +56,16 @@ fn obj_round_trips_positions_uv_normals_colours_and_mtllib() {
     assert_eq!(info.mtllib, vec!["skin.mtl"]);
     assert_eq!(info.n_split_vertices, 0);
     assert_eq!(
-        (
-            r.positions.clone(),
-            r.triangles.clone(),
-            r.uv.clone(),
-            r.normals.clone()
-        ),
-        (
-            m.positions.clone(),
-            m.triangles.clone(),
-            m.uv.clone(),
-            m.normals.clone()
-        )
+        (r.positions.clone(), r.triangles.clone(), r.uv.clone(), r.normals.clone()),
+        (m.positions.clone(), m.triangles.clone(), m.uv.clone(), m.normals.clone())
     );
     assert_eq!(r.colors, m.colors);
 }
 
 #[test]
 fn stl_round_trips_in_both_encodings_and_welds() {
-    let m = TriMesh::new(
-        rich_mesh()
-            .positions
-            .iter()
-            .map(|p| p.map(|x| x as f32 as f64))
-            .collect(),
-        rich_mesh().triangles,
-    );
+    let m =
+        TriMesh::new(rich_mesh().positions.iter().map(|p| p.map(|x| x as f32 as f64)).collect(), rich_mesh().triangles);
     for (ascii, name) in [(true, "a.stl"), (false, "b.stl")] {
         let p = tmp(name);
         write_stl(&p, &m, ascii).unwrap();
@@ -101,7 +76,8 @@ fn stl_round_trips_in_both_encodings_and_welds() {
 
 #[test]
 fn obj_reads_negative_indices_polygons_and_splits_vertices_with_two_uvs() {
-    let src = b"mtllib x.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n\
+    let src =
+        b"mtllib x.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n\
 f -4/1 -3/2 -2/3 -1/4\nf 1/5 3/3 4/4\nl 1 2\n";
     let (m, info) = obj_from_bytes(src, Path::new("mem.obj")).unwrap();
     assert_eq!(m.n_triangles(), 3);
@@ -138,10 +114,7 @@ fn malformed_files_are_format_errors() {
     let huge = head.replace("vertex 3", "vertex 4000000000");
     is_format_error(ply_from_bytes(huge.as_bytes(), p), "too short");
     is_format_error(
-        ply_from_bytes(
-            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
-            p,
-        ),
+        ply_from_bytes(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n", p),
         "x, y, z",
     );
     is_format_error(ply_from_bytes(b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n", p), "end of ASCII");
@@ -150,10 +123,7 @@ fn malformed_files_are_format_errors() {
     let o = Path::new("bad.obj");
     is_format_error(obj_from_bytes(b"v 0 0 0\nf 1 2 3\n", o), "out of range");
     is_format_error(obj_from_bytes(b"v 0 0 nan\n", o), "finite");
-    is_format_error(
-        obj_from_bytes(b"v 0 0 0\nv 1 0 0\nf 1 2\n", o),
-        "at least 3",
-    );
+    is_format_error(obj_from_bytes(b"v 0 0 0\nv 1 0 0\nf 1 2\n", o), "at least 3");
     is_format_error(obj_from_bytes(b"v 0 0 x\n", o), "not a number");
     is_format_error(obj_from_bytes(b"v 0 0 0\nf 0 1 1\n", o), "out of range");
 
@@ -162,29 +132,17 @@ fn malformed_files_are_format_errors() {
     bin.extend(2u32.to_le_bytes());
     bin.extend([0u8; 60]);
     is_format_error(stl_from_bytes(&bin, s), "truncated");
-    is_format_error(
-        stl_from_bytes(
-            b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n",
-            s,
-        ),
-        "ends inside",
-    );
+    is_format_error(stl_from_bytes(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n", s), "ends inside");
     is_format_error(stl_from_bytes(b"abc", s), "not an STL");
     is_format_error(read_mesh("mesh.vtk"), "unknown mesh extension");
-    assert!(matches!(
-        read_mesh(tmp("missing.ply")),
-        Err(Error::Io { .. })
-    ));
+    assert!(matches!(read_mesh(tmp("missing.ply")), Err(Error::Io { .. })));
 }
 
 fn data_dir() -> Option<PathBuf> {
-    [
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"),
-        "/work/shared/data",
-    ]
-    .iter()
-    .map(PathBuf::from)
-    .find(|p| p.is_dir())
+    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.is_dir())
 }
 
 #[test]
@@ -206,18 +164,13 @@ fn real_fran_cut_obj_reads_with_its_texture_coordinates() {
     assert_eq!(m.n_triangles(), 4224);
     assert_eq!(info.mtllib, vec!["fran_cut.mtl"]);
     let uv = m.uv.as_ref().expect("texture coordinates");
-    assert!(uv
-        .iter()
-        .all(|t| (0.0..=1.0).contains(&t[0]) && (0.0..=1.0).contains(&t[1])));
+    assert!(uv.iter().all(|t| (0.0..=1.0).contains(&t[0]) && (0.0..=1.0).contains(&t[1])));
     // Same mesh through every writer.
     for name in ["fran.ply", "fran.obj"] {
         let p = tmp(name);
         write_mesh(&p, &m).unwrap();
         let r = read_mesh(&p).unwrap();
-        assert_eq!(
-            (r.positions.len(), &r.triangles, &r.uv),
-            (m.positions.len(), &m.triangles, &m.uv)
-        );
+        assert_eq!((r.positions.len(), &r.triangles, &r.uv), (m.positions.len(), &m.triangles, &m.uv));
     }
     let p = tmp("fran.stl");
     write_mesh(&p, &m).unwrap();
@@ -229,13 +182,7 @@ fn mutated_files_never_panic() {
     use rand::{Rng, SeedableRng};
     let m = rich_mesh();
     let mut seeds: Vec<(Vec<u8>, &str)> = vec![];
-    for (name, f) in [
-        ("f.ply", 0),
-        ("g.ply", 1),
-        ("f.obj", 2),
-        ("f.stl", 3),
-        ("g.stl", 4),
-    ] {
+    for (name, f) in [("f.ply", 0), ("g.ply", 1), ("f.obj", 2), ("f.stl", 3), ("g.stl", 4)] {
         let p = tmp(name);
         match f {
             0 => write_ply(&p, &m, PlyFormat::Ascii).unwrap(),

@@ -6,8 +6,7 @@ use crate::TriMesh;
 
 /// Closest point to `p` on triangle (a, b, c) (Ericson, "Real-Time Collision Detection", §5.1.5).
 pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let lerp =
-        |o: [f64; 3], d: [f64; 3], t: f64| [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]];
+    let lerp = |o: [f64; 3], d: [f64; 3], t: f64| [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]];
     let ab = sub(b, a);
     let ac = sub(c, a);
     let ap = sub(p, a);
@@ -48,11 +47,7 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
         for (o, e) in [(a, b), (b, c), (c, a)] {
             let d = sub(e, o);
             let l2 = dot(d, d);
-            let t = if l2 > 0.0 {
-                (dot(sub(p, o), d) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let t = if l2 > 0.0 { (dot(sub(p, o), d) / l2).clamp(0.0, 1.0) } else { 0.0 };
             let q = lerp(o, d, t);
             let dq = dot(sub(p, q), sub(p, q));
             if dq < bd {
@@ -64,11 +59,7 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
     }
     let v = vb / denom;
     let w = vc / denom;
-    [
-        a[0] + ab[0] * v + ac[0] * w,
-        a[1] + ab[1] * v + ac[1] * w,
-        a[2] + ab[2] * v + ac[2] * w,
-    ]
+    [a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w]
 }
 
 /// A uniform grid over a mesh's triangles for closest-point queries.
@@ -88,9 +79,7 @@ impl<'a> TriangleGrid<'a> {
     pub fn new(mesh: &'a TriMesh) -> Result<Self> {
         mesh.sanity_check().map_err(Error::invalid)?;
         let Some((lo, hi)) = mesh.bounds().filter(|_| mesh.n_triangles() > 0) else {
-            return Err(Error::invalid(
-                "distance queries need a mesh with at least one triangle",
-            ));
+            return Err(Error::invalid("distance queries need a mesh with at least one triangle"));
         };
         let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
         let maxe = ext.iter().cloned().fold(0.0, f64::max).max(1e-9);
@@ -112,8 +101,7 @@ impl<'a> TriangleGrid<'a> {
                     a = a.min(x);
                     b = b.max(x);
                 }
-                let f =
-                    |x: f64| (((x - lo[k]) / cell_mm[k]).floor().max(0.0) as usize).min(n[k] - 1);
+                let f = |x: f64| (((x - lo[k]) / cell_mm[k]).floor().max(0.0) as usize).min(n[k] - 1);
                 *rk = [f(a), f(b)];
             }
             r
@@ -144,14 +132,7 @@ impl<'a> TriangleGrid<'a> {
                     count[c + 1] += count[c];
                 }
             } else {
-                return Ok(Self {
-                    mesh,
-                    lo,
-                    cell_mm,
-                    n,
-                    start: count,
-                    tris,
-                });
+                return Ok(Self { mesh, lo, cell_mm, n, start: count, tris });
             }
         }
         unreachable!("the loop returns in its second pass")
@@ -161,8 +142,7 @@ impl<'a> TriangleGrid<'a> {
     pub fn closest_point(&self, p: [f64; 3]) -> (f64, usize, [f64; 3]) {
         let mut c = [0isize; 3];
         for k in 0..3 {
-            c[k] = (((p[k] - self.lo[k]) / self.cell_mm[k]).floor() as isize)
-                .clamp(0, self.n[k] as isize - 1);
+            c[k] = (((p[k] - self.lo[k]) / self.cell_mm[k]).floor() as isize).clamp(0, self.n[k] as isize - 1);
         }
         let mut best = (f64::INFINITY, usize::MAX, p);
         let max_r = *self.n.iter().max().unwrap_or(&1) as isize;
@@ -178,8 +158,7 @@ impl<'a> TriangleGrid<'a> {
                         }
                         let cell = x as usize + self.n[0] * (y as usize + self.n[1] * z as usize);
                         for &ti in &self.tris[self.start[cell]..self.start[cell + 1]] {
-                            let [a, b, cc] = self.mesh.triangles[ti as usize]
-                                .map(|i| self.mesh.positions[i as usize]);
+                            let [a, b, cc] = self.mesh.triangles[ti as usize].map(|i| self.mesh.positions[i as usize]);
                             let q = closest_point_on_triangle(p, a, b, cc);
                             let d = dot(sub(p, q), sub(p, q)).sqrt();
                             if d < best.0 {
@@ -225,16 +204,10 @@ pub fn mesh_distance(from: &TriMesh, to: &TriMesh) -> Result<DistanceStats> {
     use rayon::prelude::*;
     from.sanity_check().map_err(Error::invalid)?;
     if from.n_vertices() == 0 {
-        return Err(Error::invalid(
-            "mesh_distance: the 'from' mesh has no vertices",
-        ));
+        return Err(Error::invalid("mesh_distance: the 'from' mesh has no vertices"));
     }
     let grid = TriangleGrid::new(to)?;
-    let d: Vec<f64> = from
-        .positions
-        .par_iter()
-        .map(|&p| grid.closest_point(p).0)
-        .collect();
+    let d: Vec<f64> = from.positions.par_iter().map(|&p| grid.closest_point(p).0).collect();
     let n = d.len() as f64;
     Ok(DistanceStats {
         max_mm: d.iter().cloned().fold(0.0, f64::max),
@@ -258,15 +231,9 @@ mod tests {
     fn closest_point_regions_are_right() {
         let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
         let close = |p: [f64; 3], q: [f64; 3]| (0..3).all(|k| (p[k] - q[k]).abs() < 1e-12);
-        assert!(close(
-            closest_point_on_triangle([0.2, 0.2, 5.0], a, b, c),
-            [0.2, 0.2, 0.0]
-        ));
+        assert!(close(closest_point_on_triangle([0.2, 0.2, 5.0], a, b, c), [0.2, 0.2, 0.0]));
         assert_eq!(closest_point_on_triangle([-1.0, -1.0, 0.0], a, b, c), a);
-        assert!(close(
-            closest_point_on_triangle([0.5, -2.0, 1.0], a, b, c),
-            [0.5, 0.0, 0.0]
-        ));
+        assert!(close(closest_point_on_triangle([0.5, -2.0, 1.0], a, b, c), [0.5, 0.0, 0.0]));
         let q = closest_point_on_triangle([1.0, 1.0, 0.0], a, b, c);
         assert!((q[0] - 0.5).abs() < 1e-12 && (q[1] - 0.5).abs() < 1e-12);
     }
@@ -275,23 +242,13 @@ mod tests {
     fn grid_query_matches_brute_force() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let pos: Vec<[f64; 3]> = (0..300)
-            .map(|_| {
-                [
-                    rng.random_range(0.0..10.0),
-                    rng.random_range(0.0..5.0),
-                    rng.random_range(0.0..1.0),
-                ]
-            })
+            .map(|_| [rng.random_range(0.0..10.0), rng.random_range(0.0..5.0), rng.random_range(0.0..1.0)])
             .collect();
         let tri: Vec<[u32; 3]> = (0..100).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
         let m = TriMesh::new(pos, tri);
         let g = TriangleGrid::new(&m).unwrap();
         for _ in 0..200 {
-            let p = [
-                rng.random_range(-5.0..15.0),
-                rng.random_range(-5.0..10.0),
-                rng.random_range(-3.0..4.0),
-            ];
+            let p = [rng.random_range(-5.0..15.0), rng.random_range(-5.0..10.0), rng.random_range(-3.0..4.0)];
             let brute = m
                 .triangles
                 .iter()
@@ -308,12 +265,7 @@ mod tests {
     #[test]
     fn shifted_plane_distance_is_the_shift() {
         let a = TriMesh::new(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [1.0, 1.0, 0.0],
-            ],
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]],
             vec![[0, 1, 3], [0, 3, 2]],
         );
         let mut b = a.clone();

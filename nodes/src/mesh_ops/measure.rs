@@ -8,11 +8,7 @@ pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 #[inline]
 pub(crate) fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ]
+    [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
 }
 #[inline]
 pub(crate) fn dot(u: [f64; 3], v: [f64; 3]) -> f64 {
@@ -45,11 +41,7 @@ pub fn signed_volume(mesh: &TriMesh) -> f64 {
     let Some((lo, hi)) = mesh.bounds() else {
         return 0.0;
     };
-    let o = [
-        0.5 * (lo[0] + hi[0]),
-        0.5 * (lo[1] + hi[1]),
-        0.5 * (lo[2] + hi[2]),
-    ];
+    let o = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
     mesh.triangles
         .iter()
         .map(|t| {
@@ -105,11 +97,7 @@ pub fn min_angle_histogram(mesh: &TriMesh, n_bins: usize) -> Vec<usize> {
 /// If `coords.len() != mesh.n_vertices()`.
 #[track_caller]
 pub fn chart_flipped_triangles(mesh: &TriMesh, coords: &[[f64; 2]], min_area: f64) -> Vec<usize> {
-    assert_eq!(
-        coords.len(),
-        mesh.n_vertices(),
-        "one chart coordinate per vertex"
-    );
+    assert_eq!(coords.len(), mesh.n_vertices(), "one chart coordinate per vertex");
     mesh.triangles
         .iter()
         .enumerate()
@@ -128,15 +116,8 @@ mod tests {
 
     fn cube() -> TriMesh {
         // Unit cube [0,2]^3, outward CCW.
-        let p: Vec<[f64; 3]> = (0..8)
-            .map(|i| {
-                [
-                    2.0 * (i & 1) as f64,
-                    2.0 * ((i >> 1) & 1) as f64,
-                    2.0 * ((i >> 2) & 1) as f64,
-                ]
-            })
-            .collect();
+        let p: Vec<[f64; 3]> =
+            (0..8).map(|i| [2.0 * (i & 1) as f64, 2.0 * ((i >> 1) & 1) as f64, 2.0 * ((i >> 2) & 1) as f64]).collect();
         let quads = [
             [0, 2, 3, 1], // z = 0, normal −z
             [4, 5, 7, 6], // z = 2

@@ -11,15 +11,11 @@ mod measure;
 mod smooth;
 mod topology;
 
-pub use self::distance::{
-    closest_point_on_triangle, hausdorff_distance, mesh_distance, DistanceStats, TriangleGrid,
-};
+pub use self::distance::{closest_point_on_triangle, hausdorff_distance, mesh_distance, DistanceStats, TriangleGrid};
 pub use self::measure::{
-    chart_flipped_triangles, min_angle_histogram, signed_volume, surface_area,
-    triangle_min_angles_deg,
+    chart_flipped_triangles, min_angle_histogram, signed_volume, surface_area, triangle_min_angles_deg,
 };
 pub use self::smooth::{taubin_smooth, taubin_smooth_in_place, TaubinParams};
 pub use self::topology::{
-    connected_components, edge_manifold_report, largest_component, submesh, Components,
-    ManifoldReport,
+    connected_components, edge_manifold_report, largest_component, submesh, Components, ManifoldReport,
 };

@@ -22,12 +22,7 @@ pub struct TaubinParams {
 
 impl Default for TaubinParams {
     fn default() -> Self {
-        Self {
-            iterations: 10,
-            lambda: 0.5,
-            pass_band: 0.1,
-            fix_boundary: true,
-        }
+        Self { iterations: 10, lambda: 0.5, pass_band: 0.1, fix_boundary: true }
     }
 }
 
@@ -35,16 +30,10 @@ impl TaubinParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if self.iterations > 10_000 {
-            return Err(Error::invalid(format!(
-                "taubin iterations {} > 10000; use fewer iterations",
-                self.iterations
-            )));
+            return Err(Error::invalid(format!("taubin iterations {} > 10000; use fewer iterations", self.iterations)));
         }
         if !(self.lambda > 0.0 && self.lambda < 1.0) {
-            return Err(Error::invalid(format!(
-                "taubin lambda {} must be in (0, 1); 0.5 is typical",
-                self.lambda
-            )));
+            return Err(Error::invalid(format!("taubin lambda {} must be in (0, 1); 0.5 is typical", self.lambda)));
         }
         if !(self.pass_band > 0.0 && self.mu() < -self.lambda) {
             return Err(Error::invalid(format!(
@@ -138,15 +127,9 @@ mod tests {
 
     #[test]
     fn bad_params_are_rejected() {
-        let p = TaubinParams {
-            lambda: 1.5,
-            ..Default::default()
-        };
+        let p = TaubinParams { lambda: 1.5, ..Default::default() };
         assert!(p.validate().is_err());
-        let p = TaubinParams {
-            pass_band: 2.0,
-            ..Default::default()
-        };
+        let p = TaubinParams { pass_band: 2.0, ..Default::default() };
         assert!(p.validate().is_err());
         assert!(TaubinParams::default().validate().is_ok());
     }

@@ -202,12 +202,7 @@ mod tests {
     /// A unit tetrahedron, outward-oriented.
     pub(crate) fn tetra(offset: f64) -> TriMesh {
         TriMesh::new(
-            vec![
-                [offset, 0.0, 0.0],
-                [offset + 1.0, 0.0, 0.0],
-                [offset, 1.0, 0.0],
-                [offset, 0.0, 1.0],
-            ],
+            vec![[offset, 0.0, 0.0], [offset + 1.0, 0.0, 0.0], [offset, 1.0, 0.0], [offset, 0.0, 1.0]],
             vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
         )
     }
@@ -235,21 +230,16 @@ mod tests {
         let b = tetra(5.0);
         let mut m = a.clone();
         m.positions.extend(&b.positions);
-        m.triangles
-            .extend(b.triangles.iter().map(|t| t.map(|i| i + 4)));
+        m.triangles.extend(b.triangles.iter().map(|t| t.map(|i| i + 4)));
         m.triangles.pop(); // second piece now has 3 triangles
-        m.attributes
-            .insert("id".into(), (0..8).map(|i| i as f64).collect());
+        m.attributes.insert("id".into(), (0..8).map(|i| i as f64).collect());
         let c = connected_components(&m);
         assert_eq!(c.triangle_counts, vec![4, 3]);
         let l = largest_component(&m);
         assert_eq!(l.n_triangles(), 4);
         assert_eq!(l.attributes["id"], vec![0.0, 2.0, 1.0, 3.0]);
         assert!(l.sanity_check().is_ok());
-        let r = edge_manifold_report(&submesh(
-            &m,
-            &[false, false, false, false, true, true, true],
-        ));
+        let r = edge_manifold_report(&submesh(&m, &[false, false, false, false, true, true, true]));
         assert_eq!(r.n_boundary_edges, 3);
     }
 }

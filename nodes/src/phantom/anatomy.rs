@@ -145,11 +145,7 @@ impl HeadModel {
             Frame::Mandible => {
                 let wb = sdf::smoothstep(-6.0, -40.0, y) * sdf::smoothstep(-45.0, -62.0, z);
                 let wz = sdf::smoothstep(-22.0, -58.0, z);
-                [
-                    self.chin_dev_mm * wb,
-                    self.mand_retrusion_mm * wb,
-                    self.short_face_mm * wz,
-                ]
+                [self.chin_dev_mm * wb, self.mand_retrusion_mm * wb, self.short_face_mm * wz]
             }
         }
     }
@@ -218,10 +214,7 @@ impl HeadModel {
             return Tissue::new(AIR, -1000.0);
         }
         // Teeth first: they sit inside the alveolar bone.
-        let tooth = self
-            .teeth
-            .eval(qu, true)
-            .or_else(|| self.teeth.eval(qm, false));
+        let tooth = self.teeth.eval(qu, true).or_else(|| self.teeth.eval(qm, false));
         if let Some(t) = tooth {
             return match t {
                 ToothTissue::Enamel => Tissue::new(TEETH, 2500.0),
@@ -240,11 +233,7 @@ impl HeadModel {
             // Septum: cartilage in front, a thin bony plate (vomer) behind, shown with the
             // partial-volume intensity of a 1 mm plate, so labelled cancellous.
             if qu[0] < 1.0 {
-                return if qu[1] < -50.0 {
-                    Tissue::new(CARTILAGE, 110.0)
-                } else {
-                    Tissue::new(CANCELLOUS, 450.0)
-                };
+                return if qu[1] < -50.0 { Tissue::new(CARTILAGE, 110.0) } else { Tissue::new(CANCELLOUS, 450.0) };
             }
             if Self::turbinates(qu) < 0.0 {
                 return Tissue::new(MUSCLE, 40.0);
@@ -262,10 +251,7 @@ impl HeadModel {
             let ventricle = sdf::ellipsoid(qu, [8.0, 4.0, 46.0], [5.0, 20.0, 7.0]);
             return Tissue::new(BRAIN, if ventricle < 0.0 { 8.0 } else { 32.0 });
         }
-        if qu[1] > 0.0
-            && qu[0] < 8.0
-            && sdf::capsule(qu, [0.0, 28.0, -10.0], [0.0, 31.0, -140.0], 5.5) < 0.0
-        {
+        if qu[1] > 0.0 && qu[0] < 8.0 && sdf::capsule(qu, [0.0, 28.0, -10.0], [0.0, 31.0, -140.0], 5.5) < 0.0 {
             return Tissue::new(BRAIN, 32.0);
         }
         if Self::orbit(qu) < 0.0 && qu[1] > -74.0 {
@@ -281,16 +267,7 @@ impl HeadModel {
         if depth < SKIN_MM {
             return Tissue::new(SKIN, 55.0);
         }
-        let fat_mm = sdf::table(
-            p[2],
-            &[
-                (-200.0, 5.0),
-                (-60.0, 6.5),
-                (-20.0, 6.5),
-                (10.0, 3.0),
-                (25.0, 2.5),
-            ],
-        );
+        let fat_mm = sdf::table(p[2], &[(-200.0, 5.0), (-60.0, 6.5), (-20.0, 6.5), (10.0, 3.0), (25.0, 2.5)]);
         if depth < SKIN_MM + fat_mm {
             return Tissue::new(FAT, -95.0);
         }
@@ -312,11 +289,7 @@ pub(crate) fn filling_centres(m: &HeadModel) -> Vec<V3> {
     let mut out = Vec::new();
     for t in m.dentition().upper.iter().chain(m.dentition().lower.iter()) {
         if let Some(c) = t.filling_centre() {
-            let frame = if t.is_upper() {
-                Frame::Upper
-            } else {
-                Frame::Mandible
-            };
+            let frame = if t.is_upper() { Frame::Upper } else { Frame::Mandible };
             for sx in [1.0, -1.0] {
                 out.push(m.push_forward(frame, [c[0] * sx, c[1], c[2]]));
             }

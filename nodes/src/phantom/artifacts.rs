@@ -39,9 +39,7 @@ impl Streaks {
 
     /// True when slice height `z` (mm) is affected.
     pub fn touches_slice(&self, z: f64) -> bool {
-        self.fillings
-            .iter()
-            .any(|f| (z - f[2]).abs() < STREAK_HALF_Z_MM)
+        self.fillings.iter().any(|f| (z - f[2]).abs() < STREAK_HALF_Z_MM)
     }
 
     /// HU offset at `(x, y)` in slice `z`.

@@ -114,18 +114,9 @@ impl Tooth {
     fn crown(&self, q: V3, h: f64) -> f64 {
         // Incisors and canines taper to an incisal edge.
         let t = (h / self.crown_h).clamp(0.0, 1.0);
-        let hd = if self.incisor {
-            self.half_depth * sdf::lerp(0.45, 1.0, t.sqrt())
-        } else {
-            self.half_depth
-        };
+        let hd = if self.incisor { self.half_depth * sdf::lerp(0.45, 1.0, t.sqrt()) } else { self.half_depth };
         let r = if self.incisor { 1.0 } else { 1.8 };
-        sdf::round_box(
-            [q[0], q[1], h - self.crown_h * 0.5],
-            [0.0; 3],
-            [self.half_width, hd, self.crown_h * 0.5],
-            r,
-        )
+        sdf::round_box([q[0], q[1], h - self.crown_h * 0.5], [0.0; 3], [self.half_width, hd, self.crown_h * 0.5], r)
     }
 
     #[inline]
@@ -133,21 +124,11 @@ impl Tooth {
         let a_h = self.crown_h - 1.0;
         let b_h = self.crown_h + self.root_len;
         let mut d = sdf::FAR;
-        let offs: &[f64] = if self.n_roots == 2 {
-            &[-0.24, 0.24]
-        } else {
-            &[0.0]
-        };
+        let offs: &[f64] = if self.n_roots == 2 { &[-0.24, 0.24] } else { &[0.0] };
         for &o in offs {
             let u0 = o * self.half_width * 2.0;
             // Roots converge slightly towards the apex.
-            d = d.min(sdf::round_cone(
-                [q[0], q[1], h],
-                [u0, 0.0, a_h],
-                [u0 * 0.6, 0.0, b_h],
-                self.root_r,
-                0.9,
-            ));
+            d = d.min(sdf::round_cone([q[0], q[1], h], [u0, 0.0, a_h], [u0 * 0.6, 0.0, b_h], self.root_r, 0.9));
         }
         d
     }
@@ -167,11 +148,8 @@ impl Tooth {
             return (d, None);
         }
         if self.filling {
-            let f = sdf::ellipsoid(
-                [q[0], q[1], h],
-                [0.0, 0.0, 1.0],
-                [self.half_width * 0.55, self.half_depth * 0.45, 2.0],
-            );
+            let f =
+                sdf::ellipsoid([q[0], q[1], h], [0.0, 0.0, 1.0], [self.half_width * 0.55, self.half_depth * 0.45, 2.0]);
             if f < 0.0 {
                 return (d, Some(ToothTissue::Metal));
             }
@@ -186,11 +164,7 @@ impl Tooth {
     /// Position (x ≥ 0) of the centre of the occlusal surface / incisal edge, on the tooth.
     pub fn occlusal_point(&self) -> V3 {
         let s = -self.tilt * self.crown_h;
-        [
-            self.centre[0] + s * self.lingual[0],
-            self.centre[1] + s * self.lingual[1],
-            self.z_occ,
-        ]
+        [self.centre[0] + s * self.lingual[0], self.centre[1] + s * self.lingual[1], self.z_occ]
     }
 
     /// Filling centre (x ≥ 0), if this tooth has one.
@@ -217,12 +191,7 @@ pub(crate) struct Dentition {
     pub lower: Vec<Tooth>,
 }
 
-fn lay_out(
-    arch: &Polyline2,
-    sizes: &[(f64, f64, f64, f64, f64, usize); 7],
-    upper: bool,
-    fill: bool,
-) -> Vec<Tooth> {
+fn lay_out(arch: &Polyline2, sizes: &[(f64, f64, f64, f64, f64, usize); 7], upper: bool, fill: bool) -> Vec<Tooth> {
     let mut s = 0.0;
     let mut out = Vec::with_capacity(7);
     for (i, &(w, dp, ch, rl, rr, nr)) in sizes.iter().enumerate() {
@@ -234,11 +203,7 @@ fn lay_out(
             t = arch.at(0.0).1;
         }
         // Central incisors overlap the midline slightly so the i-point lies on enamel.
-        let half_width = if i == 0 {
-            w * 0.5 + 0.35
-        } else {
-            w * 0.5 - 0.15
-        };
+        let half_width = if i == 0 { w * 0.5 + 0.35 } else { w * 0.5 - 0.15 };
         out.push(Tooth {
             fdi: if upper { 21 + i as u8 } else { 31 + i as u8 },
             centre: c,
@@ -273,11 +238,7 @@ impl Dentition {
         let lower_arch = Polyline2::catmull_rom(&LOWER_ARCH, 8);
         let upper = lay_out(&upper_arch, &UPPER_SIZES, true, fillings);
         let lower = lay_out(&lower_arch, &LOWER_SIZES, false, fillings);
-        Dentition {
-            upper_arch,
-            upper,
-            lower,
-        }
+        Dentition { upper_arch, upper, lower }
     }
 
     /// Tissue of the upper (`upper = true`) or lower teeth at `p` (x ≥ 0).
@@ -306,9 +267,6 @@ impl Dentition {
 
     /// Tooth with FDI number `fdi` of the left half (21..27, 31..37).
     pub fn tooth(&self, fdi: u8) -> Option<&Tooth> {
-        self.upper
-            .iter()
-            .chain(self.lower.iter())
-            .find(|t| t.fdi == fdi)
+        self.upper.iter().chain(self.lower.iter()).find(|t| t.fdi == fdi)
     }
 }

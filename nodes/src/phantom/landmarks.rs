@@ -15,13 +15,7 @@ use crate::Landmarks;
 
 /// Marches from `start` along unit `dir` until `inside(p)` changes from `from_inside` and
 /// returns the bisected crossing, or `None` within `max_mm`.
-fn crossing(
-    inside: &dyn Fn(V3) -> bool,
-    start: V3,
-    dir: V3,
-    max_mm: f64,
-    from_inside: bool,
-) -> Option<V3> {
+fn crossing(inside: &dyn Fn(V3) -> bool, start: V3, dir: V3, max_mm: f64, from_inside: bool) -> Option<V3> {
     let step = 0.25;
     let mut t0 = 0.0;
     if inside(start) != from_inside {
@@ -54,13 +48,7 @@ fn front(inside: &dyn Fn(V3) -> bool, x: f64, z: f64) -> Option<V3> {
 
 /// Profile extreme over z ∈ [z0, z1] (step 0.25 mm): most anterior (`anterior`) or most
 /// posterior front point.
-fn profile_extreme(
-    inside: &dyn Fn(V3) -> bool,
-    x: f64,
-    z0: f64,
-    z1: f64,
-    anterior: bool,
-) -> Option<V3> {
+fn profile_extreme(inside: &dyn Fn(V3) -> bool, x: f64, z0: f64, z1: f64, anterior: bool) -> Option<V3> {
     let (lo, hi) = (z0.min(z1), z0.max(z1));
     let n = ((hi - lo) / 0.25).ceil() as usize;
     let mut best: Option<V3> = None;
@@ -123,21 +111,12 @@ pub(crate) fn compute(m: &HeadModel) -> Landmarks {
     put("pogonion", pog);
 
     // Bony chin.
-    put(
-        "pogonion_bone",
-        profile_extreme(&mand, x_chin, z_pog0 - 9.0, z_pog0 + 9.0, true),
-    );
+    put("pogonion_bone", profile_extreme(&mand, x_chin, z_pog0 - 9.0, z_pog0 + 9.0, true));
     let me0 = lo([0.0, -87.0, -111.0]);
     let mut menton: Option<V3> = None;
     for i in 0..=80 {
         let y = me0[1] - 10.0 + 0.25 * i as f64;
-        if let Some(p) = crossing(
-            &mand,
-            [x_chin, y, me0[2] - 30.0],
-            [0.0, 0.0, 1.0],
-            40.0,
-            false,
-        ) {
+        if let Some(p) = crossing(&mand, [x_chin, y, me0[2] - 30.0], [0.0, 0.0, 1.0], 40.0, false) {
             if menton.is_none_or(|b| p[2] < b[2]) {
                 menton = Some(p);
             }
@@ -146,21 +125,12 @@ pub(crate) fn compute(m: &HeadModel) -> Landmarks {
     put("menton", menton);
 
     // Upper incisal point: lowest upper-incisor point on the midline.
-    let c21 = m
-        .dentition()
-        .tooth(21)
-        .map_or([4.3, -86.0, Z_OCC_UPPER], |t| t.occlusal_point());
+    let c21 = m.dentition().tooth(21).map_or([4.3, -86.0, Z_OCC_UPPER], |t| t.occlusal_point());
     let ip0 = up([0.0, c21[1], Z_OCC_UPPER]);
     let mut ip: Option<V3> = None;
     for i in 0..=48 {
         let y = ip0[1] - 6.0 + 0.25 * i as f64;
-        if let Some(p) = crossing(
-            &upper_tooth,
-            [0.0, y, ip0[2] - 8.0],
-            [0.0, 0.0, 1.0],
-            16.0,
-            false,
-        ) {
+        if let Some(p) = crossing(&upper_tooth, [0.0, y, ip0[2] - 8.0], [0.0, 0.0, 1.0], 16.0, false) {
             if ip.is_none_or(|b| p[2] < b[2]) {
                 ip = Some(p);
             }
@@ -175,47 +145,20 @@ pub(crate) fn compute(m: &HeadModel) -> Landmarks {
             let c = up([o[0] * sx, o[1], o[2]]);
             put(
                 &format!("molar_{quad}"),
-                crossing(
-                    &upper_tooth,
-                    [c[0], c[1], c[2] - 6.0],
-                    [0.0, 0.0, 1.0],
-                    12.0,
-                    false,
-                ),
+                crossing(&upper_tooth, [c[0], c[1], c[2] - 6.0], [0.0, 0.0, 1.0], 12.0, false),
             );
         }
         let cc = lo([CONDYLE_C[0] * sx, CONDYLE_C[1], CONDYLE_C[2]]);
-        put(
-            &format!("condyle_{side}"),
-            crossing(
-                &mand,
-                [cc[0], cc[1], cc[2] + 20.0],
-                [0.0, 0.0, -1.0],
-                25.0,
-                false,
-            ),
-        );
+        put(&format!("condyle_{side}"), crossing(&mand, [cc[0], cc[1], cc[2] + 20.0], [0.0, 0.0, -1.0], 25.0, false));
         let g = lo([GONION_CORNER[0] * sx, GONION_CORNER[1], GONION_CORNER[2]]);
         let gd = sdf::unit([0.0, 0.6, -0.8]);
         put(
             &format!("gonion_{side}"),
-            crossing(
-                &mand,
-                sdf::add(g, sdf::scale(gd, 25.0)),
-                sdf::scale(gd, -1.0),
-                40.0,
-                false,
-            ),
+            crossing(&mand, sdf::add(g, sdf::scale(gd, 25.0)), sdf::scale(gd, -1.0), 40.0, false),
         );
         let eye = up([EYE_C[0] * sx, EYE_C[1], EYE_C[2]]);
-        put(
-            &format!("exocanthion_{side}"),
-            crossing(&skin, eye, sdf::unit([0.82 * sx, -0.57, 0.0]), 40.0, true),
-        );
-        put(
-            &format!("tragus_{side}"),
-            crossing(&skin, [0.0, 1.0, -10.0], [sx, 0.0, 0.0], 120.0, true),
-        );
+        put(&format!("exocanthion_{side}"), crossing(&skin, eye, sdf::unit([0.82 * sx, -0.57, 0.0]), 40.0, true));
+        put(&format!("tragus_{side}"), crossing(&skin, [0.0, 1.0, -10.0], [sx, 0.0, 0.0], 120.0, true));
     }
     lm
 }

@@ -54,9 +54,7 @@ pub(crate) struct Mandible {
 impl Mandible {
     /// Builds the body curve.
     pub fn new() -> Self {
-        Mandible {
-            body: Polyline2::catmull_rom(&BODY_CURVE, 8),
-        }
+        Mandible { body: Polyline2::catmull_rom(&BODY_CURVE, 8) }
     }
 
     /// Signed distance (mm) to the mandible at `q` (x ≥ 0, mandible frame).
@@ -72,11 +70,7 @@ impl Mandible {
                 d = self.body_section(hit, z);
             }
             // Mental protuberance (chin).
-            d = sdf::smin(
-                d,
-                sdf::ellipsoid(q, [0.0, -86.5, -101.0], [15.0, 7.0, 8.5]),
-                4.0,
-            );
+            d = sdf::smin(d, sdf::ellipsoid(q, [0.0, -86.5, -101.0], [15.0, 7.0, 8.5]), 4.0);
         }
         if x > 36.0 {
             d = sdf::smin(d, self.ramus(q), 5.0);
@@ -87,42 +81,11 @@ impl Mandible {
     #[inline]
     fn body_section(&self, hit: sdf::CurveHit, z: f64) -> f64 {
         let s = hit.arc;
-        let z_top = sdf::table(
-            s,
-            &[(0.0, -77.5), (40.0, -76.5), (62.0, -74.0), (80.0, -70.0)],
-        );
-        let z_bot = sdf::table(
-            s,
-            &[
-                (0.0, -111.0),
-                (20.0, -108.0),
-                (45.0, -102.0),
-                (75.0, -99.0),
-                (110.0, -97.0),
-            ],
-        );
+        let z_top = sdf::table(s, &[(0.0, -77.5), (40.0, -76.5), (62.0, -74.0), (80.0, -70.0)]);
+        let z_bot = sdf::table(s, &[(0.0, -111.0), (20.0, -108.0), (45.0, -102.0), (75.0, -99.0), (110.0, -97.0)]);
         let f = ((z - z_bot) / (z_top - z_bot)).clamp(0.0, 1.0);
-        let ht_top = sdf::table(
-            s,
-            &[
-                (0.0, 4.6),
-                (15.0, 4.8),
-                (35.0, 5.6),
-                (55.0, 6.2),
-                (75.0, 5.0),
-                (110.0, 4.0),
-            ],
-        );
-        let ht_bot = sdf::table(
-            s,
-            &[
-                (0.0, 7.0),
-                (25.0, 6.5),
-                (55.0, 6.5),
-                (75.0, 5.0),
-                (110.0, 4.2),
-            ],
-        );
+        let ht_top = sdf::table(s, &[(0.0, 4.6), (15.0, 4.8), (35.0, 5.6), (55.0, 6.2), (75.0, 5.0), (110.0, 4.0)]);
+        let ht_bot = sdf::table(s, &[(0.0, 7.0), (25.0, 6.5), (55.0, 6.5), (75.0, 5.0), (110.0, 4.2)]);
         let ht = sdf::lerp(ht_bot, ht_top, f);
         // The symphysis leans: its base lies labial (negative offset) of the alveolar part.
         let lean = sdf::table(s, &[(0.0, 2.5), (20.0, 1.2), (40.0, 0.0)]) * (1.0 - f);

@@ -152,35 +152,29 @@ pub fn head_phantom(p: &PhantomParams) -> Result<Phantom> {
     let n_slice = nx * ny;
     let mut labels = vec![0u8; n_slice * nz];
     let mut hu = vec![0i16; n_slice * nz];
-    let streaks = p
-        .metal_artifacts
-        .then(|| artifacts::Streaks::new(anatomy::filling_centres(&model), p.seed));
+    let streaks = p.metal_artifacts.then(|| artifacts::Streaks::new(anatomy::filling_centres(&model), p.seed));
     let xs: Vec<f64> = (0..nx).map(|i| axis_mm(i, nx, sp[0])).collect();
-    labels
-        .par_chunks_mut(n_slice)
-        .zip(hu.par_chunks_mut(n_slice))
-        .enumerate()
-        .for_each(|(k, (ls, hs))| {
-            let z = axis_mm(k, nz, sp[2]);
-            let streak = streaks.as_ref().filter(|s| s.touches_slice(z));
-            let mut noise = (p.noise_hu > 0.0).then(|| artifacts::SliceNoise::new(p.seed, k));
-            for j in 0..ny {
-                let y = axis_mm(j, ny, sp[1]);
-                for (i, &x) in xs.iter().enumerate() {
-                    let t = model.tissue([x, y, z]);
-                    let mut v = t.hu as f64;
-                    if let Some(s) = streak {
-                        v += s.offset_hu(x, y, z);
-                    }
-                    if let Some(g) = noise.as_mut() {
-                        v += p.noise_hu * g.normal();
-                    }
-                    let idx = i + nx * j;
-                    ls[idx] = t.label;
-                    hs[idx] = v.round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
+    labels.par_chunks_mut(n_slice).zip(hu.par_chunks_mut(n_slice)).enumerate().for_each(|(k, (ls, hs))| {
+        let z = axis_mm(k, nz, sp[2]);
+        let streak = streaks.as_ref().filter(|s| s.touches_slice(z));
+        let mut noise = (p.noise_hu > 0.0).then(|| artifacts::SliceNoise::new(p.seed, k));
+        for j in 0..ny {
+            let y = axis_mm(j, ny, sp[1]);
+            for (i, &x) in xs.iter().enumerate() {
+                let t = model.tissue([x, y, z]);
+                let mut v = t.hu as f64;
+                if let Some(s) = streak {
+                    v += s.offset_hu(x, y, z);
                 }
+                if let Some(g) = noise.as_mut() {
+                    v += p.noise_hu * g.normal();
+                }
+                let idx = i + nx * j;
+                ls[idx] = t.label;
+                hs[idx] = v.round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
             }
-        });
+        }
+    });
     let landmarks = landmarks::compute(&model);
     for name in REQUIRED_LANDMARKS {
         if landmarks.get(name).is_none() {
@@ -190,25 +184,10 @@ pub fn head_phantom(p: &PhantomParams) -> Result<Phantom> {
             )));
         }
     }
-    let origin_mm = [
-        axis_mm(0, nx, sp[0]),
-        axis_mm(0, ny, sp[1]),
-        axis_mm(0, nz, sp[2]),
-    ];
+    let origin_mm = [axis_mm(0, nx, sp[0]), axis_mm(0, ny, sp[1]), axis_mm(0, nz, sp[2])];
     Ok(Phantom {
-        ct: Volume {
-            dims: p.dims,
-            spacing_mm: sp,
-            origin_mm,
-            data: VoxelData::I16(hu),
-        },
-        labels: LabelVolume {
-            dims: p.dims,
-            spacing_mm: sp,
-            origin_mm,
-            labels,
-            names: label_names(),
-        },
+        ct: Volume { dims: p.dims, spacing_mm: sp, origin_mm, data: VoxelData::I16(hu) },
+        labels: LabelVolume { dims: p.dims, spacing_mm: sp, origin_mm, labels, names: label_names() },
         landmarks,
     })
 }

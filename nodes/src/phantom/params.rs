@@ -79,18 +79,8 @@ impl PhantomParams {
         }
         let ranged = [
             ("noise_hu", self.noise_hu, 0.0, 500.0),
-            (
-                "mandibular_retrusion_mm",
-                self.mandibular_retrusion_mm,
-                -10.0,
-                20.0,
-            ),
-            (
-                "maxillary_retrusion_mm",
-                self.maxillary_retrusion_mm,
-                -10.0,
-                15.0,
-            ),
+            ("mandibular_retrusion_mm", self.mandibular_retrusion_mm, -10.0, 20.0),
+            ("maxillary_retrusion_mm", self.maxillary_retrusion_mm, -10.0, 15.0),
             ("short_face_mm", self.short_face_mm, -10.0, 12.0),
             ("chin_deviation_mm", self.chin_deviation_mm, -15.0, 15.0),
         ];

@@ -27,9 +27,7 @@ pub fn write_slice_png(
     path: &Path,
 ) -> Result<()> {
     if !(1..=8).contains(&zoom) {
-        return Err(Error::invalid(format!(
-            "preview zoom {zoom} is out of range; use 1..=8"
-        )));
+        return Err(Error::invalid(format!("preview zoom {zoom} is out of range; use 1..=8")));
     }
     let [nx, ny, nz] = vol.dims;
     let limit = match axis {
@@ -43,9 +41,7 @@ pub fn write_slice_png(
         )));
     }
     if hi_hu.partial_cmp(&lo_hu) != Some(std::cmp::Ordering::Greater) {
-        return Err(Error::invalid(format!(
-            "preview window [{lo_hu}, {hi_hu}] HU is empty; pass lo_hu < hi_hu"
-        )));
+        return Err(Error::invalid(format!("preview window [{lo_hu}, {hi_hu}] HU is empty; pass lo_hu < hi_hu")));
     }
     let (w, h) = match axis {
         SliceAxis::Axial => (nx, ny),

@@ -64,11 +64,7 @@ pub(crate) fn smin(a: f64, b: f64, k: f64) -> f64 {
 pub(crate) fn ellipsoid(p: V3, c: V3, r: V3) -> f64 {
     let q = sub(p, c);
     let k0 = norm([q[0] / r[0], q[1] / r[1], q[2] / r[2]]);
-    let k1 = norm([
-        q[0] / (r[0] * r[0]),
-        q[1] / (r[1] * r[1]),
-        q[2] / (r[2] * r[2]),
-    ]);
+    let k1 = norm([q[0] / (r[0] * r[0]), q[1] / (r[1] * r[1]), q[2] / (r[2] * r[2])]);
     if k1 < 1e-12 {
         // At the centre: the distance is the smallest semi-axis.
         return -r[0].min(r[1]).min(r[2]);
@@ -131,11 +127,7 @@ pub(crate) fn round_cone(p: V3, a: V3, b: V3, ra: f64, rb: f64) -> f64 {
 #[inline]
 pub(crate) fn round_box(p: V3, c: V3, h: V3, r: f64) -> f64 {
     let q = sub(p, c);
-    let d = [
-        q[0].abs() - h[0] + r,
-        q[1].abs() - h[1] + r,
-        q[2].abs() - h[2] + r,
-    ];
+    let d = [q[0].abs() - h[0] + r, q[1].abs() - h[1] + r, q[2].abs() - h[2] + r];
     let outside = norm([d[0].max(0.0), d[1].max(0.0), d[2].max(0.0)]);
     outside + d[0].max(d[1]).max(d[2]).min(0.0) - r
 }
@@ -253,12 +245,7 @@ impl Polyline2 {
                 hi[a] = hi[a].max(p[a]);
             }
         }
-        Polyline2 {
-            pts,
-            cum,
-            bbox: (lo, hi),
-            arc0: 0.0,
-        }
+        Polyline2 { pts, cum, bbox: (lo, hi), arc0: 0.0 }
     }
 
     /// Measures arc length from the second vertex (which must lie on the midline x = 0).
@@ -269,10 +256,7 @@ impl Polyline2 {
     /// Point and unit tangent at arc length `s` from the midline point (clamped to the curve).
     pub fn at(&self, s: f64) -> ([f64; 2], [f64; 2]) {
         let s = (s + self.arc0).clamp(0.0, *self.cum.last().unwrap_or(&0.0));
-        let mut i = match self
-            .cum
-            .binary_search_by(|c| c.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less))
-        {
+        let mut i = match self.cum.binary_search_by(|c| c.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
             Ok(i) => i,
             Err(i) => i.saturating_sub(1),
         };
@@ -287,15 +271,10 @@ impl Polyline2 {
     /// Closest point on the curve to `p`, or `None` when `p` is farther than `cull` from its box.
     pub fn closest(&self, p: [f64; 2], cull: f64) -> Option<CurveHit> {
         let (lo, hi) = self.bbox;
-        if p[0] < lo[0] - cull || p[0] > hi[0] + cull || p[1] < lo[1] - cull || p[1] > hi[1] + cull
-        {
+        if p[0] < lo[0] - cull || p[0] > hi[0] + cull || p[1] < lo[1] - cull || p[1] > hi[1] + cull {
             return None;
         }
-        let mut best = CurveHit {
-            dist: f64::INFINITY,
-            arc: 0.0,
-            side: 0.0,
-        };
+        let mut best = CurveHit { dist: f64::INFINITY, arc: 0.0, side: 0.0 };
         let mut best_d2 = f64::INFINITY;
         for i in 0..self.pts.len() - 1 {
             let (a, b) = (self.pts[i], self.pts[i + 1]);
@@ -355,22 +334,10 @@ mod tests {
     #[test]
     fn exact_primitives_match_closed_form_distances() {
         assert_abs_diff_eq!(sphere([3.0, 4.0, 0.0], [0.0; 3], 1.0), 4.0, epsilon = 1e-12);
-        assert_abs_diff_eq!(
-            capsule([0.0, 2.0, 5.0], [0.0; 3], [0.0, 0.0, 10.0], 1.0),
-            1.0,
-            epsilon = 1e-12
-        );
+        assert_abs_diff_eq!(capsule([0.0, 2.0, 5.0], [0.0; 3], [0.0, 0.0, 10.0], 1.0), 1.0, epsilon = 1e-12);
         // Round cone with equal radii is a capsule.
-        assert_abs_diff_eq!(
-            round_cone([0.0, 3.0, 5.0], [0.0; 3], [0.0, 0.0, 10.0], 1.0, 1.0),
-            2.0,
-            epsilon = 1e-9
-        );
-        assert_abs_diff_eq!(
-            round_box([3.0, 0.0, 0.0], [0.0; 3], [1.0, 1.0, 1.0], 0.0),
-            2.0,
-            epsilon = 1e-12
-        );
+        assert_abs_diff_eq!(round_cone([0.0, 3.0, 5.0], [0.0; 3], [0.0, 0.0, 10.0], 1.0, 1.0), 2.0, epsilon = 1e-9);
+        assert_abs_diff_eq!(round_box([3.0, 0.0, 0.0], [0.0; 3], [1.0, 1.0, 1.0], 0.0), 2.0, epsilon = 1e-12);
         let sq = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
         assert_abs_diff_eq!(polygon([1.0, 1.0], &sq), -1.0, epsilon = 1e-12);
         assert_abs_diff_eq!(polygon([4.0, 1.0], &sq), 2.0, epsilon = 1e-12);
@@ -384,11 +351,7 @@ mod tests {
             assert_abs_diff_eq!(superellipsoid(p, [0.0; 3], r, 3.0), 0.0, epsilon = 1e-9);
         }
         // Along a principal axis the ellipsoid estimate equals the true distance.
-        assert_abs_diff_eq!(
-            ellipsoid([35.0, 0.0, 0.0], [0.0; 3], r),
-            5.0,
-            epsilon = 1e-9
-        );
+        assert_abs_diff_eq!(ellipsoid([35.0, 0.0, 0.0], [0.0; 3], r), 5.0, epsilon = 1e-9);
     }
 
     #[test]

@@ -11,13 +11,7 @@ use super::sdf::{self, Polyline2, V3};
 const SCALP_MM: f64 = 6.0;
 
 /// Nose body outline in (y, z): root, tip, columella base, alar base.
-const NOSE_BODY: [[f64; 2]; 5] = [
-    [-81.0, 6.0],
-    [-104.0, -24.0],
-    [-93.0, -38.0],
-    [-80.0, -40.0],
-    [-76.0, 4.0],
-];
+const NOSE_BODY: [[f64; 2]; 5] = [[-81.0, 6.0], [-104.0, -24.0], [-93.0, -38.0], [-80.0, -40.0], [-76.0, 4.0]];
 
 impl HeadModel {
     #[inline]
@@ -69,20 +63,14 @@ impl HeadModel {
     /// Skin-envelope parts of the upper frame at `q` (x ≥ 0, undeformed).
     #[inline]
     pub(super) fn upper_skin(&self, q: V3) -> f64 {
-        let r = [
-            VAULT_OUT[0] + SCALP_MM,
-            VAULT_OUT[1] + SCALP_MM,
-            VAULT_OUT[2] + SCALP_MM,
-        ];
+        let r = [VAULT_OUT[0] + SCALP_MM, VAULT_OUT[1] + SCALP_MM, VAULT_OUT[2] + SCALP_MM];
         let mut s = sdf::ellipsoid(q, VAULT_C, r);
         if q[1] < 0.0 && q[2] < 40.0 && q[2] > -80.0 {
             // Face mask with eye sockets, refilled by the closed eyelids.
             let mut face = sdf::superellipsoid(q, [0.0, -52.0, -16.0], [60.0, 36.0, 38.0], 2.5);
             let socket = {
                 // Centred lateral of the globe: the lateral canthus lies well behind the cornea.
-                let f = (((q[0] - EYE_C[0] - 3.0) / 18.5).powi(2)
-                    + ((q[2] - EYE_C[2]) / 12.5).powi(2))
-                .sqrt();
+                let f = (((q[0] - EYE_C[0] - 3.0) / 18.5).powi(2) + ((q[2] - EYE_C[2]) / 12.5).powi(2)).sqrt();
                 ((f - 1.0) * 12.5).max(q[1] - EYE_C[1])
             };
             face = -sdf::smin(-face, socket, 5.0);
@@ -106,28 +94,12 @@ impl HeadModel {
     pub(super) fn lower_skin(&self, q: V3, mandible: f64) -> f64 {
         let mut s = mandible - 9.5;
         // Masseter over the ramus.
-        s = sdf::smin(
-            s,
-            sdf::ellipsoid(q, [49.0, -14.0, -58.0], [11.0, 22.0, 30.0]),
-            8.0,
-        );
+        s = sdf::smin(s, sdf::ellipsoid(q, [49.0, -14.0, -58.0], [11.0, 22.0, 30.0]), 8.0);
         s = sdf::smin(s, Self::lip(&self.lower_lip, q, -70.5), 4.0);
-        s = sdf::smin(
-            s,
-            sdf::ellipsoid(q, [0.0, -93.0, -100.0], [16.0, 12.5, 12.0]),
-            5.0,
-        );
-        s = sdf::smin(
-            s,
-            sdf::ellipsoid(q, [0.0, -77.0, -79.0], [25.0, 17.0, 12.0]),
-            5.0,
-        );
+        s = sdf::smin(s, sdf::ellipsoid(q, [0.0, -93.0, -100.0], [16.0, 12.5, 12.0]), 5.0);
+        s = sdf::smin(s, sdf::ellipsoid(q, [0.0, -77.0, -79.0], [25.0, 17.0, 12.0]), 5.0);
         // Lower-face filler between the jaws under the cheeks.
-        s = sdf::smin(
-            s,
-            sdf::ellipsoid(q, [0.0, -35.0, -64.0], [55.0, 50.0, 30.0]),
-            8.0,
-        );
+        s = sdf::smin(s, sdf::ellipsoid(q, [0.0, -35.0, -64.0], [55.0, 50.0, 30.0]), 8.0);
         let neck = (((q[0] / 52.0).hypot((q[1] - 14.0) / 50.0) - 1.0) * 50.0).max(q[2] + 20.0);
         sdf::smin(s, neck, 14.0)
     }

@@ -43,11 +43,7 @@ impl HeadModel {
         }
         let t = ((9.0 - z) / 50.0).clamp(0.0, 1.0);
         let hw = sdf::lerp(5.0, 13.0, t);
-        (x - hw)
-            .max(-41.0 - z)
-            .max(z - 9.0)
-            .max(-90.0 - y)
-            .max(y + 12.0)
+        (x - hw).max(-41.0 - z).max(z - 9.0).max(-90.0 - y).max(y + 12.0)
     }
 
     #[inline]
@@ -98,13 +94,7 @@ impl HeadModel {
         let z_top = -37.0;
         let ht = sdf::table(s, &[(0.0, 5.6), (20.0, 6.5), (40.0, 7.5)]);
         let n = Polyline2::signed_offset(&hit);
-        sdf::round_rect(
-            n,
-            z - 0.5 * (z_crest + z_top),
-            ht,
-            0.5 * (z_top - z_crest),
-            2.0,
-        )
+        sdf::round_rect(n, z - 0.5 * (z_crest + z_top), ht, 0.5 * (z_top - z_crest), 2.0)
     }
 
     /// Signed distance to the bones of the upper frame (cranium, midface, maxilla, spine) at
@@ -114,9 +104,7 @@ impl HeadModel {
         let [x, y, z] = q;
         let fy = Self::base_z(y);
         // Cranium: outer ellipsoid above the base's lower surface minus the cranial cavity.
-        let mut d = sdf::ellipsoid(q, VAULT_C, VAULT_OUT)
-            .max(fy - 4.0 - z)
-            .max(-Self::cranial_cavity(q));
+        let mut d = sdf::ellipsoid(q, VAULT_C, VAULT_OUT).max(fy - 4.0 - z).max(-Self::cranial_cavity(q));
         // Foramen magnum.
         let fm = ((x).hypot(y - 28.0) - 15.0).max(z - fy - 8.0);
         d = d.max(-fm);
@@ -125,32 +113,19 @@ impl HeadModel {
             let mut face = sdf::FAR;
             if y < -10.0 && z > -50.0 {
                 face = sdf::superellipsoid(q, [0.0, -48.0, -12.0], [50.0, 31.0, 30.0], 3.0);
-                face = sdf::smin(
-                    face,
-                    sdf::ellipsoid(q, [0.0, -64.0, 17.0], [46.0, 17.0, 7.5]),
-                    5.0,
-                );
-                face = sdf::smin(
-                    face,
-                    sdf::ellipsoid(q, [49.0, -60.0, -12.0], [9.0, 11.0, 12.0]),
-                    4.0,
-                );
+                face = sdf::smin(face, sdf::ellipsoid(q, [0.0, -64.0, 17.0], [46.0, 17.0, 7.5]), 5.0);
+                face = sdf::smin(face, sdf::ellipsoid(q, [49.0, -60.0, -12.0], [9.0, 11.0, 12.0]), 4.0);
             }
             if x > 40.0 && z > -30.0 && z < 10.0 {
-                face = face
-                    .min(sdf::capsule(
-                        q,
-                        [52.0, -55.0, -13.0],
-                        [61.0, -3.0, -9.0],
-                        3.8,
-                    ))
-                    .min(sdf::ellipsoid(q, [57.0, 12.0, -5.0], [11.0, 16.0, 11.0]));
+                face = face.min(sdf::capsule(q, [52.0, -55.0, -13.0], [61.0, -3.0, -9.0], 3.8)).min(sdf::ellipsoid(
+                    q,
+                    [57.0, 12.0, -5.0],
+                    [11.0, 16.0, 11.0],
+                ));
             }
             if z < -30.0 && y < -15.0 {
                 let pal = ((x / 24.0).hypot((y + 54.0) / 30.0) - 1.0) * 24.0;
-                face = face
-                    .min(pal.max((z + 43.5).abs() - 3.5))
-                    .min(self.upper_alveolus(q));
+                face = face.min(pal.max((z + 43.5).abs() - 3.5)).min(self.upper_alveolus(q));
             }
             d = d.min(face);
             // Cavities.
@@ -159,15 +134,11 @@ impl HeadModel {
             } else {
                 sdf::FAR
             };
-            let cav = Self::orbit(q)
-                .min(Self::nasal_cavity(q))
-                .min(Self::sinus(q))
-                .min(glenoid);
+            let cav = Self::orbit(q).min(Self::nasal_cavity(q)).min(Self::sinus(q)).min(glenoid);
             d = d.max(-cav);
             // Nasal bones and anterior nasal spine.
             if x < 14.0 && y < -8.0 && z < 16.0 && z > -48.0 {
-                let nasal_bones =
-                    sdf::round_cone(q, [0.0, -78.5, 11.0], [0.0, -88.0, -12.0], 4.5, 2.5);
+                let nasal_bones = sdf::round_cone(q, [0.0, -78.5, 11.0], [0.0, -88.0, -12.0], 4.5, 2.5);
                 let ans = sdf::capsule(q, [0.0, -80.0, -40.0], [0.0, -91.0, -39.5], 1.8);
                 d = d.min(nasal_bones).min(ans);
             }
@@ -189,11 +160,7 @@ impl HeadModel {
                 continue;
             }
             let hh = if k == 0 { 4.5 } else { 6.5 };
-            let body = if k == 0 {
-                sdf::FAR
-            } else {
-                sdf::extrude(x.hypot(y - 16.0) - 8.5, z - zc, hh - 1.0) - 1.0
-            };
+            let body = if k == 0 { sdf::FAR } else { sdf::extrude(x.hypot(y - 16.0) - 8.5, z - zc, hh - 1.0) - 1.0 };
             let r = x.hypot(y - 31.0);
             let ring = sdf::extrude((r - 9.5).abs() - 2.2, z - zc, hh - 2.5).max(20.0 - y);
             let lat = sdf::capsule(q, [8.0, 22.0, zc], [24.0, 24.0, zc], 3.0);

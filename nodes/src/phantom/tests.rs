@@ -11,11 +11,7 @@ use super::*;
 /// A coarse phantom that generates in well under a second.
 fn coarse(spacing_mm: f64) -> PhantomParams {
     let n = |mm: f64| ((mm / spacing_mm).ceil() as usize).clamp(8, MAX_DIM);
-    PhantomParams {
-        dims: [n(192.0), n(221.0), n(240.0)],
-        spacing_mm: [spacing_mm; 3],
-        ..PhantomParams::default()
-    }
+    PhantomParams { dims: [n(192.0), n(221.0), n(240.0)], spacing_mm: [spacing_mm; 3], ..PhantomParams::default() }
 }
 
 fn ct_data(p: &Phantom) -> &[i16] {
@@ -26,10 +22,7 @@ fn ct_data(p: &Phantom) -> &[i16] {
 }
 
 fn is_hard(l: u8) -> bool {
-    matches!(
-        l,
-        label::CORTICAL | label::CANCELLOUS | label::TEETH | label::METAL
-    )
+    matches!(l, label::CORTICAL | label::CANCELLOUS | label::TEETH | label::METAL)
 }
 
 fn is_bone(l: u8) -> bool {
@@ -44,38 +37,14 @@ fn add(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
 fn validate_rejects_oversized_grids_and_bad_spacing() {
     assert!(PhantomParams::default().validate().is_ok());
     let bad = [
-        PhantomParams {
-            dims: [257, 100, 100],
-            ..Default::default()
-        },
-        PhantomParams {
-            dims: [100, 0, 100],
-            ..Default::default()
-        },
-        PhantomParams {
-            spacing_mm: [1.0, 0.0, 1.0],
-            ..Default::default()
-        },
-        PhantomParams {
-            spacing_mm: [1.0, 1.0, -1.0],
-            ..Default::default()
-        },
-        PhantomParams {
-            spacing_mm: [f64::NAN, 1.0, 1.0],
-            ..Default::default()
-        },
-        PhantomParams {
-            noise_hu: -1.0,
-            ..Default::default()
-        },
-        PhantomParams {
-            mandibular_retrusion_mm: 25.0,
-            ..Default::default()
-        },
-        PhantomParams {
-            short_face_mm: f64::INFINITY,
-            ..Default::default()
-        },
+        PhantomParams { dims: [257, 100, 100], ..Default::default() },
+        PhantomParams { dims: [100, 0, 100], ..Default::default() },
+        PhantomParams { spacing_mm: [1.0, 0.0, 1.0], ..Default::default() },
+        PhantomParams { spacing_mm: [1.0, 1.0, -1.0], ..Default::default() },
+        PhantomParams { spacing_mm: [f64::NAN, 1.0, 1.0], ..Default::default() },
+        PhantomParams { noise_hu: -1.0, ..Default::default() },
+        PhantomParams { mandibular_retrusion_mm: 25.0, ..Default::default() },
+        PhantomParams { short_face_mm: f64::INFINITY, ..Default::default() },
     ];
     for p in bad {
         let err = head_phantom(&p).expect_err("must reject");
@@ -85,33 +54,18 @@ fn validate_rejects_oversized_grids_and_bad_spacing() {
 
 #[test]
 fn params_round_trip_through_ron_and_reject_unknown_fields() {
-    let p = PhantomParams {
-        noise_hu: 12.0,
-        ..Default::default()
-    };
+    let p = PhantomParams { noise_hu: 12.0, ..Default::default() };
     let s = ron::to_string(&p).unwrap();
     assert_eq!(ron::from_str::<PhantomParams>(&s).unwrap(), p);
     assert!(ron::from_str::<PhantomParams>("(bogus: 1)").is_err());
-    assert_eq!(
-        ron::from_str::<PhantomParams>("()").unwrap(),
-        PhantomParams::default()
-    );
+    assert_eq!(ron::from_str::<PhantomParams>("()").unwrap(), PhantomParams::default());
 }
 
 #[test]
 fn same_seed_gives_identical_bytes_and_another_seed_gives_other_noise() {
-    let p = PhantomParams {
-        noise_hu: 20.0,
-        metal_artifacts: true,
-        ..coarse(3.0)
-    };
+    let p = PhantomParams { noise_hu: 20.0, metal_artifacts: true, ..coarse(3.0) };
     let a = head_phantom(&p).unwrap();
-    let b = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap()
-        .install(|| head_phantom(&p))
-        .unwrap();
+    let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| head_phantom(&p)).unwrap();
     assert_eq!(a, b, "output must not depend on the thread count");
     let c = head_phantom(&PhantomParams { seed: 2, ..p }).unwrap();
     assert_ne!(ct_data(&a), ct_data(&c));
@@ -132,10 +86,7 @@ fn labels_and_noise_free_ct_are_exactly_mirror_symmetric() {
             for i in 0..nx / 2 {
                 let a = i + nx * (j + ny * k);
                 let b = (nx - 1 - i) + nx * (j + ny * k);
-                assert_eq!(
-                    ph.labels.labels[a], ph.labels.labels[b],
-                    "voxel ({i},{j},{k})"
-                );
+                assert_eq!(ph.labels.labels[a], ph.labels.labels[b], "voxel ({i},{j},{k})");
                 assert_eq!(ct[a], ct[b]);
                 checked += 1;
             }
@@ -151,13 +102,8 @@ fn labels_and_noise_free_ct_are_exactly_mirror_symmetric() {
         ("gonion_r", "gonion_l"),
     ] {
         let (a, b) = (ph.landmarks.get(r).unwrap(), ph.landmarks.get(l).unwrap());
-        assert!(
-            a[0] < 0.0 && b[0] > 0.0,
-            "{r} must be on the patient's right (−x)"
-        );
-        assert!(
-            (a[0] + b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6 && (a[2] - b[2]).abs() < 1e-6
-        );
+        assert!(a[0] < 0.0 && b[0] > 0.0, "{r} must be on the patient's right (−x)");
+        assert!((a[0] + b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6 && (a[2] - b[2]).abs() < 1e-6);
     }
 }
 
@@ -180,18 +126,11 @@ fn hu_values_match_their_tissue_label() {
     let mut count = [0usize; 11];
     for (&l, &v) in ph.labels.labels.iter().zip(ct_data(&ph)) {
         let (_, lo, hi) = ranges[l as usize];
-        assert!(
-            (lo..=hi).contains(&v),
-            "label {l} has {v} HU, expected [{lo}, {hi}]"
-        );
+        assert!((lo..=hi).contains(&v), "label {l} has {v} HU, expected [{lo}, {hi}]");
         count[l as usize] += 1;
     }
     for (l, &c) in count.iter().enumerate().take(10) {
-        assert!(
-            c > 0,
-            "label {l} ({:?}) is missing",
-            ph.labels.name_of(l as u8)
-        );
+        assert!(c > 0, "label {l} ({:?}) is missing", ph.labels.name_of(l as u8));
     }
     assert_eq!(count[10], 0, "no metal without metal_artifacts");
 }
@@ -205,11 +144,7 @@ fn classify_point_agrees_with_the_label_volume() {
         let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
         let x = ph.labels.origin_mm;
         let s = p.spacing_mm;
-        let pt = [
-            x[0] + s[0] * i as f64,
-            x[1] + s[1] * j as f64,
-            x[2] + s[2] * k as f64,
-        ];
+        let pt = [x[0] + s[0] * i as f64, x[1] + s[1] * j as f64, x[2] + s[2] * k as f64];
         assert_eq!(classify_point(&p, pt).unwrap(), ph.labels.labels[idx]);
     }
 }
@@ -245,29 +180,17 @@ fn skin_landmarks_lie_on_the_skin_and_bony_ones_on_hard_tissue() {
         }
         for name in SKIN_LANDMARKS {
             let x = lm.get(name).unwrap();
-            assert!(
-                m.skin_sdf(x).abs() < 0.05,
-                "{name} off the skin by {}",
-                m.skin_sdf(x)
-            );
+            assert!(m.skin_sdf(x).abs() < 0.05, "{name} off the skin by {}", m.skin_sdf(x));
             // Midline landmarks face −y; lateral ones along their surface normal.
-            let out = if name.ends_with("_r") || name.ends_with("_l") {
-                skin_normal(&m, x)
-            } else {
-                [0.0, -1.0, 0.0]
-            };
-            let air_in_front =
-                (1..=8).any(|i| m.tissue(add(x, out, 0.25 * i as f64)).label == label::AIR);
+            let out = if name.ends_with("_r") || name.ends_with("_l") { skin_normal(&m, x) } else { [0.0, -1.0, 0.0] };
+            let air_in_front = (1..=8).any(|i| m.tissue(add(x, out, 0.25 * i as f64)).label == label::AIR);
             assert!(air_in_front, "{name}: no air within 2 mm in front");
             for t in [0.5, 1.0, 2.0] {
                 let l = m.tissue(add(x, out, -t)).label;
                 assert_ne!(l, label::AIR, "{name}: air {t} mm behind");
             }
         }
-        for name in REQUIRED_LANDMARKS
-            .iter()
-            .filter(|n| !SKIN_LANDMARKS.contains(n))
-        {
+        for name in REQUIRED_LANDMARKS.iter().filter(|n| !SKIN_LANDMARKS.contains(n)) {
             let x = lm.get(name).unwrap();
             // The surface point has hard tissue within 0.5 mm.
             let near_hard = (0..3).any(|a| {
@@ -279,10 +202,7 @@ fn skin_landmarks_lie_on_the_skin_and_bony_ones_on_hard_tissue() {
             });
             assert!(near_hard, "{name} at {x:?} is not on bone or teeth");
         }
-        let lab = |n: &str| {
-            m.tissue(add(lm.get(n).unwrap(), [0.0, 0.0, 0.0], 0.0))
-                .label
-        };
+        let lab = |n: &str| m.tissue(add(lm.get(n).unwrap(), [0.0, 0.0, 0.0], 0.0)).label;
         let _ = lab;
     }
 }
@@ -309,10 +229,7 @@ fn landmarks_are_anatomically_ordered() {
     // The nose is the most anterior point; soft pogonion is in front of the bony one by the chin pad.
     assert!(g("pronasale")[1] < g("subnasale")[1] - 12.0);
     let chin_mm = g("pogonion_bone")[1] - g("pogonion")[1];
-    assert!(
-        (8.0..=15.0).contains(&chin_mm),
-        "soft chin thickness {chin_mm} mm"
-    );
+    assert!((8.0..=15.0).contains(&chin_mm), "soft chin thickness {chin_mm} mm");
     // Condyles near the tragi, in front of and medial to them.
     for s in ['r', 'l'] {
         let (c, t) = (g(&format!("condyle_{s}")), g(&format!("tragus_{s}")));
@@ -328,44 +245,27 @@ fn landmarks_are_anatomically_ordered() {
 fn deformities_move_their_landmarks_by_the_requested_amount() {
     let base = landmarks::compute(&HeadModel::new(&PhantomParams::default()));
     let moved = |p: PhantomParams| landmarks::compute(&HeadModel::new(&p));
-    let d = |a: &Landmarks, b: &Landmarks, n: &str, ax: usize| {
-        b.get(n).unwrap()[ax] - a.get(n).unwrap()[ax]
-    };
+    let d = |a: &Landmarks, b: &Landmarks, n: &str, ax: usize| b.get(n).unwrap()[ax] - a.get(n).unwrap()[ax];
 
     let r = 8.0;
-    let m = moved(PhantomParams {
-        mandibular_retrusion_mm: r,
-        ..Default::default()
-    });
+    let m = moved(PhantomParams { mandibular_retrusion_mm: r, ..Default::default() });
     for n in ["pogonion", "pogonion_bone", "menton"] {
         let dy = d(&base, &m, n, 1);
-        assert!(
-            (dy - r).abs() <= 1.0,
-            "{n} moved {dy} mm posteriorly, expected {r}"
-        );
+        assert!((dy - r).abs() <= 1.0, "{n} moved {dy} mm posteriorly, expected {r}");
     }
     for n in ["condyle_l", "condyle_r", "i_point", "nasion", "molar_17"] {
         assert!(d(&base, &m, n, 1).abs() < 0.05, "{n} must not move");
     }
 
-    let x = moved(PhantomParams {
-        maxillary_retrusion_mm: 6.0,
-        ..Default::default()
-    });
+    let x = moved(PhantomParams { maxillary_retrusion_mm: 6.0, ..Default::default() });
     for n in ["i_point", "molar_27"] {
         let dy = d(&base, &x, n, 1);
         assert!((dy - 6.0).abs() <= 0.5, "{n} moved {dy} mm, expected 6");
     }
     assert!(d(&base, &x, "pogonion", 1).abs() < 0.05);
-    assert!(
-        d(&base, &x, "subnasale", 1) > 2.0,
-        "subnasale must follow the maxilla"
-    );
+    assert!(d(&base, &x, "subnasale", 1) > 2.0, "subnasale must follow the maxilla");
 
-    let s = moved(PhantomParams {
-        short_face_mm: 7.0,
-        ..Default::default()
-    });
+    let s = moved(PhantomParams { short_face_mm: 7.0, ..Default::default() });
     for n in ["menton", "pogonion_bone", "i_point", "molar_17"] {
         let dz = d(&base, &s, n, 2);
         assert!((dz - 7.0).abs() <= 1.0, "{n} moved up {dz} mm, expected 7");
@@ -387,15 +287,8 @@ fn orbits_have_no_bone_behind_the_eyes_for_twenty_mm() {
             }
         }
         // The eye itself is there, with fat behind it.
-        assert_eq!(
-            m.tissue([EYE_C[0] * sx, EYE_C[1], EYE_C[2]]).label,
-            label::EYE
-        );
-        assert_eq!(
-            m.tissue([EYE_C[0] * sx, EYE_C[1] + EYE_R + 5.0, EYE_C[2]])
-                .label,
-            label::FAT
-        );
+        assert_eq!(m.tissue([EYE_C[0] * sx, EYE_C[1], EYE_C[2]]).label, label::EYE);
+        assert_eq!(m.tissue([EYE_C[0] * sx, EYE_C[1] + EYE_R + 5.0, EYE_C[2]]).label, label::FAT);
     }
 }
 
@@ -447,21 +340,13 @@ fn components(lv: &LabelVolume, keep: impl Fn(u8) -> bool) -> Vec<u32> {
 /// Component of the bone voxel nearest to `p` (searching a 2-voxel neighbourhood).
 fn component_at(lv: &LabelVolume, comp: &[u32], p: [f64; 3]) -> u32 {
     let [nx, ny, nz] = lv.dims;
-    let v: Vec<isize> = (0..3)
-        .map(|a| ((p[a] - lv.origin_mm[a]) / lv.spacing_mm[a]).round() as isize)
-        .collect();
+    let v: Vec<isize> = (0..3).map(|a| ((p[a] - lv.origin_mm[a]) / lv.spacing_mm[a]).round() as isize).collect();
     let mut best = (f64::INFINITY, 0);
     for dk in -2..=2isize {
         for dj in -2..=2isize {
             for di in -2..=2isize {
                 let (i, j, k) = (v[0] + di, v[1] + dj, v[2] + dk);
-                if i < 0
-                    || j < 0
-                    || k < 0
-                    || i >= nx as isize
-                    || j >= ny as isize
-                    || k >= nz as isize
-                {
+                if i < 0 || j < 0 || k < 0 || i >= nx as isize || j >= ny as isize || k >= nz as isize {
                     continue;
                 }
                 let idx = i as usize + nx * (j as usize + ny * k as usize);
@@ -483,11 +368,7 @@ fn mandible_and_maxilla_are_separate_bone_components() {
     let lm = &ph.landmarks;
     let mand = component_at(&ph.labels, &comp, lm.get("pogonion_bone").unwrap());
     for n in ["condyle_r", "condyle_l", "gonion_r", "gonion_l", "menton"] {
-        assert_eq!(
-            component_at(&ph.labels, &comp, lm.get(n).unwrap()),
-            mand,
-            "{n} must be on the mandible"
-        );
+        assert_eq!(component_at(&ph.labels, &comp, lm.get(n).unwrap()), mand, "{n} must be on the mandible");
     }
     // Palate, vault and zygomas form the cranium+maxilla component.
     let maxilla = component_at(&ph.labels, &comp, [0.0, -54.0, -43.5]);
@@ -502,33 +383,14 @@ fn mandible_and_maxilla_are_separate_bone_components() {
 fn metal_artifacts_add_fillings_and_streaks_only_near_them() {
     let p = coarse(2.5);
     let plain = head_phantom(&p).unwrap();
-    let metal = head_phantom(&PhantomParams {
-        metal_artifacts: true,
-        ..p.clone()
-    })
-    .unwrap();
-    let n_metal = metal
-        .labels
-        .labels
-        .iter()
-        .filter(|&&l| l == label::METAL)
-        .count();
-    assert!(
-        n_metal > 4,
-        "fillings must show up as metal ({n_metal} voxels)"
-    );
+    let metal = head_phantom(&PhantomParams { metal_artifacts: true, ..p.clone() }).unwrap();
+    let n_metal = metal.labels.labels.iter().filter(|&&l| l == label::METAL).count();
+    assert!(n_metal > 4, "fillings must show up as metal ({n_metal} voxels)");
     let [nx, ny, nz] = p.dims;
     let (a, b) = (ct_data(&plain), ct_data(&metal));
-    let slice_diff = |k: usize| {
-        (0..nx * ny)
-            .filter(|&i| a[i + k * nx * ny] != b[i + k * nx * ny])
-            .count()
-    };
+    let slice_diff = |k: usize| (0..nx * ny).filter(|&i| a[i + k * nx * ny] != b[i + k * nx * ny]).count();
     let k_occ = ((-66.0 - plain.ct.origin_mm[2]) / p.spacing_mm[2]).round() as usize;
-    assert!(
-        slice_diff(k_occ) > nx * ny / 4,
-        "streaks must cover the occlusal slice"
-    );
+    assert!(slice_diff(k_occ) > nx * ny / 4, "streaks must cover the occlusal slice");
     assert_eq!(slice_diff(nz - 5), 0, "streaks must stay near the teeth");
     assert_eq!(slice_diff(5), 0);
 }
@@ -551,9 +413,7 @@ fn default_phantom_generates_in_a_few_seconds() {
 #[test]
 #[ignore = "writes PNG previews; run by hand and look at them"]
 fn writes_png_previews_of_the_default_phantom() {
-    let dir = std::env::var_os("FACEFLOW_PREVIEW_DIR")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(std::env::temp_dir);
+    let dir = std::env::var_os("FACEFLOW_PREVIEW_DIR").map(std::path::PathBuf::from).unwrap_or_else(std::env::temp_dir);
     std::fs::create_dir_all(&dir).unwrap();
     let variants = [
         ("normal", PhantomParams::default()),
@@ -613,18 +473,9 @@ fn writes_png_previews_of_the_default_phantom() {
             .landmarks
             .points
             .iter()
-            .map(|l| {
-                format!(
-                    "{} {:.1} {:.1} {:.1}",
-                    l.name, l.position_mm[0], l.position_mm[1], l.position_mm[2]
-                )
-            })
+            .map(|l| format!("{} {:.1} {:.1} {:.1}", l.name, l.position_mm[0], l.position_mm[1], l.position_mm[2]))
             .collect();
-        std::fs::write(
-            dir.join(format!("phantom_{tag}_landmarks.txt")),
-            lm.join("\n"),
-        )
-        .unwrap();
+        std::fs::write(dir.join(format!("phantom_{tag}_landmarks.txt")), lm.join("\n")).unwrap();
     }
 }
 
@@ -651,11 +502,7 @@ fn face_is_a_single_valued_height_field_for_a_cylindrical_range_scan() {
         }
     }
     let frac = single as f64 / rays as f64;
-    assert!(
-        frac >= 0.97,
-        "only {:.1} % of scan rays cross the skin once",
-        100.0 * frac
-    );
+    assert!(frac >= 0.97, "only {:.1} % of scan rays cross the skin once", 100.0 * frac);
 }
 
 /// Soft-tissue thickness along +y at (x, z): from the skin to the first hard tissue (mm).
@@ -700,20 +547,11 @@ fn surgical_cut_levels_clear_the_teeth() {
             for zi in 0..=100 {
                 let z = -120.0 + zi as f64;
                 if m.in_tooth([x, y, z], true) {
-                    assert!(
-                        z < LE_FORT_I_Z_MM - 2.0,
-                        "upper tooth above the Le Fort I level at {z}"
-                    );
+                    assert!(z < LE_FORT_I_Z_MM - 2.0, "upper tooth above the Le Fort I level at {z}");
                 }
                 if m.in_tooth([x, y, z], false) {
-                    assert!(
-                        z > GENIOPLASTY_Z_MM + 2.0,
-                        "lower tooth below the genioplasty level at {z}"
-                    );
-                    assert!(
-                        y < BSSO_Y_MM - 2.0,
-                        "lower tooth behind the sagittal split at y = {y}"
-                    );
+                    assert!(z > GENIOPLASTY_Z_MM + 2.0, "lower tooth below the genioplasty level at {z}");
+                    assert!(y < BSSO_Y_MM - 2.0, "lower tooth behind the sagittal split at y = {y}");
                 }
                 if z < GENIOPLASTY_Z_MM && m.mandible_sdf([x, y, z]) < 0.0 {
                     lower_below_cut_bone += 1;
@@ -721,21 +559,14 @@ fn surgical_cut_levels_clear_the_teeth() {
             }
         }
     }
-    assert!(
-        lower_below_cut_bone > 500,
-        "the chin segment must contain bone"
-    );
+    assert!(lower_below_cut_bone > 500, "the chin segment must contain bone");
 }
 
 #[test]
 fn deformation_fields_are_one_to_one_at_the_range_limits() {
     use super::anatomy::Frame;
-    let extremes = [
-        (20.0, 15.0, 12.0, 15.0),
-        (-10.0, -10.0, -10.0, -15.0),
-        (20.0, -10.0, 12.0, 0.0),
-        (-10.0, 15.0, -10.0, 0.0),
-    ];
+    let extremes =
+        [(20.0, 15.0, 12.0, 15.0), (-10.0, -10.0, -10.0, -15.0), (20.0, -10.0, 12.0, 0.0), (-10.0, 15.0, -10.0, 0.0)];
     for (mr, xr, sf, cd) in extremes {
         let m = HeadModel::new(&PhantomParams {
             mandibular_retrusion_mm: mr,
@@ -754,10 +585,7 @@ fn deformation_fields_are_one_to_one_at_the_range_limits() {
                     for a in 0..3 {
                         let mut e = [0.0; 3];
                         e[a] = h;
-                        let (dp, dm) = (
-                            m.displacement(frame, add(p, e, 1.0)),
-                            m.displacement(frame, add(p, e, -1.0)),
-                        );
+                        let (dp, dm) = (m.displacement(frame, add(p, e, 1.0)), m.displacement(frame, add(p, e, -1.0)));
                         for r in 0..3 {
                             j[r][a] = f64::from(u8::from(r == a)) - (dp[r] - dm[r]) / (2.0 * h);
                         }
@@ -769,11 +597,7 @@ fn deformation_fields_are_one_to_one_at_the_range_limits() {
                 }
             }
         }
-        assert!(
-            min_det > 0.05,
-            "pull-back folds (det {min_det:.3}) at {:?}",
-            (mr, xr, sf, cd)
-        );
+        assert!(min_det > 0.05, "pull-back folds (det {min_det:.3}) at {:?}", (mr, xr, sf, cd));
         // The extremes still generate with every landmark.
         head_phantom(&PhantomParams {
             mandibular_retrusion_mm: mr,

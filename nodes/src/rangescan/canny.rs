@@ -21,11 +21,7 @@ pub fn canny_edges(
     low: f64,
     high: f64,
 ) -> Vec<bool> {
-    assert_eq!(
-        image.len(),
-        width * height,
-        "canny_edges: image size must be width * height"
-    );
+    assert_eq!(image.len(), width * height, "canny_edges: image size must be width * height");
     let (w, h) = (width, height);
     if w == 0 || h == 0 {
         return vec![];
@@ -36,25 +32,19 @@ pub fn canny_edges(
     // Gaussian.
     let smooth = if sigma_px > 0.0 {
         let r = (3.0 * sigma_px).ceil() as isize;
-        let k: Vec<f64> = (-r..=r)
-            .map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp())
-            .collect();
+        let k: Vec<f64> = (-r..=r).map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp()).collect();
         let s: f64 = k.iter().sum();
         let k: Vec<f64> = k.iter().map(|v| v / s).collect();
         let mut tmp = vec![0.0; w * h];
         for y in 0..h as isize {
             for x in 0..w as isize {
-                tmp[x as usize + w * y as usize] = (-r..=r)
-                    .map(|i| k[(i + r) as usize] * at(image, x + i, y))
-                    .sum();
+                tmp[x as usize + w * y as usize] = (-r..=r).map(|i| k[(i + r) as usize] * at(image, x + i, y)).sum();
             }
         }
         let mut out = vec![0.0; w * h];
         for y in 0..h as isize {
             for x in 0..w as isize {
-                out[x as usize + w * y as usize] = (-r..=r)
-                    .map(|i| k[(i + r) as usize] * at(&tmp, x, y + i))
-                    .sum();
+                out[x as usize + w * y as usize] = (-r..=r).map(|i| k[(i + r) as usize] * at(&tmp, x, y + i)).sum();
             }
         }
         out
@@ -68,10 +58,8 @@ pub fn canny_edges(
     for y in 0..h as isize {
         for x in 0..w as isize {
             let p = |dx: isize, dy: isize| at(&smooth, x + dx, y + dy);
-            let sx =
-                (p(1, -1) + 2.0 * p(1, 0) + p(1, 1) - p(-1, -1) - 2.0 * p(-1, 0) - p(-1, 1)) / 8.0;
-            let sy =
-                (p(-1, 1) + 2.0 * p(0, 1) + p(1, 1) - p(-1, -1) - 2.0 * p(0, -1) - p(1, -1)) / 8.0;
+            let sx = (p(1, -1) + 2.0 * p(1, 0) + p(1, 1) - p(-1, -1) - 2.0 * p(-1, 0) - p(-1, 1)) / 8.0;
+            let sy = (p(-1, 1) + 2.0 * p(0, 1) + p(1, 1) - p(-1, -1) - 2.0 * p(0, -1) - p(1, -1)) / 8.0;
             let i = x as usize + w * y as usize;
             gx[i] = sx / spacing_mm[0];
             gy[i] = sy / spacing_mm[1];
@@ -98,8 +86,7 @@ pub fn canny_edges(
                     best = (dx, dy);
                 }
             }
-            let inside =
-                |xx: isize, yy: isize| xx >= 0 && yy >= 0 && xx < w as isize && yy < h as isize;
+            let inside = |xx: isize, yy: isize| xx >= 0 && yy >= 0 && xx < w as isize && yy < h as isize;
             let nb = |s: isize| {
                 let (xx, yy) = (x + s * best.0, y + s * best.1);
                 if inside(xx, yy) {

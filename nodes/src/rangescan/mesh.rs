@@ -36,10 +36,7 @@ pub fn heightfield_to_mesh(hf: &HeightField, p: &HeightFieldMeshParams) -> Resul
     p.validate()?;
     let (na, nz) = (hf.n_phi, hf.n_z);
     if hf.r_mm.len() != na * nz {
-        return Err(Error::invalid(format!(
-            "height field has {} samples for {na} × {nz} grid",
-            hf.r_mm.len()
-        )));
+        return Err(Error::invalid(format!("height field has {} samples for {na} × {nz} grid", hf.r_mm.len())));
     }
     if !(hf.dphi_rad.is_finite() && hf.dphi_rad != 0.0 && hf.dz_mm.is_finite() && hf.dz_mm != 0.0) {
         return Err(Error::invalid(format!(
@@ -64,28 +61,19 @@ pub fn heightfield_to_mesh(hf: &HeightField, p: &HeightFieldMeshParams) -> Resul
             id[c + cols * s] = mesh.positions.len() as u32;
             mesh.positions.push(hf.point(phi, z, r));
             chart.push([phi, z]);
-            uv.push([
-                (c as f64 * hf.dphi_rad / span_phi) as f32,
-                (s as f64 * hf.dz_mm / span_z) as f32,
-            ]);
+            uv.push([(c as f64 * hf.dphi_rad / span_phi) as f32, (s as f64 * hf.dz_mm / span_z) as f32]);
         }
     }
     // CCW in (φ, z) needs dphi·dz > 0; otherwise swap the winding.
     let flip = (hf.dphi_rad > 0.0) != (hf.dz_mm > 0.0);
     for s in 0..nz.saturating_sub(1) {
         for c in 0..cols - 1 {
-            let q = [
-                id[c + cols * s],
-                id[c + 1 + cols * s],
-                id[c + 1 + cols * (s + 1)],
-                id[c + cols * (s + 1)],
-            ];
+            let q = [id[c + cols * s], id[c + 1 + cols * s], id[c + 1 + cols * (s + 1)], id[c + cols * (s + 1)]];
             if q.contains(&u32::MAX) {
                 continue;
             }
             for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-                mesh.triangles
-                    .push(if flip { [t[0], t[2], t[1]] } else { t });
+                mesh.triangles.push(if flip { [t[0], t[2], t[1]] } else { t });
             }
         }
     }

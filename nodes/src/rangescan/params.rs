@@ -106,30 +106,17 @@ impl RangeScanParams {
                 return bad(format!("z_min_mm {a} must be ≤ z_max_mm {b}"));
             }
         }
-        if [self.z_min_mm, self.z_max_mm]
-            .iter()
-            .flatten()
-            .any(|z| !z.is_finite())
-        {
+        if [self.z_min_mm, self.z_max_mm].iter().flatten().any(|z| !z.is_finite()) {
             return bad("z_min_mm / z_max_mm must be finite".into());
         }
         if !(1..=1000).contains(&self.slice_step) {
-            return bad(format!(
-                "slice_step {} must be in 1..=1000",
-                self.slice_step
-            ));
+            return bad(format!("slice_step {} must be in 1..=1000", self.slice_step));
         }
-        if self
-            .axis_xy_mm
-            .is_some_and(|a| a.iter().any(|v| !v.is_finite()))
-        {
+        if self.axis_xy_mm.is_some_and(|a| a.iter().any(|v| !v.is_finite())) {
             return bad(format!("axis_xy_mm {:?} must be finite", self.axis_xy_mm));
         }
         if !(self.skin_threshold_hu > -2000.0 && self.skin_threshold_hu < 4000.0) {
-            return bad(format!(
-                "skin_threshold_hu {} must be in (-2000, 4000)",
-                self.skin_threshold_hu
-            ));
+            return bad(format!("skin_threshold_hu {} must be in (-2000, 4000)", self.skin_threshold_hu));
         }
         if !(self.bone_threshold_hu > self.skin_threshold_hu && self.bone_threshold_hu < 4000.0) {
             return bad(format!(
@@ -138,22 +125,13 @@ impl RangeScanParams {
             ));
         }
         if !(0.0..=1000.0).contains(&self.min_radius_mm) {
-            return bad(format!(
-                "min_radius_mm {} must be in [0, 1000]",
-                self.min_radius_mm
-            ));
+            return bad(format!("min_radius_mm {} must be in [0, 1000]", self.min_radius_mm));
         }
         if !(self.ray_step_px > 0.0 && self.ray_step_px <= 0.5) {
-            return bad(format!(
-                "ray_step_px {} must be in (0, 0.5]",
-                self.ray_step_px
-            ));
+            return bad(format!("ray_step_px {} must be in (0, 0.5]", self.ray_step_px));
         }
         if !(0.0..=10.0).contains(&self.canny_sigma_px) {
-            return bad(format!(
-                "canny_sigma_px {} must be in [0, 10]",
-                self.canny_sigma_px
-            ));
+            return bad(format!("canny_sigma_px {} must be in [0, 10]", self.canny_sigma_px));
         }
         if !(self.canny_low_hu_per_mm > 0.0
             && self.canny_low_hu_per_mm <= self.canny_high_hu_per_mm
@@ -164,19 +142,13 @@ impl RangeScanParams {
                 self.canny_low_hu_per_mm, self.canny_high_hu_per_mm
             ));
         }
-        for (name, w) in [
-            ("skin_window_hu", self.skin_window_hu),
-            ("bone_window_hu", self.bone_window_hu),
-        ] {
+        for (name, w) in [("skin_window_hu", self.skin_window_hu), ("bone_window_hu", self.bone_window_hu)] {
             if !(w[0].is_finite() && w[1].is_finite() && w[0] < w[1]) {
                 return bad(format!("{name} {w:?} must be finite with lo < hi"));
             }
         }
         if self.edge_search_px > 5 {
-            return bad(format!(
-                "edge_search_px {} must be in 0..=5",
-                self.edge_search_px
-            ));
+            return bad(format!("edge_search_px {} must be in 0..=5", self.edge_search_px));
         }
         Ok(())
     }

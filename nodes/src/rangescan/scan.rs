@@ -77,39 +77,18 @@ impl Slice {
         let (w, h) = (vol.dims[0], vol.dims[1]);
         let img: Vec<f64> = (0..w * h).map(|i| vol.at(i % w, i / w, k)).collect();
         let sp = [vol.spacing_mm[0], vol.spacing_mm[1]];
-        let window = |win: [f64; 2]| {
-            img.iter()
-                .map(|v| v.clamp(win[0], win[1]))
-                .collect::<Vec<_>>()
-        };
-        let edges = |win| {
-            canny_edges(
-                &window(win),
-                w,
-                h,
-                sp,
-                p.canny_sigma_px,
-                p.canny_low_hu_per_mm,
-                p.canny_high_hu_per_mm,
-            )
-        };
-        Slice {
-            w,
-            h,
-            skin_edge: edges(p.skin_window_hu),
-            bone_edge: edges(p.bone_window_hu),
-            img,
-        }
+        let window = |win: [f64; 2]| img.iter().map(|v| v.clamp(win[0], win[1])).collect::<Vec<_>>();
+        let edges =
+            |win| canny_edges(&window(win), w, h, sp, p.canny_sigma_px, p.canny_low_hu_per_mm, p.canny_high_hu_per_mm);
+        Slice { w, h, skin_edge: edges(p.skin_window_hu), bone_edge: edges(p.bone_window_hu), img }
     }
     /// Bilinear sample at pixel coordinates; `None` outside the pixel-centre hull.
     fn sample(&self, u: f64, v: f64) -> Option<f64> {
         if !(u >= 0.0 && v >= 0.0 && u <= (self.w - 1) as f64 && v <= (self.h - 1) as f64) {
             return None;
         }
-        let (i, j) = (
-            (u.floor() as usize).min(self.w.saturating_sub(2)),
-            (v.floor() as usize).min(self.h.saturating_sub(2)),
-        );
+        let (i, j) =
+            ((u.floor() as usize).min(self.w.saturating_sub(2)), (v.floor() as usize).min(self.h.saturating_sub(2)));
         let (fu, fv) = (u - i as f64, v - j as f64);
         let g = |a: usize, b: usize| self.img[(a).min(self.w - 1) + self.w * (b).min(self.h - 1)];
         Some(
@@ -146,10 +125,7 @@ pub fn range_scan(vol: &Volume, p: &RangeScanParams) -> Result<RangeScan> {
     p.validate()?;
     vol.sanity_check().map_err(Error::invalid)?;
     if vol.dims[0] < 2 || vol.dims[1] < 2 {
-        return Err(Error::invalid(format!(
-            "range scan needs slices of at least 2×2 pixels, got {:?}",
-            vol.dims
-        )));
+        return Err(Error::invalid(format!("range scan needs slices of at least 2×2 pixels, got {:?}", vol.dims)));
     }
     let ks = slices(vol, p)?;
     let axis = match p.axis_xy_mm {
@@ -163,10 +139,7 @@ pub fn range_scan(vol: &Volume, p: &RangeScanParams) -> Result<RangeScan> {
     let dr = p.ray_step_px * sx.min(sy);
     // Farthest in-plane corner of the image from the axis.
     let (x0, y0) = (vol.origin_mm[0], vol.origin_mm[1]);
-    let (x1, y1) = (
-        x0 + sx * (vol.dims[0] - 1) as f64,
-        y0 + sy * (vol.dims[1] - 1) as f64,
-    );
+    let (x1, y1) = (x0 + sx * (vol.dims[0] - 1) as f64, y0 + sy * (vol.dims[1] - 1) as f64);
     let r_max = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)]
         .iter()
         .map(|&(x, y)| (x - axis[0]).hypot(y - axis[1]))
@@ -203,20 +176,12 @@ pub fn range_scan(vol: &Volume, p: &RangeScanParams) -> Result<RangeScan> {
                         prev = None;
                         continue;
                     };
-                    let thr = if phase_skin {
-                        p.skin_threshold_hu
-                    } else {
-                        p.bone_threshold_hu
-                    };
+                    let thr = if phase_skin { p.skin_threshold_hu } else { p.bone_threshold_hu };
                     if let Some((rp, vp)) = prev {
                         if vp < thr && val >= thr {
                             let rc = rp - (thr - vp) / (val - vp) * (rp - r);
                             let (uc, vc) = pix(rc);
-                            let edges = if phase_skin {
-                                &s.skin_edge
-                            } else {
-                                &s.bone_edge
-                            };
+                            let edges = if phase_skin { &s.skin_edge } else { &s.bone_edge };
                             if s.edge_near(edges, uc, vc, p.edge_search_px) {
                                 if phase_skin {
                                     face[a] = rc;
@@ -256,9 +221,5 @@ pub fn range_scan(vol: &Volume, p: &RangeScanParams) -> Result<RangeScan> {
         skull.extend(s);
         no_bone.extend(n);
     }
-    Ok(RangeScan {
-        face: hf(face),
-        skull: hf(skull),
-        no_bone,
-    })
+    Ok(RangeScan { face: hf(face), skull: hf(skull), no_bone })
 }

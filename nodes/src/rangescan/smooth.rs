@@ -18,10 +18,7 @@ pub struct HeightFieldSmoothParams {
 
 impl Default for HeightFieldSmoothParams {
     fn default() -> Self {
-        Self {
-            iterations: 3,
-            lambda: 0.5,
-        }
+        Self { iterations: 3, lambda: 0.5 }
     }
 }
 
@@ -29,16 +26,10 @@ impl HeightFieldSmoothParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if self.iterations > 1000 {
-            return Err(Error::invalid(format!(
-                "iterations {} must be ≤ 1000",
-                self.iterations
-            )));
+            return Err(Error::invalid(format!("iterations {} must be ≤ 1000", self.iterations)));
         }
         if !(self.lambda > 0.0 && self.lambda <= 1.0) {
-            return Err(Error::invalid(format!(
-                "lambda {} must be in (0, 1]",
-                self.lambda
-            )));
+            return Err(Error::invalid(format!("lambda {} must be in (0, 1]", self.lambda)));
         }
         Ok(())
     }
@@ -47,26 +38,15 @@ impl HeightFieldSmoothParams {
 /// Laplacian-smoothed copy of `hf`, changing only samples where `mask` is true (all samples
 /// when `mask` is `None`); NaN samples stay NaN and are not used as neighbours. A full-circle
 /// field wraps around in φ.
-pub fn smooth_heightfield(
-    hf: &HeightField,
-    mask: Option<&[bool]>,
-    p: &HeightFieldSmoothParams,
-) -> Result<HeightField> {
+pub fn smooth_heightfield(hf: &HeightField, mask: Option<&[bool]>, p: &HeightFieldSmoothParams) -> Result<HeightField> {
     p.validate()?;
     let (na, nz) = (hf.n_phi, hf.n_z);
     if hf.r_mm.len() != na * nz {
-        return Err(Error::invalid(format!(
-            "height field has {} samples for {na} × {nz}",
-            hf.r_mm.len()
-        )));
+        return Err(Error::invalid(format!("height field has {} samples for {na} × {nz}", hf.r_mm.len())));
     }
     if let Some(m) = mask {
         if m.len() != na * nz {
-            return Err(Error::invalid(format!(
-                "smoothing mask has {} entries for {} samples",
-                m.len(),
-                na * nz
-            )));
+            return Err(Error::invalid(format!("smoothing mask has {} entries for {} samples", m.len(), na * nz)));
         }
     }
     let wrap = na > 2 && ((na as f64 * hf.dphi_rad).abs() - std::f64::consts::TAU).abs() < 1e-9;
@@ -99,17 +79,10 @@ pub fn smooth_heightfield(
                     .map(|&j| r[j])
                     .filter(|v| v.is_finite())
                     .fold((0.0, 0), |(s, n), v| (s + v, n + 1));
-                next[i] = if n > 0 {
-                    r[i] + p.lambda * (sum / n as f64 - r[i])
-                } else {
-                    r[i]
-                };
+                next[i] = if n > 0 { r[i] + p.lambda * (sum / n as f64 - r[i]) } else { r[i] };
             }
         }
         std::mem::swap(&mut r, &mut next);
     }
-    Ok(HeightField {
-        r_mm: r,
-        ..hf.clone()
-    })
+    Ok(HeightField { r_mm: r, ..hf.clone() })
 }

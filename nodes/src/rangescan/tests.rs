@@ -21,42 +21,26 @@ fn phantom(r1: f64, r2: f64, c: [f64; 2], gap_deg: f64) -> Volume {
                 let r = x.hypot(y);
                 let phi = x.atan2(-y).to_degrees();
                 let skin = (r1 - r + 0.5).clamp(0.0, 1.0);
-                let bone = if phi.abs() < gap_deg {
-                    0.0
-                } else {
-                    (r2 - r + 0.5).clamp(0.0, 1.0)
-                };
+                let bone = if phi.abs() < gap_deg { 0.0 } else { (r2 - r + 0.5).clamp(0.0, 1.0) };
                 let v = AIR + (SOFT - AIR) * skin + (BONE - SOFT) * bone;
                 data.push(v.round() as i16);
             }
         }
     }
-    Volume {
-        dims,
-        spacing_mm: [1.0; 3],
-        origin_mm: [0.0, 0.0, -20.0],
-        data: VoxelData::I16(data),
-    }
+    Volume { dims, spacing_mm: [1.0; 3], origin_mm: [0.0, 0.0, -20.0], data: VoxelData::I16(data) }
 }
 
 #[test]
 fn cylinder_phantom_gives_skin_and_bone_radii_within_half_a_voxel() {
     let c = [35.3, 36.6];
     let v = phantom(28.0, 17.0, c, 25.0);
-    let p = RangeScanParams {
-        n_angles: 180,
-        min_radius_mm: 8.0,
-        ..Default::default()
-    };
+    let p = RangeScanParams { n_angles: 180, min_radius_mm: 8.0, ..Default::default() };
     let s = range_scan(&v, &p).unwrap();
     // Default axis = tissue centroid (voxel-quantised disc).
     let ax = s.face.axis_xy_mm;
     assert!((ax[0] - c[0]).hypot(ax[1] - c[1]) < 0.2, "axis {ax:?}");
     assert_eq!((s.face.n_phi, s.face.n_z), (180, 12));
-    let pe = RangeScanParams {
-        axis_xy_mm: Some(c),
-        ..p
-    };
+    let pe = RangeScanParams { axis_xy_mm: Some(c), ..p };
     let s = range_scan(&v, &pe).unwrap();
     let (mut worst_face, mut worst_skull) = (0.0f64, 0.0f64);
     for z in 0..s.face.n_z {
@@ -94,49 +78,23 @@ fn face_sector_includes_both_end_angles_and_z_range_selects_slices() {
     assert!((s.face.phi(220).to_degrees() - 110.0).abs() < 1e-9);
     assert_eq!((s.face.n_z, s.face.z0_mm, s.face.dz_mm), (4, -18.0, 2.0));
     assert!(s.face.r_mm.iter().all(|r| (r - 28.0).abs() < 0.5));
-    assert!(range_scan(
-        &v,
-        &RangeScanParams {
-            z_min_mm: Some(50.0),
-            ..Default::default()
-        }
-    )
-    .is_err());
-    assert!(range_scan(
-        &v,
-        &RangeScanParams {
-            canny_low_hu_per_mm: 100.0,
-            ..Default::default()
-        }
-    )
-    .is_err());
+    assert!(range_scan(&v, &RangeScanParams { z_min_mm: Some(50.0), ..Default::default() }).is_err());
+    assert!(range_scan(&v, &RangeScanParams { canny_low_hu_per_mm: 100.0, ..Default::default() }).is_err());
 }
 
 #[test]
 fn canny_finds_a_one_pixel_wide_closed_contour_of_a_disc() {
     let (w, h) = (40, 40);
     let img: Vec<f64> = (0..w * h)
-        .map(|i| {
-            if ((i % w) as f64 - 19.5).hypot((i / w) as f64 - 19.5) < 10.0 {
-                100.0
-            } else {
-                0.0
-            }
-        })
+        .map(|i| if ((i % w) as f64 - 19.5).hypot((i / w) as f64 - 19.5) < 10.0 { 100.0 } else { 0.0 })
         .collect();
     let e = canny_edges(&img, w, h, [1.0, 1.0], 1.0, 5.0, 15.0);
-    let pts: Vec<f64> = (0..w * h)
-        .filter(|&i| e[i])
-        .map(|i| ((i % w) as f64 - 19.5).hypot((i / w) as f64 - 19.5))
-        .collect();
+    let pts: Vec<f64> =
+        (0..w * h).filter(|&i| e[i]).map(|i| ((i % w) as f64 - 19.5).hypot((i / w) as f64 - 19.5)).collect();
     // Thin: about one pixel per unit of circumference; all on the circle.
     assert!(pts.len() > 50 && pts.len() < 90, "{}", pts.len());
     assert!(pts.iter().all(|r| (r - 10.0).abs() < 1.5));
-    assert!(
-        canny_edges(&vec![7.0; w * h], w, h, [1.0, 1.0], 1.0, 5.0, 15.0)
-            .iter()
-            .all(|e| !e)
-    );
+    assert!(canny_edges(&vec![7.0; w * h], w, h, [1.0, 1.0], 1.0, 5.0, 15.0).iter().all(|e| !e));
 }
 
 #[test]
@@ -155,24 +113,15 @@ fn heightfield_mesh_is_an_outward_ccw_chart_with_skipped_nan_cells() {
         r_mm: r,
     };
     let m = heightfield_to_mesh(&hf, &HeightFieldMeshParams::default()).unwrap();
-    assert_eq!(
-        m.n_vertices(),
-        (na + 1) * nz - 1,
-        "seam column duplicated, one NaN sample"
-    );
+    assert_eq!(m.n_vertices(), (na + 1) * nz - 1, "seam column duplicated, one NaN sample");
     assert_eq!(m.n_triangles(), 2 * (na * (nz - 1) - 4));
     assert!(chart_flipped_triangles(&m, m.chart.as_ref().unwrap(), 0.0).is_empty());
     for (p, n) in m.positions.iter().zip(m.normals.as_ref().unwrap()) {
         let (dx, dy) = (p[0] - 1.0, p[1] + 2.0);
-        assert!(
-            (n[0] * dx + n[1] * dy) / dx.hypot(dy) > 0.9,
-            "normal not outward"
-        );
+        assert!((n[0] * dx + n[1] * dy) / dx.hypot(dy) > 0.9, "normal not outward");
     }
     let uv = m.uv.as_ref().unwrap();
-    assert!(uv
-        .iter()
-        .all(|t| (0.0..=1.0).contains(&t[0]) && (0.0..=1.0).contains(&t[1])));
+    assert!(uv.iter().all(|t| (0.0..=1.0).contains(&t[0]) && (0.0..=1.0).contains(&t[1])));
     let rep = edge_manifold_report(&m);
     assert_eq!((rep.n_nonmanifold_edges, rep.n_misoriented_edges), (0, 0));
     // Polygonal cylinder area: n chords of 2R sin(π/n), height 18 mm, minus 4 missing cells.
@@ -183,13 +132,10 @@ fn heightfield_mesh_is_an_outward_ccw_chart_with_skipped_nan_cells() {
 }
 
 pub(crate) fn data_dir() -> Option<PathBuf> {
-    [
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"),
-        "/work/shared/data",
-    ]
-    .iter()
-    .map(PathBuf::from)
-    .find(|p| p.is_dir())
+    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.is_dir())
 }
 
 /// headsq raw slices → LPS volume in HU: slice 1 is superior, row 0 anterior.
@@ -207,12 +153,7 @@ pub(crate) fn read_headsq(dir: &std::path::Path) -> Volume {
             }
         }
     }
-    Volume {
-        dims: [nx, ny, nz],
-        spacing_mm: [3.2, 3.2, 1.5],
-        origin_mm: [0.0; 3],
-        data: VoxelData::I16(data),
-    }
+    Volume { dims: [nx, ny, nz], spacing_mm: [3.2, 3.2, 1.5], origin_mm: [0.0; 3], data: VoxelData::I16(data) }
 }
 
 #[test]
@@ -222,21 +163,13 @@ fn real_headsq_ct_gives_plausible_face_and_skull_height_fields() {
         return;
     };
     let v = read_headsq(&d);
-    let p = RangeScanParams {
-        n_angles: 256,
-        ..Default::default()
-    };
+    let p = RangeScanParams { n_angles: 256, ..Default::default() };
     let s = range_scan(&v, &p).unwrap();
     let n = s.face.r_mm.len();
     let face_ok = s.face.r_mm.iter().filter(|r| r.is_finite()).count();
     let bone = s.no_bone.iter().filter(|b| !**b).count();
-    let front: Vec<usize> = (0..n)
-        .filter(|&i| s.face.phi(i % s.face.n_phi).abs() < 60f64.to_radians())
-        .collect();
-    let front_ok = front
-        .iter()
-        .filter(|&&i| s.face.r_mm[i].is_finite())
-        .count();
+    let front: Vec<usize> = (0..n).filter(|&i| s.face.phi(i % s.face.n_phi).abs() < 60f64.to_radians()).collect();
+    let front_ok = front.iter().filter(|&&i| s.face.r_mm[i].is_finite()).count();
     eprintln!(
         "headsq: axis {:?}, face valid {face_ok}/{n}, front {front_ok}/{}, bone found {bone}/{n}",
         s.face.axis_xy_mm,
@@ -245,36 +178,21 @@ fn real_headsq_ct_gives_plausible_face_and_skull_height_fields() {
     assert!(front_ok as f64 > 0.95 * front.len() as f64);
     for i in 0..n {
         if s.face.r_mm[i].is_finite() {
-            assert!(
-                (5.0..130.0).contains(&s.face.r_mm[i]),
-                "face radius {}",
-                s.face.r_mm[i]
-            );
+            assert!((5.0..130.0).contains(&s.face.r_mm[i]), "face radius {}", s.face.r_mm[i]);
             assert!(s.skull.r_mm[i] <= s.face.r_mm[i]);
         }
     }
-    assert!(
-        bone as f64 > 0.5 * n as f64,
-        "bone found in too few samples"
-    );
-    let out = std::env::var_os("FACEFLOW_PREVIEW_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(std::env::temp_dir);
+    assert!(bone as f64 > 0.5 * n as f64, "bone found in too few samples");
+    let out = std::env::var_os("FACEFLOW_PREVIEW_DIR").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
     std::fs::create_dir_all(&out).unwrap();
     write_heightfield_png16(&s.face, out.join("headsq_face_r16.png")).unwrap();
     write_heightfield_png16(&s.skull, out.join("headsq_skull_r16.png")).unwrap();
     write_shaded_heightfield_png(&s.face, out.join("headsq_face_shaded.png")).unwrap();
     write_shaded_heightfield_png(&s.skull, out.join("headsq_skull_shaded.png")).unwrap();
     let fm = heightfield_to_mesh(&s.face, &HeightFieldMeshParams::default()).unwrap();
-    render_mesh_front(&fm, 0.5)
-        .unwrap()
-        .save(out.join("headsq_face_front.png"))
-        .unwrap();
+    render_mesh_front(&fm, 0.5).unwrap().save(out.join("headsq_face_front.png")).unwrap();
     let sm = heightfield_to_mesh(&s.skull, &HeightFieldMeshParams::default()).unwrap();
-    render_mesh_front(&sm, 0.5)
-        .unwrap()
-        .save(out.join("headsq_skull_front.png"))
-        .unwrap();
+    render_mesh_front(&sm, 0.5).unwrap().save(out.join("headsq_skull_front.png")).unwrap();
     eprintln!("previews in {}", out.display());
 }
 
@@ -296,25 +214,11 @@ fn local_smoothing_removes_a_spike_only_inside_the_mask() {
         r_mm: r,
     };
     let mask: Vec<bool> = (0..na * nz).map(|i| i % na < 8).collect();
-    let s = smooth_heightfield(
-        &hf,
-        Some(&mask),
-        &HeightFieldSmoothParams {
-            iterations: 20,
-            lambda: 0.5,
-        },
-    )
-    .unwrap();
-    assert!(
-        (s.r(3, 3) - 50.0).abs() < 2.0,
-        "spike inside the mask is flattened: {}",
-        s.r(3, 3)
-    );
+    let s = smooth_heightfield(&hf, Some(&mask), &HeightFieldSmoothParams { iterations: 20, lambda: 0.5 }).unwrap();
+    assert!((s.r(3, 3) - 50.0).abs() < 2.0, "spike inside the mask is flattened: {}", s.r(3, 3));
     assert_eq!(s.r(10, 3), 60.0, "outside the mask nothing changes");
     assert!(s.r_mm[0].is_nan());
-    assert!(
-        smooth_heightfield(&hf, Some(&mask[1..]), &HeightFieldSmoothParams::default()).is_err()
-    );
+    assert!(smooth_heightfield(&hf, Some(&mask[1..]), &HeightFieldSmoothParams::default()).is_err());
 }
 
 #[test]
@@ -325,16 +229,9 @@ fn headsq_face_height_field_agrees_with_the_iso_surface() {
         return;
     };
     let v = read_headsq(&d);
-    let s = range_scan(
-        &v,
-        &RangeScanParams {
-            n_angles: 256,
-            phi_min_deg: -60.0,
-            phi_max_deg: 60.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let s =
+        range_scan(&v, &RangeScanParams { n_angles: 256, phi_min_deg: -60.0, phi_max_deg: 60.0, ..Default::default() })
+            .unwrap();
     let face = heightfield_to_mesh(&s.face, &HeightFieldMeshParams::default()).unwrap();
     let iso = crate::isosurface::isosurface(&v, &crate::isosurface::IsoParams::default()).unwrap();
     let dist = crate::mesh_ops::mesh_distance(&face, &iso).unwrap();
@@ -349,8 +246,5 @@ fn headsq_face_height_field_agrees_with_the_iso_surface() {
         dist.max_mm,
         sorted.len()
     );
-    assert!(
-        q(0.5) < 0.2 && q(0.9) < 0.6,
-        "the two skin surfaces disagree"
-    );
+    assert!(q(0.5) < 0.2 && q(0.9) < 0.6, "the two skin surfaces disagree");
 }

@@ -6,10 +6,7 @@ use rayon::prelude::*;
 
 /// Each point mapped by `target_from_source`.
 pub fn transform_points(target_from_source: &Transform, points_mm: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    points_mm
-        .iter()
-        .map(|p| target_from_source.apply(*p))
-        .collect()
+    points_mm.iter().map(|p| target_from_source.apply(*p)).collect()
 }
 
 /// Landmarks with every position mapped; names and order are kept.
@@ -33,10 +30,7 @@ pub fn transform_mesh(target_from_source: &Transform, mesh: &TriMesh) -> Result<
             "cannot move a mesh by a singular transform (det = {det:e}); check the registration"
         )));
     }
-    let normal_map = lin
-        .try_inverse()
-        .ok_or_else(|| Error::invalid("transform is not invertible"))?
-        .transpose();
+    let normal_map = lin.try_inverse().ok_or_else(|| Error::invalid("transform is not invertible"))?.transpose();
     let mut out = mesh.clone();
     out.positions = transform_points(target_from_source, &mesh.positions);
     if let Some(ns) = &mut out.normals {
@@ -64,47 +58,34 @@ pub fn warp_volume(
     target_grid: ([usize; 3], [f64; 3], [f64; 3]),
     fill_hu: f64,
 ) -> Result<Volume> {
-    src.sanity_check()
-        .map_err(|e| Error::invalid(format!("warp_volume source: {e}")))?;
+    src.sanity_check().map_err(|e| Error::invalid(format!("warp_volume source: {e}")))?;
     let (dims, spacing_mm, origin_mm) = target_grid;
-    let mut out = Volume {
-        dims,
-        spacing_mm,
-        origin_mm,
-        data: VoxelData::F32(vec![]),
-    };
+    let mut out = Volume { dims, spacing_mm, origin_mm, data: VoxelData::F32(vec![]) };
     let n: usize = dims.iter().product();
     out.data = VoxelData::F32(vec![0.0; n]);
-    out.sanity_check()
-        .map_err(|e| Error::invalid(format!("warp_volume target grid: {e}")))?;
+    out.sanity_check().map_err(|e| Error::invalid(format!("warp_volume target grid: {e}")))?;
     if !fill_hu.is_finite() {
         return Err(Error::invalid("warp_volume fill_hu must be finite"));
     }
-    let src_from_target = target_from_src.inverse().ok_or_else(|| {
-        Error::invalid("warp_volume: the transform is singular, so the volume cannot be resampled")
-    })?;
+    let src_from_target = target_from_src
+        .inverse()
+        .ok_or_else(|| Error::invalid("warp_volume: the transform is singular, so the volume cannot be resampled"))?;
     let mi = src_from_target.to_matrix();
     let plane = dims[0] * dims[1];
     let mut values = vec![0f64; n];
-    values
-        .par_chunks_mut(plane)
-        .enumerate()
-        .for_each(|(k, slab)| {
-            for j in 0..dims[1] {
-                for i in 0..dims[0] {
-                    let x = out.world_mm([i as f64, j as f64, k as f64]);
-                    let p = mi.transform_point(&nalgebra::Point3::from(x));
-                    slab[i + dims[0] * j] = src.sample_mm([p.x, p.y, p.z]).unwrap_or(fill_hu);
-                }
+    values.par_chunks_mut(plane).enumerate().for_each(|(k, slab)| {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let x = out.world_mm([i as f64, j as f64, k as f64]);
+                let p = mi.transform_point(&nalgebra::Point3::from(x));
+                slab[i + dims[0] * j] = src.sample_mm([p.x, p.y, p.z]).unwrap_or(fill_hu);
             }
-        });
+        }
+    });
     out.data = match src.data {
-        VoxelData::I16(_) => VoxelData::I16(
-            values
-                .iter()
-                .map(|v| v.round().clamp(i16::MIN as f64, i16::MAX as f64) as i16)
-                .collect(),
-        ),
+        VoxelData::I16(_) => {
+            VoxelData::I16(values.iter().map(|v| v.round().clamp(i16::MIN as f64, i16::MAX as f64) as i16).collect())
+        }
         VoxelData::F32(_) => VoxelData::F32(values.iter().map(|&v| v as f32).collect()),
     };
     Ok(out)

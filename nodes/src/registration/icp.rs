@@ -23,12 +23,7 @@ pub struct IcpParams {
 
 impl Default for IcpParams {
     fn default() -> Self {
-        Self {
-            max_iterations: 50,
-            tolerance_mm: 1e-6,
-            outlier_distance_mm: 10.0,
-            min_pairs: 6,
-        }
+        Self { max_iterations: 50, tolerance_mm: 1e-6, outlier_distance_mm: 10.0, min_pairs: 6 }
     }
 }
 
@@ -36,16 +31,10 @@ impl IcpParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if !(1..=10000).contains(&self.max_iterations) {
-            return Err(Error::invalid(format!(
-                "max_iterations must be in 1..=10000, got {}",
-                self.max_iterations
-            )));
+            return Err(Error::invalid(format!("max_iterations must be in 1..=10000, got {}", self.max_iterations)));
         }
         if !(self.tolerance_mm > 0.0 && self.tolerance_mm.is_finite()) {
-            return Err(Error::invalid(format!(
-                "tolerance_mm must be > 0, got {}",
-                self.tolerance_mm
-            )));
+            return Err(Error::invalid(format!("tolerance_mm must be > 0, got {}", self.tolerance_mm)));
         }
         if !(self.outlier_distance_mm >= 0.0 && self.outlier_distance_mm.is_finite()) {
             return Err(Error::invalid(format!(
@@ -54,10 +43,7 @@ impl IcpParams {
             )));
         }
         if self.min_pairs < 6 {
-            return Err(Error::invalid(format!(
-                "min_pairs must be ≥ 6, got {}",
-                self.min_pairs
-            )));
+            return Err(Error::invalid(format!("min_pairs must be ≥ 6, got {}", self.min_pairs)));
         }
         Ok(())
     }
@@ -104,8 +90,7 @@ pub fn icp_point_to_plane(
 ) -> Result<IcpResult> {
     params.validate()?;
     for (name, m) in [("source", source), ("target", target)] {
-        m.sanity_check()
-            .map_err(|e| Error::invalid(format!("ICP {name} mesh: {e}")))?;
+        m.sanity_check().map_err(|e| Error::invalid(format!("ICP {name} mesh: {e}")))?;
     }
     if let Some(mask) = source_mask {
         if mask.len() != source.n_vertices() {
@@ -117,23 +102,15 @@ pub fn icp_point_to_plane(
         }
     }
     if target.n_triangles() == 0 {
-        return Err(Error::invalid(
-            "ICP target mesh has no triangles, so no normals; pass a surface",
-        ));
+        return Err(Error::invalid("ICP target mesh has no triangles, so no normals; pass a surface"));
     }
     let normals = match &target.normals {
         Some(n) => n.clone(),
         None => target.compute_normals(),
     };
     let grid = PointGrid::new(&target.positions);
-    let max_d = if params.outlier_distance_mm > 0.0 {
-        params.outlier_distance_mm
-    } else {
-        f64::INFINITY
-    };
-    let active: Vec<usize> = (0..source.n_vertices())
-        .filter(|&i| source_mask.is_none_or(|m| m[i]))
-        .collect();
+    let max_d = if params.outlier_distance_mm > 0.0 { params.outlier_distance_mm } else { f64::INFINITY };
+    let active: Vec<usize> = (0..source.n_vertices()).filter(|&i| source_mask.is_none_or(|m| m[i])).collect();
     let mut m = initial.to_matrix();
     let mut history = vec![];
     let mut converged = false;
@@ -168,22 +145,17 @@ pub fn icp_point_to_plane(
         }
         let svd = ata.svd(true, true);
         let tol = svd.singular_values.max() * 1e-10;
-        let x = svd
-            .solve(&atb, tol)
-            .map_err(|e| Error::Numerical(format!("ICP 6×6 solve failed: {e}")))?;
+        let x = svd.solve(&atb, tol).map_err(|e| Error::Numerical(format!("ICP 6×6 solve failed: {e}")))?;
         let omega = Vector3::new(x[0], x[1], x[2]);
         let t = Vector3::new(x[3], x[4], x[5]);
         let rot = Rotation3::new(omega);
         // update(p) = R (p − c) + c + t
         let mut upd = Matrix4::<f64>::identity();
         upd.fixed_view_mut::<3, 3>(0, 0).copy_from(rot.matrix());
-        upd.fixed_view_mut::<3, 1>(0, 3)
-            .copy_from(&(c + t - rot * c));
+        upd.fixed_view_mut::<3, 1>(0, 3).copy_from(&(c + t - rot * c));
         m = upd * m;
         if m.iter().any(|v| !v.is_finite()) {
-            return Err(Error::Numerical(
-                "ICP produced a non-finite transform".into(),
-            ));
+            return Err(Error::Numerical("ICP produced a non-finite transform".into()));
         }
         if omega.norm() * rmax + t.norm() < params.tolerance_mm {
             converged = true;

@@ -58,11 +58,7 @@ pub struct FitParams {
 
 impl Default for FitParams {
     fn default() -> Self {
-        Self {
-            method: FitMethod::Rigid,
-            names: vec![],
-            min_spread_ratio: 1e-3,
-        }
+        Self { method: FitMethod::Rigid, names: vec![], min_spread_ratio: 1e-3 }
     }
 }
 
@@ -70,10 +66,7 @@ impl FitParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
         if !(self.min_spread_ratio > 0.0 && self.min_spread_ratio < 1.0) {
-            return Err(Error::invalid(format!(
-                "min_spread_ratio must lie in (0, 1), got {}",
-                self.min_spread_ratio
-            )));
+            return Err(Error::invalid(format!("min_spread_ratio must lie in (0, 1), got {}", self.min_spread_ratio)));
         }
         Ok(())
     }
@@ -114,29 +107,13 @@ impl Registration {
 }
 
 /// Fits source landmarks onto target landmarks by name with the chosen method.
-pub fn register_landmarks(
-    source: &Landmarks,
-    target: &Landmarks,
-    params: &FitParams,
-) -> Result<Registration> {
+pub fn register_landmarks(source: &Landmarks, target: &Landmarks, params: &FitParams) -> Result<Registration> {
     params.validate()?;
     let pairs = paired_points(source, target, &params.names)?;
     match params.method {
-        FitMethod::Affine => {
-            fit_affine(&pairs.source_mm, &pairs.target_mm, params.min_spread_ratio)
-        }
-        FitMethod::Rigid => fit_rigid(
-            &pairs.source_mm,
-            &pairs.target_mm,
-            false,
-            params.min_spread_ratio,
-        ),
-        FitMethod::Similarity => fit_rigid(
-            &pairs.source_mm,
-            &pairs.target_mm,
-            true,
-            params.min_spread_ratio,
-        ),
+        FitMethod::Affine => fit_affine(&pairs.source_mm, &pairs.target_mm, params.min_spread_ratio),
+        FitMethod::Rigid => fit_rigid(&pairs.source_mm, &pairs.target_mm, false, params.min_spread_ratio),
+        FitMethod::Similarity => fit_rigid(&pairs.source_mm, &pairs.target_mm, true, params.min_spread_ratio),
     }
 }
 
@@ -155,14 +132,8 @@ fn check_pairs(source: &[[f64; 3]], target: &[[f64; 3]], min: usize, what: &str)
             source.len()
         )));
     }
-    if source
-        .iter()
-        .chain(target)
-        .any(|p| p.iter().any(|c| !c.is_finite()))
-    {
-        return Err(Error::invalid(format!(
-            "{what}: a landmark position is not finite"
-        )));
+    if source.iter().chain(target).any(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(Error::invalid(format!("{what}: a landmark position is not finite")));
     }
     Ok(())
 }
@@ -181,11 +152,7 @@ fn spread(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
         let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
         s += d * d.transpose();
     }
-    let mut ev: Vec<f64> = s
-        .symmetric_eigenvalues()
-        .iter()
-        .map(|v| v.max(0.0).sqrt())
-        .collect();
+    let mut ev: Vec<f64> = s.symmetric_eigenvalues().iter().map(|v| v.max(0.0).sqrt()).collect();
     ev.sort_by(|a, b| b.total_cmp(a));
     (c, [ev[0], ev[1], ev[2]])
 }

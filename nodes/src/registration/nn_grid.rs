@@ -18,9 +18,7 @@ pub struct PointGrid {
 impl PointGrid {
     /// Builds the grid; `points` must be finite (non-finite points are never returned).
     pub fn new(points: &[[f64; 3]]) -> Self {
-        let finite: Vec<usize> = (0..points.len())
-            .filter(|&i| points[i].iter().all(|c| c.is_finite()))
-            .collect();
+        let finite: Vec<usize> = (0..points.len()).filter(|&i| points[i].iter().all(|c| c.is_finite())).collect();
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         for &i in &finite {
@@ -61,14 +59,7 @@ impl PointGrid {
             items[fill[c] as usize] = i as u32;
             fill[c] += 1;
         }
-        Self {
-            points: points.to_vec(),
-            lo,
-            cell_mm: cell,
-            dims,
-            starts: counts,
-            items,
-        }
+        Self { points: points.to_vec(), lo, cell_mm: cell, dims, starts: counts, items }
     }
 
     /// Index and distance (mm) of the point nearest to `p` within `max_dist_mm`
@@ -111,8 +102,7 @@ impl PointGrid {
             }
             self.visit_shell(ci, r, |i| {
                 let q = self.points[i];
-                let d =
-                    ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt();
+                let d = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt();
                 if d <= max_dist_mm && best.is_none_or(|(_, bd)| d < bd) {
                     best = Some((i, d));
                 }
@@ -137,9 +127,7 @@ impl PointGrid {
                 };
                 for x in xs {
                     let cell = (x + d[0] * (y + d[1] * z)) as usize;
-                    for &i in
-                        &self.items[self.starts[cell] as usize..self.starts[cell + 1] as usize]
-                    {
+                    for &i in &self.items[self.starts[cell] as usize..self.starts[cell + 1] as usize] {
                         f(i as usize);
                     }
                 }

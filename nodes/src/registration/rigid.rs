@@ -37,28 +37,16 @@ pub fn fit_rigid(
     }
     let svd = h.svd(true, true);
     let (u, v_t) = (
-        svd.u
-            .ok_or_else(|| Error::Numerical("Procrustes SVD gave no U".into()))?,
-        svd.v_t
-            .ok_or_else(|| Error::Numerical("Procrustes SVD gave no V".into()))?,
+        svd.u.ok_or_else(|| Error::Numerical("Procrustes SVD gave no U".into()))?,
+        svd.v_t.ok_or_else(|| Error::Numerical("Procrustes SVD gave no V".into()))?,
     );
     let v = v_t.transpose();
-    let d = if (v * u.transpose()).determinant() < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
+    let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
     let rot = v * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose();
     let sigma = svd.singular_values;
-    let scale = if allow_scale {
-        (sigma[0] + sigma[1] + d * sigma[2]) / ss
-    } else {
-        1.0
-    };
+    let scale = if allow_scale { (sigma[0] + sigma[1] + d * sigma[2]) / ss } else { 1.0 };
     if !(scale.is_finite() && scale > 0.0) {
-        return Err(Error::Numerical(format!(
-            "similarity fit gave scale {scale}"
-        )));
+        return Err(Error::Numerical(format!("similarity fit gave scale {scale}")));
     }
     let t = Vector3::from(ct) - scale * rot * Vector3::from(cs);
     let mut m = Matrix4::<f64>::identity();
@@ -68,10 +56,7 @@ pub fn fit_rigid(
     let (r, rms, max) = residuals(&tf, source_mm, target_mm);
     let mut warnings = vec![];
     if d < 0.0 {
-        warnings.push(
-            "det(VUᵀ) = −1: the landmark sets look mirrored; returned the best proper rotation"
-                .into(),
-        );
+        warnings.push("det(VUᵀ) = −1: the landmark sets look mirrored; returned the best proper rotation".into());
     }
     Ok(Registration {
         target_from_source: tf,

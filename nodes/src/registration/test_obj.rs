@@ -22,9 +22,7 @@ pub(crate) fn read_obj(path: &std::path::Path) -> TriMesh {
                 pos.push([c[0], c[1], c[2]]);
             }
             Some("f") => {
-                let idx: Vec<u32> = it
-                    .map(|s| s.split('/').next().unwrap().parse::<u32>().unwrap() - 1)
-                    .collect();
+                let idx: Vec<u32> = it.map(|s| s.split('/').next().unwrap().parse::<u32>().unwrap() - 1).collect();
                 for k in 1..idx.len() - 1 {
                     tris.push([idx[0], idx[k], idx[k + 1]]);
                 }

@@ -21,11 +21,7 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 fn rms_between(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    let s: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>())
-        .sum();
+    let s: f64 = a.iter().zip(b).map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>()).sum();
     (s / a.len() as f64).sqrt()
 }
 
@@ -34,27 +30,17 @@ fn rms_between(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// error is tr(Jₓ Cov Jₓᵀ).
 fn predicted_rigid_rms(landmarks: &[[f64; 3]], vertices: &[[f64; 3]], sigma: f64) -> f64 {
     let n = landmarks.len() as f64;
-    let c = landmarks.iter().fold([0.0; 3], |s, p| {
-        [s[0] + p[0] / n, s[1] + p[1] / n, s[2] + p[2] / n]
-    });
+    let c = landmarks.iter().fold([0.0; 3], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n, s[2] + p[2] / n]);
     let jac = |p: &[f64; 3]| {
         let a = Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
         let mut j = nalgebra::Matrix3x6::<f64>::zeros();
-        j.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(-a.cross_matrix()));
-        j.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&nalgebra::Matrix3::identity());
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-a.cross_matrix()));
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
         j
     };
-    let info = landmarks.iter().fold(nalgebra::Matrix6::zeros(), |s, p| {
-        s + jac(p).transpose() * jac(p)
-    });
+    let info = landmarks.iter().fold(nalgebra::Matrix6::zeros(), |s, p| s + jac(p).transpose() * jac(p));
     let cov = info.try_inverse().unwrap() * sigma * sigma;
-    let ms = vertices
-        .iter()
-        .map(|x| (jac(x) * cov * jac(x).transpose()).trace())
-        .sum::<f64>()
-        / vertices.len() as f64;
+    let ms = vertices.iter().map(|x| (jac(x) * cov * jac(x).transpose()).trace()).sum::<f64>() / vertices.len() as f64;
     ms.sqrt()
 }
 
@@ -72,14 +58,9 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
     for seed in 0..5u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = 250;
-        let ids: Vec<usize> = (0..n)
-            .map(|_| rng.random_range(0..face.n_vertices()))
-            .collect();
+        let ids: Vec<usize> = (0..n).map(|_| rng.random_range(0..face.n_vertices())).collect();
         let src: Vec<[f64; 3]> = ids.iter().map(|&i| face.positions[i]).collect();
-        let tgt: Vec<[f64; 3]> = ids
-            .iter()
-            .map(|&i| moved[i].map(|c| c + sigma * gauss(&mut rng)))
-            .collect();
+        let tgt: Vec<[f64; 3]> = ids.iter().map(|&i| moved[i].map(|c| c + sigma * gauss(&mut rng))).collect();
         let reg = fit_rigid(&src, &tgt, false, 1e-3).unwrap();
         let fitted = transform_points(&reg.target_from_source, &face.positions);
         let rms = rms_between(&fitted, &moved);
@@ -92,11 +73,7 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
         assert!(rms < 0.1, "seed {seed}: RMS {rms} mm");
         assert!(!reg.reflection_corrected);
         assert_eq!(reg.residuals_mm.len(), n);
-        let det = reg
-            .target_from_source
-            .to_matrix()
-            .fixed_view::<3, 3>(0, 0)
-            .determinant();
+        let det = reg.target_from_source.to_matrix().fixed_view::<3, 3>(0, 0).determinant();
         assert!((det - 1.0).abs() < 1e-12);
     }
 }
@@ -105,16 +82,9 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
 fn affine_fit_recovers_a_known_affine_exactly() {
     let Some(face) = fran_face() else { return };
     let truth = Transform {
-        matrix: [
-            [1.1, 0.05, -0.02, 12.0],
-            [-0.03, 0.92, 0.1, -7.5],
-            [0.04, -0.06, 1.05, 30.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
+        matrix: [[1.1, 0.05, -0.02, 12.0], [-0.03, 0.92, 0.1, -7.5], [0.04, -0.06, 1.05, 30.0], [0.0, 0.0, 0.0, 1.0]],
     };
-    let ids = [
-        0usize, 100, 333, 500, 777, 900, 1200, 1500, 1800, 2000, 2100, 2204,
-    ];
+    let ids = [0usize, 100, 333, 500, 777, 900, 1200, 1500, 1800, 2000, 2100, 2204];
     let src: Vec<[f64; 3]> = ids.iter().map(|&i| face.positions[i]).collect();
     let tgt = transform_points(&truth, &src);
     let reg = fit_affine(&src, &tgt, 1e-3).unwrap();
@@ -130,18 +100,9 @@ fn affine_fit_recovers_a_known_affine_exactly() {
 
 #[test]
 fn a_mirrored_landmark_set_gives_a_proper_rotation() {
-    let src = vec![
-        [0.0, 0.0, 0.0],
-        [50.0, 0.0, 0.0],
-        [0.0, 40.0, 0.0],
-        [0.0, 0.0, 30.0],
-        [20.0, 10.0, 5.0],
-    ];
+    let src = vec![[0.0, 0.0, 0.0], [50.0, 0.0, 0.0], [0.0, 40.0, 0.0], [0.0, 0.0, 30.0], [20.0, 10.0, 5.0]];
     let truth = rigid([0.1, 0.2, 0.3], [1.0, 2.0, 3.0]);
-    let tgt: Vec<[f64; 3]> = src
-        .iter()
-        .map(|p| truth.apply([-p[0], p[1], p[2]]))
-        .collect();
+    let tgt: Vec<[f64; 3]> = src.iter().map(|p| truth.apply([-p[0], p[1], p[2]])).collect();
     let reg = fit_rigid(&src, &tgt, false, 1e-3).unwrap();
     let m = reg.target_from_source.to_matrix();
     let r = m.fixed_view::<3, 3>(0, 0);
@@ -153,17 +114,9 @@ fn a_mirrored_landmark_set_gives_a_proper_rotation() {
 
 #[test]
 fn similarity_fit_recovers_a_uniform_scale() {
-    let src = vec![
-        [0.0, 0.0, 0.0],
-        [10.0, 0.0, 0.0],
-        [0.0, 20.0, 0.0],
-        [0.0, 0.0, 5.0],
-    ];
+    let src = vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 20.0, 0.0], [0.0, 0.0, 5.0]];
     let truth = rigid([0.0, 0.4, 0.0], [5.0, 0.0, 0.0]);
-    let tgt: Vec<[f64; 3]> = src
-        .iter()
-        .map(|p| truth.apply(p.map(|c| 1.25 * c)))
-        .collect();
+    let tgt: Vec<[f64; 3]> = src.iter().map(|p| truth.apply(p.map(|c| 1.25 * c))).collect();
     let reg = fit_rigid(&src, &tgt, true, 1e-3).unwrap();
     assert!((reg.scale - 1.25).abs() < 1e-12);
     assert!(reg.max_residual_mm < 1e-10);
@@ -171,23 +124,13 @@ fn similarity_fit_recovers_a_uniform_scale() {
 
 #[test]
 fn degenerate_landmarks_give_clear_errors() {
-    let line: Vec<[f64; 3]> = (0..6)
-        .map(|i| [i as f64, 2.0 * i as f64, 0.5 * i as f64])
-        .collect();
-    let plane: Vec<[f64; 3]> = (0..8)
-        .map(|i| [(i % 3) as f64 * 10.0, (i / 3) as f64 * 7.0, 1.0])
-        .collect();
-    let e = fit_rigid(&line[..2], &line[..2], false, 1e-3)
-        .unwrap_err()
-        .to_string();
+    let line: Vec<[f64; 3]> = (0..6).map(|i| [i as f64, 2.0 * i as f64, 0.5 * i as f64]).collect();
+    let plane: Vec<[f64; 3]> = (0..8).map(|i| [(i % 3) as f64 * 10.0, (i / 3) as f64 * 7.0, 1.0]).collect();
+    let e = fit_rigid(&line[..2], &line[..2], false, 1e-3).unwrap_err().to_string();
     assert!(e.contains("at least 3"), "{e}");
-    let e = fit_rigid(&line, &line, false, 1e-3)
-        .unwrap_err()
-        .to_string();
+    let e = fit_rigid(&line, &line, false, 1e-3).unwrap_err().to_string();
     assert!(e.contains("collinear"), "{e}");
-    let e = fit_affine(&plane[..3], &plane[..3], 1e-3)
-        .unwrap_err()
-        .to_string();
+    let e = fit_affine(&plane[..3], &plane[..3], 1e-3).unwrap_err().to_string();
     assert!(e.contains("at least 4"), "{e}");
     let e = fit_affine(&plane, &plane, 1e-3).unwrap_err().to_string();
     assert!(e.contains("coplanar"), "{e}");
@@ -195,14 +138,9 @@ fn degenerate_landmarks_give_clear_errors() {
     assert!(e.contains("collinear"), "{e}");
     // Coplanar is fine for a rigid fit.
     assert!(fit_rigid(&plane, &plane, false, 1e-3).unwrap().rms_mm < 1e-12);
-    let e = fit_rigid(&plane, &plane[..4], false, 1e-3)
-        .unwrap_err()
-        .to_string();
+    let e = fit_rigid(&plane, &plane[..4], false, 1e-3).unwrap_err().to_string();
     assert!(e.contains("corresponding pairs"), "{e}");
-    let bad = FitParams {
-        min_spread_ratio: 0.0,
-        ..Default::default()
-    };
+    let bad = FitParams { min_spread_ratio: 0.0, ..Default::default() };
     assert!(bad.validate().is_err());
 }
 
@@ -211,27 +149,11 @@ fn register_landmarks_pairs_by_name_and_reports_residuals() {
     let mut a = Landmarks::default();
     let mut b = Landmarks::default();
     let truth = rigid([0.0, 0.0, 0.2], [3.0, 0.0, 0.0]);
-    for (i, p) in [
-        [0.0, 0.0, 0.0],
-        [10.0, 0.0, 0.0],
-        [0.0, 10.0, 0.0],
-        [0.0, 0.0, 10.0],
-    ]
-    .iter()
-    .enumerate()
-    {
+    for (i, p) in [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]].iter().enumerate() {
         a.set(&format!("l{i}"), *p);
         b.set(&format!("l{}", 3 - i), truth.apply([0.0, 0.0, 0.0]));
     }
-    for (i, p) in [
-        [0.0, 0.0, 0.0],
-        [10.0, 0.0, 0.0],
-        [0.0, 10.0, 0.0],
-        [0.0, 0.0, 10.0],
-    ]
-    .iter()
-    .enumerate()
-    {
+    for (i, p) in [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]].iter().enumerate() {
         b.set(&format!("l{i}"), truth.apply(*p));
     }
     let reg = register_landmarks(&a, &b, &FitParams::default()).unwrap();
@@ -245,14 +167,7 @@ fn icp_recovers_a_small_rigid_perturbation_of_the_face() {
     let Some(face) = fran_face() else { return };
     let perturb = rigid([0.012, -0.008, 0.015], [1.0, -0.8, 0.6]);
     let moved = transform_mesh(&perturb, &face).unwrap();
-    let res = icp_point_to_plane(
-        &moved,
-        &face,
-        &Transform::identity(),
-        None,
-        &IcpParams::default(),
-    )
-    .unwrap();
+    let res = icp_point_to_plane(&moved, &face, &Transform::identity(), None, &IcpParams::default()).unwrap();
     let back = transform_points(&res.target_from_source, &moved.positions);
     let rms = rms_between(&back, &face.positions);
     eprintln!(
@@ -265,42 +180,22 @@ fn icp_recovers_a_small_rigid_perturbation_of_the_face() {
     let xs: Vec<f64> = face.positions.iter().map(|p| p[0]).collect();
     let mid = xs.iter().sum::<f64>() / xs.len() as f64;
     let mask: Vec<bool> = moved.positions.iter().map(|p| p[0] < mid).collect();
-    let res = icp_point_to_plane(
-        &moved,
-        &face,
-        &Transform::identity(),
-        Some(&mask),
-        &IcpParams::default(),
-    )
-    .unwrap();
+    let res = icp_point_to_plane(&moved, &face, &Transform::identity(), Some(&mask), &IcpParams::default()).unwrap();
     let back = transform_points(&res.target_from_source, &moved.positions);
     assert!(rms_between(&back, &face.positions) < 1e-3);
-    assert!(res
-        .residuals_mm
-        .iter()
-        .zip(&mask)
-        .all(|(r, m)| *m || r.is_nan()));
+    assert!(res.residuals_mm.iter().zip(&mask).all(|(r, m)| *m || r.is_nan()));
 }
 
 #[test]
 fn point_grid_matches_brute_force_nearest() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let pts: Vec<[f64; 3]> = (0..500)
-        .map(|_| {
-            [
-                rng.random::<f64>() * 100.0,
-                rng.random::<f64>() * 30.0,
-                rng.random::<f64>() * 5.0,
-            ]
-        })
+        .map(|_| [rng.random::<f64>() * 100.0, rng.random::<f64>() * 30.0, rng.random::<f64>() * 5.0])
         .collect();
     let grid = PointGrid::new(&pts);
     for _ in 0..300 {
-        let q = [
-            rng.random::<f64>() * 140.0 - 20.0,
-            rng.random::<f64>() * 50.0 - 10.0,
-            rng.random::<f64>() * 20.0 - 7.0,
-        ];
+        let q =
+            [rng.random::<f64>() * 140.0 - 20.0, rng.random::<f64>() * 50.0 - 10.0, rng.random::<f64>() * 20.0 - 7.0];
         let (bi, bd) = pts
             .iter()
             .enumerate()
@@ -315,34 +210,16 @@ fn point_grid_matches_brute_force_nearest() {
 
 #[test]
 fn transform_mesh_keeps_normals_perpendicular_under_shear_and_flips_winding_on_reflection() {
-    let mut mesh = TriMesh::new(
-        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-        vec![[0, 1, 2]],
-    );
+    let mut mesh = TriMesh::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]);
     mesh.normals = Some(mesh.compute_normals());
-    let shear = Transform {
-        matrix: [
-            [1.0, 0.7, 0.2, 0.0],
-            [0.0, 1.0, 0.5, 0.0],
-            [0.3, 0.0, 2.0, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
-    };
+    let shear =
+        Transform { matrix: [[1.0, 0.7, 0.2, 0.0], [0.0, 1.0, 0.5, 0.0], [0.3, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 1.0]] };
     let out = transform_mesh(&shear, &mesh).unwrap();
     let n = out.normals.as_ref().unwrap()[0];
     let expect = out.compute_normals()[0];
-    assert!(
-        (0..3).all(|k| (n[k] - expect[k]).abs() < 1e-12),
-        "{n:?} vs {expect:?}"
-    );
-    let mirror = Transform {
-        matrix: [
-            [-1.0, 0.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
-    };
+    assert!((0..3).all(|k| (n[k] - expect[k]).abs() < 1e-12), "{n:?} vs {expect:?}");
+    let mirror =
+        Transform { matrix: [[-1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]] };
     let out = transform_mesh(&mirror, &mesh).unwrap();
     let n = out.normals.as_ref().unwrap()[0];
     assert!((n[2] - out.compute_normals()[0][2]).abs() < 1e-12);
@@ -355,12 +232,7 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
     let origin = [-10.0, 5.0, 0.0];
     let f = |p: [f64; 3]| 3.0 * p[0] - 2.0 * p[1] + 0.5 * p[2] + 7.0;
     let mut data = vec![0f32; dims.iter().product()];
-    let mut src = Volume {
-        dims,
-        spacing_mm: spacing,
-        origin_mm: origin,
-        data: VoxelData::F32(vec![]),
-    };
+    let mut src = Volume { dims, spacing_mm: spacing, origin_mm: origin, data: VoxelData::F32(vec![]) };
     for k in 0..dims[2] {
         for j in 0..dims[1] {
             for i in 0..dims[0] {
@@ -370,20 +242,9 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
     }
     src.data = VoxelData::F32(data);
     let m = Transform {
-        matrix: [
-            [1.05, 0.03, 0.0, 2.0],
-            [0.0, 0.97, 0.02, -1.0],
-            [0.01, 0.0, 1.02, 1.5],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
+        matrix: [[1.05, 0.03, 0.0, 2.0], [0.0, 0.97, 0.02, -1.0], [0.01, 0.0, 1.02, 1.5], [0.0, 0.0, 0.0, 1.0]],
     };
-    let out = warp_volume(
-        &src,
-        &m,
-        ([24, 20, 18], [1.4, 1.9, 2.4], [-12.0, 4.0, -1.0]),
-        -1000.0,
-    )
-    .unwrap();
+    let out = warp_volume(&src, &m, ([24, 20, 18], [1.4, 1.9, 2.4], [-12.0, 4.0, -1.0]), -1000.0).unwrap();
     let inv = m.inverse().unwrap();
     let (mut inside, mut outside) = (0, 0);
     for k in 0..18 {
@@ -406,15 +267,7 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
         }
     }
     assert!(inside > 1000 && outside > 100);
-    assert!(warp_volume(
-        &src,
-        &Transform {
-            matrix: [[0.0; 4]; 4]
-        },
-        (dims, spacing, origin),
-        0.0
-    )
-    .is_err());
+    assert!(warp_volume(&src, &Transform { matrix: [[0.0; 4]; 4] }, (dims, spacing, origin), 0.0).is_err());
 }
 
 /// The headsq CT (64 × 64 × 93, 3.2 × 3.2 × 1.5 mm, ≈ HU) from its raw slices.
@@ -427,18 +280,9 @@ fn headsq() -> Option<Volume> {
     let mut data = Vec::with_capacity(64 * 64 * 93);
     for s in 1..=93 {
         let bytes = std::fs::read(dir.join(format!("quarter.{s}"))).ok()?;
-        data.extend(
-            bytes
-                .chunks_exact(2)
-                .map(|b| i16::from_le_bytes([b[0], b[1]]) - 1024),
-        );
+        data.extend(bytes.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]]) - 1024));
     }
-    Some(Volume {
-        dims: [64, 64, 93],
-        spacing_mm: [3.2, 3.2, 1.5],
-        origin_mm: [0.0; 3],
-        data: VoxelData::I16(data),
-    })
+    Some(Volume { dims: [64, 64, 93], spacing_mm: [3.2, 3.2, 1.5], origin_mm: [0.0; 3], data: VoxelData::I16(data) })
 }
 
 #[test]
@@ -451,11 +295,7 @@ fn warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
     for k in 4..92 {
         for j in 0..62 {
             for i in 3..64 {
-                assert_eq!(
-                    out.at(i, j, k),
-                    ct.at(i - 2, j + 1, k - 3),
-                    "voxel ({i}, {j}, {k})"
-                );
+                assert_eq!(out.at(i, j, k), ct.at(i - 2, j + 1, k - 3), "voxel ({i}, {j}, {k})");
                 checked += 1;
             }
         }
@@ -480,12 +320,7 @@ fn warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
         sum / n as f64
     };
     let m = Transform {
-        matrix: [
-            [1.04, 0.02, 0.0, 3.0],
-            [-0.02, 0.98, 0.03, -2.0],
-            [0.0, -0.01, 1.02, 1.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
+        matrix: [[1.04, 0.02, 0.0, 3.0], [-0.02, 0.98, 0.03, -2.0], [0.0, -0.01, 1.02, 1.0], [0.0, 0.0, 0.0, 1.0]],
     };
     let mad = round_trip_mad(&m);
     let worst = round_trip_mad(&Transform::translation([1.6, 1.6, 0.75]));
@@ -503,18 +338,9 @@ fn icp_rejects_far_outliers() {
     let n0 = moved.n_vertices();
     for _ in 0..200 {
         let p = face.positions[rng.random_range(0..n0)];
-        moved
-            .positions
-            .push([p[0], p[1], p[2] + 150.0 + 50.0 * rng.random::<f64>()]);
+        moved.positions.push([p[0], p[1], p[2] + 150.0 + 50.0 * rng.random::<f64>()]);
     }
-    let res = icp_point_to_plane(
-        &moved,
-        &face,
-        &Transform::identity(),
-        None,
-        &IcpParams::default(),
-    )
-    .unwrap();
+    let res = icp_point_to_plane(&moved, &face, &Transform::identity(), None, &IcpParams::default()).unwrap();
     assert!(res.converged);
     assert_eq!(res.n_pairs, n0);
     let back = transform_points(&res.target_from_source, &moved.positions[..n0]);

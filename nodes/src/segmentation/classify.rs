@@ -71,9 +71,7 @@ impl SegmentationParams {
             )));
         }
         for b in &self.training_boxes {
-            if b.min.iter().chain(&b.max).any(|v| !v.is_finite())
-                || (0..3).any(|a| b.min[a] > b.max[a])
-            {
+            if b.min.iter().chain(&b.max).any(|v| !v.is_finite()) || (0..3).any(|a| b.min[a] > b.max[a]) {
                 return Err(Error::invalid(format!(
                     "training box for '{}' needs finite corners with min ≤ max, got {:?}..{:?}",
                     b.tissue, b.min, b.max
@@ -145,9 +143,7 @@ pub fn material_at(knots: &[MaterialKnot], hu: f64) -> (f64, f64) {
     if hu >= last.centroid_hu {
         return (last.youngs_modulus_pa, last.poisson_ratio);
     }
-    let k = knots
-        .partition_point(|kn| kn.centroid_hu <= hu)
-        .clamp(1, knots.len() - 1);
+    let k = knots.partition_point(|kn| kn.centroid_hu <= hu).clamp(1, knots.len() - 1);
     let (a, b) = (knots[k - 1], knots[k]);
     let t = (hu - a.centroid_hu) / (b.centroid_hu - a.centroid_hu);
     (
@@ -202,30 +198,19 @@ pub fn segment(
     vol.sanity_check().map_err(Error::InvalidInput)?;
     if let VoxelData::F32(v) = &vol.data {
         if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(Error::invalid(format!(
-                "voxel {i} is not finite ({}); segmentation needs finite HU",
-                v[i]
-            )));
+            return Err(Error::invalid(format!("voxel {i} is not finite ({}); segmentation needs finite HU", v[i])));
         }
     }
     if table.tissues.len() < 2 {
-        return Err(Error::invalid(
-            "segmentation needs at least two tissues in the table",
-        ));
+        return Err(Error::invalid("segmentation needs at least two tissues in the table"));
     }
     // 1. Training voxels per tissue.
     let mut training: Vec<Vec<usize>> = vec![Vec::new(); table.tissues.len()];
     let tissue_index = |name: &str| {
-        table
-            .tissues
-            .iter()
-            .position(|t| t.name == name)
-            .ok_or_else(|| {
-                let names: Vec<&str> = table.tissues.iter().map(|t| t.name.as_str()).collect();
-                Error::invalid(format!(
-                    "training region names tissue '{name}', which is not in the table {names:?}"
-                ))
-            })
+        table.tissues.iter().position(|t| t.name == name).ok_or_else(|| {
+            let names: Vec<&str> = table.tissues.iter().map(|t| t.name.as_str()).collect();
+            Error::invalid(format!("training region names tissue '{name}', which is not in the table {names:?}"))
+        })
     };
     for b in &params.training_boxes {
         let t = tissue_index(&b.tissue)?;
@@ -254,13 +239,7 @@ pub fn segment(
         for (mask_label, name) in &m.names {
             let t = tissue_index(name)?;
             let before = training[t].len();
-            training[t].extend(
-                m.labels
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, l)| **l == *mask_label)
-                    .map(|(i, _)| i),
-            );
+            training[t].extend(m.labels.iter().enumerate().filter(|(_, l)| **l == *mask_label).map(|(i, _)| i));
             if training[t].len() == before {
                 return Err(Error::invalid(format!(
                     "training mask label {mask_label} ('{name}') marks no voxel; paint it or drop the name"
@@ -285,28 +264,14 @@ pub fn segment(
                     tissue.name
                 ))
             })?;
-            classes.push(Class {
-                tissue: t,
-                centroid_hu: c,
-                n_train: 0,
-                std_hu: 0.0,
-            });
+            classes.push(Class { tissue: t, centroid_hu: c, n_train: 0, std_hu: 0.0 });
         } else {
             idx.sort_unstable();
             idx.dedup();
             let n = idx.len() as f64;
             let mean = idx.iter().map(|&i| vol.data.get_f64(i)).sum::<f64>() / n;
-            let var = idx
-                .iter()
-                .map(|&i| (vol.data.get_f64(i) - mean).powi(2))
-                .sum::<f64>()
-                / n;
-            classes.push(Class {
-                tissue: t,
-                centroid_hu: mean,
-                n_train: idx.len(),
-                std_hu: var.sqrt(),
-            });
+            let var = idx.iter().map(|&i| (vol.data.get_f64(i) - mean).powi(2)).sum::<f64>() / n;
+            classes.push(Class { tissue: t, centroid_hu: mean, n_train: idx.len(), std_hu: var.sqrt() });
         }
     }
     classes.sort_by(|a, b| a.centroid_hu.total_cmp(&b.centroid_hu));
@@ -352,29 +317,20 @@ pub fn segment(
         .filter_map(|c| {
             let t = &table.tissues[c.tissue];
             match (t.role, t.youngs_modulus_pa, t.poisson_ratio) {
-                (TissueRole::Deformable, Some(e), Some(nu)) => Some(MaterialKnot {
-                    centroid_hu: c.centroid_hu,
-                    youngs_modulus_pa: e,
-                    poisson_ratio: nu,
-                }),
+                (TissueRole::Deformable, Some(e), Some(nu)) => {
+                    Some(MaterialKnot { centroid_hu: c.centroid_hu, youngs_modulus_pa: e, poisson_ratio: nu })
+                }
                 _ => None,
             }
         })
         .collect();
     if knots.is_empty() {
-        return Err(Error::invalid(
-            "the tissue table has no deformable tissue; E and ν cannot be assigned",
-        ));
+        return Err(Error::invalid("the tissue table has no deformable tissue; E and ν cannot be assigned"));
     }
-    let class_label: Vec<u8> = classes
-        .iter()
-        .map(|c| table.tissues[c.tissue].label)
-        .collect();
+    let class_label: Vec<u8> = classes.iter().map(|c| table.tissues[c.tissue].label).collect();
     let class_excluded: Vec<bool> = classes
         .iter()
-        .map(|c| {
-            table.tissues[c.tissue].role != TissueRole::Deformable && !params.interpolate_excluded
-        })
+        .map(|c| table.tissues[c.tissue].role != TissueRole::Deformable && !params.interpolate_excluded)
         .collect();
     let n = vol.n_voxels();
     let mut labels = Vec::with_capacity(n);
@@ -403,11 +359,7 @@ pub fn segment(
             classes.iter().map(|c| c.centroid_hu).collect::<Vec<_>>()
         )));
     }
-    let mut names: Vec<(u8, String)> = table
-        .tissues
-        .iter()
-        .map(|t| (t.label, t.name.clone()))
-        .collect();
+    let mut names: Vec<(u8, String)> = table.tissues.iter().map(|t| (t.label, t.name.clone())).collect();
     names.sort();
     let summaries: Vec<ClassSummary> = classes
         .iter()
@@ -421,25 +373,10 @@ pub fn segment(
             voxel_count: count,
         })
         .collect();
-    let empty_tissues = summaries
-        .iter()
-        .filter(|s| s.voxel_count == 0)
-        .map(|s| s.name.clone())
-        .collect();
-    let grid = |data| Volume {
-        dims: vol.dims,
-        spacing_mm: vol.spacing_mm,
-        origin_mm: vol.origin_mm,
-        data,
-    };
+    let empty_tissues = summaries.iter().filter(|s| s.voxel_count == 0).map(|s| s.name.clone()).collect();
+    let grid = |data| Volume { dims: vol.dims, spacing_mm: vol.spacing_mm, origin_mm: vol.origin_mm, data };
     Ok(Segmentation {
-        labels: LabelVolume {
-            dims: vol.dims,
-            spacing_mm: vol.spacing_mm,
-            origin_mm: vol.origin_mm,
-            labels,
-            names,
-        },
+        labels: LabelVolume { dims: vol.dims, spacing_mm: vol.spacing_mm, origin_mm: vol.origin_mm, labels, names },
         youngs_modulus_pa: grid(VoxelData::F32(e_vol)),
         poisson_ratio: grid(VoxelData::F32(nu_vol)),
         classes: summaries,
@@ -451,17 +388,9 @@ pub fn segment(
 
 /// Dice overlap `2|A∩B| / (|A| + |B|)` of the voxel sets `A = {a ∈ label_set_a}` and
 /// `B = {b ∈ label_set_b}`; 1 when both sets are empty. Grids must have equal dims.
-pub fn dice(
-    a: &LabelVolume,
-    b: &LabelVolume,
-    label_set_a: &[u8],
-    label_set_b: &[u8],
-) -> Result<f64> {
+pub fn dice(a: &LabelVolume, b: &LabelVolume, label_set_a: &[u8], label_set_b: &[u8]) -> Result<f64> {
     if a.dims != b.dims || a.labels.len() != b.labels.len() {
-        return Err(Error::invalid(format!(
-            "dice needs equal grids, got {:?} and {:?}",
-            a.dims, b.dims
-        )));
+        return Err(Error::invalid(format!("dice needs equal grids, got {:?} and {:?}", a.dims, b.dims)));
     }
     let (mut na, mut nb, mut both) = (0usize, 0usize, 0usize);
     for (la, lb) in a.labels.iter().zip(&b.labels) {

@@ -32,12 +32,7 @@ pub struct HistogramParams {
 
 impl Default for HistogramParams {
     fn default() -> Self {
-        Self {
-            bins: 420,
-            range_hu: [-1100.0, 3100.0],
-            smoothing_sigma_bins: 2.0,
-            min_prominence_ratio: 1.5,
-        }
+        Self { bins: 420, range_hu: [-1100.0, 3100.0], smoothing_sigma_bins: 2.0, min_prominence_ratio: 1.5 }
     }
 }
 
@@ -45,10 +40,7 @@ impl HistogramParams {
     /// Rejects out-of-range values (see field docs).
     pub fn validate(&self) -> Result<()> {
         if !(2..=1_000_000).contains(&self.bins) {
-            return Err(Error::invalid(format!(
-                "histogram.bins must be in 2..=1000000, got {}",
-                self.bins
-            )));
+            return Err(Error::invalid(format!("histogram.bins must be in 2..=1000000, got {}", self.bins)));
         }
         let [lo, hi] = self.range_hu;
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -126,9 +118,7 @@ pub fn histogram(vol: &Volume, params: &HistogramParams) -> Result<Histogram> {
     for idx in 0..vol.n_voxels() {
         let v = vol.data.get_f64(idx);
         if v.is_nan() {
-            return Err(Error::invalid(format!(
-                "voxel {idx} is NaN; the histogram needs finite intensities"
-            )));
+            return Err(Error::invalid(format!("voxel {idx} is NaN; the histogram needs finite intensities")));
         }
         if v < lo {
             n_below += 1;
@@ -143,11 +133,7 @@ pub fn histogram(vol: &Volume, params: &HistogramParams) -> Result<Histogram> {
     let center = |b: usize| lo + (b as f64 + 0.5) * w;
     let minima: Vec<usize> = peaks
         .windows(2)
-        .map(|p| {
-            (p[0]..=p[1])
-                .min_by(|&a, &b| smoothed[a].total_cmp(&smoothed[b]))
-                .unwrap_or(p[0])
-        })
+        .map(|p| (p[0]..=p[1]).min_by(|&a, &b| smoothed[a].total_cmp(&smoothed[b])).unwrap_or(p[0]))
         .collect();
     Ok(Histogram {
         bin_edges_hu: (0..=n).map(|b| lo + b as f64 * w).collect(),
@@ -166,9 +152,7 @@ fn gaussian_smooth(counts: &[u64], sigma: f64) -> Vec<f64> {
         return x;
     }
     let r = (4.0 * sigma).ceil() as isize;
-    let kernel: Vec<f64> = (-r..=r)
-        .map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp())
-        .collect();
+    let kernel: Vec<f64> = (-r..=r).map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp()).collect();
     let n = x.len() as isize;
     (0..n)
         .map(|i| {

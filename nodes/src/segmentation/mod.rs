@@ -18,8 +18,7 @@ pub mod tissue_table;
 mod tests;
 
 pub use self::classify::{
-    dice, material_at, segment, ClassSummary, MaterialKnot, Segmentation, SegmentationParams,
-    TrainingBox,
+    dice, material_at, segment, ClassSummary, MaterialKnot, Segmentation, SegmentationParams, TrainingBox,
 };
 pub use self::histogram::{histogram, Histogram, HistogramParams};
 pub use self::preview::write_label_preview_png;

@@ -25,30 +25,16 @@ fn palette(label: u8) -> [u8; 3] {
 /// Image column = voxel i (patient right on the left, radiological view), image row = voxel j
 /// (anterior at the top). Label 0 is shown as plain CT. Each voxel becomes `scale × scale`
 /// pixels (1..=16).
-pub fn write_label_preview_png(
-    ct: &Volume,
-    labels: &LabelVolume,
-    k: usize,
-    scale: u32,
-    path: &Path,
-) -> Result<()> {
+pub fn write_label_preview_png(ct: &Volume, labels: &LabelVolume, k: usize, scale: u32, path: &Path) -> Result<()> {
     if !(1..=16).contains(&scale) {
-        return Err(Error::invalid(format!(
-            "preview: scale must be in 1..=16, got {scale}"
-        )));
+        return Err(Error::invalid(format!("preview: scale must be in 1..=16, got {scale}")));
     }
     ct.sanity_check().map_err(Error::InvalidInput)?;
     if labels.dims != ct.dims || labels.labels.len() != ct.n_voxels() {
-        return Err(Error::invalid(format!(
-            "preview: label dims {:?} differ from CT dims {:?}",
-            labels.dims, ct.dims
-        )));
+        return Err(Error::invalid(format!("preview: label dims {:?} differ from CT dims {:?}", labels.dims, ct.dims)));
     }
     if k >= ct.dims[2] {
-        return Err(Error::invalid(format!(
-            "preview: slice {k} is outside 0..{}",
-            ct.dims[2]
-        )));
+        return Err(Error::invalid(format!("preview: slice {k} is outside 0..{}", ct.dims[2])));
     }
     let [nx, ny, _] = ct.dims;
     let mut img = image::RgbImage::new(nx as u32 * scale, ny as u32 * scale);
@@ -70,6 +56,5 @@ pub fn write_label_preview_png(
             }
         }
     }
-    img.save(path)
-        .map_err(|e| Error::format(path, format!("cannot write PNG: {e}")))
+    img.save(path).map_err(|e| Error::format(path, format!("cannot write PNG: {e}")))
 }

@@ -17,12 +17,7 @@ fn synthetic(sigma_hu: f64) -> (Volume, LabelVolume) {
         for j in 0..dims[1] {
             for i in 0..dims[0] {
                 let inside = |m: usize| {
-                    i >= m
-                        && i < dims[0] - m
-                        && j >= m
-                        && j < dims[1] - m
-                        && k >= m / 2
-                        && k < dims[2] - m / 2
+                    i >= m && i < dims[0] - m && j >= m && j < dims[1] - m && k >= m / 2 && k < dims[2] - m / 2
                 };
                 let (label, hu) = if inside(14) {
                     (3u8, 1000.0)
@@ -41,26 +36,10 @@ fn synthetic(sigma_hu: f64) -> (Volume, LabelVolume) {
             }
         }
     }
-    let names = vec![
-        (0, "air".into()),
-        (1, "fat".into()),
-        (2, "muscle".into()),
-        (3, "bone".into()),
-    ];
+    let names = vec![(0, "air".into()), (1, "fat".into()), (2, "muscle".into()), (3, "bone".into())];
     (
-        Volume {
-            dims,
-            spacing_mm: [1.0; 3],
-            origin_mm: [0.0; 3],
-            data: VoxelData::I16(ct),
-        },
-        LabelVolume {
-            dims,
-            spacing_mm: [1.0; 3],
-            origin_mm: [0.0; 3],
-            labels: truth,
-            names,
-        },
+        Volume { dims, spacing_mm: [1.0; 3], origin_mm: [0.0; 3], data: VoxelData::I16(ct) },
+        LabelVolume { dims, spacing_mm: [1.0; 3], origin_mm: [0.0; 3], labels: truth, names },
     )
 }
 
@@ -77,12 +56,7 @@ fn synthetic_table() -> TissueTable {
 }
 
 fn tb(tissue: &str, min: [f64; 3], max: [f64; 3]) -> TrainingBox {
-    TrainingBox {
-        tissue: tissue.into(),
-        min,
-        max,
-        in_mm: false,
-    }
+    TrainingBox { tissue: tissue.into(), min, max, in_mm: false }
 }
 
 fn synthetic_boxes() -> Vec<TrainingBox> {
@@ -97,10 +71,7 @@ fn synthetic_boxes() -> Vec<TrainingBox> {
 #[test]
 fn synthetic_classes_are_recovered_with_dice_above_099() {
     let (ct, truth) = synthetic(25.0);
-    let params = SegmentationParams {
-        training_boxes: synthetic_boxes(),
-        ..Default::default()
-    };
+    let params = SegmentationParams { training_boxes: synthetic_boxes(), ..Default::default() };
     let seg = segment(&ct, &synthetic_table(), None, None, &params).unwrap();
     for l in 0..4u8 {
         let d = dice(&seg.labels, &truth, &[l], &[l]).unwrap();
@@ -118,12 +89,7 @@ fn synthetic_classes_are_recovered_with_dice_above_099() {
 #[test]
 fn histogram_maxima_sit_at_the_class_intensities_and_minima_between() {
     let (ct, _) = synthetic(25.0);
-    let p = HistogramParams {
-        bins: 260,
-        range_hu: [-1100.0, 1500.0],
-        smoothing_sigma_bins: 1.5,
-        ..Default::default()
-    };
+    let p = HistogramParams { bins: 260, range_hu: [-1100.0, 1500.0], smoothing_sigma_bins: 1.5, ..Default::default() };
     let h = histogram(&ct, &p).unwrap();
     assert_eq!(h.maxima_hu.len(), 4, "maxima {:?}", h.maxima_hu);
     for (m, want) in h.maxima_hu.iter().zip([-1000.0, -100.0, 50.0, 1000.0]) {
@@ -133,10 +99,7 @@ fn histogram_maxima_sit_at_the_class_intensities_and_minima_between() {
     for (w, m) in h.maxima_hu.windows(2).zip(&h.minima_hu) {
         assert!(w[0] < *m && *m < w[1]);
     }
-    assert_eq!(
-        h.counts.iter().sum::<u64>() + h.n_below + h.n_above,
-        ct.n_voxels() as u64
-    );
+    assert_eq!(h.counts.iter().sum::<u64>() + h.n_below + h.n_above, ct.n_voxels() as u64);
     // Thresholds at histogram minima: each lies on a detected minimum.
     let params = SegmentationParams {
         training_boxes: synthetic_boxes(),
@@ -151,18 +114,11 @@ fn histogram_maxima_sit_at_the_class_intensities_and_minima_between() {
 #[test]
 fn youngs_modulus_and_poisson_ratio_are_exactly_linear_between_centroids() {
     let (ct, _) = synthetic(40.0);
-    let params = SegmentationParams {
-        training_boxes: synthetic_boxes(),
-        ..Default::default()
-    };
+    let params = SegmentationParams { training_boxes: synthetic_boxes(), ..Default::default() };
     let seg = segment(&ct, &synthetic_table(), None, None, &params).unwrap();
     let (cf, cm) = (seg.knots[0].centroid_hu, seg.knots[1].centroid_hu);
-    let VoxelData::F32(e) = &seg.youngs_modulus_pa.data else {
-        panic!()
-    };
-    let VoxelData::F32(nu) = &seg.poisson_ratio.data else {
-        panic!()
-    };
+    let VoxelData::F32(e) = &seg.youngs_modulus_pa.data else { panic!() };
+    let VoxelData::F32(nu) = &seg.poisson_ratio.data else { panic!() };
     let mut n_between = 0;
     for idx in 0..ct.n_voxels() {
         let v = ct.data.get_f64(idx);
@@ -179,47 +135,23 @@ fn youngs_modulus_and_poisson_ratio_are_exactly_linear_between_centroids() {
             (1000.0 + t * 2000.0, 0.40 + t * 0.08)
         };
         // f32 storage: relative error ≤ 2^-24.
-        assert!(
-            (e[idx] as f64 - we).abs() <= 1e-6 * we.max(1.0),
-            "E at {idx}: {} vs {we}",
-            e[idx]
-        );
+        assert!((e[idx] as f64 - we).abs() <= 1e-6 * we.max(1.0), "E at {idx}: {} vs {we}", e[idx]);
         assert!((nu[idx] as f64 - wnu).abs() <= 1e-7, "nu at {idx}");
     }
     assert!(n_between > 1000);
     // Pure function: clamped at both ends, linear between.
     let k = [
-        MaterialKnot {
-            centroid_hu: 0.0,
-            youngs_modulus_pa: 10.0,
-            poisson_ratio: 0.3,
-        },
-        MaterialKnot {
-            centroid_hu: 100.0,
-            youngs_modulus_pa: 30.0,
-            poisson_ratio: 0.4,
-        },
-        MaterialKnot {
-            centroid_hu: 300.0,
-            youngs_modulus_pa: 20.0,
-            poisson_ratio: 0.45,
-        },
+        MaterialKnot { centroid_hu: 0.0, youngs_modulus_pa: 10.0, poisson_ratio: 0.3 },
+        MaterialKnot { centroid_hu: 100.0, youngs_modulus_pa: 30.0, poisson_ratio: 0.4 },
+        MaterialKnot { centroid_hu: 300.0, youngs_modulus_pa: 20.0, poisson_ratio: 0.45 },
     ];
-    for (hu, e, nu) in [
-        (-50.0, 10.0, 0.3),
-        (25.0, 15.0, 0.325),
-        (200.0, 25.0, 0.425),
-        (900.0, 20.0, 0.45),
-    ] {
+    for (hu, e, nu) in [(-50.0, 10.0, 0.3), (25.0, 15.0, 0.325), (200.0, 25.0, 0.425), (900.0, 20.0, 0.45)] {
         let (ge, gnu) = material_at(&k, hu);
         approx::assert_relative_eq!(ge, e, max_relative = 1e-14);
         approx::assert_relative_eq!(gnu, nu, max_relative = 1e-14);
     }
     // interpolate_excluded gives bone voxels the clamped end value.
-    let p2 = SegmentationParams {
-        interpolate_excluded: true,
-        ..params
-    };
+    let p2 = SegmentationParams { interpolate_excluded: true, ..params };
     let s2 = segment(&ct, &synthetic_table(), None, None, &p2).unwrap();
     let bone = ct.index(24, 20, 12);
     assert_eq!(s2.youngs_modulus_pa.data.get_f64(bone), 3000.0);
@@ -229,47 +161,19 @@ fn youngs_modulus_and_poisson_ratio_are_exactly_linear_between_centroids() {
 fn training_mask_and_mm_boxes_give_the_same_centroids_as_voxel_boxes() {
     let (ct, truth) = synthetic(25.0);
     // Ground truth as training mask (names link labels to tissues).
-    let seg = segment(
-        &ct,
-        &synthetic_table(),
-        Some(&truth),
-        None,
-        &SegmentationParams::default(),
-    )
-    .unwrap();
+    let seg = segment(&ct, &synthetic_table(), Some(&truth), None, &SegmentationParams::default()).unwrap();
     assert!(dice(&seg.labels, &truth, &[2], &[2]).unwrap() > 0.99);
-    let mm = Volume {
-        origin_mm: [-10.0, 5.0, 2.0],
-        spacing_mm: [0.5, 1.0, 2.0],
-        ..ct.clone()
-    };
-    let vox = vec![
-        tb("air", [0.0, 0.0, 0.0], [2.0, 39.0, 23.0]),
-        tb("bone", [20.0, 16.0, 8.0], [26.0, 22.0, 14.0]),
-    ];
+    let mm = Volume { origin_mm: [-10.0, 5.0, 2.0], spacing_mm: [0.5, 1.0, 2.0], ..ct.clone() };
+    let vox = vec![tb("air", [0.0, 0.0, 0.0], [2.0, 39.0, 23.0]), tb("bone", [20.0, 16.0, 8.0], [26.0, 22.0, 14.0])];
     let in_mm: Vec<TrainingBox> = vox
         .iter()
-        .map(|b| TrainingBox {
-            min: mm.world_mm(b.min),
-            max: mm.world_mm(b.max),
-            in_mm: true,
-            ..b.clone()
-        })
+        .map(|b| TrainingBox { min: mm.world_mm(b.min), max: mm.world_mm(b.max), in_mm: true, ..b.clone() })
         .collect();
     let t = synthetic_table();
     let with = |boxes: Vec<TrainingBox>| {
-        segment(
-            &mm,
-            &t,
-            Some(&truth),
-            None,
-            &SegmentationParams {
-                training_boxes: boxes,
-                ..Default::default()
-            },
-        )
-        .unwrap()
-        .classes
+        segment(&mm, &t, Some(&truth), None, &SegmentationParams { training_boxes: boxes, ..Default::default() })
+            .unwrap()
+            .classes
     };
     assert_eq!(with(vox), with(in_mm));
 }
@@ -278,10 +182,7 @@ fn training_mask_and_mm_boxes_give_the_same_centroids_as_voxel_boxes() {
 fn invalid_inputs_give_clear_errors() {
     let (ct, _) = synthetic(10.0);
     let t = synthetic_table();
-    let p = |boxes| SegmentationParams {
-        training_boxes: boxes,
-        ..Default::default()
-    };
+    let p = |boxes| SegmentationParams { training_boxes: boxes, ..Default::default() };
     let msg = |r: crate::Result<Segmentation>| r.err().map(|e| e.to_string()).unwrap_or_default();
     // Box outside the volume.
     let mut b = synthetic_boxes();
@@ -292,14 +193,7 @@ fn invalid_inputs_give_clear_errors() {
     b[0].tissue = "skin".into();
     assert!(msg(segment(&ct, &t, None, None, &p(b))).contains("not in the table"));
     // Missing centroid (no training for fat, no centroid_hu).
-    assert!(msg(segment(
-        &ct,
-        &t,
-        None,
-        None,
-        &p(synthetic_boxes()[..1].to_vec())
-    ))
-    .contains("no training region"));
+    assert!(msg(segment(&ct, &t, None, None, &p(synthetic_boxes()[..1].to_vec()))).contains("no training region"));
     // Overlapping centroids: fat and muscle trained on the same box.
     let mut b = synthetic_boxes();
     b[1] = b[2].clone();
@@ -307,50 +201,21 @@ fn invalid_inputs_give_clear_errors() {
     assert!(msg(segment(&ct, &t, None, None, &p(b))).contains("overlap"));
     // All voxels in one class.
     let mut far = TissueTable::thesis_default();
-    for (tissue, c) in far
-        .tissues
-        .iter_mut()
-        .zip([5000.0, 6000.0, 7000.0, 8000.0, 9000.0])
-    {
+    for (tissue, c) in far.tissues.iter_mut().zip([5000.0, 6000.0, 7000.0, 8000.0, 9000.0]) {
         tissue.centroid_hu = Some(c);
     }
-    assert!(msg(segment(
-        &ct,
-        &far,
-        None,
-        None,
-        &SegmentationParams::default()
-    ))
-    .contains("one class"));
+    assert!(msg(segment(&ct, &far, None, None, &SegmentationParams::default())).contains("one class"));
     // NaN voxel.
-    let mut nan = Volume {
-        data: VoxelData::F32(vec![0.0; ct.n_voxels()]),
-        ..ct.clone()
-    };
+    let mut nan = Volume { data: VoxelData::F32(vec![0.0; ct.n_voxels()]), ..ct.clone() };
     if let VoxelData::F32(v) = &mut nan.data {
         v[5] = f32::NAN;
     }
     assert!(msg(segment(&nan, &t, None, None, &p(synthetic_boxes()))).contains("voxel 5"));
     assert!(histogram(&nan, &HistogramParams::default()).is_err());
     // Bad params.
-    assert!(HistogramParams {
-        bins: 1,
-        ..Default::default()
-    }
-    .validate()
-    .is_err());
-    assert!(HistogramParams {
-        min_prominence_ratio: 0.5,
-        ..Default::default()
-    }
-    .validate()
-    .is_err());
-    assert!(SegmentationParams {
-        min_centroid_separation_hu: 0.0,
-        ..Default::default()
-    }
-    .validate()
-    .is_err());
+    assert!(HistogramParams { bins: 1, ..Default::default() }.validate().is_err());
+    assert!(HistogramParams { min_prominence_ratio: 0.5, ..Default::default() }.validate().is_err());
+    assert!(SegmentationParams { min_centroid_separation_hu: 0.0, ..Default::default() }.validate().is_err());
     // Empty class is reported, not an error: a 5th tissue whose centroid no voxel is nearest to.
     let mut t5 = t.clone();
     t5.tissues.push(Tissue {
@@ -372,22 +237,13 @@ fn default_tissue_table_ron_is_table_5_5() {
     let t = TissueTable::thesis_default();
     assert_eq!(parsed, t);
     let fat = t.by_name("fat").unwrap();
-    assert_eq!(
-        (fat.centroid_hu, fat.youngs_modulus_pa, fat.poisson_ratio),
-        (Some(266.0), Some(140.0), Some(0.45))
-    );
+    assert_eq!((fat.centroid_hu, fat.youngs_modulus_pa, fat.poisson_ratio), (Some(266.0), Some(140.0), Some(0.45)));
     assert_eq!(t.by_name("muscle").unwrap().spring_stiffness, Some(120.0));
     assert_eq!(t.by_name("bone").unwrap().role, TissueRole::Rigid);
     assert_eq!(t.deformable_labels(), [1, 2]);
-    assert_eq!(
-        TissueTable::from_ron_str(&t.to_ron_string().unwrap()).unwrap(),
-        t
-    );
+    assert_eq!(TissueTable::from_ron_str(&t.to_ron_string().unwrap()).unwrap(), t);
     // deny_unknown_fields, duplicate labels, bad ν.
-    assert!(TissueTable::from_ron_str(
-        "(tissues: [(name: \"a\", label: 0, role: Ignored, colour: 3)])"
-    )
-    .is_err());
+    assert!(TissueTable::from_ron_str("(tissues: [(name: \"a\", label: 0, role: Ignored, colour: 3)])").is_err());
     assert!(TissueTable::from_ron_str(
         "(tissues: [(name: \"a\", label: 0, role: Ignored), (name: \"b\", label: 0, role: Ignored)])"
     )
@@ -408,16 +264,9 @@ fn real_headsq_histogram_has_air_soft_tissue_peaks_and_a_bone_tail() {
     let h = histogram(&ct, &HistogramParams::default()).unwrap();
     eprintln!("headsq maxima {:?} minima {:?}", h.maxima_hu, h.minima_hu);
     let air = h.maxima_hu.iter().copied().find(|&m| m < -900.0);
-    let soft = h
-        .maxima_hu
-        .iter()
-        .copied()
-        .find(|&m| (-100.0..=150.0).contains(&m));
+    let soft = h.maxima_hu.iter().copied().find(|&m| (-100.0..=150.0).contains(&m));
     assert!(air.is_some() && soft.is_some(), "maxima {:?}", h.maxima_hu);
-    let above_1000: u64 = (0..h.counts.len())
-        .filter(|&b| h.bin_center_hu(b) > 1000.0)
-        .map(|b| h.counts[b])
-        .sum();
+    let above_1000: u64 = (0..h.counts.len()).filter(|&b| h.bin_center_hu(b) > 1000.0).map(|b| h.counts[b]).sum();
     assert!(above_1000 > 100, "bone tail has {above_1000} voxels");
     // Segment with histogram-derived centroids and write a preview.
     let mut table = TissueTable::from_ron_str(
@@ -430,21 +279,13 @@ fn real_headsq_histogram_has_air_soft_tissue_peaks_and_a_bone_tail() {
     .unwrap();
     table.tissues[0].centroid_hu = air;
     table.tissues[1].centroid_hu = soft;
-    let params = SegmentationParams {
-        thresholds_at_histogram_minima: true,
-        ..Default::default()
-    };
+    let params = SegmentationParams { thresholds_at_histogram_minima: true, ..Default::default() };
     let seg = segment(&ct, &table, None, Some(&h), &params).unwrap();
-    eprintln!(
-        "thresholds {:?}, classes {:?}",
-        seg.thresholds_hu, seg.classes
-    );
+    eprintln!("thresholds {:?}, classes {:?}", seg.thresholds_hu, seg.classes);
     for c in &seg.classes {
         assert!(c.voxel_count > 1000, "{c:?}");
     }
-    let dir = std::env::var_os("FACEFLOW_PREVIEW_DIR")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(std::env::temp_dir);
+    let dir = std::env::var_os("FACEFLOW_PREVIEW_DIR").map(std::path::PathBuf::from).unwrap_or_else(std::env::temp_dir);
     let k = ct.dims[2] * 2 / 3;
     let path = dir.join("faceflow_headsq_labels.png");
     write_label_preview_png(&ct, &seg.labels, k, 6, &path).unwrap();
@@ -463,9 +304,7 @@ fn timing_cthead_read_histogram_segment() {
     let h = histogram(&ct, &HistogramParams::default()).unwrap();
     let t2 = std::time::Instant::now();
     let mut table = TissueTable::thesis_default();
-    table
-        .tissues
-        .retain(|t| t.name != "fat" && t.name != "metal");
+    table.tissues.retain(|t| t.name != "fat" && t.name != "metal");
     table.tissues[1].centroid_hu = Some(40.0);
     let seg = segment(&ct, &table, None, Some(&h), &SegmentationParams::default()).unwrap();
     let t3 = std::time::Instant::now();
@@ -475,9 +314,6 @@ fn timing_cthead_read_histogram_segment() {
         t2 - t1,
         t3 - t2,
         h.maxima_hu,
-        seg.classes
-            .iter()
-            .map(|c| (c.name.clone(), c.voxel_count))
-            .collect::<Vec<_>>()
+        seg.classes.iter().map(|c| (c.name.clone(), c.voxel_count)).collect::<Vec<_>>()
     );
 }

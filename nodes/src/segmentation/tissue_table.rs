@@ -98,20 +98,8 @@ impl TissueTable {
         TissueTable {
             tissues: vec![
                 t("air", 0, TissueRole::Ignored, 203.0 - 1024.0, None),
-                t(
-                    "fat",
-                    1,
-                    TissueRole::Deformable,
-                    1290.0 - 1024.0,
-                    Some((140.0, 0.45, 124.0)),
-                ),
-                t(
-                    "muscle",
-                    2,
-                    TissueRole::Deformable,
-                    1246.0 - 1024.0,
-                    Some((140.0, 0.45, 120.0)),
-                ),
+                t("fat", 1, TissueRole::Deformable, 1290.0 - 1024.0, Some((140.0, 0.45, 124.0))),
+                t("muscle", 2, TissueRole::Deformable, 1246.0 - 1024.0, Some((140.0, 0.45, 120.0))),
                 t("bone", 3, TissueRole::Rigid, 2730.0 - 1024.0, None),
                 t("metal", 4, TissueRole::Rigid, 4150.0 - 1024.0, None),
             ],
@@ -120,8 +108,8 @@ impl TissueTable {
 
     /// Parses and validates a RON tissue table.
     pub fn from_ron_str(text: &str) -> Result<Self> {
-        let t: TissueTable = ron::from_str(text)
-            .map_err(|e| Error::invalid(format!("tissue table is not valid RON: {e}")))?;
+        let t: TissueTable =
+            ron::from_str(text).map_err(|e| Error::invalid(format!("tissue table is not valid RON: {e}")))?;
         t.validate()?;
         Ok(t)
     }
@@ -144,12 +132,8 @@ impl TissueTable {
 
     /// Labels of the deformable tissues (those that get E and ν), increasing.
     pub fn deformable_labels(&self) -> Vec<u8> {
-        let mut l: Vec<u8> = self
-            .tissues
-            .iter()
-            .filter(|t| t.role == TissueRole::Deformable)
-            .map(|t| t.label)
-            .collect();
+        let mut l: Vec<u8> =
+            self.tissues.iter().filter(|t| t.role == TissueRole::Deformable).map(|t| t.label).collect();
         l.sort_unstable();
         l
     }
@@ -157,18 +141,13 @@ impl TissueTable {
     /// Checks unique names and labels, and material values for deformable tissues.
     pub fn validate(&self) -> Result<()> {
         if self.tissues.is_empty() {
-            return Err(Error::invalid(
-                "tissue table is empty; list at least two tissues",
-            ));
+            return Err(Error::invalid("tissue table is empty; list at least two tissues"));
         }
         for (i, t) in self.tissues.iter().enumerate() {
             if t.name.trim().is_empty() {
                 return Err(Error::invalid(format!("tissue #{i} has an empty name")));
             }
-            if let Some(o) = self.tissues[..i]
-                .iter()
-                .find(|o| o.name == t.name || o.label == t.label)
-            {
+            if let Some(o) = self.tissues[..i].iter().find(|o| o.name == t.name || o.label == t.label) {
                 return Err(Error::invalid(format!(
                     "tissues '{}' and '{}' share a name or label ({}); names and labels must be unique",
                     o.name, t.name, t.label
@@ -176,17 +155,11 @@ impl TissueTable {
             }
             let finite = |v: Option<f64>| v.is_none_or(f64::is_finite);
             if !(finite(t.centroid_hu) && finite(t.youngs_modulus_pa) && finite(t.poisson_ratio)) {
-                return Err(Error::invalid(format!(
-                    "tissue '{}' has a non-finite value",
-                    t.name
-                )));
+                return Err(Error::invalid(format!("tissue '{}' has a non-finite value", t.name)));
             }
             if let Some(k) = t.spring_stiffness {
                 if !(k.is_finite() && k > 0.0) {
-                    return Err(Error::invalid(format!(
-                        "tissue '{}': spring_stiffness must be > 0, got {k}",
-                        t.name
-                    )));
+                    return Err(Error::invalid(format!("tissue '{}': spring_stiffness must be > 0, got {k}", t.name)));
                 }
             }
             if t.role == TissueRole::Deformable {

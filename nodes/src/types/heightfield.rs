@@ -46,11 +46,7 @@ impl HeightField {
     /// World point (mm) for chart coordinates (φ, z) at radius r.
     #[inline]
     pub fn point(&self, phi: f64, z: f64, r: f64) -> [f64; 3] {
-        [
-            self.axis_xy_mm[0] + r * phi.sin(),
-            self.axis_xy_mm[1] - r * phi.cos(),
-            z,
-        ]
+        [self.axis_xy_mm[0] + r * phi.sin(), self.axis_xy_mm[1] - r * phi.cos(), z]
     }
     /// Chart coordinates (φ, z) and radius of a world point (mm).
     pub fn chart_of(&self, p: [f64; 3]) -> (f64, f64, f64) {

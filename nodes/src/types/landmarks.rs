@@ -23,19 +23,13 @@ pub struct Landmarks {
 impl Landmarks {
     /// Position of the landmark called `name`.
     pub fn get(&self, name: &str) -> Option<[f64; 3]> {
-        self.points
-            .iter()
-            .find(|l| l.name == name)
-            .map(|l| l.position_mm)
+        self.points.iter().find(|l| l.name == name).map(|l| l.position_mm)
     }
     /// Adds or replaces a landmark.
     pub fn set(&mut self, name: &str, position_mm: [f64; 3]) {
         match self.points.iter_mut().find(|l| l.name == name) {
             Some(l) => l.position_mm = position_mm,
-            None => self.points.push(Landmark {
-                name: name.to_string(),
-                position_mm,
-            }),
+            None => self.points.push(Landmark { name: name.to_string(), position_mm }),
         }
     }
     /// Names in order.

@@ -25,11 +25,7 @@ pub struct TriMesh {
 impl TriMesh {
     /// Mesh from positions and triangles only.
     pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Self {
-        Self {
-            positions,
-            triangles,
-            ..Default::default()
-        }
+        Self { positions, triangles, ..Default::default() }
     }
     /// Number of vertices.
     pub fn n_vertices(&self) -> usize {
@@ -46,11 +42,7 @@ impl TriMesh {
             let [a, b, c] = t.map(|i| self.positions[i as usize]);
             let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            let cr = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
+            let cr = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
             for &i in t {
                 for k in 0..3 {
                     n[i as usize][k] += cr[k];
@@ -59,11 +51,7 @@ impl TriMesh {
         }
         for v in &mut n {
             let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            *v = if l > 0.0 {
-                [v[0] / l, v[1] / l, v[2] / l]
-            } else {
-                [0.0, 0.0, 1.0]
-            };
+            *v = if l > 0.0 { [v[0] / l, v[1] / l, v[2] / l] } else { [0.0, 0.0, 1.0] };
         }
         n
     }
@@ -82,31 +70,13 @@ impl TriMesh {
     }
     /// Checks indices, attribute lengths and finiteness.
     pub fn sanity_check(&self) -> Result<(), String> {
-        let Self {
-            positions,
-            triangles,
-            normals,
-            chart,
-            uv,
-            colors,
-            attributes,
-        } = self;
+        let Self { positions, triangles, normals, chart, uv, colors, attributes } = self;
         let n = positions.len();
-        if let Some((i, p)) = positions
-            .iter()
-            .enumerate()
-            .find(|(_, p)| p.iter().any(|c| !c.is_finite()))
-        {
+        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| p.iter().any(|c| !c.is_finite())) {
             return Err(format!("vertex {i} has a non-finite position {p:?}"));
         }
-        if let Some((t, tri)) = triangles
-            .iter()
-            .enumerate()
-            .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
-        {
-            return Err(format!(
-                "triangle {t} {tri:?} indexes past the {n} vertices"
-            ));
+        if let Some((t, tri)) = triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as usize >= n)) {
+            return Err(format!("triangle {t} {tri:?} indexes past the {n} vertices"));
         }
         let lens = [
             ("normals", normals.as_ref().map(|v| v.len())),
@@ -123,10 +93,7 @@ impl TriMesh {
         }
         for (name, a) in attributes {
             if a.len() != n {
-                return Err(format!(
-                    "attribute '{name}' has {} entries for {n} vertices",
-                    a.len()
-                ));
+                return Err(format!("attribute '{name}' has {} entries for {n} vertices", a.len()));
             }
         }
         Ok(())

@@ -23,28 +23,17 @@ pub struct Table {
 impl Table {
     /// Empty table with these columns.
     pub fn new(columns: &[&str]) -> Self {
-        Self {
-            columns: columns.iter().map(|c| c.to_string()).collect(),
-            rows: vec![],
-        }
+        Self { columns: columns.iter().map(|c| c.to_string()).collect(), rows: vec![] }
     }
     /// Appends a row; panics if the cell count differs from the column count (a programming error).
     #[track_caller]
     pub fn push(&mut self, row: Vec<Cell>) {
-        assert_eq!(
-            row.len(),
-            self.columns.len(),
-            "row width must match the column count"
-        );
+        assert_eq!(row.len(), self.columns.len(), "row width must match the column count");
         self.rows.push(row);
     }
     /// Renders as a GitHub-flavoured Markdown table.
     pub fn to_markdown(&self) -> String {
-        let mut s = format!(
-            "| {} |\n|{}\n",
-            self.columns.join(" | "),
-            "---|".repeat(self.columns.len())
-        );
+        let mut s = format!("| {} |\n|{}\n", self.columns.join(" | "), "---|".repeat(self.columns.len()));
         for r in &self.rows {
             let cells: Vec<String> = r
                 .iter()

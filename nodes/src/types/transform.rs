@@ -50,8 +50,6 @@ impl Transform {
     }
     /// The inverse, if the linear part is invertible.
     pub fn inverse(&self) -> Option<Transform> {
-        self.to_matrix()
-            .try_inverse()
-            .map(|m| Self::from_matrix(&m))
+        self.to_matrix().try_inverse().map(|m| Self::from_matrix(&m))
     }
 }

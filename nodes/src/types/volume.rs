@@ -113,12 +113,7 @@ impl Volume {
     }
     /// Checks that the sample count matches `dims` and spacing is positive and finite.
     pub fn sanity_check(&self) -> Result<(), String> {
-        let Self {
-            dims,
-            spacing_mm,
-            origin_mm,
-            data,
-        } = self;
+        let Self { dims, spacing_mm, origin_mm, data } = self;
         if dims.contains(&0) {
             return Err(format!("volume has an empty dimension: {dims:?}"));
         }
@@ -131,14 +126,10 @@ impl Volume {
             ));
         }
         if spacing_mm.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(format!(
-                "volume spacing must be positive, got {spacing_mm:?} mm"
-            ));
+            return Err(format!("volume spacing must be positive, got {spacing_mm:?} mm"));
         }
         if origin_mm.iter().any(|o| !o.is_finite()) {
-            return Err(format!(
-                "volume origin must be finite, got {origin_mm:?} mm"
-            ));
+            return Err(format!("volume origin must be finite, got {origin_mm:?} mm"));
         }
         Ok(())
     }
@@ -167,9 +158,6 @@ impl LabelVolume {
     }
     /// Name of a label value, if declared.
     pub fn name_of(&self, label: u8) -> Option<&str> {
-        self.names
-            .iter()
-            .find(|(l, _)| *l == label)
-            .map(|(_, n)| n.as_str())
+        self.names.iter().find(|(l, _)| *l == label).map(|(_, n)| n.as_str())
     }
 }

@@ -28,11 +28,7 @@ pub const SLICE_SPACING_REL_TOLERANCE: f64 = 0.01;
 /// Absolute tolerance (mm) for equal geometry between slices and for duplicate positions.
 pub const GEOMETRY_TOLERANCE_MM: f64 = 1e-3;
 
-const UNCOMPRESSED: [&str; 3] = [
-    "1.2.840.10008.1.2",
-    "1.2.840.10008.1.2.1",
-    "1.2.840.10008.1.2.2",
-];
+const UNCOMPRESSED: [&str; 3] = ["1.2.840.10008.1.2", "1.2.840.10008.1.2.1", "1.2.840.10008.1.2.2"];
 
 struct Slice {
     path: PathBuf,
@@ -49,10 +45,7 @@ struct Slice {
 /// True when `path` starts with the 128-byte preamble and "DICM" magic.
 pub fn is_dicom_file(path: &Path) -> bool {
     let mut buf = [0u8; 132];
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut buf))
-        .is_ok()
-        && &buf[128..132] == b"DICM"
+    std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut buf)).is_ok() && &buf[128..132] == b"DICM"
 }
 
 /// Reads all DICOM files of a folder (files without the DICM magic are skipped) as one series.
@@ -67,10 +60,7 @@ pub fn read_dicom_series_dir(dir: &Path) -> Result<Volume> {
     }
     files.sort();
     if files.is_empty() {
-        return Err(Error::format(
-            dir,
-            "folder holds no DICOM files (no 'DICM' magic found)",
-        ));
+        return Err(Error::format(dir, "folder holds no DICOM files (no 'DICM' magic found)"));
     }
     read_dicom_series(&files)
 }
@@ -85,10 +75,7 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
     }
     let Some(first) = slices.first() else {
         let p = files.first().cloned().unwrap_or_default();
-        return Err(Error::format(
-            p,
-            "no image slices among the DICOM files (only DICOMDIR or non-image objects)",
-        ));
+        return Err(Error::format(p, "no image slices among the DICOM files (only DICOMDIR or non-image objects)"));
     };
     let p0 = first.path.clone();
     if let Some(other) = slices.iter().find(|s| s.series_uid != first.series_uid) {
@@ -105,9 +92,7 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
     for s in &slices[1..] {
         let same = s.rows == first.rows
             && s.cols == first.cols
-            && (0..2).all(|a| {
-                (s.spacing_rc_mm[a] - first.spacing_rc_mm[a]).abs() <= GEOMETRY_TOLERANCE_MM
-            })
+            && (0..2).all(|a| (s.spacing_rc_mm[a] - first.spacing_rc_mm[a]).abs() <= GEOMETRY_TOLERANCE_MM)
             && (0..6).all(|a| (s.iop[a] - first.iop[a]).abs() <= 1e-4);
         if !same {
             return Err(Error::format(
@@ -120,93 +105,68 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
             ));
         }
     }
-    let (iop, spacing_rc_mm, thickness_mm, first_ipp) = (
-        first.iop,
-        first.spacing_rc_mm,
-        first.thickness_mm,
-        first.ipp,
-    );
+    let (iop, spacing_rc_mm, thickness_mm, first_ipp) = (first.iop, first.spacing_rc_mm, first.thickness_mm, first.ipp);
     let r = [iop[0], iop[1], iop[2]];
     let c = [iop[3], iop[4], iop[5]];
     let n = cross(r, c);
     let nn = dot(n, n).sqrt();
     if nn.is_nan() || nn <= 0.5 {
-        return Err(Error::format(
-            &p0,
-            format!("ImageOrientationPatient {iop:?} is degenerate"),
-        ));
+        return Err(Error::format(&p0, format!("ImageOrientationPatient {iop:?} is degenerate")));
     }
     let n = [n[0] / nn, n[1] / nn, n[2] / nn];
-    let (positions, spacing_z) = if slices.len() == 1 {
-        (
-            vec![first_ipp.unwrap_or([0.0; 3])],
-            thickness_mm.filter(|t| *t > 0.0).unwrap_or(1.0),
-        )
-    } else {
-        let mut pos = Vec::with_capacity(slices.len());
-        for s in &slices {
-            pos.push(s.ipp.ok_or_else(|| {
-                Error::format(
-                    &s.path,
-                    "slice lacks ImagePositionPatient; cannot order the series",
-                )
-            })?);
-        }
-        let mut order: Vec<usize> = (0..slices.len()).collect();
-        order.sort_by(|&a, &b| dot(pos[a], n).total_cmp(&dot(pos[b], n)));
-        let sorted_pos: Vec<[f64; 3]> = order.iter().map(|&i| pos[i]).collect();
-        let mut sorted = Vec::with_capacity(slices.len());
-        let mut taken: Vec<Option<Slice>> = slices.into_iter().map(Some).collect();
-        for &i in &order {
-            sorted.extend(taken[i].take());
-        }
-        slices = sorted;
-        let s: Vec<f64> = sorted_pos.iter().map(|p| dot(*p, n)).collect();
-        let gaps: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
-        if let Some(k) = gaps.iter().position(|&g| g <= GEOMETRY_TOLERANCE_MM) {
-            return Err(Error::format(
-                &slices[k + 1].path,
-                format!(
-                    "duplicate slice position {:?} (also in {})",
-                    sorted_pos[k + 1],
-                    slices[k].path.display()
-                ),
-            ));
-        }
-        let mean = (s[s.len() - 1] - s[0]) / gaps.len() as f64;
-        let tol = (SLICE_SPACING_REL_TOLERANCE * mean).max(GEOMETRY_TOLERANCE_MM);
-        if let Some(k) = gaps.iter().position(|&g| (g - mean).abs() > tol) {
-            return Err(Error::format(
-                &slices[k + 1].path,
-                format!(
+    let (positions, spacing_z) =
+        if slices.len() == 1 {
+            (vec![first_ipp.unwrap_or([0.0; 3])], thickness_mm.filter(|t| *t > 0.0).unwrap_or(1.0))
+        } else {
+            let mut pos = Vec::with_capacity(slices.len());
+            for s in &slices {
+                pos.push(s.ipp.ok_or_else(|| {
+                    Error::format(&s.path, "slice lacks ImagePositionPatient; cannot order the series")
+                })?);
+            }
+            let mut order: Vec<usize> = (0..slices.len()).collect();
+            order.sort_by(|&a, &b| dot(pos[a], n).total_cmp(&dot(pos[b], n)));
+            let sorted_pos: Vec<[f64; 3]> = order.iter().map(|&i| pos[i]).collect();
+            let mut sorted = Vec::with_capacity(slices.len());
+            let mut taken: Vec<Option<Slice>> = slices.into_iter().map(Some).collect();
+            for &i in &order {
+                sorted.extend(taken[i].take());
+            }
+            slices = sorted;
+            let s: Vec<f64> = sorted_pos.iter().map(|p| dot(*p, n)).collect();
+            let gaps: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+            if let Some(k) = gaps.iter().position(|&g| g <= GEOMETRY_TOLERANCE_MM) {
+                return Err(Error::format(
+                    &slices[k + 1].path,
+                    format!("duplicate slice position {:?} (also in {})", sorted_pos[k + 1], slices[k].path.display()),
+                ));
+            }
+            let mean = (s[s.len() - 1] - s[0]) / gaps.len() as f64;
+            let tol = (SLICE_SPACING_REL_TOLERANCE * mean).max(GEOMETRY_TOLERANCE_MM);
+            if let Some(k) = gaps.iter().position(|&g| (g - mean).abs() > tol) {
+                return Err(Error::format(
+                    &slices[k + 1].path,
+                    format!(
                     "non-uniform slice spacing: gap {:.4} mm before this slice, mean {mean:.4} mm; missing slices or a \
                      mixed series (resample to uniform spacing first)",
                     gaps[k]
                 ),
-            ));
-        }
-        // In-plane drift of the positions means a sheared (tilted-gantry) stack.
-        for (k, p) in sorted_pos.iter().enumerate() {
-            let d = [
-                p[0] - sorted_pos[0][0],
-                p[1] - sorted_pos[0][1],
-                p[2] - sorted_pos[0][2],
-            ];
-            let along = dot(d, n);
-            let off = [
-                d[0] - along * n[0],
-                d[1] - along * n[1],
-                d[2] - along * n[2],
-            ];
-            if dot(off, off).sqrt() > tol.max(0.01 * spacing_rc_mm[0]) {
-                return Err(Error::format(
-                    &slices[k].path,
-                    "slice positions drift in-plane (gantry tilt); resample the series first",
                 ));
             }
-        }
-        (sorted_pos, mean)
-    };
+            // In-plane drift of the positions means a sheared (tilted-gantry) stack.
+            for (k, p) in sorted_pos.iter().enumerate() {
+                let d = [p[0] - sorted_pos[0][0], p[1] - sorted_pos[0][1], p[2] - sorted_pos[0][2]];
+                let along = dot(d, n);
+                let off = [d[0] - along * n[0], d[1] - along * n[1], d[2] - along * n[2]];
+                if dot(off, off).sqrt() > tol.max(0.01 * spacing_rc_mm[0]) {
+                    return Err(Error::format(
+                        &slices[k].path,
+                        "slice positions drift in-plane (gantry tilt); resample the series first",
+                    ));
+                }
+            }
+            (sorted_pos, mean)
+        };
     let first = &slices[0];
     let dims = [first.cols, first.rows, slices.len()];
     let n_vox = n_voxels_checked(dims, &p0)?;
@@ -221,11 +181,7 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -233,9 +189,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 fn get_str(obj: &DefaultDicomObject, tag: Tag) -> Option<String> {
     let e = obj.element_opt(tag).ok()??;
-    e.to_str()
-        .ok()
-        .map(|s| s.trim().trim_end_matches('\0').to_string())
+    e.to_str().ok().map(|s| s.trim().trim_end_matches('\0').to_string())
 }
 fn get_floats(obj: &DefaultDicomObject, tag: Tag) -> Option<Vec<f64>> {
     let e = obj.element_opt(tag).ok()??;
@@ -248,9 +202,8 @@ fn get_int(obj: &DefaultDicomObject, tag: Tag) -> Option<i64> {
 
 /// Parses one file; `Ok(None)` for objects without pixel data (DICOMDIR, reports).
 fn read_slice(path: &Path) -> Result<Option<Slice>> {
-    let obj = OpenFileOptions::new()
-        .open_file(path)
-        .map_err(|e| Error::format(path, format!("cannot parse DICOM: {e}")))?;
+    let obj =
+        OpenFileOptions::new().open_file(path).map_err(|e| Error::format(path, format!("cannot parse DICOM: {e}")))?;
     let ts = obj.meta().transfer_syntax().to_string();
     let Ok(Some(pixel)) = obj.element_opt(tags::PIXEL_DATA) else {
         return Ok(None);
@@ -258,7 +211,9 @@ fn read_slice(path: &Path) -> Result<Option<Slice>> {
     if !UNCOMPRESSED.contains(&ts.as_str()) {
         return Err(Error::format(
             path,
-            format!("transfer syntax {ts} (compressed) is not supported; decompress the series first (e.g. gdcmconv --raw)"),
+            format!(
+                "transfer syntax {ts} (compressed) is not supported; decompress the series first (e.g. gdcmconv --raw)"
+            ),
         ));
     }
     let req = |tag: Tag, name: &str| {
@@ -267,24 +222,15 @@ fn read_slice(path: &Path) -> Result<Option<Slice>> {
     let rows = req(tags::ROWS, "Rows")?;
     let cols = req(tags::COLUMNS, "Columns")?;
     if !(1..=65535).contains(&rows) || !(1..=65535).contains(&cols) {
-        return Err(Error::format(
-            path,
-            format!("invalid image size {cols}×{rows}"),
-        ));
+        return Err(Error::format(path, format!("invalid image size {cols}×{rows}")));
     }
     let (rows, cols) = (rows as usize, cols as usize);
     let spp = get_int(&obj, tags::SAMPLES_PER_PIXEL).unwrap_or(1);
     if spp != 1 {
-        return Err(Error::format(
-            path,
-            format!("SamplesPerPixel = {spp}; only greyscale CT is supported"),
-        ));
+        return Err(Error::format(path, format!("SamplesPerPixel = {spp}; only greyscale CT is supported")));
     }
     if get_int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1) > 1 {
-        return Err(Error::format(
-            path,
-            "multi-frame DICOM is not supported; use one file per slice",
-        ));
+        return Err(Error::format(path, "multi-frame DICOM is not supported; use one file per slice"));
     }
     let bits_alloc = req(tags::BITS_ALLOCATED, "BitsAllocated")?;
     let bits_stored = get_int(&obj, tags::BITS_STORED).unwrap_or(bits_alloc);
@@ -292,54 +238,31 @@ fn read_slice(path: &Path) -> Result<Option<Slice>> {
     if !(bits_alloc == 8 || bits_alloc == 16) || !(1..=bits_alloc).contains(&bits_stored) {
         return Err(Error::format(
             path,
-            format!(
-                "BitsAllocated {bits_alloc} / BitsStored {bits_stored} unsupported (8 or 16 bits)"
-            ),
+            format!("BitsAllocated {bits_alloc} / BitsStored {bits_stored} unsupported (8 or 16 bits)"),
         ));
     }
-    let slope = get_floats(&obj, tags::RESCALE_SLOPE)
-        .and_then(|v| v.first().copied())
-        .unwrap_or(1.0);
-    let intercept = get_floats(&obj, tags::RESCALE_INTERCEPT)
-        .and_then(|v| v.first().copied())
-        .unwrap_or(0.0);
+    let slope = get_floats(&obj, tags::RESCALE_SLOPE).and_then(|v| v.first().copied()).unwrap_or(1.0);
+    let intercept = get_floats(&obj, tags::RESCALE_INTERCEPT).and_then(|v| v.first().copied()).unwrap_or(0.0);
     if !(slope.is_finite() && intercept.is_finite()) || slope == 0.0 {
-        return Err(Error::format(
-            path,
-            format!("invalid RescaleSlope {slope} / RescaleIntercept {intercept}"),
-        ));
+        return Err(Error::format(path, format!("invalid RescaleSlope {slope} / RescaleIntercept {intercept}")));
     }
-    let spacing = get_floats(&obj, tags::PIXEL_SPACING)
-        .ok_or_else(|| Error::format(path, "DICOM slice lacks PixelSpacing"))?;
+    let spacing =
+        get_floats(&obj, tags::PIXEL_SPACING).ok_or_else(|| Error::format(path, "DICOM slice lacks PixelSpacing"))?;
     if spacing.len() != 2 || spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(Error::format(
-            path,
-            format!("invalid PixelSpacing {spacing:?}"),
-        ));
+        return Err(Error::format(path, format!("invalid PixelSpacing {spacing:?}")));
     }
-    let iop = get_floats(&obj, tags::IMAGE_ORIENTATION_PATIENT)
-        .unwrap_or_else(|| vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    let iop = get_floats(&obj, tags::IMAGE_ORIENTATION_PATIENT).unwrap_or_else(|| vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
     if iop.len() != 6 || iop.iter().any(|v| !v.is_finite()) {
-        return Err(Error::format(
-            path,
-            format!("invalid ImageOrientationPatient {iop:?}"),
-        ));
+        return Err(Error::format(path, format!("invalid ImageOrientationPatient {iop:?}")));
     }
     let ipp = match get_floats(&obj, tags::IMAGE_POSITION_PATIENT) {
         None => None,
         Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => Some([v[0], v[1], v[2]]),
-        Some(v) => {
-            return Err(Error::format(
-                path,
-                format!("invalid ImagePositionPatient {v:?}"),
-            ))
-        }
+        Some(v) => return Err(Error::format(path, format!("invalid ImagePositionPatient {v:?}"))),
     };
     let n = rows * cols;
     let stored: Vec<i64> = match pixel.value() {
-        Value::Primitive(PrimitiveValue::U16(v)) if bits_alloc == 16 => {
-            v.iter().take(n).map(|&x| x as i64).collect()
-        }
+        Value::Primitive(PrimitiveValue::U16(v)) if bits_alloc == 16 => v.iter().take(n).map(|&x| x as i64).collect(),
         Value::Primitive(PrimitiveValue::I16(v)) if bits_alloc == 16 => {
             v.iter().take(n).map(|&x| x as u16 as i64).collect()
         }
@@ -350,30 +273,21 @@ fn read_slice(path: &Path) -> Result<Option<Slice>> {
                 let be = ts == "1.2.840.10008.1.2.2";
                 v.chunks_exact(2)
                     .take(n)
-                    .map(|b| if be { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) } as i64)
+                    .map(
+                        |b| if be { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) } as i64,
+                    )
                     .collect()
             }
         }
         Value::PixelSequence(_) => {
-            return Err(Error::format(
-                path,
-                "encapsulated (compressed) pixel data is not supported",
-            ));
+            return Err(Error::format(path, "encapsulated (compressed) pixel data is not supported"));
         }
-        _ => {
-            return Err(Error::format(
-                path,
-                "PixelData has an unexpected value representation",
-            ))
-        }
+        _ => return Err(Error::format(path, "PixelData has an unexpected value representation")),
     };
     if stored.len() != n {
         return Err(Error::format(
             path,
-            format!(
-                "truncated PixelData: {} samples, {cols}×{rows} = {n} needed",
-                stored.len()
-            ),
+            format!("truncated PixelData: {} samples, {cols}×{rows} = {n} needed", stored.len()),
         ));
     }
     let mask = (1i64 << bits_stored) - 1;

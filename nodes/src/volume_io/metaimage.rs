@@ -35,29 +35,18 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
     let mut data_file: Option<String> = None;
     while pos < bytes.len() {
         if pos > MAX_HEADER_BYTES {
-            return Err(Error::format(
-                path,
-                "MetaImage header too long (no ElementDataFile line)",
-            ));
+            return Err(Error::format(path, "MetaImage header too long (no ElementDataFile line)"));
         }
-        let end = bytes[pos..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |e| pos + e);
+        let end = bytes[pos..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |e| pos + e);
         let line = std::str::from_utf8(&bytes[pos..end])
-            .map_err(|_| {
-                Error::format(path, format!("MetaImage header is not text at byte {pos}"))
-            })?
+            .map_err(|_| Error::format(path, format!("MetaImage header is not text at byte {pos}")))?
             .trim();
         pos = (end + 1).min(bytes.len());
         if line.is_empty() {
             continue;
         }
         let Some((k, v)) = line.split_once('=') else {
-            return Err(Error::format(
-                path,
-                format!("MetaImage header line '{line}' has no '='"),
-            ));
+            return Err(Error::format(path, format!("MetaImage header line '{line}' has no '='")));
         };
         let (k, v) = (k.trim().to_string(), v.trim().to_string());
         if k.eq_ignore_ascii_case("ElementDataFile") {
@@ -65,12 +54,7 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
                 // One file name per remaining non-empty line.
                 let rest = std::str::from_utf8(&bytes[pos..])
                     .map_err(|_| Error::format(path, "MetaImage LIST of files is not text"))?;
-                list_files = rest
-                    .lines()
-                    .map(str::trim)
-                    .filter(|l| !l.is_empty())
-                    .map(String::from)
-                    .collect();
+                list_files = rest.lines().map(str::trim).filter(|l| !l.is_empty()).map(String::from).collect();
                 pos = bytes.len();
             }
             data_file = Some(v);
@@ -79,35 +63,22 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
         keys.push((k, v));
     }
     let Some(data_file) = data_file else {
-        return Err(Error::format(
-            path,
-            "MetaImage header has no ElementDataFile line; is this a MetaImage file?",
-        ));
+        return Err(Error::format(path, "MetaImage header has no ElementDataFile line; is this a MetaImage file?"));
     };
-    let get = |name: &str| {
-        keys.iter()
-            .find(|(k, _)| k.eq_ignore_ascii_case(name))
-            .map(|(_, v)| v.as_str())
-    };
+    let get = |name: &str| keys.iter().find(|(k, _)| k.eq_ignore_ascii_case(name)).map(|(_, v)| v.as_str());
     let get_any = |names: &[&str]| names.iter().find_map(|n| get(n));
     let nums = |s: &str, what: &str| -> Result<Vec<f64>> {
         s.split_whitespace()
             .map(|t| {
-                t.parse::<f64>().map_err(|_| {
-                    Error::format(path, format!("MetaImage {what}: '{t}' is not a number"))
-                })
+                t.parse::<f64>().map_err(|_| Error::format(path, format!("MetaImage {what}: '{t}' is not a number")))
             })
             .collect()
     };
-    let boolean =
-        |name: &str| get(name).is_some_and(|v| v.eq_ignore_ascii_case("true") || v == "1");
+    let boolean = |name: &str| get(name).is_some_and(|v| v.eq_ignore_ascii_case("true") || v == "1");
 
     if let Some(ot) = get("ObjectType") {
         if !ot.eq_ignore_ascii_case("Image") {
-            return Err(Error::format(
-                path,
-                format!("MetaImage ObjectType '{ot}' is not Image"),
-            ));
+            return Err(Error::format(path, format!("MetaImage ObjectType '{ot}' is not Image")));
         }
     }
     let ndims: usize = get("NDims")
@@ -115,27 +86,14 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
         .parse()
         .map_err(|_| Error::format(path, "MetaImage NDims is not an integer"))?;
     if !(2..=3).contains(&ndims) {
-        return Err(Error::format(
-            path,
-            format!("MetaImage NDims = {ndims}; only 2D and 3D images are supported"),
-        ));
+        return Err(Error::format(path, format!("MetaImage NDims = {ndims}; only 2D and 3D images are supported")));
     }
-    let dim_vals = nums(
-        get("DimSize").ok_or_else(|| Error::format(path, "MetaImage header lacks DimSize"))?,
-        "DimSize",
-    )?;
-    if dim_vals.len() != ndims
-        || dim_vals
-            .iter()
-            .any(|&d| !(d >= 1.0 && d.fract() == 0.0 && d < 1e9))
-    {
-        return Err(Error::format(
-            path,
-            format!("MetaImage DimSize {dim_vals:?} must be {ndims} positive integers"),
-        ));
+    let dim_vals =
+        nums(get("DimSize").ok_or_else(|| Error::format(path, "MetaImage header lacks DimSize"))?, "DimSize")?;
+    if dim_vals.len() != ndims || dim_vals.iter().any(|&d| !(d >= 1.0 && d.fract() == 0.0 && d < 1e9)) {
+        return Err(Error::format(path, format!("MetaImage DimSize {dim_vals:?} must be {ndims} positive integers")));
     }
-    let dims: [usize; 3] =
-        std::array::from_fn(|a| if a < ndims { dim_vals[a] as usize } else { 1 });
+    let dims: [usize; 3] = std::array::from_fn(|a| if a < ndims { dim_vals[a] as usize } else { 1 });
     let n = n_voxels_checked(dims, path)?;
     let vec3 = |names: &[&str], default: f64| -> Result<[f64; 3]> {
         match get_any(names) {
@@ -143,14 +101,9 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
             Some(s) => {
                 let v = nums(s, names[0])?;
                 if v.len() < ndims {
-                    return Err(Error::format(
-                        path,
-                        format!("MetaImage {} needs {ndims} values, got {v:?}", names[0]),
-                    ));
+                    return Err(Error::format(path, format!("MetaImage {} needs {ndims} values, got {v:?}", names[0])));
                 }
-                Ok(std::array::from_fn(
-                    |a| if a < ndims { v[a] } else { default },
-                ))
+                Ok(std::array::from_fn(|a| if a < ndims { v[a] } else { default }))
             }
         }
     };
@@ -162,11 +115,7 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
         if m.len() != ndims * ndims {
             return Err(Error::format(
                 path,
-                format!(
-                    "MetaImage TransformMatrix needs {} values, got {}",
-                    ndims * ndims,
-                    m.len()
-                ),
+                format!("MetaImage TransformMatrix needs {} values, got {}", ndims * ndims, m.len()),
             ));
         }
         for a in 0..ndims {
@@ -175,8 +124,7 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
             }
         }
     }
-    let et = get("ElementType")
-        .ok_or_else(|| Error::format(path, "MetaImage header lacks ElementType"))?;
+    let et = get("ElementType").ok_or_else(|| Error::format(path, "MetaImage header lacks ElementType"))?;
     let ty = match et.to_ascii_uppercase().as_str() {
         "MET_UCHAR" => SampleType::U8,
         "MET_CHAR" => SampleType::I8,
@@ -186,19 +134,11 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
         "MET_INT" | "MET_LONG" => SampleType::I32,
         "MET_FLOAT" => SampleType::F32,
         "MET_DOUBLE" => SampleType::F64,
-        other => {
-            return Err(Error::format(
-                path,
-                format!("unsupported MetaImage ElementType {other}"),
-            ))
-        }
+        other => return Err(Error::format(path, format!("unsupported MetaImage ElementType {other}"))),
     };
     if let Some(ch) = get("ElementNumberOfChannels") {
         if ch.trim() != "1" {
-            return Err(Error::format(
-                path,
-                format!("MetaImage has {ch} channels; only scalar images are supported"),
-            ));
+            return Err(Error::format(path, format!("MetaImage has {ch} channels; only scalar images are supported")));
         }
     }
     let big_endian = boolean("ElementByteOrderMSB") || boolean("BinaryDataByteOrderMSB");
@@ -206,12 +146,9 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
     let need = byte_len(n, ty, path)?;
     let header_size: i64 = match get("HeaderSize") {
         None => 0,
-        Some(s) => s.parse().map_err(|_| {
-            Error::format(
-                path,
-                format!("MetaImage HeaderSize '{s}' is not an integer"),
-            )
-        })?,
+        Some(s) => {
+            s.parse().map_err(|_| Error::format(path, format!("MetaImage HeaderSize '{s}' is not an integer")))?
+        }
     };
     let dir_of_header = path.parent().unwrap_or(Path::new("."));
     let raw: Vec<u8> = if data_file.eq_ignore_ascii_case("LOCAL") {
@@ -221,11 +158,7 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
         if list_files.len() != dims[2] {
             return Err(Error::format(
                 path,
-                format!(
-                    "MetaImage LIST names {} files but DimSize has {} slices",
-                    list_files.len(),
-                    dims[2]
-                ),
+                format!("MetaImage LIST names {} files but DimSize has {} slices", list_files.len(), dims[2]),
             ));
         }
         let mut all = Vec::with_capacity(need);
@@ -236,10 +169,7 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
         }
         all
     } else if data_file.contains('%') {
-        return Err(Error::format(
-            path,
-            format!("MetaImage file pattern '{data_file}' is not supported; use LIST"),
-        ));
+        return Err(Error::format(path, format!("MetaImage file pattern '{data_file}' is not supported; use LIST")));
     } else {
         let p: PathBuf = dir_of_header.join(&data_file);
         let b = std::fs::read(&p).map_err(|e| Error::io(&p, e))?;
@@ -250,45 +180,25 @@ pub fn read_metaimage(path: &Path) -> Result<Volume> {
 }
 
 /// The `need` payload bytes of a data file: skips `HeaderSize` (−1: take the tail), inflates zlib.
-fn slice_payload(
-    b: &[u8],
-    header_size: i64,
-    need: usize,
-    compressed: bool,
-    path: &Path,
-) -> Result<Vec<u8>> {
+fn slice_payload(b: &[u8], header_size: i64, need: usize, compressed: bool, path: &Path) -> Result<Vec<u8>> {
     if compressed {
         let mut out = Vec::new();
-        let src = if header_size > 0 {
-            b.get(header_size as usize..).unwrap_or(&[])
-        } else {
-            b
-        };
+        let src = if header_size > 0 { b.get(header_size as usize..).unwrap_or(&[]) } else { b };
         flate2::read::ZlibDecoder::new(src)
             .take(need as u64 + 1)
             .read_to_end(&mut out)
             .map_err(|e| Error::format(path, format!("corrupt zlib data: {e}")))?;
         if out.len() != need {
-            return Err(Error::format(
-                path,
-                format!("decompressed data has {} bytes, expected {need}", out.len()),
-            ));
+            return Err(Error::format(path, format!("decompressed data has {} bytes, expected {need}", out.len())));
         }
         return Ok(out);
     }
-    let start = if header_size < 0 {
-        b.len().checked_sub(need)
-    } else {
-        Some(header_size as usize)
-    };
+    let start = if header_size < 0 { b.len().checked_sub(need) } else { Some(header_size as usize) };
     match start.and_then(|s| b.get(s..s.checked_add(need)?)) {
         Some(s) => Ok(s.to_vec()),
         None => Err(Error::format(
             path,
-            format!(
-                "truncated data file: {} bytes, need {need} after a {header_size}-byte header",
-                b.len()
-            ),
+            format!("truncated data file: {} bytes, need {need} after a {header_size}-byte header", b.len()),
         )),
     }
 }
@@ -300,20 +210,11 @@ pub fn write_metaimage(vol: &Volume, path: &Path, compress: bool) -> Result<()> 
     let lower = path.to_string_lossy().to_ascii_lowercase();
     let local = lower.ends_with(".mha");
     if !local && !lower.ends_with(".mhd") {
-        return Err(Error::invalid(format!(
-            "MetaImage file name must end in .mhd or .mha: {}",
-            path.display()
-        )));
+        return Err(Error::invalid(format!("MetaImage file name must end in .mhd or .mha: {}", path.display())));
     }
     let (et, mut body) = match &vol.data {
-        VoxelData::I16(v) => (
-            "MET_SHORT",
-            v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>(),
-        ),
-        VoxelData::F32(v) => (
-            "MET_FLOAT",
-            v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>(),
-        ),
+        VoxelData::I16(v) => ("MET_SHORT", v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>()),
+        VoxelData::F32(v) => ("MET_FLOAT", v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>()),
     };
     if compress {
         let mut enc = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
@@ -325,10 +226,7 @@ pub fn write_metaimage(vol: &Volume, path: &Path, compress: bool) -> Result<()> 
     let data_name = if local {
         "LOCAL".to_string()
     } else {
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         format!("{stem}.{}", if compress { "zraw" } else { "raw" })
     };
     let mut hdr = format!(
@@ -337,11 +235,7 @@ pub fn write_metaimage(vol: &Volume, path: &Path, compress: bool) -> Result<()> 
          CenterOfRotation = 0 0 0\nAnatomicalOrientation = RAI\nElementSpacing = {}\n\
          DimSize = {nx} {ny} {nz}\nElementType = {et}\nElementDataFile = {data_name}\n",
         if compress { "True" } else { "False" },
-        if compress {
-            format!("CompressedDataSize = {}\n", body.len())
-        } else {
-            String::new()
-        },
+        if compress { format!("CompressedDataSize = {}\n", body.len()) } else { String::new() },
         f(vol.origin_mm),
         f(vol.spacing_mm),
     );

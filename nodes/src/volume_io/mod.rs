@@ -38,9 +38,7 @@ pub use self::dicom_series::{is_dicom_file, read_dicom_series, read_dicom_series
 pub use self::metaimage::{read_metaimage, write_metaimage};
 pub use self::nifti_io::{read_nifti, write_nifti};
 pub use self::orient::flip_volume_axes;
-pub use self::raw::{
-    numbered_slice_files, read_raw, read_raw_slices, write_raw, RawDtype, RawParams,
-};
+pub use self::raw::{numbered_slice_files, read_raw, read_raw_slices, write_raw, RawDtype, RawParams};
 use crate::error::{Error, Result};
 use crate::types::Volume;
 
@@ -70,10 +68,7 @@ pub fn read_volume(path: &Path, hint: Option<&RawParams>) -> Result<Volume> {
         };
         return read_raw_slices(&numbered_slice_files(path)?, params);
     }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let ends = |s: &str| name.ends_with(s);
     if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
         return read_nifti(path);

@@ -31,26 +31,19 @@ use crate::types::{Volume, VoxelData};
 /// 3D scalar volumes only (a 4D file with a single time point is accepted). Supported data
 /// types: uint8, int8, int16, uint16, int32, uint32, float32, float64.
 pub fn read_nifti(path: &Path) -> Result<Volume> {
-    let obj = ReaderOptions::new()
-        .read_file(path)
-        .map_err(|e| Error::format(path, format!("cannot read NIfTI: {e}")))?;
+    let obj =
+        ReaderOptions::new().read_file(path).map_err(|e| Error::format(path, format!("cannot read NIfTI: {e}")))?;
     let hdr = obj.header().clone();
     let vol = obj.into_volume();
     let dim = hdr.dim;
     let ndim = dim[0] as usize;
     if !(1..=7).contains(&ndim) {
-        return Err(Error::format(
-            path,
-            format!("NIfTI dim[0] = {} is not in 1..=7", dim[0]),
-        ));
+        return Err(Error::format(path, format!("NIfTI dim[0] = {} is not in 1..=7", dim[0])));
     }
     if ndim > 3 && dim[4..=ndim].iter().any(|&d| d > 1) {
         return Err(Error::format(
             path,
-            format!(
-                "NIfTI has {ndim} dimensions {:?}; only 3D scalar volumes are supported",
-                &dim[1..=ndim]
-            ),
+            format!("NIfTI has {ndim} dimensions {:?}; only 3D scalar volumes are supported", &dim[1..=ndim]),
         ));
     }
     let dims: [usize; 3] = std::array::from_fn(|a| if a < ndim { dim[a + 1] as usize } else { 1 });
@@ -91,26 +84,14 @@ fn affine_lps(hdr: &NiftiHeader, path: &Path) -> Result<GridGeometry> {
         0 | 2 => 1.0,
         1 => 1000.0,
         3 => 1e-3,
-        u => {
-            return Err(Error::format(
-                path,
-                format!("unknown NIfTI spatial unit code {u}"),
-            ))
-        }
+        u => return Err(Error::format(path, format!("unknown NIfTI spatial unit code {u}"))),
     };
     // Columns of the RAS affine (one per file axis) and translation.
     let (cols_ras, t_ras): ([[f64; 3]; 3], [f64; 3]) = if hdr.sform_code > 0 {
         let r = [hdr.srow_x, hdr.srow_y, hdr.srow_z];
-        (
-            std::array::from_fn(|a| std::array::from_fn(|w| r[w][a] as f64)),
-            std::array::from_fn(|w| r[w][3] as f64),
-        )
+        (std::array::from_fn(|a| std::array::from_fn(|w| r[w][a] as f64)), std::array::from_fn(|w| r[w][3] as f64))
     } else if hdr.qform_code > 0 {
-        let (b, c, d) = (
-            hdr.quatern_b as f64,
-            hdr.quatern_c as f64,
-            hdr.quatern_d as f64,
-        );
+        let (b, c, d) = (hdr.quatern_b as f64, hdr.quatern_c as f64, hdr.quatern_d as f64);
         let aa = 1.0 - (b * b + c * c + d * d);
         let (a, b, c, d) = if aa < 1e-7 {
             let s = (b * b + c * c + d * d).sqrt();
@@ -122,41 +103,20 @@ fn affine_lps(hdr: &NiftiHeader, path: &Path) -> Result<GridGeometry> {
             (aa.sqrt(), b, c, d)
         };
         let r = [
-            [
-                a * a + b * b - c * c - d * d,
-                2.0 * (b * c - a * d),
-                2.0 * (b * d + a * c),
-            ],
-            [
-                2.0 * (b * c + a * d),
-                a * a + c * c - b * b - d * d,
-                2.0 * (c * d - a * b),
-            ],
-            [
-                2.0 * (b * d - a * c),
-                2.0 * (c * d + a * b),
-                a * a + d * d - c * c - b * b,
-            ],
+            [a * a + b * b - c * c - d * d, 2.0 * (b * c - a * d), 2.0 * (b * d + a * c)],
+            [2.0 * (b * c + a * d), a * a + c * c - b * b - d * d, 2.0 * (c * d - a * b)],
+            [2.0 * (b * d - a * c), 2.0 * (c * d + a * b), a * a + d * d - c * c - b * b],
         ];
         let qfac = if hdr.pixdim[0] < 0.0 { -1.0 } else { 1.0 };
-        let px = [
-            hdr.pixdim[1] as f64,
-            hdr.pixdim[2] as f64,
-            qfac * hdr.pixdim[3] as f64,
-        ];
+        let px = [hdr.pixdim[1] as f64, hdr.pixdim[2] as f64, qfac * hdr.pixdim[3] as f64];
         (
             std::array::from_fn(|a| std::array::from_fn(|w| r[w][a] * px[a])),
-            [
-                hdr.quatern_x as f64,
-                hdr.quatern_y as f64,
-                hdr.quatern_z as f64,
-            ],
+            [hdr.quatern_x as f64, hdr.quatern_y as f64, hdr.quatern_z as f64],
         )
     } else {
         // ANALYZE 7.5 fallback: no orientation; keep the voxel axes as LPS axes.
         let px: [f64; 3] = std::array::from_fn(|a| (hdr.pixdim[a + 1] as f64).abs());
-        let cols =
-            std::array::from_fn(|a| std::array::from_fn(|w| if w == a { px[a] } else { 0.0 }));
+        let cols = std::array::from_fn(|a| std::array::from_fn(|w| if w == a { px[a] } else { 0.0 }));
         let dir: [[f64; 3]; 3] = cols;
         return Ok((dir, [unit_mm; 3], [0.0; 3]));
     };
@@ -175,10 +135,7 @@ pub fn write_nifti(vol: &Volume, path: &Path) -> Result<()> {
         VoxelData::F32(_) => (16, 32),
     };
     if vol.dims.iter().any(|&d| d > i16::MAX as usize) {
-        return Err(Error::invalid(format!(
-            "NIfTI-1 stores dims as int16; {:?} is too large",
-            vol.dims
-        )));
+        return Err(Error::invalid(format!("NIfTI-1 stores dims as int16; {:?} is too large", vol.dims)));
     }
     let [sx, sy, sz] = vol.spacing_mm;
     let [ox, oy, oz] = vol.origin_mm;
@@ -225,11 +182,7 @@ pub fn write_nifti(vol: &Volume, path: &Path) -> Result<()> {
     for q in [0.0, 0.0, 1.0, -ox, -oy, oz] {
         f32le(&mut h, q); // quatern_b, c, d, qoffset_x, y, z
     }
-    for row in [
-        [-sx, 0.0, 0.0, -ox],
-        [0.0, -sy, 0.0, -oy],
-        [0.0, 0.0, sz, oz],
-    ] {
+    for row in [[-sx, 0.0, 0.0, -ox], [0.0, -sy, 0.0, -oy], [0.0, 0.0, sz, oz]] {
         for v in row {
             f32le(&mut h, v);
         }
@@ -240,25 +193,17 @@ pub fn write_nifti(vol: &Volume, path: &Path) -> Result<()> {
     h.extend_from_slice(&[0u8; 4]); // no extensions
     let mut body = Vec::with_capacity(vol.data.len() * (bitpix as usize / 8));
     match &vol.data {
-        VoxelData::I16(v) => v
-            .iter()
-            .for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
-        VoxelData::F32(v) => v
-            .iter()
-            .for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
+        VoxelData::I16(v) => v.iter().for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
+        VoxelData::F32(v) => v.iter().for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
     }
     let gz = path.to_string_lossy().to_ascii_lowercase().ends_with(".gz");
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
     let mut w = std::io::BufWriter::new(file);
     let res = if gz {
         let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::default());
-        enc.write_all(&h)
-            .and_then(|_| enc.write_all(&body))
-            .and_then(|_| enc.finish().and_then(|mut w| w.flush()))
+        enc.write_all(&h).and_then(|_| enc.write_all(&body)).and_then(|_| enc.finish().and_then(|mut w| w.flush()))
     } else {
-        w.write_all(&h)
-            .and_then(|_| w.write_all(&body))
-            .and_then(|_| w.flush())
+        w.write_all(&h).and_then(|_| w.write_all(&body)).and_then(|_| w.flush())
     };
     res.map_err(|e| Error::io(path, e))
 }

@@ -33,19 +33,11 @@ pub(crate) fn reorient_to_lps(
         let d = dir_lps[a];
         let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         if !(norm.is_finite() && norm > 0.0) {
-            return Err(Error::format(
-                path,
-                format!("orientation of file axis {a} is degenerate: {d:?}"),
-            ));
+            return Err(Error::format(path, format!("orientation of file axis {a} is degenerate: {d:?}")));
         }
         let u = [d[0] / norm, d[1] / norm, d[2] / norm];
-        let w = (0..3)
-            .max_by(|&x, &y| u[x].abs().total_cmp(&u[y].abs()))
-            .unwrap_or(0);
-        let off_axis = (0..3)
-            .filter(|&x| x != w)
-            .map(|x| u[x].abs())
-            .fold(0.0, f64::max);
+        let w = (0..3).max_by(|&x, &y| u[x].abs().total_cmp(&u[y].abs())).unwrap_or(0);
+        let off_axis = (0..3).filter(|&x| x != w).map(|x| u[x].abs()).fold(0.0, f64::max);
         if off_axis > AXIS_TOLERANCE {
             return Err(Error::format(
                 path,
@@ -61,22 +53,14 @@ pub(crate) fn reorient_to_lps(
         if !(step[a].is_finite() && step[a] > 0.0) {
             return Err(Error::format(
                 path,
-                format!(
-                    "voxel spacing along file axis {a} must be positive, got {}",
-                    step[a]
-                ),
+                format!("voxel spacing along file axis {a} must be positive, got {}", step[a]),
             ));
         }
     }
-    if world_axis[0] == world_axis[1]
-        || world_axis[1] == world_axis[2]
-        || world_axis[0] == world_axis[2]
-    {
+    if world_axis[0] == world_axis[1] || world_axis[1] == world_axis[2] || world_axis[0] == world_axis[2] {
         return Err(Error::format(
             path,
-            format!(
-                "file axes map onto the same world axis ({world_axis:?}); orientation is singular"
-            ),
+            format!("file axes map onto the same world axis ({world_axis:?}); orientation is singular"),
         ));
     }
     let mut out_dims = [0usize; 3];
@@ -91,10 +75,7 @@ pub(crate) fn reorient_to_lps(
         }
     }
     if origin.iter().any(|o| !o.is_finite()) {
-        return Err(Error::format(
-            path,
-            format!("volume origin is not finite: {origin:?}"),
-        ));
+        return Err(Error::format(path, format!("volume origin is not finite: {origin:?}")));
     }
     let identity = world_axis == [0, 1, 2] && flip == [false; 3];
     let data = if identity {
@@ -114,12 +95,7 @@ pub(crate) fn reorient_to_lps(
             VoxelData::F32(v) => VoxelData::F32(permute(&v, out_dims, map)),
         }
     };
-    let vol = Volume {
-        dims: out_dims,
-        spacing_mm: out_spacing,
-        origin_mm: origin,
-        data,
-    };
+    let vol = Volume { dims: out_dims, spacing_mm: out_spacing, origin_mm: origin, data };
     vol.sanity_check().map_err(|m| Error::format(path, m))?;
     Ok(vol)
 }
@@ -151,10 +127,5 @@ pub fn flip_volume_axes(vol: &Volume, flip: [bool; 3]) -> Result<Volume> {
         VoxelData::I16(v) => VoxelData::I16(permute(v, d, map)),
         VoxelData::F32(v) => VoxelData::F32(permute(v, d, map)),
     };
-    Ok(Volume {
-        dims: vol.dims,
-        spacing_mm: vol.spacing_mm,
-        origin_mm: vol.origin_mm,
-        data,
-    })
+    Ok(Volume { dims: vol.dims, spacing_mm: vol.spacing_mm, origin_mm: vol.origin_mm, data })
 }

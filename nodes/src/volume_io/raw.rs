@@ -89,10 +89,7 @@ impl RawParams {
     /// Rejects empty dims, non-positive spacing and non-finite values.
     pub fn validate(&self) -> Result<()> {
         if self.dims.contains(&0) {
-            return Err(Error::invalid(format!(
-                "raw.dims must be ≥ 1 each, got {:?}",
-                self.dims
-            )));
+            return Err(Error::invalid(format!("raw.dims must be ≥ 1 each, got {:?}", self.dims)));
         }
         if self.spacing_mm.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
             return Err(Error::invalid(format!(
@@ -101,9 +98,7 @@ impl RawParams {
             )));
         }
         if self.origin_mm.iter().any(|o| !o.is_finite()) || !self.offset_hu.is_finite() {
-            return Err(Error::invalid(
-                "raw.origin_mm and raw.offset_hu must be finite",
-            ));
+            return Err(Error::invalid("raw.origin_mm and raw.offset_hu must be finite"));
         }
         Ok(())
     }
@@ -168,27 +163,18 @@ pub fn numbered_slice_files(dir: &Path) -> Result<Vec<PathBuf>> {
         }
     }
     if found.is_empty() {
-        return Err(Error::format(
-            dir,
-            "folder holds no numbered slice files (like name.1, name.2, …)",
-        ));
+        return Err(Error::format(dir, "folder holds no numbered slice files (like name.1, name.2, …)"));
     }
     let prefix = found[0].0.clone();
     if let Some(other) = found.iter().find(|f| f.0 != prefix) {
         return Err(Error::format(
             dir,
-            format!(
-                "folder mixes slice series '{prefix}…' and '{}…'; keep one series per folder",
-                other.0
-            ),
+            format!("folder mixes slice series '{prefix}…' and '{}…'; keep one series per folder", other.0),
         ));
     }
     found.sort_by_key(|f| f.1);
     if let Some(w) = found.windows(2).find(|w| w[0].1 == w[1].1) {
-        return Err(Error::format(
-            dir,
-            format!("two slice files carry number {}", w[0].1),
-        ));
+        return Err(Error::format(dir, format!("two slice files carry number {}", w[0].1)));
     }
     Ok(found.into_iter().map(|f| f.2).collect())
 }
@@ -196,16 +182,10 @@ pub fn numbered_slice_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// Splits `quarter.12` → ("quarter.", 12), `slice012.raw` → ("slice.raw", 12); no digits → None.
 fn split_slice_number(name: &str) -> (String, Option<u64>) {
     let (base, ext) = match name.rsplit_once('.') {
-        Some((b, e)) if !e.is_empty() && !e.bytes().all(|c| c.is_ascii_digit()) => {
-            (b, format!(".{e}"))
-        }
+        Some((b, e)) if !e.is_empty() && !e.bytes().all(|c| c.is_ascii_digit()) => (b, format!(".{e}")),
         _ => (name, String::new()),
     };
-    let digits = base
-        .bytes()
-        .rev()
-        .take_while(|c| c.is_ascii_digit())
-        .count();
+    let digits = base.bytes().rev().take_while(|c| c.is_ascii_digit()).count();
     if digits == 0 || digits > 18 {
         return (name.to_string(), None);
     }
@@ -229,12 +209,7 @@ fn payload<'a>(bytes: &'a [u8], header: u64, need: usize, path: &Path) -> Result
 }
 
 fn finish(data: crate::types::VoxelData, params: &RawParams, path: &Path) -> Result<Volume> {
-    let vol = Volume {
-        dims: params.dims,
-        spacing_mm: params.spacing_mm,
-        origin_mm: params.origin_mm,
-        data,
-    };
+    let vol = Volume { dims: params.dims, spacing_mm: params.spacing_mm, origin_mm: params.origin_mm, data };
     vol.sanity_check().map_err(|m| Error::format(path, m))?;
     if params.flip_axes.iter().any(|&f| f) {
         flip_volume_axes(&vol, params.flip_axes)
@@ -247,14 +222,8 @@ fn finish(data: crate::types::VoxelData, params: &RawParams, path: &Path) -> Res
 pub fn write_raw(vol: &Volume, path: &Path) -> Result<RawParams> {
     vol.sanity_check().map_err(Error::InvalidInput)?;
     let (dtype, body): (RawDtype, Vec<u8>) = match &vol.data {
-        crate::types::VoxelData::I16(v) => (
-            RawDtype::I16le,
-            v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        ),
-        crate::types::VoxelData::F32(v) => (
-            RawDtype::F32le,
-            v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        ),
+        crate::types::VoxelData::I16(v) => (RawDtype::I16le, v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+        crate::types::VoxelData::F32(v) => (RawDtype::F32le, v.iter().flat_map(|x| x.to_le_bytes()).collect()),
     };
     std::fs::write(path, body).map_err(|e| Error::io(path, e))?;
     Ok(RawParams {

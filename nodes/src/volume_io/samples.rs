@@ -43,20 +43,12 @@ pub(crate) fn byte_len(n_samples: usize, ty: SampleType, path: &Path) -> Result<
 /// Product of dims with overflow and zero checks.
 pub(crate) fn n_voxels_checked(dims: [usize; 3], path: &Path) -> Result<usize> {
     if dims.contains(&0) {
-        return Err(Error::format(
-            path,
-            format!("volume has an empty dimension {dims:?}"),
-        ));
+        return Err(Error::format(path, format!("volume has an empty dimension {dims:?}")));
     }
     dims.iter()
         .try_fold(1usize, |acc, &d| acc.checked_mul(d))
         .filter(|&n| n <= MAX_VOXELS)
-        .ok_or_else(|| {
-            Error::format(
-                path,
-                format!("dims {dims:?} exceed the supported {MAX_VOXELS} voxels"),
-            )
-        })
+        .ok_or_else(|| Error::format(path, format!("dims {dims:?} exceed the supported {MAX_VOXELS} voxels")))
 }
 
 /// Upper bound on voxels per volume (2^31): guards allocations against corrupt headers.
@@ -102,17 +94,11 @@ pub(crate) fn decode_samples(
     if bytes.len() < need {
         return Err(Error::format(
             path,
-            format!(
-                "truncated voxel data: {} bytes present, {need} needed for {n} samples of {ty:?}",
-                bytes.len()
-            ),
+            format!("truncated voxel data: {} bytes present, {need} needed for {n} samples of {ty:?}", bytes.len()),
         ));
     }
     if !(slope.is_finite() && intercept.is_finite()) || slope == 0.0 {
-        return Err(Error::format(
-            path,
-            format!("invalid rescale slope {slope} / intercept {intercept}"),
-        ));
+        return Err(Error::format(path, format!("invalid rescale slope {slope} / intercept {intercept}")));
     }
     let s = ty.size();
     let integral_map = !ty.is_float() && slope.fract() == 0.0 && intercept.fract() == 0.0;
@@ -148,9 +134,7 @@ pub(crate) fn decode_samples(
 
 /// Picks the storage for already-scaled values: `I16` when all are integers in i16 range.
 pub(crate) fn f32_to_voxels(values: Vec<f32>) -> VoxelData {
-    let fits = values
-        .iter()
-        .all(|&v| v.fract() == 0.0 && v >= i16::MIN as f32 && v <= i16::MAX as f32);
+    let fits = values.iter().all(|&v| v.fract() == 0.0 && v >= i16::MIN as f32 && v <= i16::MAX as f32);
     if fits {
         VoxelData::I16(values.into_iter().map(|v| v as i16).collect())
     } else {

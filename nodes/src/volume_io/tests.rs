@@ -16,41 +16,21 @@ fn tmp_dir(tag: &str) -> PathBuf {
 fn sample_volume_i16() -> Volume {
     let dims = [5, 4, 3];
     let data = (0..60).map(|n| (n as i16) * 37 - 1000).collect();
-    Volume {
-        dims,
-        spacing_mm: [0.5, 0.75, 2.0],
-        origin_mm: [-10.0, 20.5, 3.25],
-        data: VoxelData::I16(data),
-    }
+    Volume { dims, spacing_mm: [0.5, 0.75, 2.0], origin_mm: [-10.0, 20.5, 3.25], data: VoxelData::I16(data) }
 }
 
 fn sample_volume_f32() -> Volume {
     let dims = [3, 4, 2];
     let data = (0..24).map(|n| n as f32 * 0.25 - 2.0).collect();
-    Volume {
-        dims,
-        spacing_mm: [1.0, 1.25, 1.5],
-        origin_mm: [1.0, -2.0, 0.5],
-        data: VoxelData::F32(data),
-    }
+    Volume { dims, spacing_mm: [1.0, 1.25, 1.5], origin_mm: [1.0, -2.0, 0.5], data: VoxelData::F32(data) }
 }
 
 fn assert_same(a: &Volume, b: &Volume) {
     assert_eq!(a.dims, b.dims);
     assert_eq!(a.data, b.data);
     for x in 0..3 {
-        assert!(
-            (a.spacing_mm[x] - b.spacing_mm[x]).abs() < 1e-5,
-            "{:?} vs {:?}",
-            a.spacing_mm,
-            b.spacing_mm
-        );
-        assert!(
-            (a.origin_mm[x] - b.origin_mm[x]).abs() < 1e-4,
-            "{:?} vs {:?}",
-            a.origin_mm,
-            b.origin_mm
-        );
+        assert!((a.spacing_mm[x] - b.spacing_mm[x]).abs() < 1e-5, "{:?} vs {:?}", a.spacing_mm, b.spacing_mm);
+        assert!((a.origin_mm[x] - b.origin_mm[x]).abs() < 1e-4, "{:?} vs {:?}", a.origin_mm, b.origin_mm);
     }
 }
 
@@ -116,11 +96,7 @@ fn nifti_ras_positive_affine_is_reindexed_to_lps() {
     write_nifti(&v, &p).unwrap();
     let mut b = std::fs::read(&p).unwrap();
     let put = |b: &mut Vec<u8>, o: usize, x: f32| b[o..o + 4].copy_from_slice(&x.to_le_bytes());
-    let rows = [
-        [1.0, 0.0, 0.0, 5.0],
-        [0.0, 2.0, 0.0, 6.0],
-        [0.0, 0.0, 3.0, 7.0],
-    ];
+    let rows = [[1.0, 0.0, 0.0, 5.0], [0.0, 2.0, 0.0, 6.0], [0.0, 0.0, 3.0, 7.0]];
     for (r, row) in rows.iter().enumerate() {
         for (c, x) in row.iter().enumerate() {
             put(&mut b, 280 + 16 * r + 4 * c, *x);
@@ -178,12 +154,7 @@ fn nifti_nan_voxel_is_rejected() {
 fn metaimage_round_trip_raw_zraw_and_local() {
     let d = tmp_dir("mhd");
     for v in [sample_volume_i16(), sample_volume_f32()] {
-        for (name, z) in [
-            ("a.mhd", false),
-            ("b.mhd", true),
-            ("c.mha", false),
-            ("d.mha", true),
-        ] {
+        for (name, z) in [("a.mhd", false), ("b.mhd", true), ("c.mha", false), ("d.mha", true)] {
             let p = d.join(name);
             write_metaimage(&v, &p, z).unwrap();
             assert_same(&read_volume(&p, None).unwrap(), &v);
@@ -227,23 +198,11 @@ fn metaimage_corrupt_headers_and_data_are_format_errors() {
     std::fs::write(&raw, &b).unwrap();
     let hdr = std::fs::read_to_string(&p).unwrap();
     for (from, to, needle) in [
-        (
-            "MET_SHORT",
-            "MET_FANCY",
-            "unsupported MetaImage ElementType",
-        ),
+        ("MET_SHORT", "MET_FANCY", "unsupported MetaImage ElementType"),
         ("DimSize = 5 4 3", "DimSize = 5 x 3", "not a number"),
-        (
-            "DimSize = 5 4 3",
-            "DimSize = 5 4",
-            "must be 3 positive integers",
-        ),
+        ("DimSize = 5 4 3", "DimSize = 5 4", "must be 3 positive integers"),
         ("ElementDataFile = x.raw", "", "no ElementDataFile"),
-        (
-            "TransformMatrix = 1 0 0 0 1 0 0 0 1",
-            "TransformMatrix = 0.7 0.7 0 -0.7 0.7 0 0 0 1",
-            "oblique",
-        ),
+        ("TransformMatrix = 1 0 0 0 1 0 0 0 1", "TransformMatrix = 0.7 0.7 0 -0.7 0.7 0 0 0 1", "oblique"),
     ] {
         std::fs::write(&p, hdr.replace(from, to)).unwrap();
         expect_format_err(read_volume(&p, None), needle);
@@ -277,43 +236,17 @@ fn raw_round_trip_single_file_and_slices() {
         }
         std::fs::write(sd.join(format!("s.{}", k + 1)), b).unwrap();
     }
-    let sp = RawParams {
-        dtype: RawDtype::I16be,
-        offset_hu: -1024.0,
-        header_bytes: 4,
-        ..params.clone()
-    };
+    let sp = RawParams { dtype: RawDtype::I16be, offset_hu: -1024.0, header_bytes: 4, ..params.clone() };
     assert_same(&read_volume(&sd, Some(&sp)).unwrap(), &v);
     // flip_axes mirrors z.
-    let flipped = read_volume(
-        &sd,
-        Some(&RawParams {
-            flip_axes: [false, false, true],
-            ..sp.clone()
-        }),
-    )
-    .unwrap();
+    let flipped = read_volume(&sd, Some(&RawParams { flip_axes: [false, false, true], ..sp.clone() })).unwrap();
     assert_eq!(flipped.at(1, 2, 0), v.at(1, 2, 2));
     // Wrong dims → size mismatch error; wrong slice count → invalid input.
-    let bad = RawParams {
-        dims: [5, 5, 3],
-        ..sp.clone()
-    };
+    let bad = RawParams { dims: [5, 5, 3], ..sp.clone() };
     expect_format_err(read_volume(&sd, Some(&bad)), "check dims and dtype");
-    let bad = RawParams {
-        dims: [5, 4, 4],
-        ..sp.clone()
-    };
-    assert!(matches!(
-        read_volume(&sd, Some(&bad)),
-        Err(Error::InvalidInput(_))
-    ));
-    assert!(RawParams {
-        spacing_mm: [1.0, 0.0, 1.0],
-        ..sp
-    }
-    .validate()
-    .is_err());
+    let bad = RawParams { dims: [5, 4, 4], ..sp.clone() };
+    assert!(matches!(read_volume(&sd, Some(&bad)), Err(Error::InvalidInput(_))));
+    assert!(RawParams { spacing_mm: [1.0, 0.0, 1.0], ..sp }.validate().is_err());
     // Folder without hint is an error, not a guess.
     assert!(read_volume(&sd, None).is_err());
 }
@@ -356,32 +289,14 @@ fn dicom_slice(path: &Path, ipp: [f64; 3], rows: u16, cols: u16, pixels: &[i16],
     }
     let mut meta = Vec::new();
     el(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
-    el(
-        &mut meta,
-        0x0002,
-        0x0002,
-        b"UI",
-        b"1.2.840.10008.5.1.4.1.1.2",
-    );
+    el(&mut meta, 0x0002, 0x0002, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
     el(&mut meta, 0x0002, 0x0003, b"UI", b"1.2.3.4");
     el(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
     let mut out = vec![0u8; 128];
     out.extend_from_slice(b"DICM");
-    el(
-        &mut out,
-        0x0002,
-        0x0000,
-        b"UL",
-        &(meta.len() as u32).to_le_bytes(),
-    );
+    el(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
     out.extend_from_slice(&meta);
-    el(
-        &mut out,
-        0x0008,
-        0x0016,
-        b"UI",
-        b"1.2.840.10008.5.1.4.1.1.2",
-    );
+    el(&mut out, 0x0008, 0x0016, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
     el(&mut out, 0x0008, 0x0060, b"CS", b"CT");
     el(&mut out, 0x0020, 0x000E, b"UI", b"1.2.3.9");
     let ipp_s = format!("{}\\{}\\{}", ipp[0], ipp[1], ipp[2]);
@@ -396,13 +311,7 @@ fn dicom_slice(path: &Path, ipp: [f64; 3], rows: u16, cols: u16, pixels: &[i16],
     el(&mut out, 0x0028, 0x0101, b"US", &16u16.to_le_bytes());
     el(&mut out, 0x0028, 0x0102, b"US", &15u16.to_le_bytes());
     el(&mut out, 0x0028, 0x0103, b"US", &1u16.to_le_bytes());
-    el(
-        &mut out,
-        0x0028,
-        0x1052,
-        b"DS",
-        format!("{intercept}").as_bytes(),
-    );
+    el(&mut out, 0x0028, 0x1052, b"DS", format!("{intercept}").as_bytes());
     el(&mut out, 0x0028, 0x1053, b"DS", b"1");
     let px: Vec<u8> = pixels.iter().flat_map(|p| p.to_le_bytes()).collect();
     el(&mut out, 0x7FE0, 0x0010, b"OW", &px);
@@ -461,23 +370,16 @@ fn dicom_inconsistent_series_are_format_errors() {
 
 pub(crate) fn data_dir() -> Option<PathBuf> {
     let rel = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"));
-    [rel, PathBuf::from("/work/shared/data")]
-        .into_iter()
-        .find(|p| p.join("README.md").exists())
+    [rel, PathBuf::from("/work/shared/data")].into_iter().find(|p| p.join("README.md").exists())
 }
 
 fn hu_range(v: &Volume) -> (f64, f64) {
-    (0..v.n_voxels())
-        .map(|i| v.data.get_f64(i))
-        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)))
+    (0..v.n_voxels()).map(|i| v.data.get_f64(i)).fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)))
 }
 
 /// headsq raw slices in LPS: slice 1 (superior) must become the top z index.
 pub(crate) fn headsq_raw_params() -> RawParams {
-    RawParams {
-        flip_axes: [false, false, true],
-        ..RawParams::default()
-    }
+    RawParams { flip_axes: [false, false, true], ..RawParams::default() }
 }
 
 #[test]
@@ -500,16 +402,10 @@ fn real_headsq_formats_load_and_agree_voxel_for_voxel() {
     }
     // DICOM positions: instance 1 (= raw slice 1, superior) at z = 0, the rest below.
     assert_eq!(dcm.origin_mm, [0.0, 0.0, -138.0]);
-    assert_eq!(
-        raw.data, dcm.data,
-        "raw (z flipped) and DICOM must agree voxel for voxel"
-    );
+    assert_eq!(raw.data, dcm.data, "raw (z flipped) and DICOM must agree voxel for voxel");
     // The NIfTI's naive RAS affine mirrors all three axes relative to the anatomy.
     let fixed = flip_volume_axes(&nii, [true, true, true]).unwrap();
-    assert_eq!(
-        fixed.data, dcm.data,
-        "NIfTI mirrored in x, y, z must equal DICOM"
-    );
+    assert_eq!(fixed.data, dcm.data, "NIfTI mirrored in x, y, z must equal DICOM");
 }
 
 #[test]
@@ -544,17 +440,8 @@ fn real_cthead_big_endian_slices_match_nifti() {
         labels: vec![0; n],
         names: vec![],
     };
-    let dir = std::env::var_os("FACEFLOW_PREVIEW_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(std::env::temp_dir);
-    crate::segmentation::write_label_preview_png(
-        &raw,
-        &labels,
-        40,
-        2,
-        &dir.join("faceflow_cthead_axial.png"),
-    )
-    .unwrap();
+    let dir = std::env::var_os("FACEFLOW_PREVIEW_DIR").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
+    crate::segmentation::write_label_preview_png(&raw, &labels, 40, 2, &dir.join("faceflow_cthead_axial.png")).unwrap();
 }
 
 #[test]
@@ -588,11 +475,7 @@ fn randomly_corrupted_files_return_errors_without_panicking() {
             }
             std::fs::write(&path, &b).unwrap();
             // Any outcome but a panic is fine; a successful read must be self-consistent.
-            let target = if path == dcm {
-                dcm_dir.clone()
-            } else {
-                path.clone()
-            };
+            let target = if path == dcm { dcm_dir.clone() } else { path.clone() };
             if let Ok(vol) = read_volume(&target, None) {
                 vol.sanity_check().unwrap();
             }

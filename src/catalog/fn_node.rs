@@ -1,0 +1,43 @@
+//! A node made of a spec and a plain function — how most catalog entries are written.
+
+use crate::node::{Ctx, Node, NodeError, NodeSpec, Outputs};
+use crate::param::Params;
+
+/// A node kind defined by its spec, a run function and an optional cross-parameter check.
+pub struct FnNode {
+    /// The spec.
+    pub spec: NodeSpec,
+    /// The computation.
+    pub run: fn(&Ctx<'_>) -> Result<Outputs, NodeError>,
+    /// Cross-parameter checks.
+    pub check: fn(&Params) -> Vec<(&'static str, String)>,
+}
+
+impl FnNode {
+    /// A node without cross-parameter checks.
+    pub fn new(spec: NodeSpec, run: fn(&Ctx<'_>) -> Result<Outputs, NodeError>) -> Self {
+        Self { spec, run, check: |_| vec![] }
+    }
+    /// Adds a cross-parameter check.
+    pub fn with_check(mut self, check: fn(&Params) -> Vec<(&'static str, String)>) -> Self {
+        self.check = check;
+        self
+    }
+}
+
+impl Node for FnNode {
+    fn spec(&self) -> &NodeSpec {
+        &self.spec
+    }
+    fn check(&self, params: &Params) -> Vec<(&'static str, String)> {
+        (self.check)(params)
+    }
+    fn run(&self, ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+        (self.run)(ctx)
+    }
+}
+
+/// Converts a domain `validate()` failure on a params struct into a node error.
+pub fn checked<T>(r: faceflow_nodes::Result<T>) -> Result<T, NodeError> {
+    r.map_err(NodeError::Domain)
+}

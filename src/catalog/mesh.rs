@@ -1,0 +1,149 @@
+//! Mesh nodes: file input and output, decimation (thesis §5.3.1), surface distances.
+
+use super::fn_node::{checked, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::ParamSpec;
+use crate::port::{Data, PortType as T, Scalar};
+use faceflow_nodes::{decimate, mesh_io, mesh_ops, Cell, Table, TriMesh};
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(read_spec(), run_read));
+    c.register(FnNode::new(write_spec(), run_write));
+    c.register(FnNode::new(decimate_spec(), run_decimate));
+    c.register(FnNode::new(distance_spec(), run_distance));
+}
+
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec {
+        kind,
+        category: "mesh",
+        doc,
+        version: 1,
+        inputs,
+        outputs,
+        params,
+        weight: 1,
+        cache: CachePolicy::Default,
+    }
+}
+
+fn read_spec() -> NodeSpec {
+    spec(
+        "ReadMesh",
+        "Reads a triangle mesh from PLY (ASCII or binary), OBJ (with texture coordinates) or STL (ASCII or binary, welded). Optionally converts a mesh whose y axis points up and face looks along +z (as scanners write) into LPS.",
+        vec![],
+        vec![PortSpec::new("mesh", T::TriMesh, "the mesh (mm)")],
+        vec![
+            ParamSpec::path("path", "the mesh file"),
+            ParamSpec::float("scale", 1.0, 1e-6, 1e6, "", "multiply coordinates (1000 for files in metres)"),
+            ParamSpec::bool("y_up_to_lps", false, "map (x, y, z) → (x, −z, y): y-up, +z-facing scans to LPS"),
+        ],
+    )
+}
+
+fn run_read(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mut m = checked(mesh_io::read_mesh(ctx.params.path("path")?))?;
+    let s = ctx.params.f64("scale")?;
+    let rot = ctx.params.bool("y_up_to_lps")?;
+    let map = |p: [f64; 3]| if rot { [p[0] * s, -p[2] * s, p[1] * s] } else { p.map(|x| x * s) };
+    m.positions = m.positions.iter().map(|p| map(*p)).collect();
+    if let Some(n) = &mut m.normals {
+        *n = n.iter().map(|v| if rot { [v[0], -v[2], v[1]] } else { *v }).collect();
+    }
+    Ok(outputs([("mesh", Data::TriMesh(m))]))
+}
+
+fn write_spec() -> NodeSpec {
+    let mut s = spec(
+        "WriteMesh",
+        "Writes a mesh as PLY (binary, with normals, colours, uv, chart and attributes), OBJ or STL; the extension picks the format.",
+        vec![PortSpec::new("mesh", T::TriMesh, "the mesh")],
+        vec![PortSpec::new("triangles", T::Scalar, "triangles written")],
+        vec![ParamSpec::out_path("path", "out/mesh.ply", "output file")],
+    );
+    s.cache = CachePolicy::Always;
+    s
+}
+
+fn run_write(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let m: &TriMesh = ctx.input("mesh")?;
+    let path = ctx.params.path("path")?;
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| faceflow_nodes::Error::io(parent, e))?;
+    }
+    checked(mesh_io::write_mesh(path, m))?;
+    Ok(outputs([("triangles", Data::Scalar(Scalar { value: m.n_triangles() as f64, unit: "triangles".into() }))]))
+}
+
+fn decimate_spec() -> NodeSpec {
+    let d = decimate::DecimateParams::default();
+    spec(
+        "Decimate",
+        "The thesis's modified Schroeder decimation (§5.3.1): vertices whose normal deviates less than `max_angle_rad` from every surrounding triangle normal (and boundary vertices on straight boundaries) are marked, no two neighbours per pass, removed, and each hole is re-triangulated by constrained Delaunay (spade) in the (φ, z) chart; repeated until nothing goes. Needs a mesh with a chart (from RangeScan). Outputs the per-iteration table (Table 5.1).",
+        vec![PortSpec::new("mesh", T::TriMesh, "mesh with a (φ, z) chart")],
+        vec![
+            PortSpec::new("mesh", T::TriMesh, "the decimated mesh (chart and attributes kept)"),
+            PortSpec::new("iterations", T::Table, "vertex and triangle counts per iteration"),
+            PortSpec::new("quality", T::Table, "Hausdorff and RMS distance to the input, min-angle histogram"),
+        ],
+        vec![
+            ParamSpec::float("max_angle_rad", d.max_angle_rad, 0.0, std::f64::consts::FRAC_PI_2, "rad", "angle criterion (thesis: π/200)"),
+            ParamSpec::int("max_iterations", d.max_iterations as i64, 1, 1000, "", "iteration limit"),
+            ParamSpec::bool("remove_boundary", d.remove_boundary, "also remove vertices on straight boundary runs"),
+            ParamSpec::int("target_vertex_count", d.target_vertex_count as i64, 0, i64::MAX, "", "relax the angle until this many vertices remain (0 = off)"),
+        ],
+    )
+}
+
+fn run_decimate(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let p = &ctx.params;
+    let dp = decimate::DecimateParams {
+        max_angle_rad: p.f64("max_angle_rad")?,
+        max_iterations: p.usize("max_iterations")?,
+        remove_boundary: p.bool("remove_boundary")?,
+        target_vertex_count: p.usize("target_vertex_count")?,
+        ..Default::default()
+    };
+    let input: &TriMesh = ctx.input("mesh")?;
+    let out = checked(decimate::decimate(input, &dp))?;
+    let hausdorff = checked(mesh_ops::hausdorff_distance(input, &out.mesh))?;
+    let rms = checked(mesh_ops::mesh_distance(input, &out.mesh))?.rms_mm;
+    let mut q = Table::new(&["measure", "value"]);
+    q.push(vec![Cell::Text("hausdorff_mm".into()), Cell::Num(hausdorff)]);
+    q.push(vec![Cell::Text("rms_mm".into()), Cell::Num(rms)]);
+    for (i, c) in mesh_ops::min_angle_histogram(&out.mesh, 12).iter().enumerate() {
+        q.push(vec![Cell::Text(format!("min_angle_{}_{}_deg", i * 5, i * 5 + 5)), Cell::Num(*c as f64)]);
+    }
+    let stats = out.stats_table();
+    Ok(outputs([("mesh", Data::TriMesh(out.mesh)), ("iterations", Data::Table(stats)), ("quality", Data::Table(q))]))
+}
+
+fn distance_spec() -> NodeSpec {
+    spec(
+        "SurfaceDistance",
+        "Distances from the vertices of `a` to the surface of `b` (exact point-to-triangle on a uniform grid): max, mean and RMS, and `a` with an `distance_mm` attribute.",
+        vec![PortSpec::new("a", T::TriMesh, "measured mesh"), PortSpec::new("b", T::TriMesh, "reference mesh")],
+        vec![PortSpec::new("stats", T::Table, "max, mean, rms in mm"), PortSpec::new("mesh", T::TriMesh, "`a` with attribute distance_mm")],
+        vec![],
+    )
+}
+
+fn run_distance(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let a: &TriMesh = ctx.input("a")?;
+    let b: &TriMesh = ctx.input("b")?;
+    let d = checked(mesh_ops::mesh_distance(a, b))?;
+    let mut t = Table::new(&["measure", "value_mm"]);
+    for (k, v) in [("max", d.max_mm), ("mean", d.mean_mm), ("rms", d.rms_mm)] {
+        t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
+    }
+    let mut m = a.clone();
+    m.attributes.insert("distance_mm".into(), d.distances_mm.clone());
+    Ok(outputs([("stats", Data::Table(t)), ("mesh", Data::TriMesh(m))]))
+}

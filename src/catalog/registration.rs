@@ -1,0 +1,194 @@
+//! Registration nodes (thesis §5.3.2–5.3.3): landmarks, least-squares affine, Procrustes, ICP,
+//! applying transforms, and the template-skull volume warp.
+
+use super::fn_node::{checked, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::{PValue, ParamKind, ParamSpec};
+use crate::port::{Data, PortType as T};
+use faceflow_nodes::registration::{self as reg, FitMethod, FitParams, IcpParams};
+use faceflow_nodes::{landmarks_io, Cell, Landmarks, Table, Transform, TriMesh, Volume};
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(read_spec(), run_read));
+    c.register(FnNode::new(register_spec(), run_register));
+    c.register(FnNode::new(icp_spec(), run_icp));
+    c.register(FnNode::new(apply_spec(), run_apply));
+    c.register(FnNode::new(warp_spec(), run_warp));
+}
+
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec {
+        kind,
+        category: "registration",
+        doc,
+        version: 1,
+        inputs,
+        outputs,
+        params,
+        weight: 1,
+        cache: CachePolicy::Default,
+    }
+}
+
+fn read_spec() -> NodeSpec {
+    spec(
+        "ReadLandmarks",
+        "Reads landmarks from RON/JSON, 3D Slicer markups (.mrk.json) or .fcsv (RAS converted to LPS), optionally keeping only named ones.",
+        vec![],
+        vec![PortSpec::new("landmarks", T::Landmarks, "the landmarks (mm, LPS)")],
+        vec![
+            ParamSpec::path("path", "landmark file"),
+            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "keep only these (empty = all)" },
+        ],
+    )
+}
+
+fn run_read(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let all = checked(landmarks_io::read_landmarks(ctx.params.path("path")?))?;
+    let names = ctx.params.strs("names")?;
+    let l = if names.is_empty() { all } else { pick(&all, names)? };
+    Ok(outputs([("landmarks", Data::Landmarks(l))]))
+}
+
+fn pick(all: &Landmarks, names: &[String]) -> Result<Landmarks, NodeError> {
+    let mut out = Landmarks::default();
+    for n in names {
+        let p = all.get(n).ok_or_else(|| {
+            NodeError::Other(format!(
+                "landmark `{n}` is missing from the input set (it has: {}); add it or drop it from `names`",
+                all.names().join(", ")
+            ))
+        })?;
+        out.set(n, p);
+    }
+    Ok(out)
+}
+
+fn register_spec() -> NodeSpec {
+    spec(
+        "RegisterLandmarks",
+        "Fits `target_from_source` to paired landmarks: `rigid` (Procrustes/Kabsch with the det = −1 reflection fix), `similarity` (plus one uniform scale) or `affine` (12-parameter least squares by SVD, §5.3.2.2; needs ≥ 4 non-coplanar pairs, ≥ 7 advised). Outputs the transform and per-landmark residuals.",
+        vec![PortSpec::new("source", T::Landmarks, "moving landmarks"), PortSpec::new("target", T::Landmarks, "fixed landmarks")],
+        vec![PortSpec::new("transform", T::Transform, "target_from_source"), PortSpec::new("residuals", T::Table, "per-landmark residual in mm")],
+        vec![
+            ParamSpec::choice("method", "rigid", &["rigid", "similarity", "affine"], "transform family"),
+            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to pair (empty = every name in both)" },
+            ParamSpec::float("min_spread_ratio", 1e-3, 0.0, 1.0, "", "reject nearly collinear/coplanar sets below this singular-value ratio"),
+        ],
+    )
+}
+
+fn run_register(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let src: &Landmarks = ctx.input("source")?;
+    let tgt: &Landmarks = ctx.input("target")?;
+    let method = match ctx.params.str("method")? {
+        "rigid" => FitMethod::Rigid,
+        "similarity" => FitMethod::Similarity,
+        _ => FitMethod::Affine,
+    };
+    let names: Vec<String> = ctx.params.strs("names")?.to_vec();
+    let fp = FitParams { method, names: names.clone(), min_spread_ratio: ctx.params.f64("min_spread_ratio")? };
+    let r = checked(reg::register_landmarks(src, tgt, &fp))?;
+    let used: Vec<String> = if names.is_empty() {
+        src.points.iter().filter(|l| tgt.get(&l.name).is_some()).map(|l| l.name.clone()).collect()
+    } else {
+        names
+    };
+    let mut t = r.residual_table(&used);
+    t.push(vec![Cell::Text("rms".into()), Cell::Num(r.rms_mm)]);
+    for w in &r.warnings {
+        (ctx.progress)(1.0, w);
+    }
+    Ok(outputs([("transform", Data::Transform(r.target_from_source)), ("residuals", Data::Table(t))]))
+}
+
+fn icp_spec() -> NodeSpec {
+    let d = IcpParams::default();
+    spec(
+        "IcpRefine",
+        "Point-to-plane ICP of `source` onto `target`, starting from an optional initial transform; pairs farther than `outlier_distance_mm` are rejected. Outputs the refined transform and the RMS history.",
+        vec![
+            PortSpec::new("source", T::TriMesh, "moving mesh"),
+            PortSpec::new("target", T::TriMesh, "fixed mesh"),
+            PortSpec::optional("initial", T::Transform, "starting target_from_source (identity if absent)"),
+        ],
+        vec![PortSpec::new("transform", T::Transform, "refined target_from_source"), PortSpec::new("history", T::Table, "RMS per iteration")],
+        vec![
+            ParamSpec::int("max_iterations", d.max_iterations as i64, 1, 10_000, "", "iteration limit"),
+            ParamSpec::float("tolerance_mm", d.tolerance_mm, 0.0, 10.0, "mm", "stop when the RMS changes less than this"),
+            ParamSpec::float("outlier_distance_mm", d.outlier_distance_mm, 0.0, 1e4, "mm", "reject pairs farther apart (0 = off)"),
+        ],
+    )
+}
+
+fn run_icp(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let ip = IcpParams {
+        max_iterations: ctx.params.usize("max_iterations")?,
+        tolerance_mm: ctx.params.f64("tolerance_mm")?,
+        outlier_distance_mm: ctx.params.f64("outlier_distance_mm")?,
+        ..Default::default()
+    };
+    let init = ctx.input_opt::<Transform>("initial")?.cloned().unwrap_or_default();
+    let r = checked(reg::icp_point_to_plane(ctx.input("source")?, ctx.input("target")?, &init, None, &ip))?;
+    let mut t = Table::new(&["iteration", "rms_mm"]);
+    for (i, v) in r.rms_history_mm.iter().enumerate() {
+        t.push(vec![Cell::Num(i as f64), Cell::Num(*v)]);
+    }
+    Ok(outputs([("transform", Data::Transform(r.target_from_source)), ("history", Data::Table(t))]))
+}
+
+fn apply_spec() -> NodeSpec {
+    spec(
+        "TransformMesh",
+        "Moves a mesh (positions, and normals by the inverse transpose; winding reversed for reflections) and optionally landmarks by a transform.",
+        vec![
+            PortSpec::new("transform", T::Transform, "target_from_source"),
+            PortSpec::new("mesh", T::TriMesh, "mesh in source space"),
+            PortSpec::optional("landmarks", T::Landmarks, "landmarks in source space"),
+        ],
+        vec![PortSpec::new("mesh", T::TriMesh, "mesh in target space"), PortSpec::new("landmarks", T::Landmarks, "landmarks in target space (empty if none)")],
+        vec![],
+    )
+}
+
+fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let t: &Transform = ctx.input("transform")?;
+    let m = checked(reg::transform_mesh(t, ctx.input::<TriMesh>("mesh")?))?;
+    let l = ctx.input_opt::<Landmarks>("landmarks")?.map(|l| reg::transform_landmarks(t, l)).unwrap_or_default();
+    Ok(outputs([("mesh", Data::TriMesh(m)), ("landmarks", Data::Landmarks(l))]))
+}
+
+fn warp_spec() -> NodeSpec {
+    let mut s = spec(
+        "WarpVolume",
+        "Resamples `volume` into the grid of `reference` through `transform` (reference_from_volume) with trilinear interpolation — the template-skull warp of §5.3.3.",
+        vec![
+            PortSpec::new("volume", T::Volume, "the volume to warp (e.g. a template CT)"),
+            PortSpec::new("transform", T::Transform, "target_from_source, e.g. from face landmarks"),
+            PortSpec::optional("reference", T::Volume, "grid to resample onto (default: the source grid)"),
+        ],
+        vec![PortSpec::new("volume", T::Volume, "the warped volume")],
+        vec![ParamSpec::float("fill_hu", -1000.0, -1e5, 1e5, "HU", "value outside the source")],
+    );
+    s.weight = 2;
+    s
+}
+
+fn run_warp(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let v: &Volume = ctx.input("volume")?;
+    let grid = ctx.input_opt::<Volume>("reference")?.unwrap_or(v);
+    let w = checked(reg::warp_volume(
+        v,
+        ctx.input("transform")?,
+        (grid.dims, grid.spacing_mm, grid.origin_mm),
+        ctx.params.f64("fill_hu")?,
+    ))?;
+    Ok(outputs([("volume", Data::Volume(w))]))
+}
