@@ -115,7 +115,10 @@ impl DiskCache {
         self.root.join("blobs").join(&hash[..2.min(hash.len())]).join(hash)
     }
 
-    /// Writes `bytes` to `dest` atomically (temp file, fsync, rename).
+    /// Writes `bytes` to `dest` atomically (temp file, then rename).
+    ///
+    /// No fsync: a rename is atomic against a killed process, and after a power loss any
+    /// half-written file fails its hash check on read and is recomputed.
     pub fn write_atomic(&self, dest: &Path, bytes: &[u8]) -> Result<(), CacheError> {
         if let Some(parent) = dest.parent() {
             std::fs::create_dir_all(parent).map_err(io(parent))?;
@@ -128,7 +131,6 @@ impl DiskCache {
         ));
         let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
         f.write_all(bytes).map_err(io(&tmp))?;
-        f.sync_all().map_err(io(&tmp))?;
         drop(f);
         std::fs::rename(&tmp, dest).map_err(io(dest))
     }

@@ -138,15 +138,13 @@ fn run_read_volume(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 }
 
 fn write_volume_spec() -> NodeSpec {
-    let mut s = spec(
+    spec(
         "WriteVolume",
         "Writes a volume as NIfTI-1 (.nii or .nii.gz; RAS affine converted from LPS) or MetaImage (.mhd/.mha). Outputs the number of voxels written.",
         vec![PortSpec::new("volume", T::Volume, "the volume")],
         vec![PortSpec::new("voxels", T::Scalar, "voxels written")],
         vec![ParamSpec::out_path("path", "out/volume.nii.gz", "output file; the extension picks the format")],
-    );
-    s.cache = CachePolicy::Always;
-    s
+    )
 }
 
 fn run_write_volume(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {

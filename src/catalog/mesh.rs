@@ -61,15 +61,13 @@ fn run_read(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 }
 
 fn write_spec() -> NodeSpec {
-    let mut s = spec(
+    spec(
         "WriteMesh",
         "Writes a mesh as PLY (binary, with normals, colours, uv, chart and attributes), OBJ or STL; the extension picks the format.",
         vec![PortSpec::new("mesh", T::TriMesh, "the mesh")],
         vec![PortSpec::new("triangles", T::Scalar, "triangles written")],
         vec![ParamSpec::out_path("path", "out/mesh.ply", "output file")],
-    );
-    s.cache = CachePolicy::Always;
-    s
+    )
 }
 
 fn run_write(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {

@@ -150,6 +150,7 @@ impl Engine {
         let mut manifest = Manifest::default();
         let mut state: Vec<State> = (0..n).map(|_| State::Waiting).collect();
         let mut force = vec![false; n];
+        let mut looked_up: Vec<Option<Hash>> = vec![None; n];
         let mut outcome: Vec<Option<NodeOutcome>> = vec![None; n];
         let mut started: Vec<usize> = vec![];
         let (job_tx, job_rx) = bounded::<Job>(jobs);
@@ -246,36 +247,44 @@ impl Engine {
                         if !ready {
                             continue;
                         }
-                        let key = node_key(gn, &hashes);
-                        manifest.nodes.insert(gn.name.clone(), NodeRecord::new(gn, &key, &hashes));
-                        if gn.cache != CachePolicy::Always && !force[i] {
-                            if let Some(entry) = self.lookup(&key) {
-                                let mut outs: Vec<OutRef> = entry
-                                    .outputs
-                                    .iter()
-                                    .map(|o| OutRef {
-                                        port: o.port.clone(),
-                                        hash: unhex(&o.hash).unwrap_or([0; 32]),
-                                        data: None,
-                                    })
-                                    .collect();
-                                let mut loaded = vec![];
-                                if opts.load_cached_outputs {
-                                    for o in &mut outs {
-                                        if let Ok(d) = self.load(&o.hash) {
-                                            loaded.push((o.port.clone(), d.clone()));
-                                            o.data = Some(d);
+                        // Key and cache lookup happen once; a node that must run then waits for slots.
+                        let key = match looked_up[i] {
+                            Some(k) => k,
+                            None => {
+                                let key = node_key(gn, &hashes);
+                                manifest.nodes.insert(gn.name.clone(), NodeRecord::new(gn, &key, &hashes));
+                            if gn.cache != CachePolicy::Always && !force[i] && written_files_exist(gn) {
+                                if let Some(entry) = self.lookup(&key) {
+                                    let mut outs: Vec<OutRef> = entry
+                                        .outputs
+                                        .iter()
+                                        .map(|o| OutRef {
+                                            port: o.port.clone(),
+                                            hash: unhex(&o.hash).unwrap_or([0; 32]),
+                                            data: None,
+                                        })
+                                        .collect();
+                                    let mut loaded = vec![];
+                                    if opts.load_cached_outputs {
+                                        for o in &mut outs {
+                                            if let Ok(d) = self.load(&o.hash) {
+                                                loaded.push((o.port.clone(), d.clone()));
+                                                o.data = Some(d);
+                                            }
                                         }
                                     }
+                                    self.memory.put_entry(key, entry);
+                                    let _ = events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
+                                    outcome[i] = Some(NodeOutcome::Cached);
+                                    state[i] = State::Done(outs);
+                                    progressed = true;
+                                    continue;
                                 }
-                                self.memory.put_entry(key, entry);
-                                let _ = events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
-                                outcome[i] = Some(NodeOutcome::Cached);
-                                state[i] = State::Done(outs);
-                                progressed = true;
-                                continue;
                             }
-                        }
+                                looked_up[i] = Some(key);
+                                key
+                            }
+                        };
                         // Must run: fits in the worker slots?
                         let w = (gn.node.spec().weight as usize).clamp(1, jobs);
                         if used + w > jobs {
@@ -312,6 +321,7 @@ impl Engine {
                                 }
                             }
                             force[up] = true;
+                            looked_up[up] = None;
                             state[up] = State::Waiting;
                             outcome[up] = None;
                             progressed = true;
@@ -453,4 +463,11 @@ impl Engine {
         let _ = events.send(Event::End { node: gn.name.clone(), secs, outputs: event_outs, unchanged });
         Ok(refs)
     }
+}
+
+/// A node that writes files is only a cache hit while the files it wrote are still there.
+fn written_files_exist(gn: &crate::graph::GraphNode) -> bool {
+    gn.node.spec().params.iter().filter(|p| matches!(p.kind, crate::param::ParamKind::OutPath)).all(|p| {
+        gn.params.path(p.name).map(|path| path.exists()).unwrap_or(true)
+    })
 }
