@@ -17,6 +17,7 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(segment_spec(), run_segment));
     c.register(FnNode::new(iso_spec(), run_iso));
     c.register(FnNode::new(range_scan_spec(), run_range_scan).with_check(check_range_scan));
+    c.register(FnNode::new(range_image_spec(), run_range_image).with_check(check_range_image));
 }
 
 fn spec(
@@ -359,4 +360,69 @@ fn run_range_scan(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("face_mesh", Data::TriMesh(face_mesh)),
         ("skull_mesh", Data::TriMesh(skull_mesh)),
     ]))
+}
+
+fn range_image_spec() -> NodeSpec {
+    let d = rangescan::RangeImageParams::default();
+    spec(
+        "ReadRangeImage",
+        "Imports a cylindrical laser range image r(φ, z): a 16-bit grey PNG (0 = no sample, 1..65535 linear over [r_min_mm, r_max_mm], top row = highest z) or raw little-endian f32 radii. Outputs the height field and its mesh with the (φ, z) chart and uv; an optional texture PNG colours the vertices.",
+        vec![],
+        vec![PortSpec::new("height_field", T::HeightField, "r(φ, z) in mm"), PortSpec::new("mesh", T::TriMesh, "surface with chart, uv and colours")],
+        vec![
+            ParamSpec::path("path", "range image (.png 16-bit, or raw f32)"),
+            ParamSpec::float("r_min_mm", d.r_min_mm, -1e4, 1e4, "mm", "radius of PNG value 1"),
+            ParamSpec::float("r_max_mm", d.r_max_mm, -1e4, 1e4, "mm", "radius of PNG value 65535"),
+            ParamSpec::float("phi0_deg", d.phi0_deg, -360.0, 360.0, "deg", "angle of the first column (0 = facing −y)"),
+            ParamSpec::float("phi_span_deg", d.phi_span_deg, 1e-3, 360.0, "deg", "angle covered by the columns"),
+            ParamSpec::float("z0_mm", d.z0_mm, -1e4, 1e4, "mm", "z of the lowest row"),
+            ParamSpec::float("dz_mm", d.dz_mm, 1e-4, 100.0, "mm", "row spacing"),
+            ParamSpec::floats("axis_xy_mm", d.axis_xy_mm, -1e4, 1e4, "mm", "cylinder axis position"),
+            ParamSpec::int("raw_n_phi", 0, 0, 1 << 20, "", "raw files: columns per row"),
+            ParamSpec::string("texture", "", "optional texture PNG relative to the graph (\"\" = none)"),
+        ],
+    )
+}
+
+fn check_range_image(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    match (p.f64("r_min_mm"), p.f64("r_max_mm")) {
+        (Ok(lo), Ok(hi)) if hi <= lo => vec![("r_max_mm", format!("must exceed r_min_mm ({lo})"))],
+        _ => vec![],
+    }
+}
+
+fn run_range_image(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let p = &ctx.params;
+    let rp = rangescan::RangeImageParams {
+        r_min_mm: p.f64("r_min_mm")?,
+        r_max_mm: p.f64("r_max_mm")?,
+        phi0_deg: p.f64("phi0_deg")?,
+        phi_span_deg: p.f64("phi_span_deg")?,
+        z0_mm: p.f64("z0_mm")?,
+        dz_mm: p.f64("dz_mm")?,
+        axis_xy_mm: p.floats::<2>("axis_xy_mm")?,
+        raw_n_phi: p.usize("raw_n_phi")?,
+    };
+    let hf = checked(rangescan::read_range_image(p.path("path")?, &rp))?;
+    let mut mesh = checked(rangescan::heightfield_to_mesh(&hf, &rangescan::HeightFieldMeshParams::default()))?;
+    let tex = p.str("texture")?;
+    if !tex.is_empty() {
+        let path = ctx.graph_dir.join(tex);
+        let img = image::open(&path)
+            .map_err(|e| faceflow_nodes::Error::format(&path, format!("texture is not a readable image: {e}")))?
+            .to_rgb8();
+        let (w, h) = (img.width() as f32, img.height() as f32);
+        if let Some(uv) = &mesh.uv {
+            let colors = uv
+                .iter()
+                .map(|t| {
+                    let x = ((t[0] * (w - 1.0)).round() as u32).min(img.width() - 1);
+                    let y = (((1.0 - t[1]) * (h - 1.0)).round() as u32).min(img.height() - 1);
+                    img.get_pixel(x, y).0
+                })
+                .collect();
+            mesh.colors = Some(colors);
+        }
+    }
+    Ok(outputs([("height_field", Data::HeightField(hf)), ("mesh", Data::TriMesh(mesh))]))
 }

@@ -247,40 +247,45 @@ impl Engine {
                         if !ready {
                             continue;
                         }
-                        // Key and cache lookup happen once; a node that must run then waits for slots.
+                        // Key and cache lookup happen once; a node that must run then waits for slots,
+                        // re-checking only the memory tier (an identical node may have just finished).
                         let key = match looked_up[i] {
-                            Some(k) => k,
-                            None => {
+                            Some(k)
+                                if gn.cache == CachePolicy::Always || force[i] || self.memory.entry(&k).is_none() =>
+                            {
+                                k
+                            }
+                            _ => {
                                 let key = node_key(gn, &hashes);
                                 manifest.nodes.insert(gn.name.clone(), NodeRecord::new(gn, &key, &hashes));
-                            if gn.cache != CachePolicy::Always && !force[i] && written_files_exist(gn) {
-                                if let Some(entry) = self.lookup(&key) {
-                                    let mut outs: Vec<OutRef> = entry
-                                        .outputs
-                                        .iter()
-                                        .map(|o| OutRef {
-                                            port: o.port.clone(),
-                                            hash: unhex(&o.hash).unwrap_or([0; 32]),
-                                            data: None,
-                                        })
-                                        .collect();
-                                    let mut loaded = vec![];
-                                    if opts.load_cached_outputs {
-                                        for o in &mut outs {
-                                            if let Ok(d) = self.load(&o.hash) {
-                                                loaded.push((o.port.clone(), d.clone()));
-                                                o.data = Some(d);
+                                if gn.cache != CachePolicy::Always && !force[i] && written_files_exist(gn) {
+                                    if let Some(entry) = self.lookup(&key) {
+                                        let mut outs: Vec<OutRef> = entry
+                                            .outputs
+                                            .iter()
+                                            .map(|o| OutRef {
+                                                port: o.port.clone(),
+                                                hash: unhex(&o.hash).unwrap_or([0; 32]),
+                                                data: None,
+                                            })
+                                            .collect();
+                                        let mut loaded = vec![];
+                                        if opts.load_cached_outputs {
+                                            for o in &mut outs {
+                                                if let Ok(d) = self.load(&o.hash) {
+                                                    loaded.push((o.port.clone(), d.clone()));
+                                                    o.data = Some(d);
+                                                }
                                             }
                                         }
+                                        self.memory.put_entry(key, entry);
+                                        let _ = events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
+                                        outcome[i] = Some(NodeOutcome::Cached);
+                                        state[i] = State::Done(outs);
+                                        progressed = true;
+                                        continue;
                                     }
-                                    self.memory.put_entry(key, entry);
-                                    let _ = events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
-                                    outcome[i] = Some(NodeOutcome::Cached);
-                                    state[i] = State::Done(outs);
-                                    progressed = true;
-                                    continue;
                                 }
-                            }
                                 looked_up[i] = Some(key);
                                 key
                             }
@@ -322,6 +327,8 @@ impl Engine {
                             }
                             force[up] = true;
                             looked_up[up] = None;
+                            // This node's key depends on the value about to be recomputed.
+                            looked_up[i] = None;
                             state[up] = State::Waiting;
                             outcome[up] = None;
                             progressed = true;
@@ -467,7 +474,10 @@ impl Engine {
 
 /// A node that writes files is only a cache hit while the files it wrote are still there.
 fn written_files_exist(gn: &crate::graph::GraphNode) -> bool {
-    gn.node.spec().params.iter().filter(|p| matches!(p.kind, crate::param::ParamKind::OutPath)).all(|p| {
-        gn.params.path(p.name).map(|path| path.exists()).unwrap_or(true)
-    })
+    gn.node
+        .spec()
+        .params
+        .iter()
+        .filter(|p| matches!(p.kind, crate::param::ParamKind::OutPath))
+        .all(|p| gn.params.path(p.name).map(|path| path.exists()).unwrap_or(true))
 }

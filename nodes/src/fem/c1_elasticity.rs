@@ -144,9 +144,11 @@ impl C1DofLayout {
             prism_kind.push(match k {
                 3 => PrismKind::P12,
                 0 => PrismKind::P6,
-                _ => return Err(Error::invalid(format!(
+                _ => {
+                    return Err(Error::invalid(format!(
                     "prism {e} has {k} of 3 top nodes on the skin; a prism's top face must be all skin or all interior"
-                ))),
+                )))
+                }
             });
         }
         let mut node_offset = Vec::with_capacity(n);

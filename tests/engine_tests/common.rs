@@ -1,0 +1,108 @@
+//! Helpers shared by the engine tests: fixtures, editable copies, runs and event orders.
+
+use faceflow::cache::DiskCache;
+use faceflow::catalog::Catalog;
+use faceflow::exec::{Engine, Event, NodeOutcome, RunOptions, RunReport};
+use faceflow::graph::{load, Graph};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fixture graph in `tests/fixtures/`.
+pub fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("fixtures").join(name)
+}
+
+/// Copies a fixture into `dir` so a test can edit it.
+pub fn copy_fixture(dir: &Path, name: &str) -> PathBuf {
+    let dest = dir.join(name);
+    std::fs::copy(fixture(name), &dest).expect("copy fixture");
+    dest
+}
+
+/// Replaces the one occurrence of `from` with `to` in a graph file.
+pub fn edit(path: &Path, from: &str, to: &str) {
+    let text = std::fs::read_to_string(path).expect("read graph");
+    assert_eq!(text.matches(from).count(), 1, "`{from}` must occur exactly once in {}", path.display());
+    std::fs::write(path, text.replacen(from, to, 1)).expect("write graph");
+}
+
+/// Loads a graph with the standard catalog, panicking with every diagnostic on failure.
+pub fn load_graph(path: &Path) -> Graph {
+    load_with(path, &Catalog::standard())
+}
+
+/// Loads a graph with a given catalog.
+pub fn load_with(path: &Path, catalog: &Catalog) -> Graph {
+    load(path, catalog).unwrap_or_else(|e| panic!("{} does not load:\n{e}", path.display()))
+}
+
+/// A fresh engine (empty memory tier, as in a new process) on a disk cache folder.
+pub fn engine(cache: &Path) -> Engine {
+    Engine::new(Some(DiskCache::open(cache).expect("open cache")))
+}
+
+/// Runs a graph with a fresh engine on `cache`, returning the report and every event.
+pub fn run(path: &Path, cache: &Path, jobs: usize) -> (RunReport, Vec<Event>) {
+    run_graph(&load_graph(path), &mut engine(cache), jobs)
+}
+
+/// Runs a loaded graph on an engine, returning the report and every event in order.
+pub fn run_graph(graph: &Graph, engine: &mut Engine, jobs: usize) -> (RunReport, Vec<Event>) {
+    let (tx, rx) = crossbeam::channel::unbounded();
+    let opts = RunOptions { jobs, load_cached_outputs: false };
+    let report = engine.run(graph, &opts, &tx);
+    drop(tx);
+    (report, rx.iter().collect())
+}
+
+/// Names of the nodes that ran.
+pub fn executed(r: &RunReport) -> BTreeSet<String> {
+    r.executed().into_iter().map(String::from).collect()
+}
+
+/// Names of the nodes whose outputs came from the cache.
+pub fn cached(r: &RunReport) -> BTreeSet<String> {
+    r.outcomes.iter().filter(|(_, o)| *o == NodeOutcome::Cached).map(|(n, _)| n.clone()).collect()
+}
+
+/// Outcome per node name.
+pub fn outcomes(r: &RunReport) -> BTreeMap<String, NodeOutcome> {
+    r.outcomes.iter().cloned().collect()
+}
+
+/// A set of node names.
+pub fn names(list: &[&str]) -> BTreeSet<String> {
+    list.iter().map(|s| s.to_string()).collect()
+}
+
+/// Index of the first `Start` event of `node`.
+pub fn start_of(events: &[Event], node: &str) -> usize {
+    events
+        .iter()
+        .position(|e| matches!(e, Event::Start { node: n, .. } if n == node))
+        .unwrap_or_else(|| panic!("no Start event for `{node}`"))
+}
+
+/// Index of the first `End` event of `node`.
+pub fn end_of(events: &[Event], node: &str) -> usize {
+    events
+        .iter()
+        .position(|e| matches!(e, Event::End { node: n, .. } if n == node))
+        .unwrap_or_else(|| panic!("no End event for `{node}`"))
+}
+
+/// The faceflow binary.
+pub fn faceflow() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_faceflow"))
+}
+
+/// Runs the binary with `args` in `dir`, returning its output.
+pub fn faceflow_in(dir: &Path, args: &[&str]) -> Output {
+    faceflow().current_dir(dir).args(args).output().expect("spawn faceflow")
+}
+
+/// Stdout and stderr of an output, for assertion messages.
+pub fn text(o: &Output) -> (String, String) {
+    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+}

@@ -1,0 +1,11 @@
+//! The engine's acceptance tests, one module per concern.
+
+mod cache;
+mod common;
+mod corruption;
+mod failures;
+mod kill;
+mod layering;
+mod parallel;
+mod recording;
+mod validate;

@@ -1,0 +1,118 @@
+//! `faceflow validate`: every error at once, each at its file:line:col.
+
+use super::common::{faceflow_in, fixture, text};
+use faceflow::catalog::Catalog;
+use faceflow::graph::{load, LoadError};
+
+fn fixtures_dir() -> std::path::PathBuf {
+    fixture("")
+}
+
+/// Headlines (`file:line:col: node `x`: message`) of a graph that must fail to load.
+fn headlines(path: &std::path::Path) -> Vec<String> {
+    match load(path, &Catalog::standard()) {
+        Ok(_) => panic!("{} should not validate", path.display()),
+        Err(LoadError::Invalid(diags, sources)) => diags.iter().map(|d| d.headline(&sources)).collect(),
+        Err(e) => panic!("unexpected error: {e}"),
+    }
+}
+
+const FIVE_ERRORS: [&str; 5] = [
+    "five_errors.ron:6:24: node `typo`: unknown node kind `Constnt`",
+    "five_errors.ron:7:51: node `sum`: unknown parameter `bee` for Math",
+    "five_errors.ron:8:50: node `wait`: parameter `millis`: `millis` = 9999999 is outside [0, 600000]",
+    "five_errors.ron:9:58: node `table`: input `a` refers to `nowhere`, which is not a node in this graph",
+    "five_errors.ron:10:48: node `wrong`: port type mismatch: input `a` takes Scalar, but `rows.table` gives Table",
+];
+
+#[test]
+fn validate_prints_all_five_errors_at_their_line_and_column_and_exits_non_zero() {
+    let out = faceflow_in(&fixtures_dir(), &["validate", "five_errors.ron"]);
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "stdout:\n{stdout}\nstderr:\n{stderr}");
+    for h in FIVE_ERRORS {
+        assert!(stderr.contains(h), "missing `{h}` in:\n{stderr}");
+    }
+    assert!(stderr.contains("five_errors.ron: 5 error(s); nothing was run"), "{stderr}");
+    // Typo-level mistakes come with a suggestion.
+    assert!(stderr.contains("did you mean `Constant`?"), "{stderr}");
+    assert!(stderr.contains("did you mean `b`?"), "{stderr}");
+}
+
+#[test]
+fn the_library_reports_exactly_the_five_errors_in_file_order() {
+    let got = headlines(&fixture("five_errors.ron"));
+    assert_eq!(got.len(), 5, "{got:#?}");
+    for (g, want) in got.iter().zip(FIVE_ERRORS) {
+        assert!(g.contains(want), "`{g}` should contain `{want}`");
+    }
+}
+
+#[test]
+fn validate_of_a_correct_graph_exits_zero() {
+    let out = faceflow_in(&fixtures_dir(), &["validate", "diamond.ron"]);
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
+    assert!(stdout.contains("diamond.ron: ok (11 nodes)"), "{stdout}");
+}
+
+#[test]
+fn validate_checks_every_file_and_fails_if_any_is_wrong() {
+    let out = faceflow_in(&fixtures_dir(), &["validate", "diamond.ron", "cycle.ron"]);
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert!(stdout.contains("diamond.ron: ok"), "{stdout}");
+    assert!(stderr.contains("cycle.ron:6:9:"), "{stderr}");
+}
+
+#[test]
+fn a_syntax_error_is_reported_at_its_line_and_column() {
+    let out = faceflow_in(&fixtures_dir(), &["validate", "syntax_error.ron"]);
+    let (_, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("syntax_error.ron:5:34: syntax error"), "{stderr}");
+}
+
+#[test]
+fn a_cycle_error_names_the_whole_cycle() {
+    let out = faceflow_in(&fixtures_dir(), &["validate", "cycle.ron"]);
+    let (_, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("cycle.ron:6:9: node `a`: cycle: a → b → c → a"), "{stderr}");
+    assert_eq!(headlines(&fixture("cycle.ron")).len(), 1);
+}
+
+#[test]
+fn a_cycle_is_still_found_beside_a_node_of_unknown_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("both.ron");
+    std::fs::write(
+        &path,
+        r#"Graph(
+    version: 1,
+    nodes: {
+        "ghost": (kind: "Nope"),
+        "a": (kind: "Math", inputs: { "a": "b" }),
+        "b": (kind: "Math", inputs: { "a": "a" }),
+        "c": (kind: "Math", inputs: { "a": "ghost" }),
+    },
+)
+"#,
+    )
+    .unwrap();
+    let got = headlines(&path);
+    assert_eq!(got.len(), 2, "{got:#?}");
+    assert!(got[0].contains("both.ron:4:25: node `ghost`: unknown node kind `Nope`"), "{got:#?}");
+    assert!(got[1].contains("both.ron:5:9: node `a`: cycle: a → b → a"), "{got:#?}");
+}
+
+#[test]
+fn run_refuses_an_invalid_graph_without_running_anything() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let out = faceflow_in(&fixtures_dir(), &["run", "five_errors.ron", "--cache-dir", cache.to_str().unwrap()]);
+    let (_, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("nothing was run"), "{stderr}");
+    assert!(!stderr.contains("  ran "), "{stderr}");
+}
