@@ -158,11 +158,12 @@ pub fn validate(files: &[PathBuf], catalog: &Catalog) -> i32 {
 pub fn watch(args: RunArgs, catalog: &Catalog) -> i32 {
     use notify::{RecursiveMode, Watcher};
     let mut engine = Engine::new(open_cache(&args.cache_dir, args.no_cache));
-    let (tx, rx) = std::sync::mpsc::channel();
+    let (tx, rx) = std::sync::mpsc::channel::<Vec<PathBuf>>();
+    // Folders are watched, not files: editors that save by rename would otherwise drop the watch.
     let mut watcher = match notify::recommended_watcher(move |e: notify::Result<notify::Event>| {
         if let Ok(e) = e {
             if e.kind.is_modify() || e.kind.is_create() {
-                let _ = tx.send(());
+                let _ = tx.send(e.paths);
             }
         }
     }) {
@@ -186,18 +187,26 @@ pub fn watch(args: RunArgs, catalog: &Catalog) -> i32 {
             }
             run_once(&mut engine, g, &args, viewer.as_ref(), run_no);
         }
-        for f in &watched {
-            let _ = watcher.unwatch(f);
+        for d in &watched {
+            let _ = watcher.unwatch(d);
         }
         watched.clear();
-        for f in files {
-            if watcher.watch(&f, RecursiveMode::NonRecursive).is_ok() {
-                watched.push(f);
+        let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        let files: Vec<PathBuf> = files.iter().map(|f| canon(f)).collect();
+        let mut dirs: Vec<PathBuf> = files.iter().filter_map(|f| f.parent().map(Path::to_path_buf)).collect();
+        dirs.sort();
+        dirs.dedup();
+        for d in dirs {
+            if watcher.watch(&d, RecursiveMode::NonRecursive).is_ok() {
+                watched.push(d);
             }
         }
-        eprintln!("faceflow: watching {} file(s); save one to re-run (Ctrl-C to stop)", watched.len());
-        if rx.recv().is_err() {
-            return 0;
+        eprintln!("faceflow: watching {} file(s); save one to re-run (Ctrl-C to stop)", files.len());
+        loop {
+            let Ok(paths) = rx.recv() else { return 0 };
+            if paths.iter().any(|p| files.contains(&canon(p))) {
+                break;
+            }
         }
         // Editors save in bursts: wait for quiet before re-running.
         std::thread::sleep(std::time::Duration::from_millis(200));
