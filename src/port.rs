@@ -5,7 +5,8 @@
 //! bit-identical outputs hash alike however they were produced — that is what gives the
 //! scheduler its early cutoff.
 
-use faceflow_nodes::{HeightField, LabelVolume, Landmarks, Table, Transform, TriMesh, Volume};
+use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::{HeightField, LabelVolume, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField, Volume};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -28,11 +29,17 @@ pub enum PortType {
     Scalar,
     /// A table of results.
     Table,
+    /// Prisms between skull (bottom) and skin (top) with per-prism E (Pa) and ν.
+    PrismMesh,
+    /// Prescribed displacement components on mesh nodes (mm).
+    Prescribed,
+    /// One vector per point (displacements in mm).
+    VectorField,
 }
 
 impl PortType {
     /// All port types, for listings.
-    pub const ALL: [PortType; 8] = [
+    pub const ALL: [PortType; 11] = [
         PortType::Volume,
         PortType::LabelVolume,
         PortType::TriMesh,
@@ -41,6 +48,9 @@ impl PortType {
         PortType::Transform,
         PortType::Scalar,
         PortType::Table,
+        PortType::PrismMesh,
+        PortType::Prescribed,
+        PortType::VectorField,
     ];
     /// The type's name as written in docs and error messages.
     pub fn name(self) -> &'static str {
@@ -53,6 +63,9 @@ impl PortType {
             PortType::Transform => "Transform",
             PortType::Scalar => "Scalar",
             PortType::Table => "Table",
+            PortType::PrismMesh => "PrismMesh",
+            PortType::Prescribed => "Prescribed",
+            PortType::VectorField => "VectorField",
         }
     }
     /// How the viewer shows values of this type.
@@ -66,6 +79,9 @@ impl PortType {
             PortType::Transform => "Transform3D plus a TextDocument of the matrix",
             PortType::Scalar => "Scalars time series",
             PortType::Table => "TextDocument (Markdown table)",
+            PortType::PrismMesh => "Mesh3D of the skull-side and skin-side faces",
+            PortType::Prescribed => "TextDocument summary (count per component)",
+            PortType::VectorField => "Arrows3D at the points",
         }
     }
 }
@@ -104,6 +120,12 @@ pub enum Data {
     Scalar(Scalar),
     /// See [`PortType::Table`].
     Table(Table),
+    /// See [`PortType::PrismMesh`].
+    PrismMesh(PrismMesh),
+    /// See [`PortType::Prescribed`].
+    Prescribed(Prescribed),
+    /// See [`PortType::VectorField`].
+    VectorField(VectorField),
 }
 
 /// A blake3 content hash.
@@ -138,6 +160,9 @@ impl Data {
             Data::Transform(_) => PortType::Transform,
             Data::Scalar(_) => PortType::Scalar,
             Data::Table(_) => PortType::Table,
+            Data::PrismMesh(_) => PortType::PrismMesh,
+            Data::Prescribed(_) => PortType::Prescribed,
+            Data::VectorField(_) => PortType::VectorField,
         }
     }
     /// The cache encoding (bincode, little endian, fixed-width integers).
@@ -170,6 +195,13 @@ impl Data {
             Data::Transform(t) => format!("Transform {:?}", t.matrix),
             Data::Scalar(s) => format!("Scalar {} {}", s.value, s.unit),
             Data::Table(t) => format!("Table {} rows × {} columns", t.rows.len(), t.columns.len()),
+            Data::PrismMesh(m) => format!("PrismMesh {} nodes, {} prisms", m.nodes.len(), m.prisms.len()),
+            Data::Prescribed(p) => format!("Prescribed {} components", p.components.len()),
+            Data::VectorField(f) => {
+                let max =
+                    f.vectors_mm.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()).fold(0.0, f64::max);
+                format!("VectorField {} vectors, max |v| {max:.4} mm", f.vectors_mm.len())
+            }
         }
     }
 }
@@ -208,6 +240,9 @@ from_data!(Landmarks, Landmarks);
 from_data!(Transform, Transform);
 from_data!(Scalar, Scalar);
 from_data!(Table, Table);
+from_data!(PrismMesh, PrismMesh);
+from_data!(Prescribed, Prescribed);
+from_data!(VectorField, VectorField);
 
 #[cfg(test)]
 mod tests {

@@ -1,5 +1,6 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
+mod fem;
 mod fn_node;
 mod imaging;
 mod mesh;
@@ -24,6 +25,7 @@ impl Catalog {
         let mut c = Catalog::default();
         util::register(&mut c);
         imaging::register(&mut c);
+        fem::register(&mut c);
         mesh::register(&mut c);
         registration::register(&mut c);
         c

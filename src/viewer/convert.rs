@@ -85,6 +85,23 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
         }
         Data::Scalar(s) => rec.log(path, &rerun::Scalars::new([s.value])).map_err(e),
         Data::Table(t) => rec.log(path, &rerun::TextDocument::from_markdown(t.to_markdown())).map_err(e),
+        Data::PrismMesh(m) => {
+            let pos: Vec<[f32; 3]> = m.nodes.iter().map(|p| p.map(|x| x as f32)).collect();
+            // Skull-side faces reversed so both surfaces face outward from the tissue.
+            let tris = m.prisms.iter().flat_map(|p| [[p[0], p[2], p[1]], [p[3], p[4], p[5]]]);
+            rec.log(path, &rerun::Mesh3D::new(pos).with_triangle_indices(tris.map(rerun::datatypes::UVec3D::from)))
+                .map_err(e)
+        }
+        Data::Prescribed(p) => {
+            let count = |c: u8| p.components.iter().filter(|x| x.1 == c).count();
+            let text = format!("prescribed components: x {}, y {}, z {}", count(0), count(1), count(2));
+            rec.log(path, &rerun::TextDocument::new(text)).map_err(e)
+        }
+        Data::VectorField(f) => {
+            let origins: Vec<[f32; 3]> = f.positions_mm.iter().map(|p| p.map(|x| x as f32)).collect();
+            let vectors: Vec<[f32; 3]> = f.vectors_mm.iter().map(|p| p.map(|x| x as f32)).collect();
+            rec.log(path, &rerun::Arrows3D::from_vectors(vectors).with_origins(origins)).map_err(e)
+        }
     }
 }
 

@@ -35,5 +35,6 @@ pub mod p6;
 pub mod plate;
 pub mod prism_mesh;
 pub mod quadrature;
+pub mod shell;
 pub mod sparse;
 pub mod triangle_shape;

@@ -15,7 +15,7 @@
 use crate::{Error, Result};
 
 /// A prism mesh with per-prism isotropic material.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PrismMesh {
     /// Node positions in mm.
     pub nodes: Vec<[f64; 3]>,

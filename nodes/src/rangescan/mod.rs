@@ -20,19 +20,19 @@
 //! representable in a height field; a ray that starts inside tissue (object cut by the image
 //! border) finds no skin (NaN).
 
-mod range_image;
 mod canny;
 mod mesh;
 mod params;
 mod preview;
+mod range_image;
 mod scan;
 mod smooth;
 
 pub use self::canny::canny_edges;
-pub use self::range_image::{read_range_image, RangeImageParams};
 pub use self::mesh::{heightfield_to_mesh, HeightFieldMeshParams};
 pub use self::params::RangeScanParams;
 pub use self::preview::{render_mesh_front, write_heightfield_png16, write_shaded_heightfield_png};
+pub use self::range_image::{read_range_image, RangeImageParams};
 pub use self::scan::{range_scan, RangeScan};
 pub use self::smooth::{smooth_heightfield, HeightFieldSmoothParams};
 

@@ -1,5 +1,6 @@
 //! Vocabulary types shared by every algorithm (units: mm, HU, Pa).
 
+mod field;
 mod heightfield;
 mod landmarks;
 mod mesh;
@@ -7,6 +8,7 @@ mod table;
 mod transform;
 mod volume;
 
+pub use self::field::{Prescribed, VectorField};
 pub use self::heightfield::HeightField;
 pub use self::landmarks::{Landmark, Landmarks};
 pub use self::mesh::TriMesh;

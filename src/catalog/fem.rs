@@ -1,0 +1,304 @@
+//! FEM nodes (thesis ch. 3–4): prism shells, prescribed displacements, and the elastic solve
+//! with a factorisation cache, so changing only prescribed values re-solves without
+//! re-assembling or re-factorising.
+
+use super::fn_node::{checked, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::{PValue, ParamKind, ParamSpec};
+use crate::port::{Data, PortType as T};
+use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticSolver, ElasticityParams, Formulation};
+use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::fem::shell::{bottom_and_top_nodes, cylinder_shell, CylinderShellParams};
+use faceflow_nodes::{Cell, Prescribed, Table, Transform, TriMesh, VectorField};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Instant;
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(shell_spec(), run_shell).with_check(check_shell));
+    c.register(FnNode::new(prescribe_spec(), run_prescribe).with_check(check_prescribe));
+    c.register(FnNode::new(merge_spec(), run_merge));
+    c.register(FnNode::new(solve_spec(), run_solve).with_check(check_solve));
+}
+
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec { kind, category: "fem", doc, version: 1, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+}
+
+fn shell_spec() -> NodeSpec {
+    let d = CylinderShellParams::default();
+    spec(
+        "CylinderShell",
+        "Prisms between two coaxial cylinders (axis z), bottom faces on the inner (skull) side: the Lamé verification geometry and a stand-in tissue layer.",
+        vec![],
+        vec![PortSpec::new("mesh", T::PrismMesh, "the prism mesh")],
+        vec![
+            ParamSpec::float("r_inner_mm", d.r_inner_mm, 1e-3, 1e4, "mm", "inner radius"),
+            ParamSpec::float("r_outer_mm", d.r_outer_mm, 1e-3, 1e4, "mm", "outer radius"),
+            ParamSpec::float("height_mm", d.height_mm, 1e-3, 1e4, "mm", "height"),
+            ParamSpec::int("n_phi", d.n_phi as i64, 3, 100_000, "", "angular divisions"),
+            ParamSpec::int("n_layers", d.n_layers as i64, 1, 1000, "", "radial prism layers"),
+            ParamSpec::int("n_z", d.n_z as i64, 1, 10_000, "", "axial divisions"),
+            ParamSpec::float("youngs_modulus_pa", d.youngs_modulus_pa, 1e-6, 1e12, "Pa", "Young's modulus"),
+            ParamSpec::float("poisson_ratio", d.poisson_ratio, 0.0, 0.5, "", "Poisson's ratio (0.5 = incompressible: use the mixed formulation)"),
+        ],
+    )
+}
+
+fn check_shell(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    match (p.f64("r_inner_mm"), p.f64("r_outer_mm")) {
+        (Ok(a), Ok(b)) if b <= a => vec![("r_outer_mm", format!("must exceed r_inner_mm ({a})"))],
+        _ => vec![],
+    }
+}
+
+fn run_shell(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let p = &ctx.params;
+    let sp = CylinderShellParams {
+        r_inner_mm: p.f64("r_inner_mm")?,
+        r_outer_mm: p.f64("r_outer_mm")?,
+        height_mm: p.f64("height_mm")?,
+        n_phi: p.usize("n_phi")?,
+        n_layers: p.usize("n_layers")?,
+        n_z: p.usize("n_z")?,
+        youngs_modulus_pa: p.f64("youngs_modulus_pa")?,
+        poisson_ratio: p.f64("poisson_ratio")?,
+    };
+    Ok(outputs([("mesh", Data::PrismMesh(checked(cylinder_shell(&sp))?))]))
+}
+
+fn prescribe_spec() -> NodeSpec {
+    spec(
+        "Prescribe",
+        "Prescribed displacements on a node set: `select` = bottom (skull side), top (skin side) or all nodes; `mode` = fixed (0), vector (`vector_mm`), radial (`radial_mm` away from the z axis) or transform (u = T·x − x from the `transform` input, the bone move of a surgical plan). `components` picks x, y, z.",
+        vec![PortSpec::new("mesh", T::PrismMesh, "the prism mesh"), PortSpec::optional("transform", T::Transform, "rigid bone move (mode transform)")],
+        vec![PortSpec::new("prescribed", T::Prescribed, "the prescribed components")],
+        vec![
+            ParamSpec::choice("select", "bottom", &["bottom", "top", "all"], "which nodes"),
+            ParamSpec::choice("mode", "fixed", &["fixed", "vector", "radial", "transform"], "how the displacement is given"),
+            ParamSpec::floats("vector_mm", [0.0; 3], -1e4, 1e4, "mm", "displacement for mode vector"),
+            ParamSpec::float("radial_mm", 0.0, -1e4, 1e4, "mm", "radial displacement for mode radial"),
+            ParamSpec { name: "components", kind: ParamKind::Strs, default: Some(PValue::Strs(vec!["x".into(), "y".into(), "z".into()])), unit: "", doc: "components to prescribe: any of \"x\", \"y\", \"z\"" },
+        ],
+    )
+}
+
+fn check_prescribe(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    let mut out = vec![];
+    if let Ok(c) = p.strs("components") {
+        if c.is_empty() || c.iter().any(|s| !matches!(s.as_str(), "x" | "y" | "z")) {
+            out.push(("components", format!("{c:?}: give a non-empty list of \"x\", \"y\", \"z\"")));
+        }
+    }
+    out
+}
+
+fn run_prescribe(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mesh: &PrismMesh = ctx.input("mesh")?;
+    let p = &ctx.params;
+    let (bottom, top) = bottom_and_top_nodes(mesh);
+    let nodes: Vec<u32> = match p.str("select")? {
+        "bottom" => bottom,
+        "top" => top,
+        _ => (0..mesh.nodes.len() as u32).collect(),
+    };
+    let comps: Vec<u8> = p
+        .strs("components")?
+        .iter()
+        .map(|c| match c.as_str() {
+            "x" => 0,
+            "y" => 1,
+            _ => 2,
+        })
+        .collect();
+    let mode = p.str("mode")?;
+    let transform = ctx.input_opt::<Transform>("transform")?;
+    if mode == "transform" && transform.is_none() {
+        return Err(NodeError::Other("mode `transform` needs the `transform` input connected".into()));
+    }
+    let vector = p.floats::<3>("vector_mm")?;
+    let radial = p.f64("radial_mm")?;
+    let mut out = Prescribed::default();
+    for &n in &nodes {
+        let x = mesh.nodes[n as usize];
+        let u = match mode {
+            "fixed" => [0.0; 3],
+            "vector" => vector,
+            "radial" => {
+                let r = x[0].hypot(x[1]);
+                if r == 0.0 {
+                    return Err(NodeError::Other(format!("node {n} lies on the z axis: radial direction undefined")));
+                }
+                [radial * x[0] / r, radial * x[1] / r, 0.0]
+            }
+            _ => {
+                let y = transform.expect("checked above").apply(x);
+                [y[0] - x[0], y[1] - x[1], y[2] - x[2]]
+            }
+        };
+        for &c in &comps {
+            out.components.push((n, c, u[c as usize]));
+        }
+    }
+    out.components.sort_by_key(|&(n, c, _)| (n, c));
+    Ok(outputs([("prescribed", Data::Prescribed(out))]))
+}
+
+fn merge_spec() -> NodeSpec {
+    spec(
+        "MergePrescribed",
+        "Combines prescribed-displacement sets; where two prescribe the same component, the later input (b over a, c over b) wins.",
+        vec![
+            PortSpec::new("a", T::Prescribed, "first set"),
+            PortSpec::new("b", T::Prescribed, "second set"),
+            PortSpec::optional("c", T::Prescribed, "third set"),
+        ],
+        vec![PortSpec::new("prescribed", T::Prescribed, "the union")],
+        vec![],
+    )
+}
+
+fn run_merge(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mut out: Prescribed = ctx.input::<Prescribed>("a")?.clone();
+    out.merge(ctx.input("b")?);
+    if let Some(c) = ctx.input_opt::<Prescribed>("c")? {
+        out.merge(c);
+    }
+    Ok(outputs([("prescribed", Data::Prescribed(out))]))
+}
+
+fn solve_spec() -> NodeSpec {
+    NodeSpec {
+        weight: 2,
+        ..spec(
+            "SolveElastic",
+            "Linear elasticity on the prism mesh with prescribed displacements (§3.4, §4.3): `mixed` is the u–p formulation (P6 displacement, element pressure) valid up to ν = 0.5; `displacement` the displacement-only form for ν ≤ 0.49. Assembles into faer and factorises (Cholesky or LU); the factorisation is kept in memory keyed by (mesh, prescribed node set, formulation), so a change of prescribed values only re-solves. Outputs nodal displacements, the deformed skin surface and solve statistics.",
+            vec![PortSpec::new("mesh", T::PrismMesh, "the prism mesh"), PortSpec::new("prescribed", T::Prescribed, "Dirichlet conditions")],
+            vec![
+                PortSpec::new("displacement", T::VectorField, "displacement per node (mm)"),
+                PortSpec::new("skin", T::TriMesh, "deformed skin-side surface with attribute displacement_mm"),
+                PortSpec::new("stats", T::Table, "DOFs, times, residuals, volume change, factorisation reuse"),
+            ],
+            vec![
+                ParamSpec::choice("formulation", "mixed", &["mixed", "displacement"], "u–p mixed or displacement-only"),
+                ParamSpec::choice("solver", "direct", &["direct", "pcg"], "sparse direct, or Jacobi PCG (displacement only)"),
+            ],
+        )
+    }
+}
+
+fn check_solve(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    match (p.str("formulation"), p.str("solver")) {
+        (Ok("mixed"), Ok("pcg")) => {
+            vec![("solver", "PCG needs an SPD system: use formulation \"displacement\" or solver \"direct\"".into())]
+        }
+        _ => vec![],
+    }
+}
+
+type ModelCache = Mutex<Vec<([u8; 32], Arc<ElasticModel>)>>;
+
+/// Factorised models, most recent last; a few are kept so what-if re-solves are instant.
+fn model_cache() -> &'static ModelCache {
+    static CACHE: OnceLock<ModelCache> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(Vec::new()))
+}
+
+fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mesh: &PrismMesh = ctx.input("mesh")?;
+    let pres: &Prescribed = ctx.input("prescribed")?;
+    let params = ElasticityParams {
+        formulation: if ctx.params.str("formulation")? == "mixed" {
+            Formulation::MixedConstantPressure
+        } else {
+            Formulation::Displacement
+        },
+        solver: if ctx.params.str("solver")? == "pcg" { ElasticSolver::Pcg } else { ElasticSolver::Direct },
+        ..Default::default()
+    };
+    if pres.components.is_empty() {
+        return Err(NodeError::Other(
+            "no prescribed displacements: the system is singular (rigid-body motion is free); fix some nodes".into(),
+        ));
+    }
+    let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
+    let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
+    let key = {
+        let mut h = blake3::Hasher::new();
+        h.update(&bincode::serialize(mesh).expect("mesh serialises"));
+        h.update(&bincode::serialize(&dofs).expect("dofs serialise"));
+        h.update(&bincode::serialize(&params).expect("params serialise"));
+        *h.finalize().as_bytes()
+    };
+    let t0 = Instant::now();
+    let cached =
+        model_cache().lock().expect("model cache lock").iter().find(|(k, _)| *k == key).map(|(_, m)| m.clone());
+    let reused = cached.is_some();
+    let model = match cached {
+        Some(m) => m,
+        None => {
+            (ctx.progress)(0.1, "assembling and factorising");
+            let m = Arc::new(checked(ElasticModel::new(mesh, &dofs, &params))?);
+            let mut c = model_cache().lock().expect("model cache lock");
+            c.push((key, m.clone()));
+            if c.len() > 4 {
+                c.remove(0);
+            }
+            m
+        }
+    };
+    let factor_s = t0.elapsed().as_secs_f64();
+    (ctx.progress)(0.8, "solving");
+    let t1 = Instant::now();
+    let sol = checked(model.solve(&values))?;
+    let solve_s = t1.elapsed().as_secs_f64();
+    let field = VectorField { positions_mm: mesh.nodes.clone(), vectors_mm: sol.displacement_mm.clone() };
+    let skin = deformed_top(mesh, &sol.displacement_mm);
+    let mut t = Table::new(&["measure", "value"]);
+    let n_p = if params.formulation == Formulation::MixedConstantPressure { mesh.prisms.len() } else { 0 };
+    for (k, v) in [
+        ("n_dofs", (3 * mesh.nodes.len() + n_p) as f64),
+        ("n_prescribed", dofs.len() as f64),
+        ("factorisation_reused", f64::from(u8::from(reused))),
+        ("assemble_factorise_s", if reused { 0.0 } else { factor_s }),
+        ("solve_s", solve_s),
+        ("residual_u", sol.residual_u),
+        ("residual_p", sol.residual_p),
+        ("relative_volume_change", sol.relative_volume_change()),
+    ] {
+        t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
+    }
+    Ok(outputs([("displacement", Data::VectorField(field)), ("skin", Data::TriMesh(skin)), ("stats", Data::Table(t))]))
+}
+
+/// The skin-side faces (prism tops on no prism's bottom) moved by the displacement.
+fn deformed_top(mesh: &PrismMesh, u: &[[f64; 3]]) -> TriMesh {
+    let (_, top) = bottom_and_top_nodes(mesh);
+    let mut index = vec![u32::MAX; mesh.nodes.len()];
+    for (k, &n) in top.iter().enumerate() {
+        index[n as usize] = k as u32;
+    }
+    let positions = top.iter().map(|&n| {
+        let (x, d) = (mesh.nodes[n as usize], u[n as usize]);
+        [x[0] + d[0], x[1] + d[1], x[2] + d[2]]
+    });
+    let triangles = mesh
+        .prisms
+        .iter()
+        .filter(|p| p[3..].iter().all(|&n| index[n as usize] != u32::MAX))
+        .map(|p| [index[p[3] as usize], index[p[4] as usize], index[p[5] as usize]])
+        .collect();
+    let mut m = TriMesh::new(positions.collect(), triangles);
+    let mag = top.iter().map(|&n| {
+        let d = u[n as usize];
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    });
+    m.attributes.insert("displacement_mm".into(), mag.collect());
+    m
+}

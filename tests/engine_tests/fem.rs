@@ -1,0 +1,94 @@
+//! The FEM nodes through the engine: the shipped Lamé graph against the analytic solution, and
+//! a what-if edit of the prescribed displacement that re-solves on the cached factorisation.
+
+use super::common::{edit, executed, names, run_graph};
+use faceflow::catalog::Catalog;
+use faceflow::exec::Engine;
+use faceflow::graph::load;
+use faceflow::port::{hex, Data};
+use faceflow_nodes::{Cell, Table, VectorField};
+use std::path::Path;
+
+fn output(engine: &Engine, report: &faceflow::exec::RunReport, node: &str, port: &str) -> std::sync::Arc<Data> {
+    let h = report.hashes[node][port];
+    engine.memory.value(&hex(&h)).expect("outputs of a run stay in memory")
+}
+
+fn stat(t: &Table, name: &str) -> f64 {
+    t.rows
+        .iter()
+        .find_map(|r| match (&r[0], &r[1]) {
+            (Cell::Text(n), Cell::Num(v)) if n == name => Some(*v),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("no `{name}` in the stats table"))
+}
+
+/// Largest |u_r − exact| over all nodes, relative to the inner displacement.
+fn lame_error(field: &VectorField, ui: f64, nu: f64) -> f64 {
+    let (ri, ro) = (60.0, 75.0);
+    let a = ui / (ri + ro * ro / ((1.0 - 2.0 * nu) * ri));
+    let b = a * ro * ro / (1.0 - 2.0 * nu);
+    field
+        .positions_mm
+        .iter()
+        .zip(&field.vectors_mm)
+        .map(|(p, u)| {
+            let r = p[0].hypot(p[1]);
+            ((u[0] * p[0] + u[1] * p[1]) / r - (a * r + b / r)).abs() / ui
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_shipped_lame_graph_matches_the_analytic_solution_and_what_if_edits_reuse_the_factorisation() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph_path = dir.path().join("lame.ron");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs/lame.ron"), &graph_path).unwrap();
+    let catalog = Catalog::standard();
+    let mut engine = Engine::new(None);
+
+    let g = load(&graph_path, &catalog).unwrap();
+    let (r1, _) = run_graph(&g, &mut engine, 2);
+    assert!(r1.ok(), "{:?}", r1.failures());
+    let Data::VectorField(u1) = &*output(&engine, &r1, "solve", "displacement") else { panic!("not a field") };
+    // 96 × 6 prisms, ν = 0.49, mixed: the chordal inner boundary and linear prisms give an
+    // O(h²) error; the P6 convergence study (nodes/src/fem/elasticity_tests.rs) measured
+    // 5e-5 of u_i at 32 × 4 on the unit annulus. 1% of u_i leaves a wide margin.
+    let err = lame_error(u1, 0.5, 0.49);
+    assert!(err < 0.01, "max |u_r − exact| = {err} u_i");
+
+    // What-if: double the inner displacement. Only the Dirichlet values change, so the solve
+    // reuses the factorisation, and by linearity the field doubles.
+    edit(&graph_path, "radial_mm: 0.5", "radial_mm: 1.0");
+    let g = load(&graph_path, &catalog).unwrap();
+    let (r2, _) = run_graph(&g, &mut engine, 2);
+    assert_eq!(executed(&r2), names(&["inner", "bcs", "solve"]));
+    let Data::Table(stats) = &*output(&engine, &r2, "solve", "stats") else { panic!("not a table") };
+    assert_eq!(stat(stats, "factorisation_reused"), 1.0);
+    let Data::VectorField(u2) = &*output(&engine, &r2, "solve", "displacement") else { panic!("not a field") };
+    let scale = u1.vectors_mm.iter().flatten().map(|x| x.abs()).fold(0.0, f64::max);
+    for (a, b) in u1.vectors_mm.iter().zip(&u2.vectors_mm) {
+        for k in 0..3 {
+            assert!((2.0 * a[k] - b[k]).abs() <= 1e-9 * scale, "linearity: {} vs {}", 2.0 * a[k], b[k]);
+        }
+    }
+}
+
+#[test]
+fn pcg_on_the_indefinite_mixed_system_is_refused_at_validation() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("free.ron");
+    std::fs::write(
+        &g,
+        r#"Graph(version: 1, nodes: {
+            "shell": (kind: "CylinderShell", params: { n_phi: 8, n_layers: 1 }),
+            "none": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "top", mode: "fixed" }),
+            "free": (kind: "SolveElastic", inputs: { mesh: "shell", prescribed: "none" }, params: { formulation: "mixed", solver: "pcg" }),
+        })"#,
+    )
+    .unwrap();
+    // PCG with the indefinite mixed system is rejected at validation, naming the parameter.
+    let err = load(&g, &Catalog::standard()).unwrap_err().to_string();
+    assert!(err.contains("node `free`: parameter `solver`: PCG needs an SPD system"), "{err}");
+}
