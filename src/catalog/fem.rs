@@ -9,8 +9,9 @@ use crate::param::{PValue, ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticSolver, ElasticityParams, Formulation};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::fem::scan_prisms::{average_materials, prisms_from_heightfields, ScanPrismParams};
 use faceflow_nodes::fem::shell::{bottom_and_top_nodes, cylinder_shell, CylinderShellParams};
-use faceflow_nodes::{Cell, Prescribed, Table, Transform, TriMesh, VectorField};
+use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField, Volume};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
@@ -18,6 +19,8 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(shell_spec(), run_shell).with_check(check_shell));
     c.register(FnNode::new(prescribe_spec(), run_prescribe).with_check(check_prescribe));
     c.register(FnNode::new(merge_spec(), run_merge));
+    c.register(FnNode::new(scan_prisms_spec(), run_scan_prisms));
+    c.register(FnNode::new(sample_spec(), run_sample));
     c.register(FnNode::new(solve_spec(), run_solve).with_check(check_solve));
 }
 
@@ -85,6 +88,8 @@ fn prescribe_spec() -> NodeSpec {
             ParamSpec::floats("vector_mm", [0.0; 3], -1e4, 1e4, "mm", "displacement for mode vector"),
             ParamSpec::float("radial_mm", 0.0, -1e4, 1e4, "mm", "radial displacement for mode radial"),
             ParamSpec { name: "components", kind: ParamKind::Strs, default: Some(PValue::Strs(vec!["x".into(), "y".into(), "z".into()])), unit: "", doc: "components to prescribe: any of \"x\", \"y\", \"z\"" },
+            ParamSpec::floats("box_min_mm", [-1e4; 3], -1e4, 1e4, "mm", "only nodes inside this box (lower corner), e.g. an osteotomy region"),
+            ParamSpec::floats("box_max_mm", [1e4; 3], -1e4, 1e4, "mm", "upper corner of the region box"),
         ],
     )
 }
@@ -103,11 +108,25 @@ fn run_prescribe(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mesh: &PrismMesh = ctx.input("mesh")?;
     let p = &ctx.params;
     let (bottom, top) = bottom_and_top_nodes(mesh);
+    let (lo, hi) = (p.floats::<3>("box_min_mm")?, p.floats::<3>("box_max_mm")?);
+    let inside = |n: &u32| {
+        let x = mesh.nodes[*n as usize];
+        (0..3).all(|c| x[c] >= lo[c] && x[c] <= hi[c])
+    };
     let nodes: Vec<u32> = match p.str("select")? {
         "bottom" => bottom,
         "top" => top,
         _ => (0..mesh.nodes.len() as u32).collect(),
-    };
+    }
+    .into_iter()
+    .filter(inside)
+    .collect();
+    if nodes.is_empty() {
+        return Err(NodeError::Other(format!(
+            "no {} node lies in the box {lo:?}..{hi:?} mm: check the region against the mesh",
+            p.str("select")?
+        )));
+    }
     let comps: Vec<u8> = p
         .strs("components")?
         .iter()
@@ -301,4 +320,97 @@ fn deformed_top(mesh: &PrismMesh, u: &[[f64; 3]]) -> TriMesh {
     });
     m.attributes.insert("displacement_mm".into(), mag.collect());
     m
+}
+
+fn scan_prisms_spec() -> NodeSpec {
+    let d = ScanPrismParams::default();
+    spec(
+        "PrismsFromScan",
+        "The trivariate model's mesh (§5.3.4.2): the face and skull height fields of one RangeScan share their (φ, z) grid, so each grid cell gives two skin triangles above two skull triangles; the tissue between is split into `n_layers` prism layers. With E and ν volumes from Segment, each prism gets the average of its soft-tissue samples (rigid voxels skipped).",
+        vec![
+            PortSpec::new("face", T::HeightField, "skin radius r(φ, z)"),
+            PortSpec::new("skull", T::HeightField, "skull radius on the same grid"),
+            PortSpec::optional("youngs_modulus", T::Volume, "E per voxel (Pa), from Segment"),
+            PortSpec::optional("poisson_ratio", T::Volume, "ν per voxel, from Segment"),
+        ],
+        vec![PortSpec::new("mesh", T::PrismMesh, "the prism mesh"), PortSpec::new("summary", T::Table, "prism count, prisms with measured material")],
+        vec![
+            ParamSpec::int("n_layers", d.n_layers as i64, 1, 16, "", "uniform prism layers between skull and skin"),
+            ParamSpec::float("min_thickness_mm", d.min_thickness_mm, 0.0, 100.0, "mm", "leave out cells with thinner tissue"),
+            ParamSpec::float("youngs_modulus_pa", d.youngs_modulus_pa, 1e-6, 1e12, "Pa", "E where no material volume or soft sample is available"),
+            ParamSpec::float("poisson_ratio", d.poisson_ratio, 0.0, 0.5, "", "ν likewise"),
+        ],
+    )
+}
+
+fn run_scan_prisms(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let p = &ctx.params;
+    let sp = ScanPrismParams {
+        n_layers: p.usize("n_layers")?,
+        min_thickness_mm: p.f64("min_thickness_mm")?,
+        youngs_modulus_pa: p.f64("youngs_modulus_pa")?,
+        poisson_ratio: p.f64("poisson_ratio")?,
+    };
+    let mut mesh =
+        checked(prisms_from_heightfields(ctx.input::<HeightField>("face")?, ctx.input::<HeightField>("skull")?, &sp))?;
+    let measured = match (ctx.input_opt::<Volume>("youngs_modulus")?, ctx.input_opt::<Volume>("poisson_ratio")?) {
+        (Some(e), Some(nu)) => checked(average_materials(&mut mesh, e, nu))?,
+        (None, None) => 0,
+        _ => return Err(NodeError::Other("connect both `youngs_modulus` and `poisson_ratio`, or neither".into())),
+    };
+    let mut t = Table::new(&["measure", "value"]);
+    t.push(vec![Cell::Text("prisms".into()), Cell::Num(mesh.prisms.len() as f64)]);
+    t.push(vec![Cell::Text("nodes".into()), Cell::Num(mesh.nodes.len() as f64)]);
+    t.push(vec![Cell::Text("prisms_with_measured_material".into()), Cell::Num(measured as f64)]);
+    Ok(outputs([("mesh", Data::PrismMesh(mesh)), ("summary", Data::Table(t))]))
+}
+
+fn sample_spec() -> NodeSpec {
+    spec(
+        "SampleField",
+        "Reads a displacement field at landmarks (nearest field point): the soft-tissue response at pogonion, subnasale, …, and its ratio to a reference bone move.",
+        vec![PortSpec::new("field", T::VectorField, "e.g. SolveElastic.displacement"), PortSpec::new("landmarks", T::Landmarks, "where to read it")],
+        vec![PortSpec::new("table", T::Table, "per landmark: displacement, magnitude, ratio, distance to the sampled point")],
+        vec![
+            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
+            ParamSpec::float("reference_mm", 0.0, 0.0, 1e4, "mm", "bone move the ratio column divides by (0 = no ratio)"),
+        ],
+    )
+}
+
+fn run_sample(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let f: &VectorField = ctx.input("field")?;
+    let l: &Landmarks = ctx.input("landmarks")?;
+    let names = ctx.params.strs("names")?;
+    let reference = ctx.params.f64("reference_mm")?;
+    if f.positions_mm.is_empty() {
+        return Err(NodeError::Other("the field has no points".into()));
+    }
+    let mut t = Table::new(&["landmark", "ux_mm", "uy_mm", "uz_mm", "magnitude_mm", "ratio", "distance_mm"]);
+    let wanted: Vec<&str> = if names.is_empty() { l.names() } else { names.iter().map(String::as_str).collect() };
+    for name in wanted {
+        let p = l.get(name).ok_or_else(|| {
+            NodeError::Other(format!("landmark `{name}` is not in the input (it has: {})", l.names().join(", ")))
+        })?;
+        let (i, d2) = f
+            .positions_mm
+            .iter()
+            .enumerate()
+            .map(|(i, q)| (i, (0..3).map(|c| (q[c] - p[c]).powi(2)).sum::<f64>()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("non-empty");
+        let u = f.vectors_mm[i];
+        let m = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        let ratio = if reference > 0.0 { m / reference } else { f64::NAN };
+        t.push(vec![
+            Cell::Text(name.into()),
+            Cell::Num(u[0]),
+            Cell::Num(u[1]),
+            Cell::Num(u[2]),
+            Cell::Num(m),
+            Cell::Num(ratio),
+            Cell::Num(d2.sqrt()),
+        ]);
+    }
+    Ok(outputs([("table", Data::Table(t))]))
 }

@@ -15,6 +15,7 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(icp_spec(), run_icp));
     c.register(FnNode::new(apply_spec(), run_apply));
     c.register(FnNode::new(warp_spec(), run_warp));
+    c.register(FnNode::new(rigid_spec(), run_rigid));
 }
 
 fn spec(
@@ -191,4 +192,30 @@ fn run_warp(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ctx.params.f64("fill_hu")?,
     ))?;
     Ok(outputs([("volume", Data::Volume(w))]))
+}
+
+fn rigid_spec() -> NodeSpec {
+    spec(
+        "RigidMove",
+        "A bone move as a rigid transform: rotations about x, y, z (degrees, applied in that order) about `center_mm`, then a translation. In LPS, −y is anterior (an advancement), +z superior.",
+        vec![],
+        vec![PortSpec::new("transform", T::Transform, "moved_from_original")],
+        vec![
+            ParamSpec::floats("translation_mm", [0.0; 3], -200.0, 200.0, "mm", "translation (x left, y posterior, z superior)"),
+            ParamSpec::floats("rotation_deg", [0.0; 3], -180.0, 180.0, "deg", "rotations about x, y, z"),
+            ParamSpec::floats("center_mm", [0.0; 3], -1e4, 1e4, "mm", "centre of rotation"),
+        ],
+    )
+}
+
+fn run_rigid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    use faceflow_nodes::external::nalgebra::{Matrix4, Rotation3, Vector3};
+    let t = ctx.params.floats::<3>("translation_mm")?;
+    let r = ctx.params.floats::<3>("rotation_deg")?.map(f64::to_radians);
+    let c = Vector3::from(ctx.params.floats::<3>("center_mm")?);
+    let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), r[2])
+        * Rotation3::from_axis_angle(&Vector3::y_axis(), r[1])
+        * Rotation3::from_axis_angle(&Vector3::x_axis(), r[0]);
+    let m = Matrix4::new_translation(&(Vector3::from(t) + c)) * rot.to_homogeneous() * Matrix4::new_translation(&-c);
+    Ok(outputs([("transform", Data::Transform(Transform::from_matrix(&m)))]))
 }

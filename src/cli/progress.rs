@@ -59,6 +59,18 @@ pub fn consume(rx: crossbeam::channel::Receiver<Event>, viewer: Option<&Viewer>,
                 let summary: Vec<String> = outputs.iter().map(|(p, d)| format!("{p}: {}", d.summary())).collect();
                 let cut = if unchanged { " (outputs unchanged: descendants reuse the cache)" } else { "" };
                 say(format!("  ran      {node} in {secs:.2} s{cut} — {}", summary.join("; ")));
+                // Small result tables are worth reading at once (statistics, residuals, responses).
+                for (port, d) in &outputs {
+                    if let faceflow::port::Data::Table(t) = &**d {
+                        if !t.rows.is_empty() && t.rows.len() <= 12 {
+                            let md = t.to_markdown();
+                            say(format!(
+                                "           {node}.{port}:\n{}",
+                                md.lines().map(|l| format!("           {l}")).collect::<Vec<_>>().join("\n")
+                            ));
+                        }
+                    }
+                }
                 if let Some(v) = viewer {
                     v.log_text(&node, "INFO", &format!("done in {secs:.3} s"));
                     v.log_outputs(&node, &outputs);

@@ -549,24 +549,29 @@ impl Validator<'_> {
                             continue;
                         }
                     },
-                    None => match outs.as_slice() {
-                        [o] => o,
-                        _ => {
-                            let all: Vec<&str> = outs.iter().map(|o| o.name).collect();
-                            let compatible: Vec<&str> = outs.iter().filter(|o| o.ty == ip.ty).map(|o| o.name).collect();
-                            self.err(
-                                file,
-                                tspan.clone(),
-                                Some(&d.name),
-                                format!(
-                                    "`{tnode}` has several outputs ({}); name one as \"{tnode}.port\"",
-                                    all.join(", ")
-                                ),
-                            )
-                            .help = Some(format!("outputs of type {}: {}", ip.ty, compatible.join(", ")));
-                            continue;
+                    // A bare node name picks its only output, or its only output of the input's type.
+                    None => {
+                        match (outs.as_slice(), outs.iter().filter(|o| o.ty == ip.ty).collect::<Vec<_>>().as_slice()) {
+                            ([o], _) => o,
+                            (_, [o]) => *o,
+                            _ => {
+                                let all: Vec<&str> = outs.iter().map(|o| o.name).collect();
+                                let compatible: Vec<&str> =
+                                    outs.iter().filter(|o| o.ty == ip.ty).map(|o| o.name).collect();
+                                self.err(
+                                    file,
+                                    tspan.clone(),
+                                    Some(&d.name),
+                                    format!(
+                                        "`{tnode}` has several outputs ({}); name one as \"{tnode}.port\"",
+                                        all.join(", ")
+                                    ),
+                                )
+                                .help = Some(format!("outputs of type {}: {}", ip.ty, compatible.join(", ")));
+                                continue;
+                            }
                         }
-                    },
+                    }
                 };
                 if op.ty != ip.ty {
                     self.err(

@@ -35,6 +35,7 @@ pub mod p6;
 pub mod plate;
 pub mod prism_mesh;
 pub mod quadrature;
+pub mod scan_prisms;
 pub mod shell;
 pub mod sparse;
 pub mod triangle_shape;

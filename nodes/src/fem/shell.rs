@@ -57,7 +57,7 @@ impl CylinderShellParams {
                 "need n_phi ≥ 3, n_layers ≥ 1, n_z ≥ 1; got {n_phi}, {n_layers}, {n_z}"
             )));
         }
-        if !(youngs_modulus_pa > 0.0 && youngs_modulus_pa.is_finite()) || !(0.0..=0.5).contains(&poisson_ratio) {
+        if !(youngs_modulus_pa > 0.0 && youngs_modulus_pa.is_finite() && (0.0..=0.5).contains(&poisson_ratio)) {
             return Err(Error::invalid(format!(
                 "need E > 0 and 0 ≤ ν ≤ 0.5, got E = {youngs_modulus_pa} Pa, ν = {poisson_ratio}"
             )));

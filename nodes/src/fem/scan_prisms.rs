@@ -1,0 +1,244 @@
+//! Prism meshes from a range scan: the face and skull height fields share one (φ, z) grid
+//! (§5.3.4), so every grid cell gives a skin triangle pair above a skull triangle pair, and the
+//! tissue between them is split into prism layers (§5.3.4.2). Materials are averaged from the
+//! segmentation's E and ν volumes (§5.3.5.2).
+
+use super::prism_mesh::PrismMesh;
+use crate::{Error, HeightField, Result, Volume};
+use serde::{Deserialize, Serialize};
+
+/// How to build prisms between two height fields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScanPrismParams {
+    /// Uniform prism layers between skull and skin, 1..=16. Default 2.
+    pub n_layers: usize,
+    /// Cells where the tissue is thinner than this at a corner are left out, mm (≥ 0). Default 1.
+    pub min_thickness_mm: f64,
+    /// Young's modulus where no material volume is given or no soft-tissue sample falls, Pa. Default 3000.
+    pub youngs_modulus_pa: f64,
+    /// Poisson's ratio used likewise, in [0, 0.5]. Default 0.45.
+    pub poisson_ratio: f64,
+}
+
+impl Default for ScanPrismParams {
+    fn default() -> Self {
+        Self { n_layers: 2, min_thickness_mm: 1.0, youngs_modulus_pa: 3000.0, poisson_ratio: 0.45 }
+    }
+}
+
+impl ScanPrismParams {
+    /// Rejects out-of-range values.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=16).contains(&self.n_layers) {
+            return Err(Error::invalid(format!("n_layers must be in 1..=16, got {}", self.n_layers)));
+        }
+        if !(self.min_thickness_mm >= 0.0 && self.min_thickness_mm.is_finite()) {
+            return Err(Error::invalid(format!("min_thickness_mm must be ≥ 0, got {}", self.min_thickness_mm)));
+        }
+        if !(self.youngs_modulus_pa > 0.0
+            && self.youngs_modulus_pa.is_finite()
+            && (0.0..=0.5).contains(&self.poisson_ratio))
+        {
+            return Err(Error::invalid("need E > 0 and 0 ≤ ν ≤ 0.5"));
+        }
+        Ok(())
+    }
+}
+
+/// Builds the layered prism mesh. Bottom faces lie on the skull, top faces on the skin; node
+/// `(a, s, k)` sits at `skull + k/n·(face − skull)` along the ray of angle `a`, slice `s`.
+pub fn prisms_from_heightfields(face: &HeightField, skull: &HeightField, p: &ScanPrismParams) -> Result<PrismMesh> {
+    p.validate()?;
+    let same = face.n_phi == skull.n_phi
+        && face.n_z == skull.n_z
+        && face.phi0_rad == skull.phi0_rad
+        && face.dphi_rad == skull.dphi_rad
+        && face.z0_mm == skull.z0_mm
+        && face.dz_mm == skull.dz_mm
+        && face.axis_xy_mm == skull.axis_xy_mm;
+    if !same {
+        return Err(Error::invalid(
+            "face and skull height fields must share one (φ, z) grid; take both from one RangeScan",
+        ));
+    }
+    let (na, nz, nl) = (face.n_phi, face.n_z, p.n_layers);
+    let ok = |a: usize, s: usize| {
+        let (f, b) = (face.r(a, s), skull.r(a, s));
+        f.is_finite() && b.is_finite() && f - b >= p.min_thickness_mm
+    };
+    let mut id = vec![u32::MAX; na * nz];
+    let mut nodes = vec![];
+    let mut cells = vec![];
+    for s in 0..nz.saturating_sub(1) {
+        for a in 0..na.saturating_sub(1) {
+            if ok(a, s) && ok(a + 1, s) && ok(a, s + 1) && ok(a + 1, s + 1) {
+                cells.push((a, s));
+            }
+        }
+    }
+    for &(a, s) in &cells {
+        for (aa, ss) in [(a, s), (a + 1, s), (a, s + 1), (a + 1, s + 1)] {
+            let g = aa + na * ss;
+            if id[g] == u32::MAX {
+                id[g] = (nodes.len() / (nl + 1)) as u32;
+                let (f, b) = (face.r(aa, ss), skull.r(aa, ss));
+                for k in 0..=nl {
+                    let r = b + (f - b) * k as f64 / nl as f64;
+                    nodes.push(face.point(face.phi(aa), face.z(ss), r));
+                }
+            }
+        }
+    }
+    if cells.is_empty() {
+        return Err(Error::invalid(format!(
+            "no grid cell has tissue thicker than {} mm between skull and skin",
+            p.min_thickness_mm
+        )));
+    }
+    let node = |a: usize, s: usize, k: usize| id[a + na * s] * (nl as u32 + 1) + k as u32;
+    let mut prisms = Vec::with_capacity(cells.len() * 2 * nl);
+    for &(a, s) in &cells {
+        // Counter-clockwise in (φ, z) seen from outside, as in `heightfield_to_mesh`.
+        for tri in [[(a, s), (a + 1, s), (a + 1, s + 1)], [(a, s), (a + 1, s + 1), (a, s + 1)]] {
+            for k in 0..nl {
+                let b = tri.map(|(x, y)| node(x, y, k));
+                let t = tri.map(|(x, y)| node(x, y, k + 1));
+                prisms.push([b[0], b[1], b[2], t[0], t[1], t[2]]);
+            }
+        }
+    }
+    let n = prisms.len();
+    let mesh = PrismMesh {
+        nodes,
+        prisms,
+        youngs_modulus_pa: vec![p.youngs_modulus_pa; n],
+        poisson_ratio: vec![p.poisson_ratio; n],
+    };
+    mesh.validate()?;
+    Ok(mesh)
+}
+
+/// Averages E and ν over sample points inside each prism (centroid plus six points at
+/// barycentric (2/3, 1/6, 1/6)-type positions at ¼ and ¾ height), skipping rigid or ignored
+/// samples (E = 0 in the segmentation's convention). Prisms without a soft sample keep their
+/// value. Returns how many prisms got a measured average.
+pub fn average_materials(mesh: &mut PrismMesh, youngs_modulus_pa: &Volume, poisson_ratio: &Volume) -> Result<usize> {
+    if youngs_modulus_pa.dims != poisson_ratio.dims {
+        return Err(Error::invalid("E and ν volumes must share one grid"));
+    }
+    let mut measured = 0;
+    for (e, pr) in mesh.prisms.iter().enumerate() {
+        let x = |i: usize| mesh.nodes[pr[i] as usize];
+        let at = |w: [f64; 3], h: f64| {
+            let mut p = [0.0; 3];
+            for (i, wi) in w.iter().enumerate() {
+                for c in 0..3 {
+                    p[c] += wi * ((1.0 - h) * x(i)[c] + h * x(i + 3)[c]);
+                }
+            }
+            p
+        };
+        let mut pts = vec![at([1.0 / 3.0; 3], 0.5)];
+        for h in [0.25, 0.75] {
+            for w in [
+                [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
+                [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
+                [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
+            ] {
+                pts.push(at(w, h));
+            }
+        }
+        let (mut se, mut snu, mut n) = (0.0, 0.0, 0usize);
+        for q in pts {
+            if let (Some(ev), Some(nv)) = (youngs_modulus_pa.sample_mm(q), poisson_ratio.sample_mm(q)) {
+                if ev > 0.0 && ev.is_finite() && nv.is_finite() {
+                    se += ev;
+                    snu += nv.clamp(0.0, 0.5);
+                    n += 1;
+                }
+            }
+        }
+        if n > 0 {
+            mesh.youngs_modulus_pa[e] = se / n as f64;
+            mesh.poisson_ratio[e] = snu / n as f64;
+            measured += 1;
+        }
+    }
+    Ok(measured)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::VoxelData;
+
+    fn rings(r_skull: f64, r_face: f64) -> (HeightField, HeightField) {
+        let hf = |r: f64| HeightField {
+            n_phi: 20,
+            n_z: 6,
+            phi0_rad: -1.0,
+            dphi_rad: 0.1,
+            z0_mm: -10.0,
+            dz_mm: 4.0,
+            axis_xy_mm: [0.0, 0.0],
+            r_mm: vec![r; 120],
+        };
+        (hf(r_face), hf(r_skull))
+    }
+
+    #[test]
+    fn prisms_fill_the_tissue_between_skull_and_skin_in_layers() {
+        let (face, skull) = rings(60.0, 72.0);
+        let m =
+            prisms_from_heightfields(&face, &skull, &ScanPrismParams { n_layers: 3, ..Default::default() }).unwrap();
+        assert_eq!(m.prisms.len(), 19 * 5 * 2 * 3);
+        assert_eq!(m.nodes.len(), 20 * 6 * 4);
+        let radii: Vec<f64> = m.nodes.iter().map(|p| p[0].hypot(p[1])).collect();
+        for r in radii {
+            assert!([60.0, 64.0, 68.0, 72.0].iter().any(|l| (r - l).abs() < 1e-9), "node at r = {r}");
+        }
+    }
+
+    #[test]
+    fn thin_or_missing_tissue_is_left_out_and_mismatched_grids_are_refused() {
+        let (face, mut skull) = rings(60.0, 72.0);
+        skull.r_mm[0] = 71.5; // 0.5 mm of tissue at one corner
+        skull.r_mm[50] = f64::NAN;
+        let m =
+            prisms_from_heightfields(&face, &skull, &ScanPrismParams { n_layers: 1, ..Default::default() }).unwrap();
+        assert_eq!(m.prisms.len(), (19 * 5 - 1 - 4) * 2);
+        let mut other = skull.clone();
+        other.dz_mm = 3.0;
+        assert!(prisms_from_heightfields(&face, &other, &ScanPrismParams::default()).is_err());
+    }
+
+    #[test]
+    fn materials_average_the_soft_samples_and_skip_rigid_voxels() {
+        let (face, skull) = rings(60.0, 72.0);
+        let mut m =
+            prisms_from_heightfields(&face, &skull, &ScanPrismParams { n_layers: 1, ..Default::default() }).unwrap();
+        // E = 100 Pa where y < −20 (in front), 0 (rigid) elsewhere; ν = 0.4 everywhere.
+        let dims = [80, 80, 20];
+        let vol = |f: &dyn Fn([f64; 3]) -> f32| {
+            let mut d = vec![0f32; dims[0] * dims[1] * dims[2]];
+            for k in 0..dims[2] {
+                for j in 0..dims[1] {
+                    for i in 0..dims[0] {
+                        let p = [-80.0 + 2.0 * i as f64, -80.0 + 2.0 * j as f64, -20.0 + 2.0 * k as f64];
+                        d[i + dims[0] * (j + dims[1] * k)] = f(p);
+                    }
+                }
+            }
+            Volume { dims, spacing_mm: [2.0; 3], origin_mm: [-80.0, -80.0, -20.0], data: VoxelData::F32(d) }
+        };
+        let e = vol(&|p| if p[1] < -20.0 { 100.0 } else { 0.0 });
+        let nu = vol(&|_| 0.4);
+        let n = average_materials(&mut m, &e, &nu).unwrap();
+        assert!(n > 0 && n <= m.prisms.len());
+        for (k, ey) in m.youngs_modulus_pa.iter().enumerate() {
+            assert!((*ey - 100.0).abs() < 1e-3 || *ey == 3000.0, "prism {k}: E = {ey}");
+        }
+        assert!(m.poisson_ratio.iter().all(|v| (*v - 0.4).abs() < 1e-6 || *v == 0.45));
+    }
+}
