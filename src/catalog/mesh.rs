@@ -12,6 +12,7 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(write_spec(), run_write));
     c.register(FnNode::new(decimate_spec(), run_decimate));
     c.register(FnNode::new(distance_spec(), run_distance));
+    c.register(FnNode::new(derivatives_spec(), run_derivatives));
 }
 
 fn spec(
@@ -144,4 +145,32 @@ fn run_distance(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mut m = a.clone();
     m.attributes.insert("distance_mm".into(), d.distances_mm.clone());
     Ok(outputs([("stats", Data::Table(t)), ("mesh", Data::TriMesh(m))]))
+}
+
+fn derivatives_spec() -> NodeSpec {
+    spec(
+        "NodalDerivatives",
+        "Estimates ∂x/∂φ and ∂x/∂z at every vertex for the C¹ elements (§4.4): central differences on the scan grid when the `height_field` the mesh came from is connected (use it before decimation: decimation keeps the attributes), else least squares over each vertex's one-ring in the (φ, z) chart. Stores them as vertex attributes dpos_dphi_*_mm_per_rad and dpos_dz_*.",
+        vec![PortSpec::new("mesh", T::TriMesh, "mesh with a (φ, z) chart"), PortSpec::optional("height_field", T::HeightField, "the grid the mesh was made from")],
+        vec![PortSpec::new("mesh", T::TriMesh, "the mesh with derivative attributes")],
+        vec![ParamSpec::bool("wrap_phi", false, "grid only: the height field closes around 2π")],
+    )
+}
+
+fn run_derivatives(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    use faceflow_nodes::derivatives as d;
+    let mesh: &TriMesh = ctx.input("mesh")?;
+    let derivs = match ctx.input_opt::<faceflow_nodes::HeightField>("height_field")? {
+        Some(hf) => {
+            let g = checked(d::heightfield_derivatives(
+                hf,
+                &d::GridDerivativeParams { wrap_phi: ctx.params.bool("wrap_phi")? },
+            ))?;
+            checked(d::mesh_derivatives_from_heightfield(mesh, hf, &g))?
+        }
+        None => checked(d::one_ring_derivatives(mesh, &d::OneRingParams::default()))?,
+    };
+    let mut out = mesh.clone();
+    checked(derivs.attach_to(&mut out))?;
+    Ok(outputs([("mesh", Data::TriMesh(out))]))
 }
