@@ -14,6 +14,7 @@ pub mod mesh_ops;
 pub mod phantom;
 pub mod rangescan;
 pub mod registration;
+pub mod render;
 pub mod segmentation;
 pub mod types;
 pub mod volume_io;

@@ -5,6 +5,7 @@ mod fn_node;
 mod imaging;
 mod mesh;
 mod registration;
+mod render;
 mod util;
 
 pub use fn_node::FnNode;
@@ -28,6 +29,7 @@ impl Catalog {
         fem::register(&mut c);
         mesh::register(&mut c);
         registration::register(&mut c);
+        render::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).
