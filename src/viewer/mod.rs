@@ -44,6 +44,11 @@ pub struct Viewer {
 impl Viewer {
     /// Opens a recording whose id is derived from the graph, so re-runs of one graph share it.
     pub fn open(target: &Target, recording_id: &str) -> Result<Self, String> {
+        if let Target::Save(p) = target {
+            if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+            }
+        }
         let b = rerun::RecordingStreamBuilder::new("faceflow").recording_id(recording_id.to_string());
         let rec = match target {
             Target::Spawn => b.spawn(),
