@@ -25,6 +25,21 @@ fn label_color(l: u8) -> rerun::Rgba32 {
     rerun::Rgba32::from_rgb(c[0], c[1], c[2])
 }
 
+/// Maps values to a blue (low) → white → red (high) ramp over their finite range.
+fn ramp(values: &[f64]) -> impl Fn(&f64) -> rerun::Rgba32 {
+    let (lo, hi) =
+        values.iter().filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let span = (hi - lo).max(1e-12);
+    move |v: &f64| {
+        if !v.is_finite() {
+            return rerun::Rgba32::from_rgb(0, 0, 0);
+        }
+        let t = ((v - lo) / span).clamp(0.0, 1.0);
+        let (r, g, b) = if t < 0.5 { (2.0 * t, 2.0 * t, 1.0) } else { (1.0, 2.0 - 2.0 * t, 2.0 - 2.0 * t) };
+        rerun::Rgba32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
+    }
+}
+
 pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<(), String> {
     let e = |e: rerun::RecordingStreamError| e.to_string();
     match d {
@@ -38,6 +53,9 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
                 .with_vertex_normals(normals.iter().map(|n| n.map(|x| x as f32)));
             if let Some(c) = &m.colors {
                 mesh = mesh.with_vertex_colors(c.iter().map(|c| rerun::Rgba32::from_rgb(c[0], c[1], c[2])));
+            } else if let Some((_, values)) = m.attributes.iter().find(|(k, _)| !k.starts_with("dpos_")) {
+                // No colours: show the first scalar attribute (displacement, error) on a blue→red ramp.
+                mesh = mesh.with_vertex_colors(values.iter().map(ramp(values)));
             }
             if let Some(uv) = &m.uv {
                 mesh = mesh.with_vertex_texcoords(uv.iter().copied());
