@@ -16,6 +16,7 @@ pub mod rangescan;
 pub mod registration;
 pub mod render;
 pub mod segmentation;
+pub mod surgery;
 pub mod types;
 pub mod volume_io;
 

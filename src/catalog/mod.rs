@@ -6,6 +6,7 @@ mod imaging;
 mod mesh;
 mod registration;
 mod render;
+mod surgery;
 mod util;
 
 pub use fn_node::FnNode;
@@ -30,6 +31,7 @@ impl Catalog {
         mesh::register(&mut c);
         registration::register(&mut c);
         render::register(&mut c);
+        surgery::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

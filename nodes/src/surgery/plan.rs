@@ -1,0 +1,226 @@
+//! The surgical planning table (THESIS §18.4, Table 6.1) and its rigid transforms.
+
+use crate::{Error, Landmarks, Result, Transform};
+use nalgebra::{Matrix4, Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// The bone segments a plan may move: Le Fort I (upper jaw), bilateral sagittal split
+/// (mandible) and genioplasty (chin).
+pub const STANDARD_REGIONS: [&str; 3] = ["le_fort_i", "bsso", "genioplasty"];
+
+/// A movement direction: a named anatomical direction in LPS or a vector (normalised).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Direction {
+    /// `anterior`/`forward` (−y), `posterior`/`backward` (+y), `superior`/`up` (+z),
+    /// `inferior`/`down` (−z), `left` (+x), `right` (−x).
+    Named(String),
+    /// A vector `[x, y, z]` in LPS, normalised before use.
+    Vector(Vec<f64>),
+}
+
+impl Default for Direction {
+    fn default() -> Self {
+        Direction::Named("anterior".into())
+    }
+}
+
+/// One row of the planning table: move `region` so that `reference` travels `movement_mm`
+/// along `direction`, after rotating by `rotation_deg` about the reference point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanMove {
+    /// Bone segment: one of [`STANDARD_REGIONS`].
+    pub region: String,
+    /// Name of the osteotomy, for the record (e.g. "bilateral sagittal split").
+    #[serde(default)]
+    pub osteotomy: String,
+    /// Landmark the movement refers to (e.g. "i_point", "pogonion_bone").
+    pub reference: String,
+    /// Translation length in mm (may be 0 for a pure rotation).
+    #[serde(default)]
+    pub movement_mm: f64,
+    /// Translation direction.
+    #[serde(default)]
+    pub direction: Direction,
+    /// Rotations about x, y, z (degrees, applied in that order) about the reference point,
+    /// before the translation; `None` = no rotation.
+    #[serde(default)]
+    pub rotation_deg: Option<Vec<f64>>,
+    /// The region this move is relative to: the result is `T_parent ∘ T_own` (the chin moves
+    /// with the mandible, then by its own move, expressed in the pre-operative frame).
+    #[serde(default)]
+    pub relative_to: Option<String>,
+}
+
+/// A transform given directly (e.g. measured from the post-op CT, §18.5), applied after the
+/// region's table moves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExplicitMove {
+    /// Bone segment: one of [`STANDARD_REGIONS`].
+    pub region: String,
+    /// Row-major 4×4 rigid matrix `moved_from_original` in mm: `[[r00, r01, r02, tx], …, [0, 0, 0, 1]]`.
+    pub matrix: Vec<Vec<f64>>,
+}
+
+/// A surgical plan: table rows (Table 6.1) and explicit matrices. Rows of one region compose in
+/// order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurgicalPlan {
+    /// Planning-table rows.
+    #[serde(default)]
+    pub moves: Vec<PlanMove>,
+    /// Explicit transforms.
+    #[serde(default)]
+    pub explicit: Vec<ExplicitMove>,
+}
+
+fn unit_direction(d: &Direction) -> std::result::Result<[f64; 3], String> {
+    let v = match d {
+        Direction::Named(n) => match n.as_str() {
+            "anterior" | "forward" => [0.0, -1.0, 0.0],
+            "posterior" | "backward" => [0.0, 1.0, 0.0],
+            "superior" | "up" | "upwards" => [0.0, 0.0, 1.0],
+            "inferior" | "down" | "downwards" => [0.0, 0.0, -1.0],
+            "left" => [1.0, 0.0, 0.0],
+            "right" => [-1.0, 0.0, 0.0],
+            other => {
+                return Err(format!(
+                    "unknown direction `{other}`: use anterior, posterior, superior, inferior, left, right or a vector [x, y, z]"
+                ))
+            }
+        },
+        Direction::Vector(v) => match v[..] {
+            [x, y, z] => [x, y, z],
+            _ => return Err(format!("direction {v:?} needs 3 components [x, y, z]")),
+        },
+    };
+    if v.iter().any(|c| !c.is_finite()) {
+        return Err(format!("direction {v:?} is not finite"));
+    }
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if l < 1e-12 {
+        return Err(format!("direction {v:?} has zero length"));
+    }
+    Ok([v[0] / l, v[1] / l, v[2] / l])
+}
+
+fn region_index(name: &str) -> Option<usize> {
+    STANDARD_REGIONS.iter().position(|r| *r == name)
+}
+
+fn unknown_region(name: &str) -> String {
+    format!("unknown region `{name}`; the plan can move {}", STANDARD_REGIONS.join(", "))
+}
+
+/// One rigid transform per region of [`STANDARD_REGIONS`], in that order: identity where the
+/// plan does not move it, except that a chin without a planned genioplasty moves with the
+/// mandible (`bsso`).
+///
+/// Each row gives `M = Trans(movement_mm · d̂) ∘ Rot(rotation_deg about the reference point as
+/// moved by the region's earlier rows)`; a region's own transform is the product of its rows
+/// (then its explicit matrices), and `relative_to: Some(parent)` makes it `T_parent ∘ T_own`
+/// (THESIS §18.4: `T_chin = T_mandible ∘ Trans(3 mm · d̂)`). Errors name the move (or explicit
+/// entry) index and region: unknown region or landmark (listing those available), cyclic or
+/// conflicting `relative_to`, zero-length or unknown direction, NaN, a non-rigid matrix.
+pub fn plan_transforms(plan: &SurgicalPlan, landmarks: &Landmarks) -> Result<Vec<(String, Transform)>> {
+    let nr = STANDARD_REGIONS.len();
+    let mut own = vec![Matrix4::<f64>::identity(); nr];
+    // (parent region, move index that set it; None = the default chin-with-mandible link).
+    let mut parent: Vec<Option<(usize, Option<usize>)>> = vec![None; nr];
+    let mut planned = vec![false; nr];
+    for (i, mv) in plan.moves.iter().enumerate() {
+        let err = |msg: String| Error::invalid(format!("plan move {i} (region `{}`): {msg}", mv.region));
+        let r = region_index(&mv.region).ok_or_else(|| err(unknown_region(&mv.region)))?;
+        planned[r] = true;
+        let p = landmarks.get(&mv.reference).ok_or_else(|| {
+            err(format!("unknown landmark `{}`; available: {}", mv.reference, landmarks.names().join(", ")))
+        })?;
+        if !mv.movement_mm.is_finite() {
+            return Err(err(format!("movement_mm is {}", mv.movement_mm)));
+        }
+        let d = unit_direction(&mv.direction).map_err(err)?;
+        let rot = match mv.rotation_deg.as_deref() {
+            None => [0.0; 3],
+            Some(&[x, y, z]) => [x, y, z],
+            Some(r) => return Err(err(format!("rotation_deg {r:?} needs 3 angles [x, y, z]"))),
+        };
+        if rot.iter().any(|a| !a.is_finite()) {
+            return Err(err(format!("rotation_deg {rot:?} is not finite")));
+        }
+        if let Some(pn) = &mv.relative_to {
+            let pr = region_index(pn).ok_or_else(|| err(format!("relative_to: {}", unknown_region(pn))))?;
+            match parent[r] {
+                Some((q, Some(j))) if q != pr => {
+                    return Err(err(format!(
+                        "relative_to `{pn}` conflicts with `{}` given in move {j}",
+                        STANDARD_REGIONS[q]
+                    )))
+                }
+                _ => parent[r] = Some((pr, Some(i))),
+            }
+        }
+        let c = own[r].transform_point(&p.into()).coords;
+        let rot = rot.map(f64::to_radians);
+        let rm = Rotation3::from_axis_angle(&Vector3::z_axis(), rot[2])
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), rot[1])
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), rot[0]);
+        let t = Vector3::from(d) * mv.movement_mm;
+        let m = Matrix4::new_translation(&(t + c)) * rm.to_homogeneous() * Matrix4::new_translation(&-c);
+        own[r] = m * own[r];
+    }
+    for (i, ex) in plan.explicit.iter().enumerate() {
+        let err = |msg: String| Error::invalid(format!("plan explicit {i} (region `{}`): {msg}", ex.region));
+        let r = region_index(&ex.region).ok_or_else(|| err(unknown_region(&ex.region)))?;
+        planned[r] = true;
+        if ex.matrix.len() != 4 || ex.matrix.iter().any(|r| r.len() != 4) {
+            return Err(err("the matrix must be 4 rows of 4 numbers".into()));
+        }
+        let m = Matrix4::from_fn(|a, b| ex.matrix[a][b]);
+        if m.iter().any(|v| !v.is_finite()) {
+            return Err(err("the matrix has a non-finite entry".into()));
+        }
+        let lin = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let ortho = (lin.transpose() * lin - nalgebra::Matrix3::identity()).abs().max();
+        let last = (m.row(3) - nalgebra::RowVector4::new(0.0, 0.0, 0.0, 1.0)).abs().max();
+        if ortho > 1e-6 || last > 1e-12 || lin.determinant() < 0.0 {
+            return Err(err(format!(
+                "the matrix is not rigid (|RᵀR − I| = {ortho:.2e}, det = {:.4}, last row {:?})",
+                lin.determinant(),
+                ex.matrix[3]
+            )));
+        }
+        own[r] = m * own[r];
+    }
+    // Without a genioplasty the chin is part of the mandible and moves with it.
+    let (bsso, genio) = (region_index("bsso").expect("standard"), region_index("genioplasty").expect("standard"));
+    if !planned[genio] {
+        parent[genio] = Some((bsso, None));
+    }
+    // Resolve relative_to chains, rejecting cycles.
+    let mut out = Vec::with_capacity(nr);
+    for (r, name) in STANDARD_REGIONS.iter().enumerate() {
+        let mut chain = vec![r];
+        let mut cur = r;
+        while let Some((p, i)) = parent[cur] {
+            if chain.contains(&p) {
+                let names: Vec<&str> = chain.iter().chain([&p]).map(|&k| STANDARD_REGIONS[k]).collect();
+                let at = match i {
+                    Some(i) => format!("plan move {i} (region `{}`)", STANDARD_REGIONS[cur]),
+                    None => "plan (an unplanned genioplasty follows the mandible)".into(),
+                };
+                return Err(Error::invalid(format!("{at}: cyclic relative_to: {}", names.join(" → "))));
+            }
+            chain.push(p);
+            cur = p;
+        }
+        let mut t = Matrix4::identity();
+        for &k in chain.iter().rev() {
+            t *= own[k];
+        }
+        out.push((name.to_string(), Transform::from_matrix(&t)));
+    }
+    Ok(out)
+}

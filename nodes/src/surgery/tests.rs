@@ -1,0 +1,347 @@
+use super::*;
+use crate::fem::scan_prisms::{prisms_from_heightfields, ScanPrismParams};
+use crate::fem::shell::bottom_and_top_nodes;
+use crate::phantom::{label, HeadModel, PhantomParams};
+use crate::{HeightField, Landmarks, Transform};
+use std::sync::OnceLock;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("ff-surgery-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn grid(n_phi: usize, n_z: usize) -> HeightField {
+    let span = 200f64.to_radians();
+    HeightField {
+        n_phi,
+        n_z,
+        phi0_rad: -span / 2.0,
+        dphi_rad: span / (n_phi - 1) as f64,
+        z0_mm: -120.0,
+        dz_mm: 2.4,
+        axis_xy_mm: [0.0, 0.0],
+        r_mm: vec![f64::NAN; n_phi * n_z],
+    }
+}
+
+/// Skull height field of the phantom by marching each ray inward through the analytic model:
+/// the first bone or tooth sample, 30 mm where none is met inside the skin, NaN outside.
+fn analytic_skull(p: &PhantomParams, n_phi: usize, n_z: usize) -> HeightField {
+    let m = HeadModel::new(p);
+    let mut hf = grid(n_phi, n_z);
+    for s in 0..n_z {
+        for a in 0..n_phi {
+            let (phi, z) = (hf.phi(a), hf.z(s));
+            let mut r = 130.0;
+            let mut skin = false;
+            let mut hit = f64::NAN;
+            while r > 30.0 {
+                let l = m.tissue(hf.point(phi, z, r)).label;
+                skin |= l != label::AIR;
+                if matches!(l, label::CORTICAL | label::CANCELLOUS | label::TEETH | label::METAL) {
+                    hit = r;
+                    break;
+                }
+                r -= 0.5;
+            }
+            hf.r_mm[a + n_phi * s] = if hit.is_finite() {
+                hit
+            } else if skin {
+                30.0
+            } else {
+                f64::NAN
+            };
+        }
+    }
+    hf
+}
+
+type NamedMasks = Vec<(String, Vec<bool>)>;
+
+fn symmetric_masks() -> &'static (HeightField, NamedMasks) {
+    static M: OnceLock<(HeightField, NamedMasks)> = OnceLock::new();
+    M.get_or_init(|| {
+        let p = PhantomParams::default();
+        let hf = analytic_skull(&p, 129, 67);
+        let masks = phantom_masks(&hf, &p).unwrap();
+        (hf, masks)
+    })
+}
+
+fn mask<'a>(ms: &'a [(String, Vec<bool>)], name: &str) -> &'a [bool] {
+    &ms.iter().find(|(n, _)| n == name).unwrap().1
+}
+
+#[test]
+fn mask_png_round_trip_and_rgba_input() {
+    let (na, nz) = (37, 23);
+    let m: Vec<bool> = (0..na * nz).map(|i| (i * 7919) % 5 < 2).collect();
+    let path = tmp("round_trip.png");
+    write_mask_png(&m, na, nz, &path).unwrap();
+    assert_eq!(read_mask_png(&path, na, nz).unwrap(), m);
+    // Top row = highest z.
+    let img = image::open(&path).unwrap().to_luma8();
+    assert_eq!(img.get_pixel(3, 0).0[0] == 255, m[3 + na * (nz - 1)]);
+    // RGBA: white opaque is in, white transparent and black are out.
+    let rgba = image::RgbaImage::from_fn(4, 2, |x, _| match x {
+        0 => image::Rgba([255, 255, 255, 255]),
+        1 => image::Rgba([255, 255, 255, 0]),
+        2 => image::Rgba([0, 0, 0, 255]),
+        _ => image::Rgba([255, 0, 0, 255]),
+    });
+    let p2 = tmp("rgba.png");
+    rgba.save(&p2).unwrap();
+    let got = read_mask_png(&p2, 4, 2).unwrap();
+    assert_eq!(&got[..4], &[true, false, false, false]);
+}
+
+#[test]
+fn mask_size_mismatch_names_the_file_and_both_sizes() {
+    let path = tmp("small_mask.png");
+    write_mask_png(&[true; 6], 3, 2, &path).unwrap();
+    let e = read_mask_png(&path, 256, 67).unwrap_err().to_string();
+    assert!(e.contains("small_mask.png") && e.contains("3 × 2") && e.contains("256 × 67"), "{e}");
+    let e = read_mask_png(tmp("missing.png"), 3, 2).unwrap_err().to_string();
+    assert!(e.contains("missing.png"), "{e}");
+}
+
+#[test]
+fn heightfield_png8_has_the_grid_size_and_orientation() {
+    let mut hf = grid(10, 4);
+    for s in 0..4 {
+        for a in 0..10 {
+            hf.r_mm[a + 10 * s] = 50.0 + s as f64;
+        }
+    }
+    hf.r_mm[0] = f64::NAN;
+    let path = tmp("hf8.png");
+    assert_eq!(write_heightfield_png8(&hf, &path).unwrap(), (50.0, 53.0));
+    let img = image::open(&path).unwrap().to_luma8();
+    assert_eq!(img.dimensions(), (10, 4));
+    assert_eq!(img.get_pixel(5, 0).0[0], 255);
+    assert_eq!(img.get_pixel(5, 3).0[0], 1);
+    assert_eq!(img.get_pixel(0, 3).0[0], 0);
+}
+
+#[test]
+fn phantom_masks_are_non_empty_disjoint_and_nested() {
+    let (hf, ms) = symmetric_masks();
+    let names: Vec<&str> = ms.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, PHANTOM_MASK_NAMES);
+    for (n, m) in ms {
+        let c = m.iter().filter(|&&b| b).count();
+        assert!(c > 5, "mask {n} has only {c} samples");
+    }
+    let part = ["rigid", "not_attached", "le_fort_i", "bsso"];
+    for i in 0..hf.r_mm.len() {
+        let k = part.iter().filter(|n| mask(ms, n)[i]).count();
+        assert_eq!(k, usize::from(hf.r_mm[i].is_finite()), "sample {i} is in {k} of {part:?}");
+        if mask(ms, "genioplasty")[i] {
+            assert!(mask(ms, "bsso")[i], "genioplasty sample {i} outside bsso");
+        }
+    }
+    // Regions sit where the anatomy says.
+    let at = |name: &str, i: usize| mask(ms, name)[i];
+    let ids = |name: &'static str| (0..hf.r_mm.len()).filter(move |&i| mask(ms, name)[i]);
+    for i in ids("le_fort_i") {
+        assert!(hf.z(i / hf.n_phi) < crate::phantom::LE_FORT_I_Z_MM);
+    }
+    for i in ids("genioplasty") {
+        assert!(hf.z(i / hf.n_phi) < crate::phantom::GENIOPLASTY_Z_MM);
+    }
+    let mid = hf.n_phi / 2;
+    let s_forehead = ((20.0 - hf.z0_mm) / hf.dz_mm).round() as usize;
+    assert!(at("rigid", mid + hf.n_phi * s_forehead));
+}
+
+#[test]
+fn phantom_masks_are_mirror_symmetric_on_the_symmetric_phantom() {
+    let (hf, ms) = symmetric_masks();
+    let na = hf.n_phi;
+    for (n, m) in ms {
+        let bad = (0..m.len()).filter(|&i| m[i] != m[(na - 1 - i % na) + na * (i / na)]).count();
+        assert!(bad <= 2, "mask {n}: {bad} samples differ from their mirror");
+    }
+}
+
+#[test]
+fn mask_lookup_selects_prism_nodes_on_the_grid() {
+    let mut skull = grid(21, 9);
+    let mut face = grid(21, 9);
+    for i in 0..skull.r_mm.len() {
+        skull.r_mm[i] = 60.0;
+        face.r_mm[i] = 70.0;
+    }
+    let mesh = prisms_from_heightfields(&face, &skull, &ScanPrismParams::default()).unwrap();
+    let (bottom, top) = bottom_and_top_nodes(&mesh);
+    let m: Vec<bool> = (0..21 * 9).map(|i| i % 21 < 10 && i / 21 >= 4).collect();
+    let sel = nodes_in_mask(&mesh.nodes, &bottom, &skull, &m).unwrap();
+    assert_eq!(sel.len(), 10 * 5);
+    for &n in &sel {
+        let (a, s) = grid_sample_of(&skull, mesh.nodes[n as usize]).unwrap();
+        assert!(a < 10 && s >= 4);
+    }
+    assert_eq!(nodes_in_mask(&mesh.nodes, &top, &skull, &m).unwrap().len(), 50);
+    // Off-grid nodes are an error naming the node.
+    let e = nodes_in_mask(&[[0.3, -60.0, -119.0]], &[0], &skull, &m).unwrap_err().to_string();
+    assert!(e.contains("node 0") && e.contains("no ray"), "{e}");
+    // The mask carried on a height field round-trips and checks its grid.
+    let hm = mask_heightfield(&skull, &m).unwrap();
+    assert_eq!(mask_of_heightfield(&hm, &skull).unwrap(), m);
+    assert!(mask_of_heightfield(&hm, &grid(22, 9)).is_err());
+}
+
+fn landmarks() -> Landmarks {
+    let mut l = Landmarks::default();
+    l.set("i_point", [0.0, -90.0, -66.0]);
+    l.set("pogonion_bone", [0.0, -95.0, -105.0]);
+    l.set("menton", [0.0, -85.0, -112.0]);
+    l
+}
+
+fn plan(text: &str) -> SurgicalPlan {
+    ron::from_str(text).unwrap()
+}
+
+fn close(a: [f64; 3], b: [f64; 3]) -> bool {
+    (0..3).all(|c| (a[c] - b[c]).abs() < 1e-9)
+}
+
+#[test]
+fn plan_translations_rotations_and_relative_composition() {
+    let p = plan(
+        r#"(moves: [
+            (region: "bsso", osteotomy: "bilateral sagittal split", reference: "pogonion_bone", movement_mm: 6.0, direction: "anterior"),
+            (region: "bsso", reference: "pogonion_bone", movement_mm: 2.0, direction: "inferior", rotation_deg: Some([10.0, 0.0, 0.0])),
+            (region: "genioplasty", osteotomy: "genioplasty", reference: "menton", movement_mm: 3.0, direction: [0.0, -1.0, 1.0], relative_to: Some("bsso")),
+            (region: "le_fort_i", osteotomy: "Le Fort I", reference: "i_point", movement_mm: 2.0, direction: "forward"),
+        ])"#,
+    );
+    let l = landmarks();
+    let t = plan_transforms(&p, &l).unwrap();
+    let names: Vec<&str> = t.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, STANDARD_REGIONS);
+    let get = |n: &str| t.iter().find(|(k, _)| k == n).unwrap().1.clone();
+    let (lf, bs, gp) = (get("le_fort_i"), get("bsso"), get("genioplasty"));
+    assert!(close(lf.apply([1.0, 2.0, 3.0]), [1.0, 0.0, 3.0]));
+    // bsso: pogonion moves 6 anterior, then rotates about its moved self (stays), then 2 down.
+    let pg = l.get("pogonion_bone").unwrap();
+    assert!(close(bs.apply(pg), [pg[0], pg[1] - 6.0, pg[2] - 2.0]));
+    // The rotation is 10° about x through the moved pogonion.
+    let q = [0.0, pg[1], pg[2] + 10.0];
+    let c = [0.0, pg[1] - 6.0, pg[2]];
+    let a = 10f64.to_radians();
+    let rotated = [0.0, c[1] - 10.0 * a.sin(), c[2] + 10.0 * a.cos() - 2.0];
+    assert!(close(bs.apply(q), rotated), "{:?} vs {rotated:?}", bs.apply(q));
+    // Genioplasty = bsso ∘ own move, checked on points.
+    let own = Transform::translation([0.0, -3.0 / 2f64.sqrt(), 3.0 / 2f64.sqrt()]);
+    for x in [[0.0, -90.0, -110.0], [12.0, -70.0, -100.0], [-5.0, -99.0, -115.0]] {
+        assert!(close(gp.apply(x), bs.apply(own.apply(x))), "{x:?}");
+        assert!(close(gp.apply(x), bs.compose(&own).apply(x)));
+    }
+    // Unmoved regions are the identity.
+    let t2 = plan_transforms(&plan("(moves: [])"), &l).unwrap();
+    assert!(t2.iter().all(|(_, t)| *t == Transform::identity()));
+    // Without a genioplasty the chin moves with the mandible.
+    let t3 = plan_transforms(
+        &plan(r#"(moves: [(region: "bsso", reference: "pogonion_bone", movement_mm: 6.0, direction: "anterior")])"#),
+        &l,
+    )
+    .unwrap();
+    assert!(close(t3[2].1.apply([0.0; 3]), [0.0, -6.0, 0.0]));
+    assert_eq!(t3[0].1, Transform::identity());
+    // An absolute genioplasty (no relative_to) does not follow the mandible.
+    let t4 = plan_transforms(
+        &plan(
+            r#"(moves: [(region: "bsso", reference: "pogonion_bone", movement_mm: 6.0),
+                        (region: "genioplasty", reference: "menton", movement_mm: 1.0, direction: "superior")])"#,
+        ),
+        &l,
+    )
+    .unwrap();
+    assert!(close(t4[2].1.apply([0.0; 3]), [0.0, 0.0, 1.0]));
+}
+
+#[test]
+fn explicit_matrices_compose_and_must_be_rigid() {
+    let l = landmarks();
+    let p = plan(
+        "(explicit: [(region: \"le_fort_i\", matrix: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, -4.0], [0.0, 0.0, 1.0, -4.0], [0.0, 0.0, 0.0, 1.0]])])",
+    );
+    let t = plan_transforms(&p, &l).unwrap();
+    assert!(close(t[0].1.apply([0.0; 3]), [0.0, -4.0, -4.0]));
+    let p = plan(
+        "(explicit: [(region: \"bsso\", matrix: [[2.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])])",
+    );
+    let e = plan_transforms(&p, &l).unwrap_err().to_string();
+    assert!(e.contains("explicit 0") && e.contains("not rigid"), "{e}");
+}
+
+#[test]
+fn plan_errors_name_the_move_and_the_cause() {
+    let l = landmarks();
+    let err = |text: &str| plan_transforms(&plan(text), &l).unwrap_err().to_string();
+    let e = err(
+        r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: 1.0), (region: "maxilla", reference: "i_point", movement_mm: 1.0)])"#,
+    );
+    assert!(e.contains("move 1") && e.contains("unknown region `maxilla`") && e.contains("le_fort_i"), "{e}");
+    let e = err(r#"(moves: [(region: "bsso", reference: "b_point", movement_mm: 1.0)])"#);
+    assert!(
+        e.contains("move 0") && e.contains("b_point") && e.contains("available: i_point, pogonion_bone, menton"),
+        "{e}"
+    );
+    let e = err(r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: 1.0, direction: [0.0, 0.0, 0.0])])"#);
+    assert!(e.contains("move 0") && e.contains("zero length"), "{e}");
+    let e = err(r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: 1.0, direction: "sideways")])"#);
+    assert!(e.contains("unknown direction `sideways`"), "{e}");
+    let e = err(r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: NaN)])"#);
+    assert!(e.contains("move 0") && e.contains("NaN"), "{e}");
+    let e = err(
+        r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: 1.0, rotation_deg: Some([NaN, 0.0, 0.0]))])"#,
+    );
+    assert!(e.contains("rotation_deg") && e.contains("not finite"), "{e}");
+    let e = err(r#"(moves: [
+            (region: "bsso", reference: "i_point", movement_mm: 1.0, relative_to: Some("genioplasty")),
+            (region: "genioplasty", reference: "menton", movement_mm: 1.0, relative_to: Some("bsso")),
+        ])"#);
+    assert!(e.contains("cyclic relative_to") && e.contains("bsso → genioplasty → bsso"), "{e}");
+    let e =
+        err(r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: 1.0, relative_to: Some("genioplasty"))])"#);
+    assert!(e.contains("cyclic") && e.contains("unplanned genioplasty follows the mandible"), "{e}");
+    let e = err(r#"(moves: [(region: "bsso", reference: "i_point", movement_mm: 1.0, relative_to: Some("bsso"))])"#);
+    assert!(e.contains("cyclic"), "{e}");
+    let e = err(r#"(moves: [(region: "genioplasty", reference: "menton", relative_to: Some("chin"))])"#);
+    assert!(e.contains("relative_to") && e.contains("unknown region `chin`"), "{e}");
+}
+
+#[test]
+fn plans_survive_the_canonical_ron_round_trip() {
+    let p = plan(
+        r#"(moves: [
+            (region: "bsso", reference: "pogonion_bone", movement_mm: 6.0, direction: "anterior"),
+            (region: "genioplasty", reference: "menton", movement_mm: 3.0, direction: [0.0, -1.0, 1.0], relative_to: Some("bsso"), rotation_deg: Some([0.0, 0.0, 5.0])),
+        ], explicit: [(region: "le_fort_i", matrix: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])])"#,
+    );
+    let text = ron::to_string(&p).unwrap();
+    let back: SurgicalPlan = ron::from_str(&text).unwrap();
+    assert_eq!(back, p, "{text}");
+    assert_eq!(p.moves[1].direction, Direction::Vector(vec![0.0, -1.0, 1.0]));
+}
+
+#[test]
+#[ignore = "prints the phantom masks as ASCII art"]
+fn print_phantom_masks() {
+    let (hf, ms) = symmetric_masks();
+    for s in (0..hf.n_z).rev() {
+        let row: String = (0..hf.n_phi)
+            .map(|a| {
+                let i = a + hf.n_phi * s;
+                let ch =
+                    [("genioplasty", 'g'), ("bsso", 'B'), ("le_fort_i", 'L'), ("not_attached", 't'), ("rigid", '.')];
+                ch.iter().find(|(n, _)| mask(ms, n)[i]).map_or(' ', |c| c.1)
+            })
+            .collect();
+        println!("{:7.1} {row}", hf.z(s));
+    }
+}

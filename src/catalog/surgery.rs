@@ -1,0 +1,296 @@
+//! Surgery-planning nodes (thesis ch. 6; THESIS §10, §18.3–18.6): height-field images to paint
+//! masks on, the phantom's default masks, mask-selected prescribed displacements, and the
+//! planning table turned into one rigid transform per bone segment.
+
+use super::fn_node::{checked, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::{PValue, ParamKind, ParamSpec};
+use crate::port::{Data, PortType as T};
+use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::fem::shell::bottom_and_top_nodes;
+use faceflow_nodes::phantom::PhantomParams;
+use faceflow_nodes::rangescan::write_shaded_heightfield_png;
+use faceflow_nodes::surgery::{self as sg, SurgicalPlan, STANDARD_REGIONS};
+use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform};
+use std::path::{Path, PathBuf};
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(png_spec(), run_png));
+    c.register(FnNode::new(masks_spec(), run_masks));
+    c.register(FnNode::new(masked_spec(), run_masked));
+    c.register(FnNode::new(plan_spec(), run_plan).with_check(check_plan));
+}
+
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec {
+        kind,
+        category: "surgery",
+        doc,
+        version: 1,
+        inputs,
+        outputs,
+        params,
+        weight: 1,
+        cache: CachePolicy::Default,
+    }
+}
+
+fn mkdir_for(path: &Path) -> Result<(), NodeError> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| faceflow_nodes::Error::io(parent, e))?;
+    }
+    Ok(())
+}
+
+fn png_spec() -> NodeSpec {
+    spec(
+        "HeightFieldPng",
+        "Writes the face (and optionally the skull) height field as an 8-bit grey PNG, n_phi wide × n_z high with the highest z on top, to paint masks on in GIMP (§10, §18.3): `depth` maps the radius range to 1..=255 (NaN = 0), `shaded` is a Lambert-lit relief. A mask painted white on black (or on a transparent layer) at the same size is read by PrescribeMasked.",
+        vec![PortSpec::new("face", T::HeightField, "skin radius r(φ, z)"), PortSpec::optional("skull", T::HeightField, "skull radius on the same grid")],
+        vec![PortSpec::new("table", T::Table, "per image: file, size, radius range")],
+        vec![
+            ParamSpec::out_path("face_path", "../out/face_r8.png", "face image"),
+            ParamSpec::out_path("skull_path", "../out/skull_r8.png", "skull image (when `skull` is connected)"),
+            ParamSpec::choice("style", "depth", &["depth", "shaded"], "grey levels: radius, or shaded relief"),
+        ],
+    )
+}
+
+fn write_png8(hf: &HeightField, path: &Path, style: &str) -> Result<(f64, f64), NodeError> {
+    mkdir_for(path)?;
+    if style == "shaded" {
+        checked(write_shaded_heightfield_png(hf, path))?;
+        let fin = hf.r_mm.iter().filter(|r| r.is_finite());
+        Ok(fin.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| (a.min(r), b.max(r))))
+    } else {
+        checked(sg::write_heightfield_png8(hf, path))
+    }
+}
+
+fn run_png(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let style = ctx.params.str("style")?;
+    let mut t = Table::new(&["image", "file", "width_px", "height_px", "r_min_mm", "r_max_mm"]);
+    let mut items: Vec<(&str, &HeightField, PathBuf)> =
+        vec![("face", ctx.input::<HeightField>("face")?, ctx.params.path("face_path")?.to_path_buf())];
+    if let Some(s) = ctx.input_opt::<HeightField>("skull")? {
+        items.push(("skull", s, ctx.params.path("skull_path")?.to_path_buf()));
+    }
+    for (name, hf, path) in items {
+        let (lo, hi) = write_png8(hf, &path, style)?;
+        t.push(vec![
+            Cell::Text(name.into()),
+            Cell::Text(path.display().to_string()),
+            Cell::Num(hf.n_phi as f64),
+            Cell::Num(hf.n_z as f64),
+            Cell::Num(lo),
+            Cell::Num(hi),
+        ]);
+    }
+    Ok(outputs([("table", Data::Table(t))]))
+}
+
+fn masks_spec() -> NodeSpec {
+    let d = PhantomParams::default();
+    let mut outs = vec![PortSpec::new("table", T::Table, "per mask: name, file, pixel count")];
+    let docs = [
+        "fixed bone: cranium, upper face above Le Fort I, rami, posterior (r = 1 inside, 0 outside)",
+        "teeth and lip band: tissue not attached to bone, left free",
+        "upper jaw below the Le Fort I cut",
+        "mandible in front of the sagittal splits, below the occlusal plane (chin included)",
+        "chin below the genioplasty cut (⊂ bsso)",
+    ];
+    for (name, doc) in sg::PHANTOM_MASK_NAMES.iter().zip(docs) {
+        outs.push(PortSpec::new(name, T::HeightField, doc));
+    }
+    spec(
+        "PhantomMasks",
+        "Default skull masks of the procedural phantom (§10.4, §18.3), decided per skull height-field sample from the phantom's analytic anatomy: `rigid`, `not_attached` (teeth, widened by one sample), `le_fort_i` (upper jaw below z = −33 mm, y < −30 mm), `bsso` (mandible in front of y = −24 mm and below the occlusal plane, upper incisal point − 1 mm), `genioplasty` (chin below z = −97 mm, |x| < 22 mm). Writes each as `<out_dir>/<name>.png` (white = inside, the HeightFieldPng layout) plus `skull.png` to paint on, and outputs each mask on the skull grid for PrescribeMasked. Set the deformity parameters as on HeadPhantom.",
+        vec![PortSpec::new("skull", T::HeightField, "skull radius r(φ, z) of the phantom's RangeScan")],
+        outs,
+        vec![
+            ParamSpec::out_path("out_dir", "masks", "folder for the mask PNGs"),
+            ParamSpec::float("mandibular_retrusion_mm", d.mandibular_retrusion_mm, -10.0, 20.0, "mm", "as on HeadPhantom"),
+            ParamSpec::float("maxillary_retrusion_mm", d.maxillary_retrusion_mm, -10.0, 15.0, "mm", "as on HeadPhantom"),
+            ParamSpec::float("short_face_mm", d.short_face_mm, -10.0, 12.0, "mm", "as on HeadPhantom"),
+            ParamSpec::float("chin_deviation_mm", d.chin_deviation_mm, -15.0, 15.0, "mm", "as on HeadPhantom"),
+        ],
+    )
+}
+
+fn run_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let skull: &HeightField = ctx.input("skull")?;
+    let p = &ctx.params;
+    let pp = PhantomParams {
+        mandibular_retrusion_mm: p.f64("mandibular_retrusion_mm")?,
+        maxillary_retrusion_mm: p.f64("maxillary_retrusion_mm")?,
+        short_face_mm: p.f64("short_face_mm")?,
+        chin_deviation_mm: p.f64("chin_deviation_mm")?,
+        ..Default::default()
+    };
+    let masks = checked(sg::phantom_masks(skull, &pp))?;
+    let dir = p.path("out_dir")?;
+    std::fs::create_dir_all(dir).map_err(|e| faceflow_nodes::Error::io(dir, e))?;
+    checked(sg::write_heightfield_png8(skull, dir.join("skull.png")))?;
+    let mut t = Table::new(&["mask", "file", "pixels"]);
+    let mut out = Outputs::new();
+    for (name, m) in masks {
+        let file = dir.join(format!("{name}.png"));
+        checked(sg::write_mask_png(&m, skull.n_phi, skull.n_z, &file))?;
+        t.push(vec![
+            Cell::Text(name.clone()),
+            Cell::Text(file.display().to_string()),
+            Cell::Num(m.iter().filter(|&&b| b).count() as f64),
+        ]);
+        out.insert(name, Data::HeightField(checked(sg::mask_heightfield(skull, &m))?));
+    }
+    out.insert("table".into(), Data::Table(t));
+    Ok(out)
+}
+
+fn masked_spec() -> NodeSpec {
+    spec(
+        "PrescribeMasked",
+        "Prescribed displacements on the prism-mesh nodes inside a skull mask (§18.3, §18.6): each bottom (or top) node is mapped to the (φ, z) grid sample whose ray it lies on (§10.1) and kept when the mask is set there. The mask is a painted PNG (`mask`, the HeightFieldPng layout; white = inside) or a mask on the grid from the `mask` input (e.g. PhantomMasks.bsso). `mode` fixed gives u = 0, transform u = T·x − x from the `transform` input (a SurgicalPlan region). Combine regions with MergePrescribed (later wins); nodes in no mask (e.g. not_attached) stay free.",
+        vec![
+            PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
+            PortSpec::new("skull", T::HeightField, "the height field whose grid the mesh and mask share"),
+            PortSpec::optional("mask", T::HeightField, "mask on the grid (r > 0.5 inside), e.g. from PhantomMasks"),
+            PortSpec::optional("transform", T::Transform, "rigid bone move (mode transform)"),
+        ],
+        vec![PortSpec::new("prescribed", T::Prescribed, "all three components of each selected node")],
+        vec![
+            ParamSpec {
+                name: "mask",
+                kind: ParamKind::Path,
+                default: Some(PValue::Path(PathBuf::new())),
+                unit: "",
+                doc: "painted mask PNG, n_phi × n_z (omit to use the `mask` input)",
+            },
+            ParamSpec::choice("mode", "fixed", &["fixed", "transform"], "zero displacement, or the transform's"),
+            ParamSpec::choice("select", "bottom", &["bottom", "top"], "skull-side or skin-side nodes"),
+        ],
+    )
+}
+
+fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mesh: &PrismMesh = ctx.input("mesh")?;
+    let grid: &HeightField = ctx.input("skull")?;
+    let path = ctx.params.path("mask")?;
+    let mask = match (path.as_os_str().is_empty(), ctx.input_opt::<HeightField>("mask")?) {
+        (false, None) => checked(sg::read_mask_png(path, grid.n_phi, grid.n_z))?,
+        (true, Some(m)) => checked(sg::mask_of_heightfield(m, grid))?,
+        (false, Some(_)) => {
+            return Err(NodeError::Other(
+                "give the mask either as the `mask` parameter (PNG) or the `mask` input, not both".into(),
+            ))
+        }
+        (true, None) => {
+            return Err(NodeError::Other(
+                "no mask: set the `mask` parameter to a PNG or connect the `mask` input".into(),
+            ))
+        }
+    };
+    let (bottom, top) = bottom_and_top_nodes(mesh);
+    let select = ctx.params.str("select")?;
+    let ids = if select == "top" { top } else { bottom };
+    let nodes = checked(sg::nodes_in_mask(&mesh.nodes, &ids, grid, &mask))?;
+    if nodes.is_empty() {
+        return Err(NodeError::Other(format!(
+            "no {select} node of the mesh lies in the mask ({} of {} grid samples set): check the mask against the mesh",
+            mask.iter().filter(|&&b| b).count(),
+            mask.len()
+        )));
+    }
+    let transform = match ctx.params.str("mode")? {
+        "transform" => Some(
+            ctx.input_opt::<Transform>("transform")?
+                .ok_or_else(|| NodeError::Other("mode `transform` needs the `transform` input connected".into()))?,
+        ),
+        _ => None,
+    };
+    let mut out = Prescribed::default();
+    for &n in &nodes {
+        let x = mesh.nodes[n as usize];
+        let u = transform.map_or([0.0; 3], |t| {
+            let y = t.apply(x);
+            [y[0] - x[0], y[1] - x[1], y[2] - x[2]]
+        });
+        for c in 0..3u8 {
+            out.components.push((n, c, u[c as usize]));
+        }
+    }
+    out.components.sort_by_key(|&(n, c, _)| (n, c));
+    Ok(outputs([("prescribed", Data::Prescribed(out))]))
+}
+
+fn plan_spec() -> NodeSpec {
+    let mut outs = vec![PortSpec::new("table", T::Table, "per region: reference point displacement and reference")];
+    let docs = ["Le Fort I (upper jaw) moved_from_original", "sagittal split (mandible)", "genioplasty (chin)"];
+    for (name, doc) in STANDARD_REGIONS.iter().zip(docs) {
+        outs.push(PortSpec::new(name, T::Transform, doc));
+    }
+    spec(
+        "SurgicalPlan",
+        "The planning table (§18.4, Table 6.1) as rigid transforms: each row moves a region (le_fort_i, bsso, genioplasty) so its reference landmark travels `movement_mm` along `direction` (anterior/posterior/superior/inferior/left/right in LPS, anterior = −y, or a vector [x, y, z]), after an optional `rotation_deg` about the reference point; rows of one region compose in order, `relative_to: Some(\"bsso\")` composes T_parent ∘ T_own, and `explicit` gives 4×4 matrices (e.g. measured post-op, §18.5). Regions the plan does not move get the identity, except the chin, which without a genioplasty moves with the mandible.",
+        vec![PortSpec::new("landmarks", T::Landmarks, "reference points (e.g. HeadPhantom.landmarks)")],
+        outs,
+        vec![ParamSpec {
+            name: "plan",
+            kind: ParamKind::Record { type_name: "SurgicalPlan", canon: crate::param::canon_ron::<SurgicalPlan> },
+            default: None,
+            unit: "",
+            doc: "the plan: (moves: [(region, osteotomy, reference, movement_mm, direction, rotation_deg, relative_to)], explicit: [(region, matrix)]); usually include(\"plan.ron\")",
+        }],
+    )
+}
+
+/// Checks the plan before anything runs (regions, directions, NaN, cycles, matrices); only the
+/// landmark names wait for the run, which has the landmarks.
+fn check_plan(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    let Ok(plan) = p.record::<SurgicalPlan>("plan") else {
+        return vec![];
+    };
+    let mut l = Landmarks::default();
+    for m in &plan.moves {
+        l.set(&m.reference, [0.0; 3]);
+    }
+    match sg::plan_transforms(&plan, &l) {
+        Err(e) => vec![("plan", e.to_string())],
+        Ok(_) => vec![],
+    }
+}
+
+fn run_plan(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let plan: SurgicalPlan = ctx.params.record("plan")?;
+    let l: &Landmarks = ctx.input("landmarks")?;
+    let ts = checked(sg::plan_transforms(&plan, l))?;
+    let mut t = Table::new(&["region", "dx_mm", "dy_mm", "dz_mm", "reference"]);
+    let mut out = Outputs::new();
+    for (region, tr) in ts {
+        let last_ref = |r: &str| plan.moves.iter().rev().find(|m| m.region == r).map(|m| m.reference.clone());
+        // An unplanned chin follows the mandible: report the mandible's reference for it.
+        let planned = last_ref(&region).is_some() || plan.explicit.iter().any(|e| e.region == region);
+        let reference = if !planned && region == "genioplasty" { last_ref("bsso") } else { last_ref(&region) };
+        let d = reference.as_deref().and_then(|r| l.get(r)).map_or([0.0; 3], |p| {
+            let q = tr.apply(p);
+            [q[0] - p[0], q[1] - p[1], q[2] - p[2]]
+        });
+        t.push(vec![
+            Cell::Text(region.clone()),
+            Cell::Num(d[0]),
+            Cell::Num(d[1]),
+            Cell::Num(d[2]),
+            Cell::Text(reference.unwrap_or_default()),
+        ]);
+        out.insert(region, Data::Transform(tr));
+    }
+    out.insert("table".into(), Data::Table(t));
+    Ok(out)
+}
