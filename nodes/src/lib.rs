@@ -6,6 +6,7 @@
 pub mod decimate;
 pub mod derivatives;
 pub mod error;
+pub mod evaluation;
 pub mod fem;
 pub mod isosurface;
 pub mod landmarks_io;

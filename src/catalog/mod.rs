@@ -1,5 +1,6 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
+mod evaluation;
 mod fem;
 mod fn_node;
 mod imaging;
@@ -32,6 +33,7 @@ impl Catalog {
         registration::register(&mut c);
         render::register(&mut c);
         surgery::register(&mut c);
+        evaluation::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).
