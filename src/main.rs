@@ -33,6 +33,10 @@ struct Common {
     /// Write a JSON run report here.
     #[arg(long)]
     report_json: Option<PathBuf>,
+    /// Fail a node whose Volume / LabelVolume output has more voxels than this (instead of running
+    /// out of memory further down).
+    #[arg(long, env = "FACEFLOW_MAX_VOXELS")]
+    max_voxels: Option<u64>,
 }
 
 fn default_jobs() -> usize {
@@ -112,6 +116,7 @@ fn run_args(file: PathBuf, c: Common) -> cli::run::RunArgs {
         no_cache: c.no_cache,
         explain: c.explain,
         report_json: c.report_json,
+        max_voxels: c.max_voxels,
     }
 }
 

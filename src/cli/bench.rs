@@ -42,7 +42,7 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
     let (graph, load_s) = time(|| load(&gpath, catalog).expect("synthetic graph is valid"));
     let (tx, rx) = crossbeam::channel::bounded(4096);
     let drain = std::thread::spawn(move || for _ in rx.iter() {});
-    let opts = RunOptions { jobs: 2, load_cached_outputs: false };
+    let opts = RunOptions { jobs: 2, load_cached_outputs: false, ..Default::default() };
 
     // Baseline: the same node computations called directly, in topological order, no engine.
     let (_, direct_s) = time(|| {

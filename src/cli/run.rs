@@ -56,6 +56,8 @@ pub struct RunArgs {
     pub explain: bool,
     /// Write the report as JSON here.
     pub report_json: Option<PathBuf>,
+    /// Largest accepted volume output, in voxels.
+    pub max_voxels: Option<u64>,
 }
 
 fn print_report(r: &RunReport) {
@@ -99,7 +101,7 @@ pub fn run_once(engine: &mut Engine, graph: &Graph, args: &RunArgs, viewer: Opti
         v.set_run(run_no);
     }
     let (tx, rx) = crossbeam::channel::bounded(1024);
-    let opts = RunOptions { jobs: args.jobs, load_cached_outputs: viewer.is_some() };
+    let opts = RunOptions { jobs: args.jobs, load_cached_outputs: viewer.is_some(), max_voxels: args.max_voxels };
     let report = std::thread::scope(|s| {
         s.spawn(|| super::progress::consume(rx, viewer, false));
         engine.run(graph, &opts, &tx)

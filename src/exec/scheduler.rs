@@ -24,12 +24,37 @@ pub struct RunOptions {
     pub jobs: usize,
     /// Load cached outputs even when nothing downstream needs them (a viewer wants to show them).
     pub load_cached_outputs: bool,
+    /// Largest accepted Volume / LabelVolume output, in voxels (`--max-voxels`); `None`: no limit.
+    /// A node whose output is larger fails with a clear error instead of feeding a huge grid on.
+    pub max_voxels: Option<u64>,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2), load_cached_outputs: false }
+        Self {
+            jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2),
+            load_cached_outputs: false,
+            max_voxels: None,
+        }
     }
+}
+
+/// The voxel count of a volume-like value.
+fn voxel_count(d: &Data) -> Option<u64> {
+    match d {
+        Data::Volume(v) => Some(v.dims.iter().map(|&n| n as u64).product()),
+        Data::LabelVolume(v) => Some(v.dims.iter().map(|&n| n as u64).product()),
+        _ => None,
+    }
+}
+
+/// `5.9e6`-style count for error messages.
+fn sci(n: u64) -> String {
+    if n < 10_000 {
+        return n.to_string();
+    }
+    let s = format!("{:.1e}", n as f64);
+    s.replace(".0e", "e")
 }
 
 /// What happened to one node.
@@ -351,7 +376,7 @@ impl Engine {
                 let gn = &graph.nodes[r.idx];
                 used -= (gn.node.spec().weight as usize).clamp(1, jobs);
                 match r.result {
-                    Ok(outs) => match self.finish(graph, r.idx, &r.key, outs, r.secs, &prev, events) {
+                    Ok(outs) => match self.finish(graph, r.idx, &r.key, outs, r.secs, &prev, opts, events) {
                         Ok(refs) => {
                             outcome[r.idx] = Some(NodeOutcome::Ran { secs: r.secs });
                             state[r.idx] = State::Done(refs);
@@ -407,6 +432,7 @@ impl Engine {
         outs: crate::node::Outputs,
         secs: f64,
         prev: &Manifest,
+        opts: &RunOptions,
         events: &Sender<Event>,
     ) -> Result<Vec<OutRef>, String> {
         let gn = &graph.nodes[idx];
@@ -423,6 +449,17 @@ impl Engine {
                     ))
                 }
                 _ => {}
+            }
+        }
+        if let Some(limit) = opts.max_voxels {
+            for (port, d) in &outs {
+                if let Some(n) = voxel_count(d).filter(|&n| n > limit) {
+                    return Err(format!(
+                        "output `{port}` has {} voxels, above the limit {} (--max-voxels / FACEFLOW_MAX_VOXELS)",
+                        sci(n),
+                        sci(limit)
+                    ));
+                }
             }
         }
         let mut refs = vec![];

@@ -119,6 +119,13 @@ impl std::error::Error for LoadError {}
 /// Reads, parses and validates a graph file against the catalog.
 pub fn load(path: &Path, catalog: &Catalog) -> Result<Graph, LoadError> {
     let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
+    load_str(path, text, catalog)
+}
+
+/// Parses and validates graph text as if it had been read from `path` (which need not exist:
+/// it names the file in diagnostics, and `include(...)` and path parameters resolve against its
+/// folder). Used by the fuzz targets and by tools that hold a graph in memory.
+pub fn load_str(path: &Path, text: String, catalog: &Catalog) -> Result<Graph, LoadError> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut sources = SourceMap::default();
     let file = sources.add(path, text);

@@ -50,7 +50,7 @@ pub fn run(path: &Path, cache: &Path, jobs: usize) -> (RunReport, Vec<Event>) {
 /// Runs a loaded graph on an engine, returning the report and every event in order.
 pub fn run_graph(graph: &Graph, engine: &mut Engine, jobs: usize) -> (RunReport, Vec<Event>) {
     let (tx, rx) = crossbeam::channel::unbounded();
-    let opts = RunOptions { jobs, load_cached_outputs: false };
+    let opts = RunOptions { jobs, load_cached_outputs: false, ..Default::default() };
     let report = engine.run(graph, &opts, &tx);
     drop(tx);
     (report, rx.iter().collect())

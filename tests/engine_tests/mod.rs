@@ -9,4 +9,5 @@ mod kill;
 mod layering;
 mod parallel;
 mod recording;
+mod reliability;
 mod validate;

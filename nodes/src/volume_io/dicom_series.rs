@@ -200,8 +200,102 @@ fn get_int(obj: &DefaultDicomObject, tag: Tag) -> Option<i64> {
     e.to_int::<i64>().ok()
 }
 
+/// Walks the element headers of a DICOM file (preamble + "DICM" + meta group + data set) and
+/// rejects any defined length that runs past the end of the file. The DICOM parser allocates
+/// each value's declared length up front, so without this a corrupt 1 KB header can claim a
+/// 4 GB element (found by fuzzing). Values inside items of implicit-VR sequences with a defined
+/// length are not visited (their bytes are skipped as one value); deflated data sets are left
+/// to the parser.
+fn check_element_lengths(bytes: &[u8]) -> std::result::Result<(), String> {
+    const LONG_VRS: [&[u8; 2]; 13] =
+        [b"OB", b"OD", b"OF", b"OL", b"OV", b"OW", b"SQ", b"SV", b"UC", b"UN", b"UR", b"UT", b"UV"];
+    if bytes.len() < 132 || &bytes[128..132] != b"DICM" {
+        return Ok(());
+    }
+    let (mut pos, n) = (132usize, bytes.len());
+    let mut explicit = true;
+    let mut big_endian = false;
+    let mut in_meta = true;
+    let mut encapsulated = false;
+    let u16_at = |p: usize, be: bool| {
+        let b = [bytes[p], bytes[p + 1]];
+        if be {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
+        }
+    };
+    let u32_at = |p: usize, be: bool| {
+        let b = [bytes[p], bytes[p + 1], bytes[p + 2], bytes[p + 3]];
+        if be {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        }
+    };
+    while pos < n {
+        if n - pos < 8 {
+            return Err(format!("element header at byte {pos} is cut off (file ends at {n})"));
+        }
+        let group = u16_at(pos, big_endian && !in_meta);
+        if in_meta && group != 0x0002 {
+            in_meta = false;
+            // The meta group named the data set's transfer syntax; it was recorded below.
+            continue;
+        }
+        let be = big_endian && !in_meta;
+        let (group, elem) = (u16_at(pos, be), u16_at(pos + 2, be));
+        let (len, header) = if group == 0xFFFE {
+            // Items and delimiters: tag + 4-byte length, never a VR.
+            (u32_at(pos + 4, be), 8)
+        } else if explicit || in_meta {
+            let vr = [bytes[pos + 4], bytes[pos + 5]];
+            if LONG_VRS.iter().any(|v| **v == vr) {
+                if n - pos < 12 {
+                    return Err(format!("element header at byte {pos} is cut off (file ends at {n})"));
+                }
+                (u32_at(pos + 8, be), 12)
+            } else {
+                (u32::from(u16_at(pos + 6, be)), 8)
+            }
+        } else {
+            (u32_at(pos + 4, be), 8)
+        };
+        let value = pos + header;
+        if (group, elem) == (0x7FE0, 0x0010) && len == u32::MAX {
+            encapsulated = true;
+        }
+        if (group, elem) == (0xFFFE, 0xE0DD) {
+            encapsulated = false;
+        }
+        let descend = len == u32::MAX
+            || (group == 0xFFFE && elem == 0xE000 && !encapsulated)
+            || (explicit && !in_meta && bytes.get(pos + 4..pos + 6) == Some(b"SQ"));
+        if len != u32::MAX && len as usize > n - value {
+            return Err(format!(
+                "element ({group:04X},{elem:04X}) at byte {pos} declares {len} bytes, but only {} remain (truncated or corrupt)",
+                n - value
+            ));
+        }
+        if in_meta && (group, elem) == (0x0002, 0x0010) {
+            let ts = String::from_utf8_lossy(&bytes[value..value + len as usize]);
+            let ts = ts.trim_end_matches(['\0', ' ']);
+            if ts == "1.2.840.10008.1.2.1.99" {
+                return Ok(()); // deflated: the parser inflates and checks.
+            }
+            explicit = ts != "1.2.840.10008.1.2";
+            big_endian = ts == "1.2.840.10008.1.2.2";
+        }
+        pos = if descend { value } else { value + len as usize };
+    }
+    Ok(())
+}
+
 /// Parses one file; `Ok(None)` for objects without pixel data (DICOMDIR, reports).
 fn read_slice(path: &Path) -> Result<Option<Slice>> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    check_element_lengths(&bytes).map_err(|why| Error::format(path, format!("cannot parse DICOM: {why}")))?;
+    drop(bytes);
     let obj =
         OpenFileOptions::new().open_file(path).map_err(|e| Error::format(path, format!("cannot parse DICOM: {e}")))?;
     let ts = obj.meta().transfer_syntax().to_string();
