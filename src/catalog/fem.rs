@@ -247,6 +247,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ));
     }
     let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
+    check_rigid_modes_fixed(mesh, &dofs)?;
     let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
     let key = {
         let mut h = blake3::Hasher::new();
@@ -413,4 +414,56 @@ fn run_sample(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ]);
     }
     Ok(outputs([("table", Data::Table(t))]))
+}
+
+/// Refuses prescribed sets that leave a rigid-body motion free: the LU of the mixed system does
+/// not always notice the singularity and would return a displacement plus an arbitrary rigid motion.
+///
+/// Row (node n, component c) of C holds the c-component, at node n, of the six rigid modes
+/// (three translations, three rotations about the mesh centroid); all six are fixed iff rank C = 6.
+fn check_rigid_modes_fixed(mesh: &PrismMesh, dofs: &[(u32, u8)]) -> Result<(), NodeError> {
+    use faceflow_nodes::external::nalgebra::{Matrix6, SymmetricEigen};
+    let n = mesh.nodes.len().max(1) as f64;
+    let centroid = mesh.nodes.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);
+    let scale =
+        mesh.nodes.iter().map(|p| (0..3).map(|k| (p[k] - centroid[k]).abs()).fold(0.0, f64::max)).fold(1e-9, f64::max);
+    let mut ctc = Matrix6::<f64>::zeros();
+    for &(node, c) in dofs {
+        let x = mesh.nodes[node as usize];
+        let r = [(x[0] - centroid[0]) / scale, (x[1] - centroid[1]) / scale, (x[2] - centroid[2]) / scale];
+        // Rotation about axis a moves x by e_a × r.
+        let rot = [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]];
+        let mut row = [0.0; 6];
+        row[c as usize] = 1.0;
+        for (a, v) in rot.iter().enumerate() {
+            row[3 + a] = v[c as usize];
+        }
+        for i in 0..6 {
+            for j in 0..6 {
+                ctc[(i, j)] += row[i] * row[j];
+            }
+        }
+    }
+    let eig = SymmetricEigen::new(ctc);
+    let max = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+    let (k, min) =
+        eig.eigenvalues.iter().copied().enumerate().fold((0, f64::MAX), |b, (i, v)| if v < b.1 { (i, v) } else { b });
+    if min.is_nan() || min <= 1e-10 * max.max(1e-300) {
+        let mode = eig.eigenvectors.column(k);
+        let names = [
+            "x translation",
+            "y translation",
+            "z translation",
+            "rotation about x",
+            "rotation about y",
+            "rotation about z",
+        ];
+        let (dominant, _) =
+            mode.iter().enumerate().fold((0, 0.0), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+        return Err(NodeError::Other(format!(
+            "the prescribed displacements leave a rigid-body motion free (mostly {}): the system is under-constrained; fix more nodes or components (e.g. a rigid region)",
+            names[dominant]
+        )));
+    }
+    Ok(())
 }

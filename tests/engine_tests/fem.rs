@@ -92,3 +92,25 @@ fn pcg_on_the_indefinite_mixed_system_is_refused_at_validation() {
     let err = load(&g, &Catalog::standard()).unwrap_err().to_string();
     assert!(err.contains("node `free`: parameter `solver`: PCG needs an SPD system"), "{err}");
 }
+
+#[test]
+fn prescribing_only_z_leaves_rigid_motions_free_and_is_refused_before_solving() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("under.ron");
+    std::fs::write(
+        &g,
+        r#"Graph(version: 1, nodes: {
+            "shell": (kind: "CylinderShell", params: { n_phi: 12, n_layers: 1 }),
+            "z_only": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "all", mode: "fixed", components: ["z"] }),
+            "solve": (kind: "SolveElastic", inputs: { mesh: "shell", prescribed: "z_only" }),
+        })"#,
+    )
+    .unwrap();
+    let graph = load(&g, &Catalog::standard()).unwrap();
+    let mut engine = Engine::new(None);
+    let (r, _) = run_graph(&graph, &mut engine, 1);
+    let failures = r.failures();
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    assert_eq!(failures[0].0, "solve");
+    assert!(failures[0].1.contains("rigid-body motion free"), "{}", failures[0].1);
+}
