@@ -41,3 +41,11 @@ impl Node for FnNode {
 pub fn checked<T>(r: faceflow_nodes::Result<T>) -> Result<T, NodeError> {
     r.map_err(NodeError::Domain)
 }
+
+/// Creates the folder an output file goes into (writer nodes' paths may name new folders).
+pub fn create_parent_dir(path: &std::path::Path) -> Result<(), NodeError> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| faceflow_nodes::Error::io(parent, e))?;
+    }
+    Ok(())
+}

@@ -1,7 +1,7 @@
 //! Imaging nodes: CT input and output, the head phantom, histogram, segmentation,
 //! iso-surfaces and the simulated cylindrical range scan (thesis ch. 2, §5.2–5.3.5).
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{ParamKind, ParamSpec};
@@ -151,9 +151,7 @@ fn write_volume_spec() -> NodeSpec {
 fn run_write_volume(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let v: &Volume = ctx.input("volume")?;
     let path = ctx.params.path("path")?;
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(|e| faceflow_nodes::Error::io(parent, e))?;
-    }
+    create_parent_dir(path)?;
     let name = path.to_string_lossy();
     if name.ends_with(".mhd") || name.ends_with(".mha") {
         checked(volume_io::write_metaimage(v, path, false))?;

@@ -1,6 +1,6 @@
 //! Mesh nodes: file input and output, decimation (thesis §5.3.1), surface distances.
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::ParamSpec;
@@ -74,9 +74,7 @@ fn write_spec() -> NodeSpec {
 fn run_write(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let m: &TriMesh = ctx.input("mesh")?;
     let path = ctx.params.path("path")?;
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(|e| faceflow_nodes::Error::io(parent, e))?;
-    }
+    create_parent_dir(path)?;
     checked(mesh_io::write_mesh(path, m))?;
     Ok(outputs([("triangles", Data::Scalar(Scalar { value: m.n_triangles() as f64, unit: "triangles".into() }))]))
 }

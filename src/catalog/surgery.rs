@@ -2,7 +2,7 @@
 //! masks on, the phantom's default masks, mask-selected prescribed displacements, and the
 //! planning table turned into one rigid transform per bone segment.
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec};
@@ -42,13 +42,6 @@ fn spec(
     }
 }
 
-fn mkdir_for(path: &Path) -> Result<(), NodeError> {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| faceflow_nodes::Error::io(parent, e))?;
-    }
-    Ok(())
-}
-
 fn png_spec() -> NodeSpec {
     spec(
         "HeightFieldPng",
@@ -64,7 +57,7 @@ fn png_spec() -> NodeSpec {
 }
 
 fn write_png8(hf: &HeightField, path: &Path, style: &str) -> Result<(f64, f64), NodeError> {
-    mkdir_for(path)?;
+    create_parent_dir(path)?;
     if style == "shaded" {
         checked(write_shaded_heightfield_png(hf, path))?;
         let fin = hf.r_mm.iter().filter(|r| r.is_finite());
