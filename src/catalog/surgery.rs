@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(png_spec(), run_png));
     c.register(FnNode::new(masks_spec(), run_masks));
+    c.register(FnNode::new(landmark_masks_spec(), run_landmark_masks));
     c.register(FnNode::new(masked_spec(), run_masked));
     c.register(FnNode::new(plan_spec(), run_plan).with_check(check_plan));
 }
@@ -128,7 +129,11 @@ fn run_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ..Default::default()
     };
     let masks = checked(sg::phantom_masks(skull, &pp))?;
-    let dir = p.path("out_dir")?;
+    emit_masks(skull, masks, p.path("out_dir")?)
+}
+
+/// Writes each mask as `<dir>/<name>.png` (and `skull.png` to paint on) and outputs them on the grid.
+fn emit_masks(skull: &HeightField, masks: Vec<(String, Vec<bool>)>, dir: &Path) -> Result<Outputs, NodeError> {
     std::fs::create_dir_all(dir).map_err(|e| faceflow_nodes::Error::io(dir, e))?;
     checked(sg::write_heightfield_png8(skull, dir.join("skull.png")))?;
     let mut t = Table::new(&["mask", "file", "pixels"]);
@@ -145,6 +150,130 @@ fn run_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     out.insert("table".into(), Data::Table(t));
     Ok(out)
+}
+
+fn landmark_masks_spec() -> NodeSpec {
+    let d = sg::LandmarkMaskParams::default();
+    let mut s = masks_spec();
+    s.kind = "LandmarkMasks";
+    s.doc = "Skull masks of a patient CT (§10.4, §18.3) from bone landmarks, as a surgeon sketches the cuts on a cephalogram: the occlusal plane below `i_point`, the teeth and lip band around it (`not_attached`), the Le Fort I segment up to `le_fort_height_mm` above `i_point`, the mandible (`bsso`) below the lower teeth down to `menton` (or `pogonion_bone` − 14 mm), and the chin (`genioplasty`) below `pogonion_bone` + `genio_above_pogonion_mm` within `genio_half_width_mm` of its x; lateral limits are half-angles about the φ of `pogonion_bone`. Same outputs and files as PhantomMasks; a first draft to correct by painting.";
+    s.inputs = vec![
+        PortSpec::new("skull", T::HeightField, "skull radius r(φ, z) of the CT's RangeScan"),
+        PortSpec::new("landmarks", T::Landmarks, "bone landmarks: i_point, pogonion_bone, optional menton (LPS mm)"),
+    ];
+    s.params = vec![
+        ParamSpec::out_path("out_dir", "masks", "folder for the mask PNGs"),
+        ParamSpec::float(
+            "occlusal_below_i_point_mm",
+            d.occlusal_below_i_point_mm,
+            0.0,
+            10.0,
+            "mm",
+            "occlusal plane below the upper incisal point",
+        ),
+        ParamSpec::float(
+            "upper_teeth_mm",
+            d.upper_teeth_mm,
+            0.0,
+            40.0,
+            "mm",
+            "upper teeth and alveolar rim above the occlusal plane (lip band)",
+        ),
+        ParamSpec::float(
+            "lower_teeth_mm",
+            d.lower_teeth_mm,
+            0.0,
+            40.0,
+            "mm",
+            "lower teeth below the occlusal plane (lip band)",
+        ),
+        ParamSpec::float(
+            "le_fort_height_mm",
+            d.le_fort_height_mm,
+            5.0,
+            60.0,
+            "mm",
+            "Le Fort I cut above the upper incisal point",
+        ),
+        ParamSpec::float(
+            "le_fort_half_angle_deg",
+            d.le_fort_half_angle_deg,
+            1e-3,
+            180.0,
+            "deg",
+            "half-angle of the Le Fort I segment about the midline",
+        ),
+        ParamSpec::float(
+            "arch_half_angle_deg",
+            d.arch_half_angle_deg,
+            1e-3,
+            180.0,
+            "deg",
+            "half-angle of the dental arch band",
+        ),
+        ParamSpec::float(
+            "bsso_half_angle_deg",
+            d.bsso_half_angle_deg,
+            1e-3,
+            180.0,
+            "deg",
+            "half-angle of the mandible segment (sagittal splits)",
+        ),
+        ParamSpec::float(
+            "below_menton_mm",
+            d.below_menton_mm,
+            0.0,
+            30.0,
+            "mm",
+            "mandible segment ends this far below menton",
+        ),
+        ParamSpec::float(
+            "genio_above_pogonion_mm",
+            d.genio_above_pogonion_mm,
+            0.0,
+            40.0,
+            "mm",
+            "genioplasty cut above the bony pogonion",
+        ),
+        ParamSpec::float(
+            "genio_half_width_mm",
+            d.genio_half_width_mm,
+            1e-3,
+            60.0,
+            "mm",
+            "genioplasty half-width about the chin's x",
+        ),
+        ParamSpec::float(
+            "no_bone_radius_mm",
+            d.no_bone_radius_mm,
+            0.0,
+            500.0,
+            "mm",
+            "RangeScan min_radius_mm: samples at it are no-bone fallbacks, kept rigid",
+        ),
+    ];
+    s
+}
+
+fn run_landmark_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let skull: &HeightField = ctx.input("skull")?;
+    let lm: &Landmarks = ctx.input("landmarks")?;
+    let p = &ctx.params;
+    let lp = sg::LandmarkMaskParams {
+        occlusal_below_i_point_mm: p.f64("occlusal_below_i_point_mm")?,
+        upper_teeth_mm: p.f64("upper_teeth_mm")?,
+        lower_teeth_mm: p.f64("lower_teeth_mm")?,
+        le_fort_height_mm: p.f64("le_fort_height_mm")?,
+        le_fort_half_angle_deg: p.f64("le_fort_half_angle_deg")?,
+        arch_half_angle_deg: p.f64("arch_half_angle_deg")?,
+        bsso_half_angle_deg: p.f64("bsso_half_angle_deg")?,
+        below_menton_mm: p.f64("below_menton_mm")?,
+        genio_above_pogonion_mm: p.f64("genio_above_pogonion_mm")?,
+        genio_half_width_mm: p.f64("genio_half_width_mm")?,
+        no_bone_radius_mm: p.f64("no_bone_radius_mm")?,
+    };
+    let masks = checked(sg::landmark_masks(skull, lm, &lp))?;
+    emit_masks(skull, masks, p.path("out_dir")?)
 }
 
 fn masked_spec() -> NodeSpec {

@@ -345,3 +345,47 @@ fn print_phantom_masks() {
         println!("{:7.1} {row}", hf.z(s));
     }
 }
+
+fn dice(a: &[bool], b: &[bool]) -> f64 {
+    let both = a.iter().zip(b).filter(|(x, y)| **x && **y).count() as f64;
+    let na = a.iter().filter(|x| **x).count() as f64;
+    let nb = b.iter().filter(|x| **x).count() as f64;
+    2.0 * both / (na + nb)
+}
+
+#[test]
+fn landmark_masks_partition_the_skull_and_agree_with_the_phantom_anatomy() {
+    // The phantom's masks come from its analytic bones; the landmark masks only from three
+    // points and cut heights. Where the two agree, the landmark rule is a fair first draft on
+    // a patient CT. Threshold: the cut planes differ by a few mm from the anatomical
+    // boundaries, which costs a few grid rows of each region.
+    let (hf, anat) = symmetric_masks();
+    let lm = landmarks();
+    let ms = landmark_masks(hf, &lm, &LandmarkMaskParams { no_bone_radius_mm: 30.0, ..Default::default() }).unwrap();
+    for i in 0..hf.r_mm.len() {
+        let count = ["rigid", "not_attached", "le_fort_i", "bsso"].iter().filter(|n| mask(&ms, n)[i]).count();
+        assert_eq!(count, usize::from(hf.r_mm[i].is_finite()), "sample {i} is in {count} regions");
+        if mask(&ms, "genioplasty")[i] {
+            assert!(mask(&ms, "bsso")[i]);
+        }
+    }
+    for (name, min) in [("bsso", 0.85), ("genioplasty", 0.9), ("le_fort_i", 0.75)] {
+        let d = dice(mask(&ms, name), mask(anat, name));
+        eprintln!("{name}: Dice {d:.3} against the anatomical mask");
+        assert!(d > min, "{name}: Dice {d:.3} ≤ {min}");
+    }
+}
+
+#[test]
+fn landmark_masks_name_the_missing_landmark_and_bad_cuts() {
+    let (hf, _) = symmetric_masks();
+    let mut lm = Landmarks::default();
+    lm.set("i_point", [0.0, -90.0, -66.0]);
+    let e = landmark_masks(hf, &lm, &LandmarkMaskParams::default()).unwrap_err().to_string();
+    assert!(e.contains("pogonion_bone") && e.contains("i_point"), "{e}");
+    let p = LandmarkMaskParams { genio_above_pogonion_mm: 35.0, ..Default::default() };
+    let e = landmark_masks(hf, &landmarks(), &p).unwrap_err().to_string();
+    assert!(e.contains("genioplasty cut"), "{e}");
+    let p = LandmarkMaskParams { bsso_half_angle_deg: 0.0, ..Default::default() };
+    assert!(p.validate().unwrap_err().to_string().contains("bsso_half_angle_deg"));
+}
