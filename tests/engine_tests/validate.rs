@@ -116,3 +116,28 @@ fn run_refuses_an_invalid_graph_without_running_anything() {
     assert!(stderr.contains("nothing was run"), "{stderr}");
     assert!(!stderr.contains("  ran "), "{stderr}");
 }
+
+/// Every pipeline shipped in graphs/ (files that start a `Graph(`, not the included parameter
+/// files) validates, so a node or parameter rename cannot silently break one.
+#[test]
+fn every_shipped_graph_validates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    let mut checked = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let is_graph = p.extension().is_some_and(|x| x == "ron")
+            && std::fs::read_to_string(&p).unwrap().lines().any(|l| l.trim_start().starts_with("Graph("));
+        let needs_data = std::fs::read_to_string(&p).unwrap().contains("shared/data");
+        if needs_data && !dir.join("../../shared/data").is_dir() {
+            eprintln!("skipping {}: ../shared/data is not here", p.display());
+            continue;
+        }
+        if is_graph {
+            if let Err(err) = load(&p, &Catalog::standard()) {
+                panic!("{} does not validate: {err}", p.display());
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "only {checked} graphs found in {}", dir.display());
+}
