@@ -105,6 +105,28 @@ enum Cmd {
         #[arg(long, default_value = "graphs/surgery.ron")]
         graph: PathBuf,
     },
+    /// Time each stage of the surgery pipeline, the what-if re-run after a plan edit and the
+    /// plan-basis evaluation; writes JSON.
+    BenchSurgery {
+        /// Output JSON file.
+        #[arg(long, default_value = "bench-surgery.json")]
+        out: PathBuf,
+        /// The surgery graph.
+        #[arg(long, default_value = "graphs/surgery.ron")]
+        graph: PathBuf,
+        /// Plan file to edit for the what-if run, relative to the graph's folder.
+        #[arg(long, default_value = "plan_phantom.ron")]
+        plan: PathBuf,
+        /// Text in the plan file to replace.
+        #[arg(long, default_value = "movement_mm: 6.0")]
+        from: String,
+        /// Replacement text.
+        #[arg(long, default_value = "movement_mm: 7.0")]
+        to: String,
+        /// Worker threads.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+    },
 }
 
 fn run_args(file: PathBuf, c: Common) -> cli::run::RunArgs {
@@ -138,6 +160,10 @@ fn main() {
         Cmd::Cache { action, cache_dir, max_mb } => cli::show::cache(&cache_dir, &action, max_mb),
         Cmd::Watch { file, common } => cli::run::watch(run_args(file, common), &catalog),
         Cmd::Bench { out, nodes, graph } => cli::bench::bench(&out, nodes, &graph, &catalog),
+        Cmd::BenchSurgery { out, graph, plan, from, to, jobs } => {
+            let edit = cli::bench_surgery::PlanEdit { file: plan, from, to };
+            cli::bench_surgery::bench_surgery(&out, &graph, &edit, jobs.max(1), &catalog)
+        }
     };
     std::process::exit(code);
 }

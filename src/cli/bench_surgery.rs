@@ -1,0 +1,159 @@
+//! `faceflow bench-surgery`: the time of each stage of the surgery pipeline on its default
+//! mesh, the what-if re-run after a plan edit, and the plan-basis evaluation; writes JSON.
+//!
+//! The graph's folder is copied to a temporary one so the plan can be edited without touching
+//! the user's files. Runs use one in-memory engine and no disk cache: the cold run times real
+//! computation, and the what-if run shows what a surgeon editing the plan in `watch` mode waits
+//! for (the factorisation of SolveElastic is kept in memory by the node, §5 of the README).
+
+use faceflow::catalog::Catalog;
+use faceflow::exec::{Engine, Event, NodeOutcome, RunOptions};
+use faceflow::graph::load;
+use faceflow::port::Data;
+use std::path::{Path, PathBuf};
+
+/// A plan edit: the first occurrence of `from` in `file` (relative to the graph's folder)
+/// becomes `to`.
+pub struct PlanEdit {
+    /// File to edit, relative to the graph's folder.
+    pub file: PathBuf,
+    /// Text to replace.
+    pub from: String,
+    /// Replacement.
+    pub to: String,
+}
+
+fn copy_dir(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for e in std::fs::read_dir(from)? {
+        let e = e?;
+        let target = to.join(e.file_name());
+        if e.file_type()?.is_dir() {
+            copy_dir(&e.path(), &target)?;
+        } else {
+            std::fs::copy(e.path(), target)?;
+        }
+    }
+    Ok(())
+}
+
+fn cell_json(c: &faceflow_nodes::Cell) -> serde_json::Value {
+    match c {
+        faceflow_nodes::Cell::Num(x) => serde_json::json!(x),
+        faceflow_nodes::Cell::Text(t) => serde_json::json!(t),
+    }
+}
+
+/// Per-node (kind, seconds) of the nodes that ran, plus the tables they output.
+struct Timed {
+    secs: f64,
+    nodes: Vec<serde_json::Value>,
+    tables: serde_json::Map<String, serde_json::Value>,
+    failures: Vec<String>,
+}
+
+fn run_once(engine: &mut Engine, graph_path: &Path, catalog: &Catalog, jobs: usize) -> Result<Timed, String> {
+    let graph = load(graph_path, catalog).map_err(|e| format!("{}: {e}", graph_path.display()))?;
+    let kinds: std::collections::BTreeMap<String, String> =
+        graph.nodes.iter().map(|n| (n.name.clone(), n.node.spec().kind.to_string())).collect();
+    let (tx, rx) = crossbeam::channel::unbounded();
+    let collector = std::thread::spawn(move || {
+        let mut tables = serde_json::Map::new();
+        for ev in rx.iter() {
+            if let Event::End { node, outputs, .. } = ev {
+                for (port, d) in outputs {
+                    if let Data::Table(t) = &*d {
+                        let rows: Vec<serde_json::Value> = t
+                            .rows
+                            .iter()
+                            .map(|r| serde_json::Value::Array(r.iter().map(cell_json).collect()))
+                            .collect();
+                        tables.insert(
+                            format!("{node}.{port}"),
+                            serde_json::json!({ "columns": t.columns, "rows": rows }),
+                        );
+                    }
+                }
+            }
+        }
+        tables
+    });
+    let opts = RunOptions { jobs, load_cached_outputs: false, ..Default::default() };
+    let report = engine.run(&graph, &opts, &tx);
+    drop(tx);
+    let tables = collector.join().map_err(|_| "event collector panicked".to_string())?;
+    let mut nodes = vec![];
+    let mut failures = vec![];
+    for (name, o) in &report.outcomes {
+        match o {
+            NodeOutcome::Ran { secs } => {
+                nodes.push(serde_json::json!({ "node": name, "kind": kinds[name], "secs": secs }))
+            }
+            NodeOutcome::Failed(e) | NodeOutcome::Blocked(e) => failures.push(format!("{name}: {e}")),
+            NodeOutcome::Cached => {}
+        }
+    }
+    Ok(Timed { secs: report.secs, nodes, tables, failures })
+}
+
+/// Runs the benchmark and writes JSON to `out`; returns the process exit code.
+pub fn bench_surgery(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: &Catalog) -> i32 {
+    match bench_inner(out, graph, edit, jobs, catalog) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: bench-surgery: {e}");
+            2
+        }
+    }
+}
+
+fn bench_inner(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: &Catalog) -> Result<(), String> {
+    let src_dir = graph.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp = std::env::temp_dir().join(format!("faceflow-bench-surgery-{}", std::process::id()));
+    let work = tmp.join("graphs");
+    let _ = std::fs::remove_dir_all(&tmp);
+    copy_dir(src_dir, &work).map_err(|e| format!("cannot copy {} to {}: {e}", src_dir.display(), work.display()))?;
+    let copied = work.join(graph.file_name().ok_or("the graph path has no file name")?);
+    let mut engine = Engine::new(None);
+    eprintln!("bench-surgery: cold run of {} …", graph.display());
+    let cold = run_once(&mut engine, &copied, catalog, jobs)?;
+    if !cold.failures.is_empty() {
+        return Err(format!("the cold run failed: {}", cold.failures.join("; ")));
+    }
+    let plan = work.join(&edit.file);
+    let text = std::fs::read_to_string(&plan).map_err(|e| format!("cannot read {}: {e}", plan.display()))?;
+    if !text.contains(&edit.from) {
+        return Err(format!("`{}` does not occur in {}", edit.from, plan.display()));
+    }
+    std::fs::write(&plan, text.replacen(&edit.from, &edit.to, 1)).map_err(|e| format!("{}: {e}", plan.display()))?;
+    eprintln!("bench-surgery: what-if run after `{}` → `{}` …", edit.from, edit.to);
+    let what_if = run_once(&mut engine, &copied, catalog, jobs)?;
+    let _ = std::fs::remove_dir_all(&tmp);
+    let solver_stats = |t: &Timed| {
+        t.tables
+            .iter()
+            .filter(|(k, _)| k.ends_with(".stats"))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect::<serde_json::Map<_, _>>()
+    };
+    let v = serde_json::json!({
+        "graph": graph.display().to_string(),
+        "machine": { "cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0), "jobs": jobs },
+        "cold": { "wall_s": cold.secs, "stages": cold.nodes, "solver": solver_stats(&cold) },
+        "what_if": {
+            "edit": { "file": edit.file.display().to_string(), "from": edit.from, "to": edit.to },
+            "wall_s": what_if.secs,
+            "ratio_vs_cold": what_if.secs / cold.secs.max(1e-12),
+            "executed": what_if.nodes,
+            "failures": what_if.failures,
+            "solver": solver_stats(&what_if),
+            "tables": what_if.tables,
+        },
+    });
+    let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
+    println!("{text}");
+    if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    std::fs::write(out, text).map_err(|e| format!("cannot write {}: {e}", out.display()))
+}
