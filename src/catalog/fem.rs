@@ -31,7 +31,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec { kind, category: "fem", doc, version: 1, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+    NodeSpec { kind, category: "fem", doc, version: 2, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
 }
 
 fn shell_spec() -> NodeSpec {
@@ -166,6 +166,10 @@ fn run_prescribe(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         }
     }
     out.components.sort_by_key(|&(n, c, _)| (n, c));
+    let mut ids: Vec<u32> = nodes.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    out.sources.push((format!("node `{}` ({} {})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?), ids));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }
 

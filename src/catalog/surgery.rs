@@ -34,7 +34,7 @@ fn spec(
         kind,
         category: "surgery",
         doc,
-        version: 1,
+        version: 2,
         inputs,
         outputs,
         params,
@@ -349,6 +349,10 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         }
     }
     out.components.sort_by_key(|&(n, c, _)| (n, c));
+    let mut ids: Vec<u32> = nodes.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    out.sources.push((format!("node `{}` ({} {})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?), ids));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }
 

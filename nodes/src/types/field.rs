@@ -16,6 +16,9 @@ pub struct VectorField {
 pub struct Prescribed {
     /// (node, component 0..=2, value in mm), sorted by (node, component), unique.
     pub components: Vec<(u32, u8, f64)>,
+    /// Where the values came from: (source name, e.g. the graph node and its plan move; its
+    /// nodes, sorted). Lets a failed solve name the bone move behind an inverted element.
+    pub sources: Vec<(String, Vec<u32>)>,
 }
 
 impl Prescribed {
@@ -27,5 +30,21 @@ impl Prescribed {
             map.insert((n, c), v);
         }
         self.components = map.into_iter().map(|((n, c), v)| (n, c, v)).collect();
+        let overridden: std::collections::BTreeSet<u32> =
+            other.sources.iter().flat_map(|(_, n)| n.iter().copied()).collect();
+        for (_, nodes) in &mut self.sources {
+            nodes.retain(|n| !overridden.contains(n));
+        }
+        self.sources.retain(|(_, n)| !n.is_empty());
+        self.sources.extend(other.sources.iter().cloned());
+    }
+
+    /// Names of the sources that prescribe any of `nodes`, with how many of them each moves.
+    pub fn sources_of(&self, nodes: &[u32]) -> Vec<(String, usize)> {
+        self.sources
+            .iter()
+            .map(|(name, ns)| (name.clone(), nodes.iter().filter(|n| ns.binary_search(n).is_ok()).count()))
+            .filter(|(_, k)| *k > 0)
+            .collect()
     }
 }
