@@ -126,6 +126,14 @@ enum Cmd {
         /// Worker threads.
         #[arg(long, default_value_t = 2)]
         jobs: usize,
+        /// Also run the model study: a variant is `name|from=>to|from=>to…`, text edits of the
+        /// graph file (repeatable); `--study-default` runs the shipped comparison instead.
+        #[arg(long)]
+        variant: Vec<String>,
+        /// Run the shipped study: mixed ν = 0.5, displacement-only ν = 0.49 and ν = 0.45, and
+        /// 1, 2 and 4 prism layers.
+        #[arg(long)]
+        study_default: bool,
     },
 }
 
@@ -160,9 +168,13 @@ fn main() {
         Cmd::Cache { action, cache_dir, max_mb } => cli::show::cache(&cache_dir, &action, max_mb),
         Cmd::Watch { file, common } => cli::run::watch(run_args(file, common), &catalog),
         Cmd::Bench { out, nodes, graph } => cli::bench::bench(&out, nodes, &graph, &catalog),
-        Cmd::BenchSurgery { out, graph, plan, from, to, jobs } => {
+        Cmd::BenchSurgery { out, graph, plan, from, to, jobs, variant, study_default } => {
             let edit = cli::bench_surgery::PlanEdit { file: plan, from, to };
-            cli::bench_surgery::bench_surgery(&out, &graph, &edit, jobs.max(1), &catalog)
+            let mut variants = cli::bench_surgery::parse_variants(&variant);
+            if study_default {
+                variants.extend(cli::bench_surgery::default_study());
+            }
+            cli::bench_surgery::bench_surgery(&out, &graph, &edit, &variants, jobs.max(1), &catalog)
         }
     };
     std::process::exit(code);

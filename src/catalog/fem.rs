@@ -211,18 +211,31 @@ fn solve_spec() -> NodeSpec {
             vec![
                 ParamSpec::choice("formulation", "mixed", &["mixed", "displacement"], "u–p mixed or displacement-only"),
                 ParamSpec::choice("solver", "direct", &["direct", "pcg"], "sparse direct, or Jacobi PCG (displacement only)"),
+                ParamSpec::float("poisson_ratio", -1.0, -1.0, 0.5, "", "ν for every prism, overriding the mesh's (−1 keeps the segmentation's values); 0.5 needs `mixed`"),
             ],
         )
     }
 }
 
 fn check_solve(p: &crate::param::Params) -> Vec<(&'static str, String)> {
-    match (p.str("formulation"), p.str("solver")) {
-        (Ok("mixed"), Ok("pcg")) => {
-            vec![("solver", "PCG needs an SPD system: use formulation \"displacement\" or solver \"direct\"".into())]
-        }
-        _ => vec![],
+    let mut out = vec![];
+    if let (Ok("mixed"), Ok("pcg")) = (p.str("formulation"), p.str("solver")) {
+        out.push(("solver", "PCG needs an SPD system: use formulation \"displacement\" or solver \"direct\"".into()));
     }
+    if let (Ok("displacement"), Ok(nu)) = (p.str("formulation"), p.f64("poisson_ratio")) {
+        if nu > 0.49 {
+            out.push((
+                "poisson_ratio",
+                format!("ν = {nu} locks the displacement-only form (ν ≤ 0.49); use formulation \"mixed\""),
+            ));
+        }
+    }
+    if let Ok(nu) = p.f64("poisson_ratio") {
+        if nu < 0.0 && nu != -1.0 {
+            out.push(("poisson_ratio", format!("ν = {nu}: give a value in [0, 0.5], or −1 to keep the mesh's")));
+        }
+    }
+    out
 }
 
 type ModelCache = Mutex<Vec<([u8; 32], Arc<ElasticModel>)>>;
@@ -234,7 +247,15 @@ fn model_cache() -> &'static ModelCache {
 }
 
 fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let mesh: &PrismMesh = ctx.input("mesh")?;
+    let input_mesh: &PrismMesh = ctx.input("mesh")?;
+    let nu = ctx.params.f64("poisson_ratio")?;
+    let overridden;
+    let mesh = if nu >= 0.0 {
+        overridden = PrismMesh { poisson_ratio: vec![nu; input_mesh.prisms.len()], ..input_mesh.clone() };
+        &overridden
+    } else {
+        input_mesh
+    };
     let pres: &Prescribed = ctx.input("prescribed")?;
     let params = ElasticityParams {
         formulation: if ctx.params.str("formulation")? == "mixed" {

@@ -44,6 +44,47 @@ fn cell_json(c: &faceflow_nodes::Cell) -> serde_json::Value {
     }
 }
 
+/// A model variant of the study: text replacements in the copied graph file.
+pub struct Variant {
+    /// Short name, e.g. "displacement ν = 0.49".
+    pub name: String,
+    /// (from, to) replacements, each of which must occur in the graph file.
+    pub edits: Vec<(String, String)>,
+}
+
+/// Runs each variant of the graph in one engine (upstream nodes stay cached) and collects
+/// its response and solver tables: the mixed against displacement-only comparison and the
+/// layer study of the surgery model.
+fn study(
+    engine: &mut Engine,
+    graph: &Path,
+    variants: &[Variant],
+    catalog: &Catalog,
+    jobs: usize,
+) -> Result<serde_json::Value, String> {
+    let original = std::fs::read_to_string(graph).map_err(|e| format!("{}: {e}", graph.display()))?;
+    let mut rows = vec![];
+    for v in variants {
+        let mut text = original.clone();
+        for (from, to) in &v.edits {
+            if !text.contains(from.as_str()) {
+                return Err(format!("variant `{}`: `{from}` does not occur in {}", v.name, graph.display()));
+            }
+            text = text.replacen(from.as_str(), to, 1);
+        }
+        let path = graph.with_file_name(format!("study-{}.ron", rows.len()));
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!("bench-surgery: study variant `{}` …", v.name);
+        let t = run_once(engine, &path, catalog, jobs)?;
+        rows.push(serde_json::json!({
+            "variant": v.name, "wall_s": t.secs, "failures": t.failures,
+            "solver": t.tables.iter().filter(|(k, _)| k.ends_with(".stats")).map(|(k, v)| (k.clone(), v.clone())).collect::<serde_json::Map<_, _>>(),
+            "response": t.tables.iter().filter(|(k, _)| k.starts_with("response.")).map(|(k, v)| (k.clone(), v.clone())).collect::<serde_json::Map<_, _>>(),
+        }));
+    }
+    Ok(serde_json::Value::Array(rows))
+}
+
 /// Per-node (kind, seconds) of the nodes that ran, plus the tables they output.
 struct Timed {
     secs: f64,
@@ -97,8 +138,15 @@ fn run_once(engine: &mut Engine, graph_path: &Path, catalog: &Catalog, jobs: usi
 }
 
 /// Runs the benchmark and writes JSON to `out`; returns the process exit code.
-pub fn bench_surgery(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: &Catalog) -> i32 {
-    match bench_inner(out, graph, edit, jobs, catalog) {
+pub fn bench_surgery(
+    out: &Path,
+    graph: &Path,
+    edit: &PlanEdit,
+    variants: &[Variant],
+    jobs: usize,
+    catalog: &Catalog,
+) -> i32 {
+    match bench_inner(out, graph, edit, variants, jobs, catalog) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: bench-surgery: {e}");
@@ -107,7 +155,14 @@ pub fn bench_surgery(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, cat
     }
 }
 
-fn bench_inner(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: &Catalog) -> Result<(), String> {
+fn bench_inner(
+    out: &Path,
+    graph: &Path,
+    edit: &PlanEdit,
+    variants: &[Variant],
+    jobs: usize,
+    catalog: &Catalog,
+) -> Result<(), String> {
     let src_dir = graph.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let tmp = std::env::temp_dir().join(format!("faceflow-bench-surgery-{}", std::process::id()));
     let work = tmp.join("graphs");
@@ -128,6 +183,11 @@ fn bench_inner(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: 
     std::fs::write(&plan, text.replacen(&edit.from, &edit.to, 1)).map_err(|e| format!("{}: {e}", plan.display()))?;
     eprintln!("bench-surgery: what-if run after `{}` → `{}` …", edit.from, edit.to);
     let what_if = run_once(&mut engine, &copied, catalog, jobs)?;
+    let study = if variants.is_empty() {
+        serde_json::Value::Null
+    } else {
+        study(&mut engine, &copied, variants, catalog, jobs)?
+    };
     let _ = std::fs::remove_dir_all(&tmp);
     let solver_stats = |t: &Timed| {
         t.tables
@@ -149,6 +209,7 @@ fn bench_inner(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: 
             "solver": solver_stats(&what_if),
             "tables": what_if.tables,
         },
+        "study": study,
     });
     let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
     println!("{text}");
@@ -156,4 +217,41 @@ fn bench_inner(out: &Path, graph: &Path, edit: &PlanEdit, jobs: usize, catalog: 
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
     std::fs::write(out, text).map_err(|e| format!("cannot write {}: {e}", out.display()))
+}
+
+/// Parses `name|from=>to|from=>to…` variants (a malformed edit is skipped with a warning).
+pub fn parse_variants(specs: &[String]) -> Vec<Variant> {
+    specs
+        .iter()
+        .map(|spec| {
+            let mut parts = spec.split('|');
+            let name = parts.next().unwrap_or_default().to_string();
+            let edits = parts
+                .filter_map(|e| match e.split_once("=>") {
+                    Some((a, b)) => Some((a.to_string(), b.to_string())),
+                    None => {
+                        eprintln!("warning: variant `{name}`: edit `{e}` has no `=>`; skipped");
+                        None
+                    }
+                })
+                .collect();
+            Variant { name, edits }
+        })
+        .collect()
+}
+
+/// The shipped study of graphs/surgery.ron: the formulation and ν, and the prism layers.
+pub fn default_study() -> Vec<Variant> {
+    const SOLVE: &str = r#"params: { formulation: "mixed" }"#;
+    let v = |name: &str, edits: &[(&str, &str)]| Variant {
+        name: name.into(),
+        edits: edits.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+    };
+    vec![
+        v("mixed, ν = 0.5", &[(SOLVE, r#"params: { formulation: "mixed", poisson_ratio: 0.5 }"#)]),
+        v("displacement, ν = 0.49", &[(SOLVE, r#"params: { formulation: "displacement", poisson_ratio: 0.49 }"#)]),
+        v("displacement, ν = 0.45 (segmentation)", &[(SOLVE, r#"params: { formulation: "displacement" }"#)]),
+        v("mixed, 1 layer", &[("n_layers: 2", "n_layers: 1")]),
+        v("mixed, 4 layers", &[("n_layers: 2", "n_layers: 4")]),
+    ]
 }
