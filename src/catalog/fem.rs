@@ -246,39 +246,51 @@ fn model_cache() -> &'static ModelCache {
     CACHE.get_or_init(|| Mutex::new(Vec::new()))
 }
 
-fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let input_mesh: &PrismMesh = ctx.input("mesh")?;
-    let nu = ctx.params.f64("poisson_ratio")?;
-    let overridden;
-    let mesh = if nu >= 0.0 {
-        overridden = PrismMesh { poisson_ratio: vec![nu; input_mesh.prisms.len()], ..input_mesh.clone() };
-        &overridden
-    } else {
-        input_mesh
-    };
-    let pres: &Prescribed = ctx.input("prescribed")?;
-    let params = ElasticityParams {
+/// The solve's element parameters from the node's `formulation` and `solver` parameters.
+pub(super) fn elastic_params(ctx: &Ctx<'_>) -> Result<ElasticityParams, NodeError> {
+    Ok(ElasticityParams {
         formulation: if ctx.params.str("formulation")? == "mixed" {
             Formulation::MixedConstantPressure
         } else {
             Formulation::Displacement
         },
-        solver: if ctx.params.str("solver")? == "pcg" { ElasticSolver::Pcg } else { ElasticSolver::Direct },
+        solver: if ctx.params.str("solver").unwrap_or("direct") == "pcg" {
+            ElasticSolver::Pcg
+        } else {
+            ElasticSolver::Direct
+        },
         ..Default::default()
-    };
-    if pres.components.is_empty() {
-        return Err(NodeError::Other(
-            "no prescribed displacements: the system is singular (rigid-body motion is free); fix some nodes".into(),
-        ));
-    }
-    let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
-    check_rigid_modes_fixed(mesh, &dofs)?;
-    let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
+    })
+}
+
+/// The mesh with every prism's ν replaced when the node's `poisson_ratio` is ≥ 0.
+pub(super) fn mesh_with_poisson<'m>(
+    ctx: &Ctx<'_>,
+    mesh: &'m PrismMesh,
+) -> Result<std::borrow::Cow<'m, PrismMesh>, NodeError> {
+    let nu = ctx.params.f64("poisson_ratio")?;
+    Ok(if nu >= 0.0 {
+        std::borrow::Cow::Owned(PrismMesh { poisson_ratio: vec![nu; mesh.prisms.len()], ..mesh.clone() })
+    } else {
+        std::borrow::Cow::Borrowed(mesh)
+    })
+}
+
+/// The factorised model for (mesh, prescribed DOF set, parameters), from the in-memory cache
+/// when an earlier SolveElastic or PlanBasis built it; returns it, whether it was reused, and
+/// the seconds spent.
+pub(super) fn factorised_model(
+    ctx: &Ctx<'_>,
+    mesh: &PrismMesh,
+    dofs: &[(u32, u8)],
+    params: &ElasticityParams,
+) -> Result<(Arc<ElasticModel>, bool, f64), NodeError> {
+    check_rigid_modes_fixed(mesh, dofs)?;
     let key = {
         let mut h = blake3::Hasher::new();
         h.update(&bincode::serialize(mesh).expect("mesh serialises"));
-        h.update(&bincode::serialize(&dofs).expect("dofs serialise"));
-        h.update(&bincode::serialize(&params).expect("params serialise"));
+        h.update(&bincode::serialize(dofs).expect("dofs serialise"));
+        h.update(&bincode::serialize(params).expect("params serialise"));
         *h.finalize().as_bytes()
     };
     let t0 = Instant::now();
@@ -289,7 +301,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         Some(m) => m,
         None => {
             (ctx.progress)(0.1, "assembling and factorising");
-            let m = Arc::new(checked(ElasticModel::new(mesh, &dofs, &params))?);
+            let m = Arc::new(checked(ElasticModel::new(mesh, dofs, params))?);
             let mut c = model_cache().lock().expect("model cache lock");
             c.push((key, m.clone()));
             if c.len() > 4 {
@@ -298,7 +310,23 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             m
         }
     };
-    let factor_s = t0.elapsed().as_secs_f64();
+    Ok((model, reused, t0.elapsed().as_secs_f64()))
+}
+
+fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let input_mesh: &PrismMesh = ctx.input("mesh")?;
+    let mesh = mesh_with_poisson(ctx, input_mesh)?;
+    let mesh: &PrismMesh = &mesh;
+    let pres: &Prescribed = ctx.input("prescribed")?;
+    let params = elastic_params(ctx)?;
+    if pres.components.is_empty() {
+        return Err(NodeError::Other(
+            "no prescribed displacements: the system is singular (rigid-body motion is free); fix some nodes".into(),
+        ));
+    }
+    let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
+    let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
     (ctx.progress)(0.8, "solving");
     let t1 = Instant::now();
     let sol = checked(model.solve(&values))?;
@@ -323,7 +351,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 }
 
 /// The skin-side faces (prism tops on no prism's bottom) moved by the displacement.
-fn deformed_top(mesh: &PrismMesh, u: &[[f64; 3]]) -> TriMesh {
+pub(super) fn deformed_top(mesh: &PrismMesh, u: &[[f64; 3]]) -> TriMesh {
     let (_, top) = bottom_and_top_nodes(mesh);
     let mut index = vec![u32::MAX; mesh.nodes.len()];
     for (k, &n) in top.iter().enumerate() {

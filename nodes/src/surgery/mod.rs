@@ -5,12 +5,14 @@
 //! | [`write_heightfield_png8`], [`write_mask_png`], [`read_mask_png`] | 8-bit images of a height field for painting masks, and masks as PNG (`n_phi` wide × `n_z` high, highest z on top) |
 //! | [`phantom_masks`] | default masks of the procedural phantom from its analytic anatomy: `rigid`, `not_attached`, `le_fort_i`, `bsso`, `genioplasty` |
 //! | [`landmark_masks`] | the same five masks on a patient CT, from cut levels and angles measured from the bone landmarks `i_point`, `pogonion_bone`, `menton` |
+//! | [`affine_basis`] | the exact plan basis: twelve affine generators per bone region and the weights of a move |
 //! | [`grid_sample_of`], [`nodes_in_mask`] | prism-mesh nodes → the grid sample whose ray they lie on → mask value (§10.1 lookup) |
 //! | [`mask_heightfield`], [`mask_of_heightfield`] | a mask carried on the height-field port type (r = 1 inside, 0 outside) |
 //! | [`SurgicalPlan`], [`plan_transforms`] | the planning table (Table 6.1) and one rigid transform per region |
 //!
 //! Mask vectors are indexed like [`HeightField::r_mm`](crate::HeightField): `a + n_phi·s`.
 
+pub mod affine_basis;
 mod landmark_masks;
 mod masks;
 mod plan;
