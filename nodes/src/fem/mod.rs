@@ -14,7 +14,9 @@
 //! * [`plate`]: plate–membrane surface model (`K a = F` per Cartesian component);
 //! * [`prism_mesh`], [`elasticity`]: P6 elasticity (displacement-only and mixed u–p with
 //!   element-constant pressure) — the robust workhorse for surgery;
-//! * [`c1_elasticity`]: P12 skin layer over P6 layers, displacement or mixed u–p.
+//! * [`c1_elasticity`]: P12 skin layer over P6 layers, displacement or mixed u–p;
+//! * [`c1_surface`]: the (displaced) skin as the N9* C¹ surface, subsampled to a dense mesh;
+//! * [`quality`]: inverted and degenerate prisms (exact det J minimum; collapsed prisms allowed).
 //!
 //! Units: mm, N, MPa (Young's moduli enter in Pa and are divided by 10⁶).
 
@@ -25,6 +27,7 @@ pub mod barycentric;
 pub mod c1_elasticity;
 #[cfg(test)]
 mod c1_elasticity_tests;
+pub mod c1_surface;
 pub mod elastic_curve;
 pub mod elasticity;
 #[cfg(test)]
@@ -35,6 +38,7 @@ pub mod p6;
 pub mod plate;
 pub mod prism_mesh;
 pub mod quadrature;
+pub mod quality;
 pub mod scan_prisms;
 pub mod shell;
 pub mod sparse;

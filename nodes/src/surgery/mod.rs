@@ -7,11 +7,13 @@
 //! | [`grid_sample_of`], [`nodes_in_mask`] | prism-mesh nodes → the grid sample whose ray they lie on → mask value (§10.1 lookup) |
 //! | [`mask_heightfield`], [`mask_of_heightfield`] | a mask carried on the height-field port type (r = 1 inside, 0 outside) |
 //! | [`SurgicalPlan`], [`plan_transforms`] | the planning table (Table 6.1) and one rigid transform per region |
+//! | [`plan_basis`] | plan-basis mode: six rigid generators per region, plan weights, superposition, linearisation error |
 //!
 //! Mask vectors are indexed like [`HeightField::r_mm`](crate::HeightField): `a + n_phi·s`.
 
 mod masks;
 mod plan;
+pub mod plan_basis;
 #[cfg(test)]
 mod tests;
 

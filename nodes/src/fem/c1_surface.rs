@@ -1,0 +1,498 @@
+//! The predicted skin as a C¹ surface over the (φ, z) chart, subsampled to a dense mesh
+//! (THESIS §4.4, §16, ch. 6).
+//!
+//! Each triangle of the input mesh carries the reduced-cubic C¹ interpolant N9*
+//! ([`N9Star`], eq. 4.27) of the position: nine DOFs per triangle, the value and the chart
+//! derivatives `∂x/∂φ`, `∂x/∂z` at its three vertices. N9* is C¹ in the chart across every
+//! edge (its edge trace and cross-edge derivative depend only on the edge's two vertices) and
+//! reproduces fields quadratic in (φ, z) exactly. A displacement `u` enters the same way: the
+//! displaced surface is the interpolant of `x + u` with DOFs `∂x/∂φ + ∂u/∂φ`, `∂x/∂z + ∂u/∂z`.
+//!
+//! **Displacement derivatives.** `u` is given only at the vertices, so its chart derivatives are
+//! estimated by a *quadratic* least-squares fit over each vertex's one-ring,
+//! `u_k − u_0 = g_φ Δφ + g_z Δz + ½h_φφ Δφ² + h_φz Δφ Δz + ½h_zz Δz²`, with columns scaled to
+//! unit norm and a condition check; too small or degenerate rings use the two-ring, then a linear
+//! fit (`g_φ, g_z` only, as [`crate::derivatives::one_ring_derivatives`]). The quadratic fit is
+//! exact for fields quadratic in the chart — in particular for a field linear in `x` on a surface
+//! quadratic in the chart — and second-order accurate otherwise; the linear fit (or area-weighted
+//! per-triangle gradients) would only be exact for fields affine in the chart.
+//!
+//! **Subdivision.** Every triangle is split into `level²` sub-triangles on the regular
+//! barycentric lattice `(i, j)/level`. Input vertices keep their index, edge lattice points are
+//! shared by the triangles on the edge, so the output is watertight wherever the input is:
+//! `V' = V + E·(L − 1) + T·(L − 1)(L − 2)/2` vertices and `T·L²` triangles.
+//!
+//! **Output.** positions (mm), chart (φ rad, z mm; a triangle crossing the φ seam of a wrapped
+//! chart is unwrapped locally and its points are wrapped back into `[φ_min, φ_min + 2π)`),
+//! `uv` = chart normalised over the input chart's bounding box (clamped to [0, 1], which only
+//! acts in the seam gap of a wrapped chart), unit normals `±∂x/∂φ × ∂x/∂z` oriented like the
+//! triangles, the derivatives of the output surface as [`DPOS_DPHI_ATTRS`] / [`DPOS_DZ_ATTRS`]
+//! attributes (so it can be subsampled again), and `displacement_mm` = |u| when a displacement
+//! is given. Other attributes, colours and the input normals are not carried.
+
+use super::barycentric::ParamTriangle;
+use super::triangle_shape::N9Star;
+use crate::derivatives::{MeshDerivatives, DPOS_DPHI_ATTRS, DPOS_DZ_ATTRS};
+use crate::{Error, Result, TriMesh};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+
+/// Attribute holding |u| (mm) on the output of [`subsample_c1`] when a displacement is given.
+pub const DISPLACEMENT_ATTR: &str = "displacement_mm";
+
+/// Parameters of [`subsample_c1`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct C1SubsampleParams {
+    /// Subdivisions per triangle edge; each triangle becomes `level²` sub-triangles. Default 4,
+    /// valid 1..=16 (1 re-evaluates the input vertices only).
+    pub level: usize,
+}
+
+impl Default for C1SubsampleParams {
+    fn default() -> Self {
+        Self { level: 4 }
+    }
+}
+
+impl C1SubsampleParams {
+    /// Rejects out-of-range values.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=16).contains(&self.level) {
+            return Err(Error::invalid(format!(
+                "C¹ subsampling level must be in 1..=16, got {}; 4 gives 16 sub-triangles per triangle",
+                self.level
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Chart offset φ_a − φ_b wrapped to (−π, π].
+pub(crate) fn wrap_dphi(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(TAU);
+    if d > PI {
+        d - TAU
+    } else {
+        d
+    }
+}
+
+/// Value and chart derivatives of a vector field at the mesh vertices (the N9* DOFs).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct NodalField {
+    pub value: Vec<[f64; 3]>,
+    pub d_phi: Vec<[f64; 3]>,
+    pub d_z: Vec<[f64; 3]>,
+}
+
+/// The N9* interpolant on one mesh triangle, in a local vertex order that is CCW in the chart.
+#[derive(Clone, Debug)]
+pub(crate) struct TriangleInterpolant {
+    star: N9Star,
+    /// Mesh vertex of local vertex `k`.
+    pub local: [usize; 3],
+    /// Whether the local order swaps mesh vertices 1 and 2 (the chart triangle was clockwise).
+    pub swapped: bool,
+    /// Whether φ had to be unwrapped across the seam.
+    pub unwrapped: bool,
+    /// The interpolation chart is `(phi_scale · φ, z)` (see [`phi_scale_mm_per_rad`]).
+    pub phi_scale: f64,
+}
+
+impl TriangleInterpolant {
+    /// Builds the interpolant of triangle `t` in the chart `(phi_scale · φ, z)`.
+    pub fn new(t: usize, tri: [u32; 3], chart: &[[f64; 2]], phi_scale: f64) -> Result<Self> {
+        let c0 = chart[tri[0] as usize];
+        let mut unwrapped = false;
+        let uv: [[f64; 2]; 3] = tri.map(|i| {
+            let c = chart[i as usize];
+            let phi = c0[0] + wrap_dphi(c[0], c0[0]);
+            unwrapped |= (phi - c[0]).abs() > PI;
+            [phi_scale * phi, c[1]]
+        });
+        let twice_area = (uv[1][0] - uv[0][0]) * (uv[2][1] - uv[0][1]) - (uv[2][0] - uv[0][0]) * (uv[1][1] - uv[0][1]);
+        let swapped = twice_area < 0.0;
+        let order = if swapped { [0, 2, 1] } else { [0, 1, 2] };
+        let pt = ParamTriangle::new(order.map(|k| uv[k])).map_err(|e| {
+            Error::invalid(format!(
+                "triangle {t} {tri:?} has no usable (φ, z) chart triangle ({e}); remove zero-area chart triangles \
+                 (e.g. decimate with a chart-flip check) before C¹ subsampling"
+            ))
+        })?;
+        Ok(Self { star: N9Star::new(pt), local: order.map(|k| tri[k] as usize), swapped, unwrapped, phi_scale })
+    }
+
+    /// The chart point (φ unwrapped, z) of local barycentric coordinates.
+    pub fn chart_point(&self, rst: [f64; 3]) -> [f64; 2] {
+        let [u, z] = self.star.triangle.point(rst);
+        [u / self.phi_scale, z]
+    }
+
+    /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` at local barycentric coordinates `rst`.
+    pub fn eval(&self, field: &NodalField, rst: [f64; 3]) -> [[f64; 3]; 3] {
+        let jets = self.star.eval(rst);
+        let mut out = [[0.0; 3]; 3];
+        let s = self.phi_scale;
+        for (k, &v) in self.local.iter().enumerate() {
+            let dofs = [field.value[v], field.d_phi[v].map(|x| x / s), field.d_z[v]];
+            for (d, dof) in dofs.iter().enumerate() {
+                let j = jets[3 * k + d];
+                for c in 0..3 {
+                    out[0][c] += j.v * dof[c];
+                    out[1][c] += j.du * dof[c] * s;
+                    out[2][c] += j.dv * dof[c];
+                }
+            }
+        }
+        out
+    }
+
+    /// The unit normal `±∂x/∂φ × ∂x/∂z`, signed to agree with the mesh triangle's orientation.
+    pub fn normal(&self, d_phi: [f64; 3], d_z: [f64; 3]) -> [f64; 3] {
+        let n = cross(d_phi, d_z);
+        let s = if self.swapped { -1.0 } else { 1.0 } / norm(n);
+        n.map(|x| x * s)
+    }
+}
+
+/// Scale of φ in the interpolation chart `(s·φ, z)`: the median over vertices of
+/// `|∂x/∂φ| / |∂x/∂z|` (≈ the cylinder radius), 1 where no vertex gives a ratio.
+///
+/// N9* is not affine-invariant: in the raw chart (rad against mm) a face triangle with equal
+/// physical sides is a needle of aspect ≈ r ≈ 50–100, and there a jitter of 0.1 % of a cell
+/// triples the interpolation error, 1 % makes it 15× (measured on a bumpy cylinder). Scaling φ keeps the surface C¹ and quadratic reproduction exact (both are
+/// invariant under a linear change of chart) and makes the chart triangles close to the
+/// physical ones.
+pub fn phi_scale_mm_per_rad(d_phi: &[[f64; 3]], d_z: &[[f64; 3]]) -> f64 {
+    let mut r: Vec<f64> =
+        d_phi.iter().zip(d_z).map(|(p, z)| norm(*p) / norm(*z)).filter(|x| x.is_finite() && *x > 0.0).collect();
+    if r.is_empty() {
+        return 1.0;
+    }
+    let mid = r.len() / 2;
+    *r.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Sorted, deduplicated neighbour lists.
+fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<usize>> {
+    let mut nb: Vec<Vec<usize>> = vec![vec![]; n];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            nb[a].push(b);
+            nb[b].push(a);
+        }
+    }
+    for l in &mut nb {
+        l.sort_unstable();
+        l.dedup();
+    }
+    nb
+}
+
+/// Least-squares `(∂f/∂φ, ∂f/∂z)` at `v` over `ring`, with the quadratic terms if `quadratic`;
+/// `None` if the ring is too small or degenerate (ratio of singular values below 1e-8).
+fn fit(chart: &[[f64; 2]], f: &[[f64; 3]], v: usize, ring: &[usize], quadratic: bool) -> Option<[[f64; 3]; 2]> {
+    let cols = if quadratic { 5 } else { 2 };
+    if ring.len() < cols {
+        return None;
+    }
+    let mut a = DMatrix::<f64>::zeros(ring.len(), cols);
+    let mut b = DMatrix::<f64>::zeros(ring.len(), 3);
+    for (r, &k) in ring.iter().enumerate() {
+        let (dp, dz) = (wrap_dphi(chart[k][0], chart[v][0]), chart[k][1] - chart[v][1]);
+        let row = [dp, dz, 0.5 * dp * dp, dp * dz, 0.5 * dz * dz];
+        for c in 0..cols {
+            a[(r, c)] = row[c];
+        }
+        for c in 0..3 {
+            b[(r, c)] = f[k][c] - f[v][c];
+        }
+    }
+    let scale: Vec<f64> = (0..cols).map(|c| a.column(c).norm()).collect();
+    if scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
+        return None;
+    }
+    for (c, s) in scale.iter().enumerate() {
+        a.column_mut(c).scale_mut(1.0 / s);
+    }
+    let svd = a.svd(true, true);
+    if !(svd.singular_values.min() >= 1e-8 * svd.singular_values.max()) {
+        return None;
+    }
+    let x = svd.solve(&b, 0.0).ok()?;
+    Some([0, 1].map(|d| [0, 1, 2].map(|c| x[(d, c)] / scale[d])))
+}
+
+/// Chart derivatives of a per-vertex vector field `f` (see the module doc for the estimator).
+pub(crate) fn field_chart_derivatives(mesh: &TriMesh, chart: &[[f64; 2]], f: &[[f64; 3]]) -> Result<NodalField> {
+    let n = mesh.n_vertices();
+    let nb = neighbours(n, &mesh.triangles);
+    let (mut d_phi, mut d_z) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+    for v in 0..n {
+        if nb[v].is_empty() {
+            continue; // an unused vertex: no triangle evaluates it
+        }
+        let mut two: Vec<usize> =
+            nb[v].iter().flat_map(|&w| nb[w].iter().copied()).chain(nb[v].iter().copied()).collect();
+        two.sort_unstable();
+        two.dedup();
+        two.retain(|&w| w != v);
+        let g = fit(chart, f, v, &nb[v], true)
+            .or_else(|| fit(chart, f, v, &two, true))
+            .or_else(|| fit(chart, f, v, &nb[v], false))
+            .or_else(|| fit(chart, f, v, &two, false))
+            .ok_or_else(|| {
+                Error::Numerical(format!(
+                    "vertex {v}: its neighbourhood is too small or collinear in the (φ, z) chart to estimate the \
+                     displacement's chart derivatives; repair the mesh (isolated fans, slivers)"
+                ))
+            })?;
+        d_phi[v] = g[0];
+        d_z[v] = g[1];
+    }
+    Ok(NodalField { value: f.to_vec(), d_phi, d_z })
+}
+
+/// Per-output-vertex accumulators (sums over the triangles sharing it).
+struct Accum {
+    pos: Vec<[f64; 3]>,
+    d_phi: Vec<[f64; 3]>,
+    d_z: Vec<[f64; 3]>,
+    normal: Vec<[f64; 3]>,
+    disp: Vec<[f64; 3]>,
+    count: Vec<u32>,
+    chart: Vec<[f64; 2]>,
+}
+
+/// Evaluates the C¹ interpolant of `mesh` (displaced by `displacement_mm`, per vertex, if given)
+/// at `level²` sub-triangles per triangle; see the module doc for what the output carries.
+///
+/// Needs `mesh.chart` and the position derivatives as attributes ([`MeshDerivatives`]).
+pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1SubsampleParams) -> Result<TriMesh> {
+    p.validate()?;
+    mesh.sanity_check().map_err(|e| Error::invalid(format!("C¹ subsampling input mesh: {e}")))?;
+    if mesh.triangles.is_empty() {
+        return Err(Error::invalid("C¹ subsampling needs a mesh with at least one triangle"));
+    }
+    let chart = mesh.chart.as_deref().ok_or_else(|| {
+        Error::invalid("C¹ subsampling needs the mesh's (φ, z) chart; build the mesh from a height field or set it")
+    })?;
+    if let Some(i) = chart.iter().position(|c| !(c[0].is_finite() && c[1].is_finite())) {
+        return Err(Error::invalid(format!("chart of vertex {i} is not finite: {:?}", chart[i])));
+    }
+    let derivs = MeshDerivatives::from_attributes(mesh).ok_or_else(|| {
+        Error::invalid(format!(
+            "C¹ subsampling needs the nodal chart derivatives ∂x/∂φ, ∂x/∂z as attributes {DPOS_DPHI_ATTRS:?} and \
+             {DPOS_DZ_ATTRS:?}; compute them with derivatives::one_ring_derivatives or \
+             mesh_derivatives_from_heightfield and store them with MeshDerivatives::attach_to"
+        ))
+    })?;
+    let n = mesh.n_vertices();
+    let mut field =
+        NodalField { value: mesh.positions.clone(), d_phi: derivs.dpos_dphi_mm_per_rad, d_z: derivs.dpos_dz };
+    // From the undisplaced surface, so that the interpolant stays linear in the displacement.
+    let phi_scale = phi_scale_mm_per_rad(&field.d_phi, &field.d_z);
+    if let Some(i) = (0..n).find(|&i| field.d_phi[i].iter().chain(&field.d_z[i]).any(|x| !x.is_finite())) {
+        return Err(Error::invalid(format!("vertex {i} has a non-finite chart derivative")));
+    }
+    let disp = match displacement_mm {
+        None => None,
+        Some(u) => {
+            if u.len() != n {
+                return Err(Error::invalid(format!(
+                    "displacement has {} vectors for a mesh of {n} vertices; give one per vertex",
+                    u.len()
+                )));
+            }
+            if let Some(i) = u.iter().position(|d| d.iter().any(|x| !x.is_finite())) {
+                return Err(Error::invalid(format!("displacement of vertex {i} is not finite: {:?}", u[i])));
+            }
+            Some(field_chart_derivatives(mesh, chart, u)?)
+        }
+    };
+    if let Some(d) = &disp {
+        for i in 0..n {
+            for c in 0..3 {
+                field.value[i][c] += d.value[i][c];
+                field.d_phi[i][c] += d.d_phi[i][c];
+                field.d_z[i][c] += d.d_z[i][c];
+            }
+        }
+    }
+    let (lo, hi) = chart.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), c| {
+        ([lo[0].min(c[0]), lo[1].min(c[1])], [hi[0].max(c[0]), hi[1].max(c[1])])
+    });
+    if !(hi[0] > lo[0] && hi[1] > lo[1]) {
+        return Err(Error::invalid(format!(
+            "the chart spans no area (φ in [{}, {}], z in [{}, {}])",
+            lo[0], hi[0], lo[1], hi[1]
+        )));
+    }
+    let l = p.level;
+    let mut acc = Accum {
+        pos: vec![[0.0; 3]; n],
+        d_phi: vec![[0.0; 3]; n],
+        d_z: vec![[0.0; 3]; n],
+        normal: vec![[0.0; 3]; n],
+        disp: vec![[0.0; 3]; n],
+        count: vec![0; n],
+        chart: chart.to_vec(),
+    };
+    let mut edge_ids: HashMap<(u32, u32, usize), u32> = HashMap::new();
+    let mut triangles = Vec::with_capacity(mesh.n_triangles() * l * l);
+    let mut lattice = vec![0u32; (l + 1) * (l + 1)];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let ti = TriangleInterpolant::new(t, *tri, chart, phi_scale)?;
+        let [a, b, c] = *tri;
+        for i in 0..=l {
+            for j in 0..=(l - i) {
+                // P(i, j) = a + i/L (b − a) + j/L (c − a).
+                let id = match (i, j) {
+                    (0, 0) => a,
+                    (_, 0) if i == l => b,
+                    (0, _) if j == l => c,
+                    _ => {
+                        let key = if j == 0 {
+                            Some(edge_key(a, b, i, l))
+                        } else if i == 0 {
+                            Some(edge_key(a, c, j, l))
+                        } else if i + j == l {
+                            Some(edge_key(b, c, j, l))
+                        } else {
+                            None
+                        };
+                        let next = acc.count.len() as u32;
+                        let id = match key {
+                            Some(k) => *edge_ids.entry(k).or_insert(next),
+                            None => next,
+                        };
+                        if id == next {
+                            for v in [&mut acc.pos, &mut acc.d_phi, &mut acc.d_z, &mut acc.normal, &mut acc.disp] {
+                                v.push([0.0; 3]);
+                            }
+                            acc.count.push(0);
+                            acc.chart.push([f64::NAN; 2]);
+                        }
+                        id
+                    }
+                };
+                lattice[i * (l + 1) + j] = id;
+                let bary = [(l - i - j) as f64 / l as f64, i as f64 / l as f64, j as f64 / l as f64];
+                let rst = if ti.swapped { [bary[0], bary[2], bary[1]] } else { bary };
+                let [x, xp, xz] = ti.eval(&field, rst);
+                let k = id as usize;
+                let nrm = ti.normal(xp, xz);
+                for (dst, src) in [(&mut acc.pos, x), (&mut acc.d_phi, xp), (&mut acc.d_z, xz), (&mut acc.normal, nrm)]
+                {
+                    for q in 0..3 {
+                        dst[k][q] += src[q];
+                    }
+                }
+                if let Some(d) = &disp {
+                    let [u, _, _] = ti.eval(d, rst);
+                    for q in 0..3 {
+                        acc.disp[k][q] += u[q];
+                    }
+                }
+                if acc.count[k] == 0 && k >= n {
+                    let mut cp = ti.chart_point(rst);
+                    if ti.unwrapped {
+                        cp[0] = lo[0] + (cp[0] - lo[0]).rem_euclid(TAU);
+                    }
+                    acc.chart[k] = cp;
+                }
+                acc.count[k] += 1;
+            }
+        }
+        let at = |i: usize, j: usize| lattice[i * (l + 1) + j];
+        for i in 0..l {
+            for j in 0..(l - i) {
+                triangles.push([at(i, j), at(i + 1, j), at(i, j + 1)]);
+                if i + j + 1 < l {
+                    triangles.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+        }
+    }
+    finish(acc, triangles, &field, disp.as_ref(), lo, hi)
+}
+
+/// Key of the lattice point `step` of `level` from `p` towards `q`, independent of direction.
+fn edge_key(p: u32, q: u32, step: usize, level: usize) -> (u32, u32, usize) {
+    if p < q {
+        (p, q, step)
+    } else {
+        (q, p, level - step)
+    }
+}
+
+/// Averages the accumulated values and assembles the output mesh.
+fn finish(
+    acc: Accum,
+    triangles: Vec<[u32; 3]>,
+    field: &NodalField,
+    disp_field: Option<&NodalField>,
+    lo: [f64; 2],
+    hi: [f64; 2],
+) -> Result<TriMesh> {
+    let Accum { mut pos, mut d_phi, mut d_z, normal, mut disp, mut count, chart } = acc;
+    // The interpolant reproduces its nodal DOFs; store them exactly (and for unused vertices).
+    for i in 0..field.value.len() {
+        pos[i] = field.value[i];
+        d_phi[i] = field.d_phi[i];
+        d_z[i] = field.d_z[i];
+        if let Some(d) = disp_field {
+            disp[i] = d.value[i];
+        }
+        count[i] = 1;
+    }
+    let mean = |v: &[[f64; 3]], i: usize| -> [f64; 3] {
+        let c = f64::from(count[i].max(1));
+        v[i].map(|x| x / c)
+    };
+    let m = count.len();
+    let mut out = TriMesh::new((0..m).map(|i| mean(&pos, i)).collect(), triangles);
+    let flat = out.compute_normals();
+    let normals = (0..m)
+        .map(|i| {
+            let v = normal[i];
+            let l = norm(v);
+            if l > 1e-12 {
+                v.map(|x| x / l)
+            } else {
+                flat[i] // vanishing chart derivatives: fall back to the sub-triangles' normal
+            }
+        })
+        .collect();
+    out.normals = Some(normals);
+    out.uv = Some(
+        chart.iter().map(|c| [0, 1].map(|k| (((c[k] - lo[k]) / (hi[k] - lo[k])).clamp(0.0, 1.0)) as f32)).collect(),
+    );
+    out.chart = Some(chart);
+    MeshDerivatives {
+        dpos_dphi_mm_per_rad: (0..m).map(|i| mean(&d_phi, i)).collect(),
+        dpos_dz: (0..m).map(|i| mean(&d_z, i)).collect(),
+    }
+    .attach_to(&mut out)?;
+    if disp_field.is_some() {
+        out.attributes.insert(DISPLACEMENT_ATTR.into(), (0..m).map(|i| norm(mean(&disp, i))).collect());
+    }
+    out.sanity_check().map_err(|e| Error::Numerical(format!("C¹ subsampling produced an invalid mesh: {e}")))?;
+    Ok(out)
+}
+
+#[cfg(test)]
+#[path = "c1_surface_tests.rs"]
+mod tests;
