@@ -17,6 +17,12 @@
 //! quadratic in the chart — and second-order accurate otherwise; the linear fit (or area-weighted
 //! per-triangle gradients) would only be exact for fields affine in the chart.
 //!
+//! **Chart scale.** N9* is evaluated in the chart `(ρ̄φ, z)` ([`C1SubsampleParams::phi_scale_mm`],
+//! default the median |∂x/∂φ| / |∂x/∂z|), where chart triangles have about their physical shape;
+//! see [`phi_scale_mm_per_rad`] for why. Triangles clockwise in the chart are evaluated in
+//! reversed local order; where the chart folds (a triangle of the minority orientation) the
+//! surface over the chart folds too and is not C¹ there.
+//!
 //! **Subdivision.** Every triangle is split into `level²` sub-triangles on the regular
 //! barycentric lattice `(i, j)/level`. Input vertices keep their index, edge lattice points are
 //! shared by the triangles on the edge, so the output is watertight wherever the input is:
@@ -31,6 +37,7 @@
 //! is given. Other attributes, colours and the input normals are not carried.
 
 use super::barycentric::ParamTriangle;
+use super::jet::Jet2;
 use super::triangle_shape::N9Star;
 use crate::derivatives::{MeshDerivatives, DPOS_DPHI_ATTRS, DPOS_DZ_ATTRS};
 use crate::{Error, Result, TriMesh};
@@ -49,11 +56,15 @@ pub struct C1SubsampleParams {
     /// Subdivisions per triangle edge; each triangle becomes `level²` sub-triangles. Default 4,
     /// valid 1..=16 (1 re-evaluates the input vertices only).
     pub level: usize,
+    /// Scale ρ̄ (mm/rad) of φ in the interpolation chart (ρ̄φ, z), as in
+    /// [`crate::decimate::DecimateParams::phi_scale_mm`]; 0 = the median of |∂x/∂φ| / |∂x/∂z|
+    /// over the vertices ([`phi_scale_mm_per_rad`]). Default 0, valid ≥ 0.
+    pub phi_scale_mm: f64,
 }
 
 impl Default for C1SubsampleParams {
     fn default() -> Self {
-        Self { level: 4 }
+        Self { level: 4, phi_scale_mm: 0.0 }
     }
 }
 
@@ -65,6 +76,9 @@ impl C1SubsampleParams {
                 "C¹ subsampling level must be in 1..=16, got {}; 4 gives 16 sub-triangles per triangle",
                 self.level
             )));
+        }
+        if !(self.phi_scale_mm >= 0.0 && self.phi_scale_mm.is_finite()) {
+            return Err(Error::invalid(format!("phi_scale_mm must be ≥ 0 (0 = auto), got {}", self.phi_scale_mm)));
         }
         Ok(())
     }
@@ -133,10 +147,15 @@ impl TriangleInterpolant {
 
     /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` at local barycentric coordinates `rst`.
     pub fn eval(&self, field: &NodalField, rst: [f64; 3]) -> [[f64; 3]; 3] {
-        let jets = self.star.eval(rst);
+        self.combine(&self.star.eval(rst), field)
+    }
+
+    /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` from the nine N9* jets at one point.
+    fn combine(&self, jets: &[Jet2; 9], field: &NodalField) -> [[f64; 3]; 3] {
         let mut out = [[0.0; 3]; 3];
         let s = self.phi_scale;
         for (k, &v) in self.local.iter().enumerate() {
+            // DOFs in the interpolation chart (s·φ, z): ∂/∂(sφ) = (1/s) ∂/∂φ.
             let dofs = [field.value[v], field.d_phi[v].map(|x| x / s), field.d_z[v]];
             for (d, dof) in dofs.iter().enumerate() {
                 let j = jets[3 * k + d];
@@ -303,7 +322,7 @@ pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1
     let mut field =
         NodalField { value: mesh.positions.clone(), d_phi: derivs.dpos_dphi_mm_per_rad, d_z: derivs.dpos_dz };
     // From the undisplaced surface, so that the interpolant stays linear in the displacement.
-    let phi_scale = phi_scale_mm_per_rad(&field.d_phi, &field.d_z);
+    let phi_scale = if p.phi_scale_mm > 0.0 { p.phi_scale_mm } else { phi_scale_mm_per_rad(&field.d_phi, &field.d_z) };
     if let Some(i) = (0..n).find(|&i| field.d_phi[i].iter().chain(&field.d_z[i]).any(|x| !x.is_finite())) {
         return Err(Error::invalid(format!("vertex {i} has a non-finite chart derivative")));
     }
@@ -391,7 +410,8 @@ pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1
                 lattice[i * (l + 1) + j] = id;
                 let bary = [(l - i - j) as f64 / l as f64, i as f64 / l as f64, j as f64 / l as f64];
                 let rst = if ti.swapped { [bary[0], bary[2], bary[1]] } else { bary };
-                let [x, xp, xz] = ti.eval(&field, rst);
+                let jets = ti.star.eval(rst);
+                let [x, xp, xz] = ti.combine(&jets, &field);
                 let k = id as usize;
                 let nrm = ti.normal(xp, xz);
                 for (dst, src) in [(&mut acc.pos, x), (&mut acc.d_phi, xp), (&mut acc.d_z, xz), (&mut acc.normal, nrm)]
@@ -401,7 +421,7 @@ pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1
                     }
                 }
                 if let Some(d) = &disp {
-                    let [u, _, _] = ti.eval(d, rst);
+                    let [u, _, _] = ti.combine(&jets, d);
                     for q in 0..3 {
                         acc.disp[k][q] += u[q];
                     }

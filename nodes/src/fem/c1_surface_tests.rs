@@ -111,7 +111,7 @@ fn a_field_linear_in_x_displaces_the_subsampled_surface_by_exactly_that_field() 
     let field =
         |x: [f64; 3]| -> [f64; 3] { std::array::from_fn(|r| b[r] + (0..3).map(|c| a[r][c] * x[c]).sum::<f64>()) };
     let u: Vec<[f64; 3]> = mesh.positions.iter().map(|x| field(*x)).collect();
-    let p = C1SubsampleParams { level: 5 };
+    let p = C1SubsampleParams { level: 5, ..Default::default() };
     let orig = subsample_c1(&mesh, None, &p).unwrap();
     let moved = subsample_c1(&mesh, Some(&u), &p).unwrap();
     let mags = &moved.attributes[DISPLACEMENT_ATTR];
@@ -124,7 +124,7 @@ fn a_field_linear_in_x_displaces_the_subsampled_surface_by_exactly_that_field() 
     }
     eprintln!("linear displacement: max deviation {err:.2e} mm, |u| attribute {err_mag:.2e} mm");
     assert!(err < 1e-9 && err_mag < 1e-9, "{err:e}, {err_mag:e}");
-    assert!(orig.attributes.get(DISPLACEMENT_ATTR).is_none());
+    assert!(!orig.attributes.contains_key(DISPLACEMENT_ATTR));
 }
 
 #[test]
@@ -234,7 +234,7 @@ fn vertex_and_triangle_counts_follow_the_lattice_formula_without_duplicates() {
     let edges = EdgeTable::new(&mesh.triangles);
     let boundary_in = edges.boundary_edges().count();
     for level in [1, 2, 3, 4, 7] {
-        let out = subsample_c1(&mesh, None, &C1SubsampleParams { level }).unwrap();
+        let out = subsample_c1(&mesh, None, &C1SubsampleParams { level, ..Default::default() }).unwrap();
         assert_eq!(out.n_vertices(), v + edges.len() * (level - 1) + t * (level - 1) * (level.max(2) - 2) / 2);
         assert_eq!(out.n_triangles(), t * level * level);
         let mut keys: Vec<[i64; 3]> = out.positions.iter().map(|p| p.map(|x| (x * 1e6).round() as i64)).collect();
@@ -266,7 +266,7 @@ fn a_closed_cylinder_with_a_wrapped_chart_stays_watertight_across_the_seam() {
         }
     }
     let mesh = with_surface(chart, tris, bumpy);
-    let out = subsample_c1(&mesh, None, &C1SubsampleParams { level: 3 }).unwrap();
+    let out = subsample_c1(&mesh, None, &C1SubsampleParams { level: 3, ..Default::default() }).unwrap();
     let out_edges = EdgeTable::new(&out.triangles);
     assert_eq!(out_edges.boundary_edges().count(), 2 * n_phi * 3, "only the top and bottom rims are open");
     let (c1, _) = normal_jumps(&mesh, 3);
@@ -296,7 +296,7 @@ fn missing_inputs_and_bad_levels_are_clear_errors() {
     let e = subsample_c1(&no_derivs, None, &p).unwrap_err().to_string();
     assert!(e.contains("derivatives") && e.contains("attach_to"), "{e}");
     for level in [0, 17] {
-        let e = subsample_c1(&mesh, None, &C1SubsampleParams { level }).unwrap_err().to_string();
+        let e = subsample_c1(&mesh, None, &C1SubsampleParams { level, ..p.clone() }).unwrap_err().to_string();
         assert!(e.contains("1..=16"), "{e}");
     }
     let e = subsample_c1(&mesh, Some(&[[0.0; 3]; 3]), &p).unwrap_err().to_string();
@@ -305,6 +305,51 @@ fn missing_inputs_and_bad_levels_are_clear_errors() {
     collapsed.chart.as_mut().unwrap()[5] = collapsed.chart.as_ref().unwrap()[6];
     let e = subsample_c1(&collapsed, None, &p).unwrap_err().to_string();
     assert!(e.contains("triangle") && e.contains("chart"), "{e}");
+    let e = subsample_c1(&mesh, None, &C1SubsampleParams { phi_scale_mm: -1.0, ..p.clone() }).unwrap_err().to_string();
+    assert!(e.contains("phi_scale_mm"), "{e}");
     assert!(ron::from_str::<C1SubsampleParams>("(levels: 3)").is_err());
     assert_eq!(ron::from_str::<C1SubsampleParams>("()").unwrap(), p);
+}
+
+#[test]
+fn the_real_face_scan_subsamples_watertight_with_continuous_normals() {
+    use crate::derivatives::{one_ring_derivatives, OneRingParams};
+    let Some(mut face) = crate::registration::test_obj::fran_face() else { return };
+    // File: y up, face along +z; into LPS (face along −y), chart about the centroid's vertical axis.
+    for p in &mut face.positions {
+        *p = [p[0], -p[2], p[1]];
+    }
+    let n = face.n_vertices() as f64;
+    let c = face.positions.iter().fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
+    face.chart = Some(crate::decimate::cylindrical_chart(&face.positions, c));
+    one_ring_derivatives(&face, &OneRingParams::default()).unwrap().attach_to(&mut face).unwrap();
+    let level = 3;
+    let out = subsample_c1(&face, None, &C1SubsampleParams { level, ..Default::default() }).unwrap();
+    let edges = EdgeTable::new(&face.triangles);
+    assert_eq!(out.n_triangles(), face.n_triangles() * level * level);
+    assert_eq!(
+        out.n_vertices(),
+        face.n_vertices() + edges.len() * (level - 1) + face.n_triangles() * (level - 1) * (level - 2) / 2
+    );
+    let boundary_in = edges.boundary_edges().count();
+    assert_eq!(EdgeTable::new(&out.triangles).boundary_edges().count(), level * boundary_in);
+    // Normal jumps over edges whose two triangles have the same chart orientation (a chart fold
+    // cannot be C¹ over the chart).
+    let chart = face.chart.as_ref().unwrap();
+    let flipped = |t: usize| {
+        let ti = TriangleInterpolant::new(t, face.triangles[t], chart, 1.0).unwrap();
+        ti.swapped
+    };
+    let n_flipped = (0..face.n_triangles()).filter(|&t| flipped(t)).count();
+    let majority = 2 * n_flipped > face.n_triangles();
+    let mut same = face.clone();
+    same.triangles = (0..face.n_triangles()).filter(|&t| flipped(t) == majority).map(|t| face.triangles[t]).collect();
+    let (c1, c0) = normal_jumps(&same, level);
+    eprintln!(
+        "fran_cut ({} triangles, {n_flipped} clockwise in the chart): over edges between the majority's triangles C¹ normal jump {c1:.2e} rad, flat {c0:.2e} rad; \
+         output {} vertices",
+        face.n_triangles(),
+        out.n_vertices()
+    );
+    assert!(c1 < 1e-8 && c0 > 0.1, "{c1:e} vs {c0:e}");
 }

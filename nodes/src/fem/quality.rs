@@ -136,12 +136,18 @@ pub fn prism_volume_mm3(x: &[[f64; 3]; 6]) -> f64 {
 /// Node positions of every prism, displaced if `displacement_mm` is given; checks indices.
 fn prism_positions(mesh: &PrismMesh, displacement_mm: Option<&[[f64; 3]]>) -> Result<Vec<[[f64; 3]; 6]>> {
     let n = mesh.nodes.len();
+    if let Some(i) = mesh.nodes.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
+        return Err(Error::invalid(format!("node {i} has a non-finite position {:?}", mesh.nodes[i])));
+    }
     if let Some(u) = displacement_mm {
         if u.len() != n {
             return Err(Error::invalid(format!(
                 "displacement has {} vectors for a prism mesh of {n} nodes; give one per node",
                 u.len()
             )));
+        }
+        if let Some(i) = u.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
+            return Err(Error::invalid(format!("displacement of node {i} is not finite: {:?}", u[i])));
         }
     }
     mesh.prisms

@@ -119,6 +119,11 @@ fn bad_inputs_are_rejected_and_an_empty_list_is_described() {
     let ok = single(unit_nodes(), [0, 1, 2, 3, 4, 5]);
     assert!(inverted_prisms(&ok, Some(&[[0.0; 3]; 2])).unwrap_err().to_string().contains("one per node"));
     assert!(degenerate_prisms(&ok, -1.0).is_err());
+    let mut nan = ok.clone();
+    nan.nodes[4][1] = f64::NAN;
+    assert!(inverted_prisms(&nan, None).unwrap_err().to_string().contains("node 4"));
+    let e = inverted_prisms(&ok, Some(&[[0.0, 0.0, f64::INFINITY]; 6])).unwrap_err().to_string();
+    assert!(e.contains("not finite"), "{e}");
     assert!(degenerate_prisms(&ok, f64::NAN).is_err());
     assert_eq!(describe::<InvertedPrism>(&[], 3), "no prism has a quality problem");
     let one = describe(&degenerate_prisms(&ok, 1.0).unwrap(), 3);
