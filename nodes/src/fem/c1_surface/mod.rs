@@ -36,15 +36,18 @@
 //! attributes (so it can be subsampled again), and `displacement_mm` = |u| when a displacement
 //! is given. Other attributes, colours and the input normals are not carried.
 
-use super::barycentric::ParamTriangle;
-use super::jet::Jet2;
-use super::triangle_shape::N9Star;
+mod chart_fit;
+mod interpolant;
+
+pub use self::interpolant::phi_scale_mm_per_rad;
+
+use self::chart_fit::field_chart_derivatives;
+use self::interpolant::{norm, NodalField, TriangleInterpolant};
 use crate::derivatives::{MeshDerivatives, DPOS_DPHI_ATTRS, DPOS_DZ_ATTRS};
 use crate::{Error, Result, TriMesh};
-use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 /// Attribute holding |u| (mm) on the output of [`subsample_c1`] when a displacement is given.
 pub const DISPLACEMENT_ATTR: &str = "displacement_mm";
@@ -82,206 +85,6 @@ impl C1SubsampleParams {
         }
         Ok(())
     }
-}
-
-/// Chart offset φ_a − φ_b wrapped to (−π, π].
-pub(crate) fn wrap_dphi(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(TAU);
-    if d > PI {
-        d - TAU
-    } else {
-        d
-    }
-}
-
-/// Value and chart derivatives of a vector field at the mesh vertices (the N9* DOFs).
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct NodalField {
-    pub value: Vec<[f64; 3]>,
-    pub d_phi: Vec<[f64; 3]>,
-    pub d_z: Vec<[f64; 3]>,
-}
-
-/// The N9* interpolant on one mesh triangle, in a local vertex order that is CCW in the chart.
-#[derive(Clone, Debug)]
-pub(crate) struct TriangleInterpolant {
-    star: N9Star,
-    /// Mesh vertex of local vertex `k`.
-    pub local: [usize; 3],
-    /// Whether the local order swaps mesh vertices 1 and 2 (the chart triangle was clockwise).
-    pub swapped: bool,
-    /// Whether φ had to be unwrapped across the seam.
-    pub unwrapped: bool,
-    /// The interpolation chart is `(phi_scale · φ, z)` (see [`phi_scale_mm_per_rad`]).
-    pub phi_scale: f64,
-}
-
-impl TriangleInterpolant {
-    /// Builds the interpolant of triangle `t` in the chart `(phi_scale · φ, z)`.
-    pub fn new(t: usize, tri: [u32; 3], chart: &[[f64; 2]], phi_scale: f64) -> Result<Self> {
-        let c0 = chart[tri[0] as usize];
-        let mut unwrapped = false;
-        let uv: [[f64; 2]; 3] = tri.map(|i| {
-            let c = chart[i as usize];
-            let phi = c0[0] + wrap_dphi(c[0], c0[0]);
-            unwrapped |= (phi - c[0]).abs() > PI;
-            [phi_scale * phi, c[1]]
-        });
-        let twice_area = (uv[1][0] - uv[0][0]) * (uv[2][1] - uv[0][1]) - (uv[2][0] - uv[0][0]) * (uv[1][1] - uv[0][1]);
-        let swapped = twice_area < 0.0;
-        let order = if swapped { [0, 2, 1] } else { [0, 1, 2] };
-        let pt = ParamTriangle::new(order.map(|k| uv[k])).map_err(|e| {
-            Error::invalid(format!(
-                "triangle {t} {tri:?} has no usable (φ, z) chart triangle ({e}); remove zero-area chart triangles \
-                 (e.g. decimate with a chart-flip check) before C¹ subsampling"
-            ))
-        })?;
-        Ok(Self { star: N9Star::new(pt), local: order.map(|k| tri[k] as usize), swapped, unwrapped, phi_scale })
-    }
-
-    /// The chart point (φ unwrapped, z) of local barycentric coordinates.
-    pub fn chart_point(&self, rst: [f64; 3]) -> [f64; 2] {
-        let [u, z] = self.star.triangle.point(rst);
-        [u / self.phi_scale, z]
-    }
-
-    /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` at local barycentric coordinates `rst`.
-    pub fn eval(&self, field: &NodalField, rst: [f64; 3]) -> [[f64; 3]; 3] {
-        self.combine(&self.star.eval(rst), field)
-    }
-
-    /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` from the nine N9* jets at one point.
-    fn combine(&self, jets: &[Jet2; 9], field: &NodalField) -> [[f64; 3]; 3] {
-        let mut out = [[0.0; 3]; 3];
-        let s = self.phi_scale;
-        for (k, &v) in self.local.iter().enumerate() {
-            // DOFs in the interpolation chart (s·φ, z): ∂/∂(sφ) = (1/s) ∂/∂φ.
-            let dofs = [field.value[v], field.d_phi[v].map(|x| x / s), field.d_z[v]];
-            for (d, dof) in dofs.iter().enumerate() {
-                let j = jets[3 * k + d];
-                for c in 0..3 {
-                    out[0][c] += j.v * dof[c];
-                    out[1][c] += j.du * dof[c] * s;
-                    out[2][c] += j.dv * dof[c];
-                }
-            }
-        }
-        out
-    }
-
-    /// The unit normal `±∂x/∂φ × ∂x/∂z`, signed to agree with the mesh triangle's orientation.
-    pub fn normal(&self, d_phi: [f64; 3], d_z: [f64; 3]) -> [f64; 3] {
-        let n = cross(d_phi, d_z);
-        let s = if self.swapped { -1.0 } else { 1.0 } / norm(n);
-        n.map(|x| x * s)
-    }
-}
-
-/// Scale of φ in the interpolation chart `(s·φ, z)`: the median over vertices of
-/// `|∂x/∂φ| / |∂x/∂z|` (≈ the cylinder radius), 1 where no vertex gives a ratio.
-///
-/// N9* is not affine-invariant: in the raw chart (rad against mm) a face triangle with equal
-/// physical sides is a needle of aspect ≈ r ≈ 50–100, and there a jitter of 0.1 % of a cell
-/// triples the interpolation error, 1 % makes it 15× (measured on a bumpy cylinder). Scaling φ keeps the surface C¹ and quadratic reproduction exact (both are
-/// invariant under a linear change of chart) and makes the chart triangles close to the
-/// physical ones.
-pub fn phi_scale_mm_per_rad(d_phi: &[[f64; 3]], d_z: &[[f64; 3]]) -> f64 {
-    let mut r: Vec<f64> =
-        d_phi.iter().zip(d_z).map(|(p, z)| norm(*p) / norm(*z)).filter(|x| x.is_finite() && *x > 0.0).collect();
-    if r.is_empty() {
-        return 1.0;
-    }
-    let mid = r.len() / 2;
-    *r.select_nth_unstable_by(mid, f64::total_cmp).1
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-/// Sorted, deduplicated neighbour lists.
-fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<usize>> {
-    let mut nb: Vec<Vec<usize>> = vec![vec![]; n];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
-            nb[a].push(b);
-            nb[b].push(a);
-        }
-    }
-    for l in &mut nb {
-        l.sort_unstable();
-        l.dedup();
-    }
-    nb
-}
-
-/// Least-squares `(∂f/∂φ, ∂f/∂z)` at `v` over `ring`, with the quadratic terms if `quadratic`;
-/// `None` if the ring is too small or degenerate (ratio of singular values below 1e-8).
-fn fit(chart: &[[f64; 2]], f: &[[f64; 3]], v: usize, ring: &[usize], quadratic: bool) -> Option<[[f64; 3]; 2]> {
-    let cols = if quadratic { 5 } else { 2 };
-    if ring.len() < cols {
-        return None;
-    }
-    let mut a = DMatrix::<f64>::zeros(ring.len(), cols);
-    let mut b = DMatrix::<f64>::zeros(ring.len(), 3);
-    for (r, &k) in ring.iter().enumerate() {
-        let (dp, dz) = (wrap_dphi(chart[k][0], chart[v][0]), chart[k][1] - chart[v][1]);
-        let row = [dp, dz, 0.5 * dp * dp, dp * dz, 0.5 * dz * dz];
-        for c in 0..cols {
-            a[(r, c)] = row[c];
-        }
-        for c in 0..3 {
-            b[(r, c)] = f[k][c] - f[v][c];
-        }
-    }
-    let scale: Vec<f64> = (0..cols).map(|c| a.column(c).norm()).collect();
-    if scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
-        return None;
-    }
-    for (c, s) in scale.iter().enumerate() {
-        a.column_mut(c).scale_mut(1.0 / s);
-    }
-    let svd = a.svd(true, true);
-    if !(svd.singular_values.min() >= 1e-8 * svd.singular_values.max()) {
-        return None;
-    }
-    let x = svd.solve(&b, 0.0).ok()?;
-    Some([0, 1].map(|d| [0, 1, 2].map(|c| x[(d, c)] / scale[d])))
-}
-
-/// Chart derivatives of a per-vertex vector field `f` (see the module doc for the estimator).
-pub(crate) fn field_chart_derivatives(mesh: &TriMesh, chart: &[[f64; 2]], f: &[[f64; 3]]) -> Result<NodalField> {
-    let n = mesh.n_vertices();
-    let nb = neighbours(n, &mesh.triangles);
-    let (mut d_phi, mut d_z) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
-    for v in 0..n {
-        if nb[v].is_empty() {
-            continue; // an unused vertex: no triangle evaluates it
-        }
-        let mut two: Vec<usize> =
-            nb[v].iter().flat_map(|&w| nb[w].iter().copied()).chain(nb[v].iter().copied()).collect();
-        two.sort_unstable();
-        two.dedup();
-        two.retain(|&w| w != v);
-        let g = fit(chart, f, v, &nb[v], true)
-            .or_else(|| fit(chart, f, v, &two, true))
-            .or_else(|| fit(chart, f, v, &nb[v], false))
-            .or_else(|| fit(chart, f, v, &two, false))
-            .ok_or_else(|| {
-                Error::Numerical(format!(
-                    "vertex {v}: its neighbourhood is too small or collinear in the (φ, z) chart to estimate the \
-                     displacement's chart derivatives; repair the mesh (isolated fans, slivers)"
-                ))
-            })?;
-        d_phi[v] = g[0];
-        d_z[v] = g[1];
-    }
-    Ok(NodalField { value: f.to_vec(), d_phi, d_z })
 }
 
 /// Per-output-vertex accumulators (sums over the triangles sharing it).
@@ -410,7 +213,7 @@ pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1
                 lattice[i * (l + 1) + j] = id;
                 let bary = [(l - i - j) as f64 / l as f64, i as f64 / l as f64, j as f64 / l as f64];
                 let rst = if ti.swapped { [bary[0], bary[2], bary[1]] } else { bary };
-                let jets = ti.star.eval(rst);
+                let jets = ti.jets(rst);
                 let [x, xp, xz] = ti.combine(&jets, &field);
                 let k = id as usize;
                 let nrm = ti.normal(xp, xz);
@@ -514,5 +317,4 @@ fn finish(
 }
 
 #[cfg(test)]
-#[path = "c1_surface_tests.rs"]
 mod tests;

@@ -1,4 +1,6 @@
+use super::interpolant::{cross, wrap_dphi};
 use super::*;
+
 use crate::fem::plate::EdgeTable;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
