@@ -2,8 +2,8 @@
 //! (THESIS §4.4, §16, ch. 6).
 //!
 //! Each triangle of the input mesh carries the reduced-cubic C¹ interpolant N9*
-//! ([`N9Star`], eq. 4.27) of the position: nine DOFs per triangle, the value and the chart
-//! derivatives `∂x/∂φ`, `∂x/∂z` at its three vertices. N9* is C¹ in the chart across every
+//! ([`N9Star`](super::triangle_shape::N9Star), eq. 4.27) of the position: nine DOFs per
+//! triangle, the value and the chart derivatives `∂x/∂φ`, `∂x/∂z` at its three vertices. N9* is C¹ in the chart across every
 //! edge (its edge trace and cross-edge derivative depend only on the edge's two vertices) and
 //! reproduces fields quadratic in (φ, z) exactly. A displacement `u` enters the same way: the
 //! displaced surface is the interpolant of `x + u` with DOFs `∂x/∂φ + ∂u/∂φ`, `∂x/∂z + ∂u/∂z`.
