@@ -12,6 +12,8 @@
 //!   for many right-hand sides, Jacobi-PCG;
 //! * [`elastic_curve`]: the 1D warm-up of ch. 3 (Hermite cubics vs Ritz);
 //! * [`plate`]: plate–membrane surface model (`K a = F` per Cartesian component);
+//! * [`layered_prisms`]: multi-layer prism meshes between skin and skull, adaptive layer counts with
+//!   crack-free collapsed-prism transitions;
 //! * [`prism_mesh`], [`elasticity`]: P6 elasticity (displacement-only and mixed u–p with
 //!   element-constant pressure) — the robust workhorse for surgery;
 //! * [`c1_elasticity`]: P12 skin layer over P6 layers, displacement or mixed u–p.
@@ -30,6 +32,7 @@ pub mod elasticity;
 #[cfg(test)]
 mod elasticity_tests;
 pub mod jet;
+pub mod layered_prisms;
 pub mod p12;
 pub mod p6;
 pub mod plate;

@@ -9,6 +9,10 @@
 //!                       1
 //! ```
 //!
+//! A prism may have up to two collapsed vertical edges (`prisms[e][i] == prisms[e][i + 3]`): the
+//! crack-free layer transitions of [`super::layered_prisms`]. P6 on such a prism is a pyramid
+//! (one collapsed edge) or exactly the linear tetrahedron (two).
+//!
 //! Units: node positions in mm, Young's modulus in Pa (converted to MPa = N/mm² internally, so
 //! stiffness is in N/mm, forces in N and pressures in MPa).
 
@@ -19,7 +23,8 @@ use crate::{Error, Result};
 pub struct PrismMesh {
     /// Node positions in mm.
     pub nodes: Vec<[f64; 3]>,
-    /// Prisms: `0..3` bottom (skull) triangle, `3..6` top (skin) triangle, `3 + i` above `i`.
+    /// Prisms: `0..3` bottom (skull) triangle, `3..6` top (skin) triangle, `3 + i` above `i`
+    /// (equal to `i` on a collapsed vertical edge).
     pub prisms: Vec<[u32; 6]>,
     /// Young's modulus per prism in Pa (> 0).
     pub youngs_modulus_pa: Vec<f64>,
@@ -38,7 +43,8 @@ impl PrismMesh {
         self.prisms.len()
     }
 
-    /// Checks sizes, indices, finiteness and material ranges.
+    /// Checks sizes, indices, finiteness, material ranges, and that repeated nodes are at most two
+    /// collapsed vertical edges.
     pub fn validate(&self) -> Result<()> {
         let Self { nodes, prisms, youngs_modulus_pa, poisson_ratio } = self;
         if prisms.is_empty() {
@@ -62,15 +68,28 @@ impl PrismMesh {
                     nodes.len()
                 )));
             }
+            // A collapsed vertical edge (p[i] == p[i + 3]) is the layer-transition element of
+            // `layered_prisms` (a pyramid, or a tetrahedron with two collapsed edges); any other
+            // repeat would fold the prism onto itself.
+            let mut collapsed = 0;
             for i in 0..6 {
                 for j in i + 1..6 {
                     if p[i] == p[j] {
-                        return Err(Error::invalid(format!(
-                            "prism {e} repeats node {}; collapsed prisms are not supported",
-                            p[i]
-                        )));
+                        if j != i + 3 {
+                            return Err(Error::invalid(format!(
+                                "prism {e} repeats node {} at local positions {i} and {j}; only a vertical \
+                                 edge (positions i and i + 3) may collapse",
+                                p[i]
+                            )));
+                        }
+                        collapsed += 1;
                     }
                 }
+            }
+            if collapsed > 2 {
+                return Err(Error::invalid(format!(
+                    "prism {e} has all three vertical edges collapsed (zero volume); drop it"
+                )));
             }
         }
         for (e, (&y, &nu)) in youngs_modulus_pa.iter().zip(poisson_ratio).enumerate() {

@@ -104,16 +104,16 @@ pub fn cylinder_shell(p: &CylinderShellParams) -> Result<PrismMesh> {
 }
 
 /// Nodes on no prism's top face (the innermost, skull-side surface) and on no prism's bottom
-/// face (the outermost, skin-side surface), each sorted.
+/// face (the outermost, skin-side surface), each sorted. Collapsed vertical edges are ignored.
 pub fn bottom_and_top_nodes(mesh: &PrismMesh) -> (Vec<u32>, Vec<u32>) {
     let n = mesh.nodes.len();
     let (mut is_bottom, mut is_top) = (vec![false; n], vec![false; n]);
     for p in &mesh.prisms {
-        for &i in &p[..3] {
-            is_bottom[i as usize] = true;
-        }
-        for &i in &p[3..] {
-            is_top[i as usize] = true;
+        // A collapsed vertical edge is neither a bottom nor a top face corner of its prism: its
+        // node lies on the skull or skin only through the neighbouring full layers.
+        for i in (0..3).filter(|&i| p[i] != p[i + 3]) {
+            is_bottom[p[i] as usize] = true;
+            is_top[p[i + 3] as usize] = true;
         }
     }
     let inner = (0..n as u32).filter(|&i| is_bottom[i as usize] && !is_top[i as usize]).collect();

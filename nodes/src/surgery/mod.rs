@@ -6,12 +6,14 @@
 //! | [`phantom_masks`] | default masks of the procedural phantom from its analytic anatomy: `rigid`, `not_attached`, `le_fort_i`, `bsso`, `genioplasty` |
 //! | [`grid_sample_of`], [`nodes_in_mask`] | prism-mesh nodes → the grid sample whose ray they lie on → mask value (§10.1 lookup) |
 //! | [`mask_heightfield`], [`mask_of_heightfield`] | a mask carried on the height-field port type (r = 1 inside, 0 outside) |
+//! | [`project::project_to_skull`] | skull surface under the decimated face by radial projection onto the CT bone threshold (§8.1), same triangles |
 //! | [`SurgicalPlan`], [`plan_transforms`] | the planning table (Table 6.1) and one rigid transform per region |
 //!
 //! Mask vectors are indexed like [`HeightField::r_mm`](crate::HeightField): `a + n_phi·s`.
 
 mod masks;
 mod plan;
+pub mod project;
 #[cfg(test)]
 mod tests;
 

@@ -1,0 +1,314 @@
+//! ProjectToSkull: the skull surface under a face mesh by radial projection onto the CT bone
+//! threshold (THESIS §8.1, thesis §5.3.4, Fig. 5.19; Waters' cylindrical projection).
+//!
+//! Each face vertex walks in the xy plane toward the cylinder axis at its own z, with steps of at
+//! most half a voxel and trilinear CT sampling. The walk stops at the first sample at or above
+//! `bone_threshold_hu`, and bisection then refines the crossing. Without bone before
+//! `min_radius_mm` (orbits, nasal cavity, or a ray that leaves the CT), the skull point goes to
+//! `min_radius_mm` and the vertex is flagged `no_bone`. The skull mesh keeps the face's triangles
+//! and chart, so skin vertex `i` sits above skull vertex `i` ([`crate::fem::layered_prisms`]).
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result, TriMesh, Volume};
+
+/// Per-vertex attribute: skin-to-skull distance (mm).
+pub const TISSUE_THICKNESS_ATTRIBUTE: &str = "tissue_thickness_mm";
+/// Per-vertex attribute: 1 where no bone was hit before `min_radius_mm`, else 0.
+pub const NO_BONE_ATTRIBUTE: &str = "no_bone";
+
+/// Parameters of [`project_to_skull`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ProjectParams {
+    /// CT value at which bone starts, HU (finite). Default 300: above soft tissue and blood (< 100 HU),
+    /// below cortical bone (> 1000 HU), a usual cancellous-bone cut-off.
+    pub bone_threshold_hu: f64,
+    /// Radius (distance from the axis) where the walk gives up, mm (> 0). Default 30.
+    pub min_radius_mm: f64,
+    /// Bone nearer the skin than this is pushed inward to this depth, mm, in [0, `min_radius_mm`). Default 1.
+    pub min_thickness_mm: f64,
+    /// Walk step in voxels of the finer in-plane spacing, in (0, 0.5]. Default 0.5.
+    pub step_voxels: f64,
+    /// Bisection tolerance in voxels, in (0, `step_voxels`]. Default 0.01.
+    pub tolerance_voxels: f64,
+}
+
+impl Default for ProjectParams {
+    fn default() -> Self {
+        Self {
+            bone_threshold_hu: 300.0,
+            min_radius_mm: 30.0,
+            min_thickness_mm: 1.0,
+            step_voxels: 0.5,
+            tolerance_voxels: 0.01,
+        }
+    }
+}
+
+impl ProjectParams {
+    /// Rejects out-of-range values.
+    pub fn validate(&self) -> Result<()> {
+        let Self { bone_threshold_hu, min_radius_mm, min_thickness_mm, step_voxels, tolerance_voxels } = *self;
+        if !bone_threshold_hu.is_finite() {
+            return Err(Error::invalid(format!("bone_threshold_hu must be finite, got {bone_threshold_hu}")));
+        }
+        if !(min_radius_mm > 0.0 && min_radius_mm.is_finite()) {
+            return Err(Error::invalid(format!("min_radius_mm must be > 0, got {min_radius_mm}")));
+        }
+        if !(min_thickness_mm >= 0.0 && min_thickness_mm < min_radius_mm) {
+            return Err(Error::invalid(format!(
+                "min_thickness_mm must lie in [0, min_radius_mm = {min_radius_mm}), got {min_thickness_mm}"
+            )));
+        }
+        if !(step_voxels > 0.0 && step_voxels <= 0.5) {
+            return Err(Error::invalid(format!("step_voxels must lie in (0, 0.5], got {step_voxels}")));
+        }
+        if !(tolerance_voxels > 0.0 && tolerance_voxels <= step_voxels) {
+            return Err(Error::invalid(format!(
+                "tolerance_voxels must lie in (0, step_voxels = {step_voxels}], got {tolerance_voxels}"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The projected skull surface.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectedSkull {
+    /// Skull mesh: the face's triangles and chart, attributes [`TISSUE_THICKNESS_ATTRIBUTE`] and
+    /// [`NO_BONE_ATTRIBUTE`].
+    pub mesh: TriMesh,
+    /// Vertices without bone before `min_radius_mm`.
+    pub n_no_bone: usize,
+    /// Vertices pushed inward to `min_thickness_mm`.
+    pub n_thickened: usize,
+}
+
+/// One vertex: (skull point, thickness mm, no bone, thickened).
+fn project_vertex(v: usize, x: [f64; 3], ct: &Volume, axis: [f64; 2], p: &ProjectParams) -> Result<([f64; 3], f64, bool, bool)> {
+    let (dx, dy) = (x[0] - axis[0], x[1] - axis[1]);
+    let r = dx.hypot(dy);
+    if !(r > p.min_radius_mm) {
+        return Err(Error::invalid(format!(
+            "vertex {v} at {x:?} mm lies {r:.2} mm from the axis {axis:?}, not outside min_radius_mm {}; \
+             check the cylinder axis or lower min_radius_mm",
+            p.min_radius_mm
+        )));
+    }
+    let dir = [-dx / r, -dy / r];
+    let at = |t: f64| [x[0] + t * dir[0], x[1] + t * dir[1], x[2]];
+    let sample = |t: f64| ct.sample_mm(at(t));
+    let Some(first) = sample(0.0) else {
+        return Err(Error::invalid(format!(
+            "vertex {v} at {x:?} mm lies outside the CT volume; register the face into the CT frame first"
+        )));
+    };
+    let voxel = ct.spacing_mm[0].min(ct.spacing_mm[1]);
+    let (step, tol, t_end) = (p.step_voxels * voxel, p.tolerance_voxels * voxel, r - p.min_radius_mm);
+    let tau = p.bone_threshold_hu;
+    let mut hit = (first >= tau).then_some(0.0);
+    let mut lo = 0.0;
+    while hit.is_none() && lo < t_end {
+        let t = (lo + step).min(t_end);
+        match sample(t) {
+            // Leaving the CT (a box, so it does not come back) means no bone on this ray.
+            None => break,
+            Some(val) if val >= tau => {
+                let mut hi = t;
+                while hi - lo > tol {
+                    let mid = 0.5 * (lo + hi);
+                    if sample(mid).is_some_and(|s| s >= tau) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                hit = Some(0.5 * (lo + hi));
+            }
+            Some(_) => lo = t,
+        }
+    }
+    let no_bone = hit.is_none();
+    let t = hit.unwrap_or(t_end);
+    let thickened = t < p.min_thickness_mm;
+    let t = t.max(p.min_thickness_mm);
+    Ok((at(t), t, no_bone, thickened))
+}
+
+/// Projects every face vertex radially (about the z axis through `axis_xy_mm`) onto the bone.
+pub fn project_to_skull(face: &TriMesh, ct: &Volume, axis_xy_mm: [f64; 2], p: &ProjectParams) -> Result<ProjectedSkull> {
+    p.validate()?;
+    if face.positions.is_empty() || face.triangles.is_empty() {
+        return Err(Error::invalid(format!(
+            "face mesh is empty ({} vertices, {} triangles)",
+            face.n_vertices(),
+            face.n_triangles()
+        )));
+    }
+    face.sanity_check().map_err(|e| Error::invalid(format!("face mesh: {e}")))?;
+    ct.sanity_check().map_err(|e| Error::invalid(format!("CT volume: {e}")))?;
+    if axis_xy_mm.iter().any(|a| !a.is_finite()) {
+        return Err(Error::invalid(format!("axis_xy_mm must be finite, got {axis_xy_mm:?}")));
+    }
+    let per: Vec<([f64; 3], f64, bool, bool)> = face
+        .positions
+        .par_iter()
+        .enumerate()
+        .map(|(v, &x)| project_vertex(v, x, ct, axis_xy_mm, p))
+        .collect::<Result<_>>()?;
+    let mut mesh = TriMesh::new(per.iter().map(|q| q.0).collect(), face.triangles.clone());
+    mesh.chart = face.chart.clone();
+    mesh.attributes.insert(TISSUE_THICKNESS_ATTRIBUTE.into(), per.iter().map(|q| q.1).collect());
+    mesh.attributes.insert(NO_BONE_ATTRIBUTE.into(), per.iter().map(|q| f64::from(u8::from(q.2))).collect());
+    Ok(ProjectedSkull {
+        mesh,
+        n_no_bone: per.iter().filter(|q| q.2).count(),
+        n_thickened: per.iter().filter(|q| q.3).count(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::layered_prisms::{layered_prisms_from_meshes, LayerMode, LayeredPrismParams};
+    use crate::VoxelData;
+
+    const R_BONE: f64 = 50.0;
+    /// Angles (degrees, atan2(y, x)) of the bone gap.
+    const HOLE_DEG: (f64, f64) = (-95.0, -65.0);
+
+    /// Bone for r < 50 mm (a 100 HU/mm partial-volume ramp through 300 HU at r = 50), soft tissue
+    /// (40 HU) to r = 70 mm, air beyond; no bone in the angular gap. Anisotropic voxels.
+    fn ct() -> Volume {
+        let (spacing_mm, origin_mm) = ([0.8, 0.9, 1.5], [-76.0, -76.5, 0.0]);
+        let dims = [191, 171, 9];
+        let mut d = vec![0i16; dims[0] * dims[1] * dims[2]];
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    let (x, y) = (origin_mm[0] + spacing_mm[0] * i as f64, origin_mm[1] + spacing_mm[1] * j as f64);
+                    let r = x.hypot(y);
+                    let deg = y.atan2(x).to_degrees();
+                    let hu = if r > 70.0 {
+                        -1000.0
+                    } else if deg > HOLE_DEG.0 && deg < HOLE_DEG.1 {
+                        40.0
+                    } else {
+                        (300.0 + 100.0 * (R_BONE - r)).clamp(40.0, 1000.0)
+                    };
+                    d[i + dims[0] * (j + dims[1] * k)] = hu.round() as i16;
+                }
+            }
+        }
+        Volume { dims, spacing_mm, origin_mm, data: VoxelData::I16(d) }
+    }
+
+    /// Closed cylinder-like face, 36 angles × z ∈ {2, 6, 10}, r = 60 + 5 sin 3φ, with chart.
+    fn face() -> TriMesh {
+        let (mut pos, mut chart) = (vec![], vec![]);
+        for l in 0..3 {
+            for j in 0..36 {
+                let phi = (10.0 * j as f64).to_radians();
+                let r = 60.0 + 5.0 * (3.0 * phi).sin();
+                let z = 2.0 + 4.0 * l as f64;
+                pos.push([r * phi.cos(), r * phi.sin(), z]);
+                chart.push([phi, z]);
+            }
+        }
+        let id = |j: usize, l: usize| (j % 36 + 36 * l) as u32;
+        let mut tris = vec![];
+        for l in 0..2 {
+            for j in 0..36 {
+                tris.push([id(j, l), id(j + 1, l), id(j + 1, l + 1)]);
+                tris.push([id(j, l), id(j + 1, l + 1), id(j, l + 1)]);
+            }
+        }
+        TriMesh { chart: Some(chart), ..TriMesh::new(pos, tris) }
+    }
+
+    fn in_hole(x: [f64; 3]) -> bool {
+        let deg = x[1].atan2(x[0]).to_degrees();
+        deg > HOLE_DEG.0 && deg < HOLE_DEG.1
+    }
+
+    #[test]
+    fn skull_points_lie_on_the_bone_threshold_or_at_the_minimum_radius() {
+        let (ct, face) = (ct(), face());
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        let m = &out.mesh;
+        assert_eq!(m.triangles, face.triangles);
+        assert_eq!(m.chart, face.chart);
+        let (thick, flag) = (&m.attributes[TISSUE_THICKNESS_ATTRIBUTE], &m.attributes[NO_BONE_ATTRIBUTE]);
+        let voxel = 0.8;
+        let mut holes = 0;
+        for (v, (s, b)) in face.positions.iter().zip(&m.positions).enumerate() {
+            let (rs, rb) = (s[0].hypot(s[1]), b[0].hypot(b[1]));
+            // Same ray: same z and angle.
+            assert!(b[2] == s[2] && (s[0] * b[1] - s[1] * b[0]).abs() < 1e-9 * rs * rb, "vertex {v}");
+            let expect = if in_hole(*s) { 30.0 } else { R_BONE };
+            assert!((rb - expect).abs() < 0.05 * voxel, "vertex {v}: r = {rb}, expected {expect}");
+            assert!((thick[v] - (rs - rb)).abs() < 1e-9);
+            assert_eq!(flag[v], f64::from(u8::from(in_hole(*s))));
+            holes += usize::from(in_hole(*s));
+        }
+        assert_eq!(holes, 9);
+        assert_eq!((out.n_no_bone, out.n_thickened), (9, 0));
+    }
+
+    #[test]
+    fn bone_nearer_than_the_minimum_thickness_is_pushed_inward() {
+        let (ct, mut face) = (ct(), face());
+        face.positions[0] = [50.5, 0.0, 2.0]; // bone 0.5 mm deep
+        face.positions[1] = [49.0 * 10f64.to_radians().cos(), 49.0 * 10f64.to_radians().sin(), 2.0]; // inside bone
+        let p = ProjectParams::default();
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
+        let t = &out.mesh.attributes[TISSUE_THICKNESS_ATTRIBUTE];
+        assert_eq!((t[0], t[1], out.n_thickened), (1.0, 1.0, 2));
+        assert!((out.mesh.positions[0][0] - 49.5).abs() < 1e-12);
+        let zero = ProjectParams { min_thickness_mm: 0.0, ..p };
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &zero).unwrap();
+        let t = &out.mesh.attributes[TISSUE_THICKNESS_ATTRIBUTE];
+        assert!((t[0] - 0.5).abs() < 0.05 * 0.8 && t[1] == 0.0, "{} {}", t[0], t[1]);
+    }
+
+    #[test]
+    fn the_projected_pair_meshes_into_layered_prisms() {
+        let (ct, face) = (ct(), face());
+        let skull = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap().mesh;
+        let p = LayeredPrismParams { mode: LayerMode::Adaptive, ..Default::default() };
+        let lp = layered_prisms_from_meshes(&face, &skull, &p).unwrap();
+        // Thickness 5..15 mm on bone and 25..35 mm in the gap: 1..9 layers before smoothing.
+        assert!(lp.n_pyramids + lp.n_tetrahedra > 0);
+        assert!(lp.layers.iter().max() > lp.layers.iter().min());
+    }
+
+    #[test]
+    fn bad_inputs_are_reported_with_the_vertex() {
+        let (ct, face) = (ct(), face());
+        let p = ProjectParams::default();
+        assert!(project_to_skull(&TriMesh::default(), &ct, [0.0, 0.0], &p).is_err());
+        let mut f = face.clone();
+        f.positions[4][1] = f64::NAN;
+        assert!(project_to_skull(&f, &ct, [0.0, 0.0], &p).is_err());
+        let mut f = face.clone();
+        f.positions[3][2] = 40.0;
+        let msg = project_to_skull(&f, &ct, [0.0, 0.0], &p).unwrap_err().to_string();
+        assert!(msg.contains("vertex 3") && msg.contains("outside the CT"), "{msg}");
+        let mut f = face.clone();
+        f.positions[5] = [20.0, 0.0, 2.0];
+        let msg = project_to_skull(&f, &ct, [0.0, 0.0], &p).unwrap_err().to_string();
+        assert!(msg.contains("vertex 5"), "{msg}");
+        assert!(project_to_skull(&face, &ct, [f64::NAN, 0.0], &p).is_err());
+        for bad in [
+            ProjectParams { bone_threshold_hu: f64::NAN, ..p.clone() },
+            ProjectParams { min_radius_mm: 0.0, ..p.clone() },
+            ProjectParams { min_thickness_mm: 30.0, ..p.clone() },
+            ProjectParams { step_voxels: 0.6, ..p.clone() },
+            ProjectParams { tolerance_voxels: 0.0, ..p.clone() },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
+    }
+}
