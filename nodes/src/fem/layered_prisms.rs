@@ -110,9 +110,7 @@ impl LayeredPrismParams {
         }
         let (lo, t, hi) = (self.h_min_mm, self.h_target_mm, self.h_max_mm);
         if !(lo > 0.0 && lo <= t && t <= hi && hi.is_finite()) {
-            return Err(Error::invalid(format!(
-                "need 0 < h_min_mm ≤ h_target_mm ≤ h_max_mm < ∞, got {lo}, {t}, {hi}"
-            )));
+            return Err(Error::invalid(format!("need 0 < h_min_mm ≤ h_target_mm ≤ h_max_mm < ∞, got {lo}, {t}, {hi}")));
         }
         if !(self.min_thickness_mm >= 0.0 && self.min_thickness_mm.is_finite()) {
             return Err(Error::invalid(format!("min_thickness_mm must be ≥ 0, got {}", self.min_thickness_mm)));
@@ -203,8 +201,10 @@ pub fn layer_counts(thickness_mm: &[f64], p: &LayeredPrismParams) -> Result<Vec<
 
 /// Unique undirected edges of a triangle list.
 fn edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
-    let mut e: Vec<(u32, u32)> =
-        triangles.iter().flat_map(|t| (0..3).map(move |i| (t[i].min(t[(i + 1) % 3]), t[i].max(t[(i + 1) % 3])))).collect();
+    let mut e: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |i| (t[i].min(t[(i + 1) % 3]), t[i].max(t[(i + 1) % 3]))))
+        .collect();
     e.sort_unstable();
     e.dedup();
     e
@@ -385,10 +385,7 @@ pub fn layered_prisms_with_counts(
     let rule = PrismRule::new(2, 2)?;
     for (e, pr) in mesh.prisms.iter().enumerate() {
         PrismValues::new(&pr.map(|i| mesh.nodes[i as usize]), &rule).map_err(|err| {
-            Error::invalid(format!(
-                "prism {e} (triangle {}, layer {}): {err}",
-                prism_triangle[e], prism_layer[e]
-            ))
+            Error::invalid(format!("prism {e} (triangle {}, layer {}): {err}", prism_triangle[e], prism_layer[e]))
         })?;
     }
     Ok(LayeredPrisms {

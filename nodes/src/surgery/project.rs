@@ -87,10 +87,16 @@ pub struct ProjectedSkull {
 }
 
 /// One vertex: (skull point, thickness mm, no bone, thickened).
-fn project_vertex(v: usize, x: [f64; 3], ct: &Volume, axis: [f64; 2], p: &ProjectParams) -> Result<([f64; 3], f64, bool, bool)> {
+fn project_vertex(
+    v: usize,
+    x: [f64; 3],
+    ct: &Volume,
+    axis: [f64; 2],
+    p: &ProjectParams,
+) -> Result<([f64; 3], f64, bool, bool)> {
     let (dx, dy) = (x[0] - axis[0], x[1] - axis[1]);
     let r = dx.hypot(dy);
-    if !(r > p.min_radius_mm) {
+    if r.is_nan() || r <= p.min_radius_mm {
         return Err(Error::invalid(format!(
             "vertex {v} at {x:?} mm lies {r:.2} mm from the axis {axis:?}, not outside min_radius_mm {}; \
              check the cylinder axis or lower min_radius_mm",
@@ -138,7 +144,12 @@ fn project_vertex(v: usize, x: [f64; 3], ct: &Volume, axis: [f64; 2], p: &Projec
 }
 
 /// Projects every face vertex radially (about the z axis through `axis_xy_mm`) onto the bone.
-pub fn project_to_skull(face: &TriMesh, ct: &Volume, axis_xy_mm: [f64; 2], p: &ProjectParams) -> Result<ProjectedSkull> {
+pub fn project_to_skull(
+    face: &TriMesh,
+    ct: &Volume,
+    axis_xy_mm: [f64; 2],
+    p: &ProjectParams,
+) -> Result<ProjectedSkull> {
     p.validate()?;
     if face.positions.is_empty() || face.triangles.is_empty() {
         return Err(Error::invalid(format!(
