@@ -402,5 +402,8 @@ pub fn layered_prisms_with_counts(
 }
 
 #[cfg(test)]
+#[path = "layered_prisms_fem_tests.rs"]
+mod fem_tests;
+#[cfg(test)]
 #[path = "layered_prisms_tests.rs"]
 mod tests;

@@ -1,21 +1,15 @@
-//! Tests of the layered prism mesher: counts, smoothing, conformity, volume, Lamé, patch test.
+//! Tests of the layered prism mesher: parameters, counts, smoothing, conformity, boundary nodes, volume.
 
 use std::collections::{BTreeMap, VecDeque};
 
 use super::*;
-use crate::fem::elasticity::{
-    displacement_element_matrix, prescribe_nodes, solve_elasticity, ElasticityParams, Formulation, Moduli,
-    PrescribedComponent,
-};
-use crate::fem::scan_prisms::average_materials;
 use crate::fem::shell::bottom_and_top_nodes;
-use crate::{Volume, VoxelData};
 
-type Surfaces = (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[u32; 3]>);
+pub(super) type Surfaces = (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[u32; 3]>);
 
 /// Skin and skull on cylinders about z: vertex `j + n_phi·l` at angle `span·j/n_phi` (closed
 /// circle) or `span·j/(n_phi − 1)` (open arc), height `height·l/n_z`. Triangles CCW from outside.
-fn cylinders(
+pub(super) fn cylinders(
     n_phi: usize,
     n_z: usize,
     height: f64,
@@ -46,7 +40,7 @@ fn cylinders(
 }
 
 /// Skull on z ≈ 0, skin on z ≈ 1 over an `n × n` grid of the unit square, both perturbed.
-fn block(n: usize) -> Surfaces {
+pub(super) fn block(n: usize) -> Surfaces {
     let (mut skin, mut skull) = (vec![], vec![]);
     for j in 0..=n {
         for i in 0..=n {
@@ -66,7 +60,7 @@ fn block(n: usize) -> Surfaces {
     (skin, skull, tris)
 }
 
-fn uniform(n_layers: u32) -> LayeredPrismParams {
+pub(super) fn uniform(n_layers: u32) -> LayeredPrismParams {
     LayeredPrismParams { n_layers, min_thickness_mm: 0.0, ..Default::default() }
 }
 
@@ -284,254 +278,6 @@ fn volume_is_the_polygonal_annulus_and_layering_does_not_change_it() {
     assert!(adaptive.n_pyramids > 0);
     let single = volume(&layered_prisms(&skin, &skull, &tris, &uniform(1)).unwrap().mesh);
     assert!((volume(&adaptive.mesh) - single).abs() < 1e-9 * single);
-}
-
-#[test]
-fn a_doubly_collapsed_prism_is_exactly_the_linear_tetrahedron() {
-    let (a0, a1, b, c) = ([0.1, 0.0, 0.0], [0.0, 0.2, 1.3], [1.2, 0.1, 0.3], [0.2, 1.1, 0.4]);
-    let x = [a0, b, c, a1, b, c];
-    let rule = PrismRule::new(2, 2).unwrap();
-    let k = displacement_element_matrix(&x, 5000.0, 0.3, &rule).unwrap();
-    // Condense the 6 local nodes onto the 4 distinct ones (what assembly does).
-    let map = [0usize, 2, 3, 1, 2, 3];
-    let mut kc = [[0.0; 12]; 12];
-    for a in 0..6 {
-        for bb in 0..6 {
-            for i in 0..3 {
-                for j in 0..3 {
-                    kc[3 * map[a] + i][3 * map[bb] + j] += k[(3 * a + i) * 18 + 3 * bb + j];
-                }
-            }
-        }
-    }
-    // Linear tetrahedron (a0, a1, b, c): constant barycentric gradients g_i, K = V·BᵀCB.
-    let pts = [a0, a1, b, c];
-    let e = [sub(pts[1], pts[0]), sub(pts[2], pts[0]), sub(pts[3], pts[0])];
-    let vol6 = dot(e[0], cross(e[1], e[2]));
-    let mut g = [[0.0; 3]; 4];
-    g[1] = cross(e[1], e[2]).map(|v| v / vol6);
-    g[2] = cross(e[2], e[0]).map(|v| v / vol6);
-    g[3] = cross(e[0], e[1]).map(|v| v / vol6);
-    g[0] = [0, 1, 2].map(|d| -(g[1][d] + g[2][d] + g[3][d]));
-    let m = Moduli::new(5000.0, 0.3);
-    let (lam, mu, v) = (m.lame_lambda_mpa, m.shear_mpa, vol6 / 6.0);
-    let mut max_err: f64 = 0.0;
-    for a in 0..4 {
-        for bb in 0..4 {
-            for i in 0..3 {
-                for j in 0..3 {
-                    let mut t = lam * g[a][i] * g[bb][j] + mu * g[a][j] * g[bb][i];
-                    if i == j {
-                        t += mu * dot(g[a], g[bb]);
-                    }
-                    max_err = max_err.max((v * t - kc[3 * a + i][3 * bb + j]).abs());
-                }
-            }
-        }
-    }
-    assert!(vol6 > 0.0 && max_err < 1e-12 * kc[0][0].abs(), "{max_err}");
-    assert!((PrismValues::new(&x, &rule).unwrap().volume() - v).abs() < 1e-14);
-}
-
-#[test]
-fn patch_test_reproduces_linear_fields_through_collapsed_prisms() {
-    let (skin, skull, tris) = block(4);
-    // 1 + ⌊(i + j)/2⌋: columns (1, 1, 2) are tetrahedra, (1, 2, 2) pyramids.
-    let counts: Vec<u32> = (0..25).map(|v| 1 + ((v % 5 + v / 5) / 2) as u32).collect();
-    let lp = layered_prisms_with_counts(&skin, &skull, &tris, counts, &uniform(1)).unwrap();
-    assert!(lp.n_pyramids > 0 && lp.n_tetrahedra > 0);
-    let a = [[0.010, -0.004, 0.007], [0.003, 0.012, -0.006], [-0.005, 0.002, 0.009]];
-    let c = [0.1, -0.2, 0.05];
-    let field =
-        |p: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| c[i] + (0..3).map(|j| a[i][j] * p[j]).sum::<f64>()) };
-    let on_rim = |v: usize| [v % 5, v / 5].iter().any(|&c| c == 0 || c == 4);
-    let mut fixed: Vec<u32> = (0..25).filter(|&v| on_rim(v)).flat_map(|v| strip_nodes(&lp, v)).collect();
-    fixed.extend((0..25).flat_map(|v| [lp.skull_node(v), lp.skin_node(v)]));
-    fixed.sort_unstable();
-    fixed.dedup();
-    let free_touching_collapsed = lp
-        .mesh
-        .prisms
-        .iter()
-        .filter(|p| (0..3).any(|i| p[i] == p[i + 3]))
-        .any(|p| p.iter().any(|n| fixed.binary_search(n).is_err()));
-    assert!(free_touching_collapsed, "the test must exercise collapsed prisms at free nodes");
-    let disp: Vec<[f64; 3]> = fixed.iter().map(|&i| field(lp.mesh.nodes[i as usize])).collect();
-    let pres = prescribe_nodes(&fixed, &disp).unwrap();
-    for (formulation, nu) in [(Formulation::Displacement, 0.3), (Formulation::MixedConstantPressure, 0.4999)] {
-        let mut mesh = lp.mesh.clone();
-        mesh.poisson_ratio.iter_mut().for_each(|v| *v = nu);
-        let sol = solve_elasticity(&mesh, &pres, &ElasticityParams { formulation, ..Default::default() }).unwrap();
-        for (i, u) in sol.displacement_mm.iter().enumerate() {
-            let e = field(mesh.nodes[i]);
-            assert!((0..3).all(|d| (u[d] - e[d]).abs() < 1e-9), "{formulation:?} node {i}: {u:?} vs {e:?}");
-        }
-        let tr = a[0][0] + a[1][1] + a[2][2];
-        for (dv, v) in sol.volume_change_mm3.iter().zip(&sol.volume_mm3) {
-            assert!((dv / v - tr).abs() < 1e-9);
-        }
-    }
-}
-
-fn strip_nodes(lp: &LayeredPrisms, v: usize) -> impl Iterator<Item = u32> {
-    lp.first_node[v]..=lp.skin_node(v)
-}
-
-/// Plane-strain Lamé cylinder r ∈ [1, 2] mm with `u_r(1) = 0.01` mm prescribed on the skull
-/// side. Returns (max |u_r − exact| / u_i over all nodes, |ΔV|/V).
-fn lame(lp: &LayeredPrisms, nu: f64, formulation: Formulation) -> (f64, f64) {
-    lame_q(lp, nu, formulation, 2, 2)
-}
-
-fn lame_q(lp: &LayeredPrisms, nu: f64, formulation: Formulation, tq: usize, zq: usize) -> (f64, f64) {
-    let (ui, ri, ro) = (0.01, 1.0, 2.0);
-    let (a, b) = if nu == 0.5 {
-        (0.0, ui * ri)
-    } else {
-        let a = ui / (ri + ro * ro / ((1.0 - 2.0 * nu) * ri));
-        (a, a * ro * ro / (1.0 - 2.0 * nu))
-    };
-    let mut mesh = lp.mesh.clone();
-    mesh.poisson_ratio.iter_mut().for_each(|v| *v = nu);
-    let mut pres: Vec<PrescribedComponent> =
-        (0..mesh.n_nodes() as u32).map(|n| PrescribedComponent { node: n, component: 2, value_mm: 0.0 }).collect();
-    for v in 0..lp.layers.len() {
-        let n = lp.skull_node(v);
-        let p = mesh.nodes[n as usize];
-        let r = p[0].hypot(p[1]);
-        for c in 0..2 {
-            pres.push(PrescribedComponent { node: n, component: c as u8, value_mm: ui * p[c] / r });
-        }
-    }
-    let params = ElasticityParams {
-        formulation,
-        triangle_quadrature_degree: tq,
-        thickness_gauss_points: zq,
-        ..Default::default()
-    };
-    let sol = solve_elasticity(&mesh, &pres, &params).unwrap();
-    let mut err = 0.0_f64;
-    let mut worst = [0.0; 3];
-    for (p, u) in mesh.nodes.iter().zip(&sol.displacement_mm) {
-        let r = p[0].hypot(p[1]);
-        let e = ((u[0] * p[0] + u[1] * p[1]) / r - (a * r + b / r)).abs() / ui;
-        if e > err {
-            worst = *p;
-        }
-        err = err.max(e);
-    }
-    if std::env::var("LAME_WHERE").is_ok() {
-        eprintln!(
-            "   worst at r={:.3} phi={:.1}deg z={}",
-            worst[0].hypot(worst[1]),
-            worst[1].atan2(worst[0]).to_degrees(),
-            worst[2]
-        );
-    }
-    (err, sol.relative_volume_change())
-}
-
-/// Uniform 1-, 2-, 4-layer and an adaptive (2..4, with transitions) mesh of the Lamé cylinder.
-fn lame_meshes(n_phi: usize) -> Vec<(String, LayeredPrisms)> {
-    lame_meshes_scaled(n_phi, 1)
-}
-
-/// As [`lame_meshes`] with every count multiplied by `k`; only the adaptive mesh for `k > 1`.
-fn lame_meshes_scaled(n_phi: usize, k: u32) -> Vec<(String, LayeredPrisms)> {
-    let (skin, skull, tris) = cylinders(n_phi, 1, 0.25, true, |_, _| 1.0, |_, _| 2.0);
-    let uniform_counts: &[u32] = if k == 1 { &[1, 2, 4, 8] } else { &[] };
-    let mut out: Vec<(String, LayeredPrisms)> = uniform_counts
-        .iter()
-        .map(|&n| (format!("uniform {n}"), layered_prisms(&skin, &skull, &tris, &uniform(n)).unwrap()))
-        .collect();
-    // Four sectors 2, 4, 2, 3 layers: the 2 → 4 jumps need smoothing.
-    let counts: Vec<u32> = (0..skin.len()).map(|v| k * [2, 4, 2, 3][4 * (v % n_phi) / n_phi]).collect();
-    let name = format!("adaptive {}..{}", 2 * k, 4 * k);
-    out.push((name, layered_prisms_with_counts(&skin, &skull, &tris, counts, &uniform(1)).unwrap()));
-    out
-}
-
-#[test]
-fn lame_cylinder_converges_with_layers_and_transitions_stay_within_a_percent() {
-    let meshes = lame_meshes(32);
-    let adaptive = &meshes[4].1;
-    assert!(adaptive.smoothing_passes > 0 && adaptive.n_pyramids > 0 && adaptive.n_tetrahedra > 0);
-    // Uniform layers: the max nodal error falls ≈ h² (measured ×3.1 per halving for 1 → 2 → 4).
-    let e: Vec<f64> = meshes.iter().map(|(_, m)| lame(m, 0.3, Formulation::Displacement).0).collect();
-    eprintln!(
-        "Lamé ν = 0.3 displacement: uniform 1/2/4/8 = {:.3e} {:.3e} {:.3e} {:.3e}, adaptive 2..4 = {:.3e}",
-        e[0], e[1], e[2], e[3], e[4]
-    );
-    assert!(e[0] > 2.5 * e[1] && e[1] > 2.5 * e[2] && e[2] > 2.0 * e[3], "{e:?}");
-    // Compressible: the transitions pollute a little; the adaptive mesh (2 layers at its coarsest)
-    // stays within 25 % of the uniform 2-layer error (measured +10 %).
-    assert!(e[4] < 1.25 * e[1], "{e:?}");
-    // Near incompressibility the pyramids and tetrahedra, one pressure each (the P1/P0 pairing,
-    // over-constrained on tetrahedra), dominate: ≈ 1 % of u_i where uniform meshes reach 1e-5,
-    // falling only ≈ 1.6–1.9× when all counts double (see the ignored table). Volume is still
-    // conserved element by element at ν = 0.5.
-    for nu in [0.45, 0.49, 0.5] {
-        let (e, dv) = lame(adaptive, nu, Formulation::MixedConstantPressure);
-        eprintln!("Lamé ν = {nu} mixed, adaptive 2..4: {e:.3e}, |ΔV|/V = {dv:.3e}");
-        assert!(e < 1.5e-2, "ν = {nu}: {e}");
-        if nu == 0.5 {
-            assert!(dv < 1e-10, "{dv}");
-        }
-    }
-}
-
-#[test]
-#[ignore = "layer convergence table (~10 s); run with --ignored --nocapture"]
-fn lame_layer_convergence_table() {
-    for n_phi in [32, 64] {
-        let mut meshes = lame_meshes(n_phi);
-        meshes.extend(lame_meshes_scaled(n_phi, 2));
-        for (nu, formulation) in [
-            (0.3, Formulation::Displacement),
-            (0.45, Formulation::Displacement),
-            (0.49, Formulation::Displacement),
-            (0.45, Formulation::MixedConstantPressure),
-            (0.49, Formulation::MixedConstantPressure),
-            (0.5, Formulation::MixedConstantPressure),
-        ] {
-            for (name, m) in &meshes {
-                let (e, dv) = lame(m, nu, formulation);
-                eprintln!(
-                    "n_phi={n_phi} ν={nu:<5} {formulation:?} {name:<13}: max|Δu_r|/u_i = {e:.3e}, |ΔV|/V = {dv:.3e}"
-                );
-            }
-        }
-    }
-}
-
-#[test]
-fn materials_are_averaged_inside_collapsed_prisms() {
-    let (skin, skull, tris) = cylinders(12, 3, 30.0, false, |phi, _| 40.0 + 4.0 * phi, |_, _| 60.0);
-    let p = LayeredPrismParams { mode: LayerMode::Adaptive, ..Default::default() };
-    let mut lp = layered_prisms(&skin, &skull, &tris, &p).unwrap();
-    assert!(lp.n_pyramids > 0);
-    // E linear in position (trilinear sampling reproduces it): the seven-point average is E at
-    // the mean of the six local node positions, repeated ones included.
-    let f = |q: [f64; 3]| 2000.0 + 10.0 * q[0] + 5.0 * q[1] + 20.0 * q[2];
-    let (dims, h, o) = ([95, 70, 18], 1.0, [-30.0, -5.0, -2.0]);
-    let mut e = vec![0f32; dims[0] * dims[1] * dims[2]];
-    for k in 0..dims[2] {
-        for j in 0..dims[1] {
-            for i in 0..dims[0] {
-                e[i + dims[0] * (j + dims[1] * k)] =
-                    f([o[0] + i as f64, o[1] + j as f64, o[2] + 2.0 * k as f64]) as f32;
-            }
-        }
-    }
-    let ev = Volume { dims, spacing_mm: [h, h, 2.0], origin_mm: o, data: VoxelData::F32(e) };
-    let nu = Volume { data: VoxelData::F32(vec![0.4; dims[0] * dims[1] * dims[2]]), ..ev.clone() };
-    let measured = average_materials(&mut lp.mesh, &ev, &nu).unwrap();
-    assert_eq!(measured, lp.mesh.n_prisms());
-    for (k, pr) in lp.mesh.prisms.iter().enumerate() {
-        let c = (0..3).map(|d| pr.iter().map(|&n| lp.mesh.nodes[n as usize][d]).sum::<f64>() / 6.0).collect::<Vec<_>>();
-        let expect = f([c[0], c[1], c[2]]);
-        assert!((lp.mesh.youngs_modulus_pa[k] - expect).abs() < 1e-5 * expect, "prism {k}");
-    }
 }
 
 #[test]

@@ -122,7 +122,9 @@ pub fn prisms_from_heightfields(face: &HeightField, skull: &HeightField, p: &Sca
 /// Averages E and ν over sample points inside each prism (centroid plus six points at
 /// barycentric (2/3, 1/6, 1/6)-type positions at ¼ and ¾ height), skipping rigid or ignored
 /// samples (E = 0 in the segmentation's convention). Prisms without a soft sample keep their
-/// value. Returns how many prisms got a measured average.
+/// value. Returns how many prisms got a measured average. Collapsed prisms (the pyramids and
+/// tetrahedra of [`super::layered_prisms`]) need nothing special: the points come from the P6 map,
+/// so they lie inside the degenerate prism too.
 pub fn average_materials(mesh: &mut PrismMesh, youngs_modulus_pa: &Volume, poisson_ratio: &Volume) -> Result<usize> {
     if youngs_modulus_pa.dims != poisson_ratio.dims {
         return Err(Error::invalid("E and ν volumes must share one grid"));
