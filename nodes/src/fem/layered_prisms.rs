@@ -165,7 +165,7 @@ impl LayeredPrisms {
 /// The layer at which a vertex with `L − 1` layers stalls in a column of `L` layers: `⌊(L − 1)/2⌋`.
 /// Mid-depth keeps transitions off the skull for `L ≥ 3` and off the skin for every `L ≥ 2`. On
 /// the Lamé cylinder (strain largest at the skull), stalling in the skull layer (`ℓ* = 0`) gave
-/// 1.6–8× larger errors than mid-depth, and `ℓ* = L − 2` was within ±40 % of it.
+/// 1.6–8× larger errors than mid-depth, and `ℓ* = L − 2` gave 0.9–1.6× the mid-depth errors.
 pub fn transition_layer(column_layers: u32) -> u32 {
     column_layers.saturating_sub(1) / 2
 }
