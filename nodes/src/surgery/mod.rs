@@ -8,6 +8,7 @@
 //! | [`affine_basis`] | the exact plan basis: twelve affine generators per bone region and the weights of a move |
 //! | [`grid_sample_of`], [`nodes_in_mask`] | prism-mesh nodes → the grid sample whose ray they lie on → mask value (§10.1 lookup) |
 //! | [`mask_heightfield`], [`mask_of_heightfield`] | a mask carried on the height-field port type (r = 1 inside, 0 outside) |
+//! | [`project::project_to_skull`] | skull surface under the decimated face by radial projection onto the CT bone threshold (§8.1), same triangles |
 //! | [`SurgicalPlan`], [`plan_transforms`] | the planning table (Table 6.1) and one rigid transform per region |
 //! | [`plan_basis`] | plan-basis mode: six rigid generators per region, plan weights, superposition, linearisation error |
 //!
@@ -18,6 +19,7 @@ mod landmark_masks;
 mod masks;
 mod plan;
 pub mod plan_basis;
+pub mod project;
 #[cfg(test)]
 mod tests;
 
