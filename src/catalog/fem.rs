@@ -9,6 +9,7 @@ use crate::param::{PValue, ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticSolver, ElasticityParams, Formulation};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::fem::quality::{describe, ensure_no_inverted_prisms, inverted_prisms};
 use faceflow_nodes::fem::scan_prisms::{average_materials, prisms_from_heightfields, ScanPrismParams};
 use faceflow_nodes::fem::shell::{bottom_and_top_nodes, cylinder_shell, CylinderShellParams};
 use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField, Volume};
@@ -300,6 +301,7 @@ pub(super) fn factorised_model(
     let model = match cached {
         Some(m) => m,
         None => {
+            checked(ensure_no_inverted_prisms(mesh, None))?;
             (ctx.progress)(0.1, "assembling and factorising");
             let m = Arc::new(checked(ElasticModel::new(mesh, dofs, params))?);
             let mut c = model_cache().lock().expect("model cache lock");
@@ -326,11 +328,16 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
     let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        let (n, c, v) = pres.components[i];
+        return Err(NodeError::Other(format!("prescribed displacement of node {n}, component {c} is {v}: check the transform or vector that produced it")));
+    }
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
     (ctx.progress)(0.8, "solving");
     let t1 = Instant::now();
     let sol = checked(model.solve(&values))?;
     let solve_s = t1.elapsed().as_secs_f64();
+    check_not_inverted(mesh, pres, &sol.displacement_mm)?;
     let field = VectorField { positions_mm: mesh.nodes.clone(), vectors_mm: sol.displacement_mm.clone() };
     let skin = deformed_top(mesh, &sol.displacement_mm);
     let mut t = Table::new(&["measure", "value"]);
@@ -348,6 +355,25 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
     }
     Ok(outputs([("displacement", Data::VectorField(field)), ("skin", Data::TriMesh(skin)), ("stats", Data::Table(t))]))
+}
+
+/// Refuses a solution under which prisms invert (a bone move larger than the tissue can follow
+/// in a linear model, or a mask that reaches the skin side), naming the prescribed sets behind
+/// the inverted prisms' nodes.
+fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]]) -> Result<(), NodeError> {
+    let bad = checked(inverted_prisms(mesh, Some(u)))?;
+    if bad.is_empty() {
+        return Ok(());
+    }
+    let mut nodes: Vec<u32> = bad.iter().flat_map(|p| p.nodes).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let blame: Vec<String> = pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} moves {k} of their nodes")).collect();
+    let behind = if blame.is_empty() { "no named prescribed set touches them".to_string() } else { blame.join("; ") };
+    Err(NodeError::Other(format!(
+        "{}. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
+        describe(&bad, 5)
+    )))
 }
 
 /// The skin-side faces (prism tops on no prism's bottom) moved by the displacement.

@@ -114,3 +114,32 @@ fn prescribing_only_z_leaves_rigid_motions_free_and_is_refused_before_solving() 
     assert_eq!(failures[0].0, "solve");
     assert!(failures[0].1.contains("rigid-body motion free"), "{}", failures[0].1);
 }
+
+/// A bone move larger than the tissue is thick (here the skull side pushed 30 mm outward
+/// through a 15 mm shell whose skin is held) inverts prisms: the solve is refused, naming the
+/// inverted prisms and the prescribed set behind them, instead of returning a folded face.
+#[test]
+fn a_move_that_inverts_prisms_is_refused_naming_the_move() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("invert.ron");
+    std::fs::write(
+        &g,
+        r#"Graph(version: 1, nodes: {
+            "shell": (kind: "CylinderShell", params: { n_phi: 24, n_layers: 2, r_inner_mm: 60.0, r_outer_mm: 75.0 }),
+            "skin": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "top", mode: "fixed" }),
+            "too_far": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "bottom", mode: "radial", radial_mm: 30.0, components: ["x", "y"] }),
+            "plane": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "bottom", mode: "fixed", components: ["z"] }),
+            "bcs": (kind: "MergePrescribed", inputs: { a: "skin", b: "plane", c: "too_far" }),
+            "solve": (kind: "SolveElastic", inputs: { mesh: "shell", prescribed: "bcs" }, params: { formulation: "displacement" }),
+        })"#,
+    )
+    .unwrap();
+    let graph = load(&g, &Catalog::standard()).unwrap();
+    let mut engine = Engine::new(None);
+    let (r, _) = run_graph(&graph, &mut engine, 1);
+    let failures = r.failures();
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    let msg = failures[0].1;
+    assert!(msg.contains("invert") && msg.contains("prism "), "{msg}");
+    assert!(msg.contains("node `too_far`"), "the message must name the move: {msg}");
+}
