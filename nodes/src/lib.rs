@@ -3,6 +3,7 @@
 //! Units: lengths in mm, CT intensities in HU, moduli in Pa. Orientation: DICOM LPS
 //! (+x patient left, +y posterior, +z superior; the face looks along −y).
 
+pub mod bivariate;
 pub mod decimate;
 pub mod derivatives;
 pub mod error;

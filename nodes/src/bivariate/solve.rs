@@ -1,0 +1,240 @@
+//! The bivariate solve: plate–membrane skin on springs, iterated until the spring forces settle
+//! (§3.3.3, §6.4.2, spec §12.4, §18.7).
+//!
+//! Unknowns: per Cartesian component `c` the plate–membrane weights `a_c` (value, ∂u, ∂v per
+//! node for N9*, plus edge DOFs for N12). The plate energy acts on each component separately with
+//! the same `K` (as in [`plate`](crate::fem::plate)); the springs couple the components at each
+//! vertex, because a spring resists stretch only along its axis. Equilibrium is
+//!
+//! ```text
+//! R(U) = L f(U) − K U = 0,     f(U) = eq. 6.1 at the current skin positions x_s + u
+//! ```
+//!
+//! The thesis iterates "load → solve K U = F → recompute loads". That plain loop needs K alone to
+//! be invertible (rigid skin vertices) and converges only when the springs are weak against the
+//! plate; a uniform bone translation could not be followed at all. We add the rest tangent of the
+//! springs to the matrix instead, `A = K ⊗ I₃ + L T₀` (`T₀ = k_c Σ c n₀n₀ᵀ` per vertex, a
+//! non-symmetric block matrix, factorised once by sparse LU), and iterate only for the geometric
+//! non-linearity of the spring lengths and directions (modified Newton):
+//!
+//! ```text
+//! A ΔU = R(U_n),   U_{n+1} = U_n + ω ΔU,   until ‖R(U_n)‖ ≤ tol ‖R(0)‖
+//! ```
+//!
+//! Each step is the thesis's loop with `L T₀ U` moved to both sides; its fixed point is the same.
+
+use serde::{Deserialize, Serialize};
+
+use super::loads::{load_interpolation, rest_tangents, spring_forces, spring_stretch_mm, surface_loads};
+use super::springs::SpringMesh;
+use super::surface::{arc_length_chart, AlphaBeta};
+use crate::fem::plate::{assemble_plate_membrane, PlateMembraneParams};
+use crate::fem::sparse::{mat_vec, norm, DirichletSystem, Factorization, FactorizationKind, SparseMatrix};
+use crate::{Error, Result, TriMesh};
+use faer::sparse::{SparseColMat, Triplet};
+
+/// Parameters of [`solve_bivariate`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BivariateParams {
+    /// Surface element and quadrature. Default N9*, order 5.
+    pub plate: PlateMembraneParams,
+    /// The thesis's force scale `k_c` on all spring forces (eq. 6.1). Default 1, range (0, 1e9).
+    pub force_scale: f64,
+    /// Stop when `‖R(U)‖ ≤ tolerance · ‖R(0)‖`. Default 1e-10, range (0, 1).
+    pub tolerance: f64,
+    /// Iteration limit. Default 50, range 1..=10000.
+    pub max_iterations: usize,
+    /// Under-relaxation ω of each update. Default 1, range (0, 1].
+    pub relaxation: f64,
+}
+
+impl Default for BivariateParams {
+    fn default() -> Self {
+        Self {
+            plate: PlateMembraneParams::default(),
+            force_scale: 1.0,
+            tolerance: 1e-10,
+            max_iterations: 50,
+            relaxation: 1.0,
+        }
+    }
+}
+
+impl BivariateParams {
+    /// Rejects out-of-range values.
+    pub fn validate(&self) -> Result<()> {
+        self.plate.validate()?;
+        if !(self.force_scale > 0.0 && self.force_scale < 1e9) {
+            return Err(Error::invalid(format!("force_scale {} must be in (0, 1e9)", self.force_scale)));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(Error::invalid(format!("tolerance {} must be in (0, 1)", self.tolerance)));
+        }
+        if !(1..=10_000).contains(&self.max_iterations) {
+            return Err(Error::invalid(format!("max_iterations {} must be in 1..=10000", self.max_iterations)));
+        }
+        if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
+            return Err(Error::invalid(format!("relaxation {} must be in (0, 1]", self.relaxation)));
+        }
+        Ok(())
+    }
+}
+
+/// Spring-force statistics at the converged state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SpringForceStats {
+    /// Largest vertex traction magnitude `‖f_i‖`, N/mm².
+    pub max_traction_n_per_mm2: f64,
+    /// Mean vertex traction magnitude, N/mm².
+    pub mean_traction_n_per_mm2: f64,
+    /// Largest spring elongation `‖d‖ − ℓ` (springs with stiffness > 0), mm.
+    pub max_stretch_mm: f64,
+    /// Most negative elongation (compression), mm.
+    pub min_stretch_mm: f64,
+}
+
+/// Result of [`solve_bivariate`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BivariateSolution {
+    /// Skin displacement per vertex, mm.
+    pub displacement_mm: Vec<[f64; 3]>,
+    /// `‖R(U_n)‖ / ‖R(0)‖` for n = 0, 1, …, (first entry 1; empty residual → `[0]`).
+    pub residual_history: Vec<f64>,
+    /// Linear solves done.
+    pub iterations: usize,
+    /// Remaining spring traction per skin vertex at the solution, N/mm².
+    pub traction_n_per_mm2: Vec<[f64; 3]>,
+    /// Force statistics.
+    pub forces: SpringForceStats,
+}
+
+/// `A = K ⊗ I₃ + L T₀` on the component-major layout `c·n + dof`.
+fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Result<SparseMatrix> {
+    let n = k.nrows();
+    let mut trip = Vec::new();
+    for (m, off) in [(k, None), (l, Some(()))] {
+        let (cp, ri, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+        for j in 0..m.ncols() {
+            for idx in cp[j]..cp[j + 1] {
+                let (i, v) = (ri[idx], val[idx]);
+                for c in 0..3 {
+                    match off {
+                        None => trip.push(Triplet::new(c * n + i, c * n + j, v)),
+                        Some(()) => {
+                            for (d, &tcd) in t0[j][c].iter().enumerate() {
+                                if tcd != 0.0 {
+                                    trip.push(Triplet::new(c * n + i, d * n + 3 * j, v * tcd));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(3 * n, 3 * n, &trip)
+        .map_err(|e| Error::Numerical(format!("bivariate system assembly failed: {e:?}")))
+}
+
+/// Solves the bivariate model for a bone displacement per skull vertex (mm). `rigid_vertices`
+/// (empty = none) fixes skin vertices with all their DOFs (face mask, §10.2). See the module docs
+/// for the iteration; it fails with the residual history when it does not converge.
+pub fn solve_bivariate(
+    skin: &TriMesh,
+    springs: &SpringMesh,
+    bone_displacement_mm: &[[f64; 3]],
+    alpha_beta: &AlphaBeta,
+    rigid_vertices: &[bool],
+    p: &BivariateParams,
+) -> Result<BivariateSolution> {
+    p.validate()?;
+    let nv = skin.n_vertices();
+    if springs.skin_mm.len() != nv || bone_displacement_mm.len() != springs.skull_mm.len() {
+        return Err(Error::invalid(format!(
+            "skin has {nv} vertices, the spring mesh {} skin and {} skull vertices, and {} bone displacements were given",
+            springs.skin_mm.len(),
+            springs.skull_mm.len(),
+            bone_displacement_mm.len()
+        )));
+    }
+    if !rigid_vertices.is_empty() && rigid_vertices.len() != nv {
+        return Err(Error::invalid(format!("{} rigid flags for {nv} skin vertices", rigid_vertices.len())));
+    }
+    if bone_displacement_mm.iter().flatten().any(|x| !x.is_finite()) {
+        return Err(Error::invalid("bone displacement has a non-finite component"));
+    }
+    let chart = arc_length_chart(skin)?;
+    let surface = alpha_beta.surface_mesh(chart.uv, &skin.triangles)?;
+    let (k, dofs) = assemble_plate_membrane(&surface, &p.plate)?;
+    let n = dofs.n_dofs();
+    let l = load_interpolation(&surface, &dofs, &p.plate)?;
+    let a = system_matrix(&k, &l, &rest_tangents(springs, p.force_scale))?;
+    let rigid = |v: u32| rigid_vertices.get(v as usize).copied().unwrap_or(false);
+    let mut fixed: Vec<usize> = (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
+    fixed.extend(dofs.edges.boundary_edges().chain(dofs.edges.interior_edges().map(|(e, _)| (0, e))).filter_map(
+        |(_, e)| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten(),
+    ));
+    fixed.sort_unstable();
+    fixed.dedup();
+    let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
+    let system = DirichletSystem::new(&a, &constrained)?;
+    let zeros = vec![0.0; constrained.len()];
+    let lu = Factorization::new(system.k_ff(), FactorizationKind::Lu)?;
+    let nodal = |u: &[f64]| -> Vec<[f64; 3]> { (0..nv).map(|v| std::array::from_fn(|c| u[c * n + 3 * v])).collect() };
+    let residual = |u: &[f64]| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+        let f = spring_forces(springs, &nodal(u), bone_displacement_mm, p.force_scale)?;
+        let loads = surface_loads(&l, &f);
+        let mut r = Vec::with_capacity(3 * n);
+        for (c, load) in loads.iter().enumerate() {
+            let ku = mat_vec(&k, &u[c * n..(c + 1) * n]);
+            r.extend(load.iter().zip(ku).map(|(a, b)| a - b));
+        }
+        Ok((system.reduced_rhs(&r, &zeros)?, f))
+    };
+    let mut u = vec![0.0; 3 * n];
+    let (mut r, mut f) = residual(&u)?;
+    let r0 = norm(&r);
+    let mut history = vec![if r0 > 0.0 { 1.0 } else { 0.0 }];
+    let mut iterations = 0;
+    while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
+        if iterations == p.max_iterations {
+            return Err(Error::Numerical(format!(
+                "the bivariate iteration did not converge in {} iterations (relative residuals {:?}); \
+                 raise max_iterations, lower relaxation, or soften the springs (force_scale)",
+                p.max_iterations, history
+            )));
+        }
+        let du = lu.solve(&r)?;
+        let check = norm(&mat_vec(system.k_ff(), &du).iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>());
+        if !(check <= 1e-6 * norm(&r)) {
+            return Err(Error::Numerical(format!(
+                "the bivariate system is singular (linear-solve residual {check:.3e}): the springs and rigid \
+                 vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
+            )));
+        }
+        for (g, d) in system.free_dofs().iter().zip(du) {
+            u[*g] += p.relaxation * d;
+        }
+        iterations += 1;
+        (r, f) = residual(&u)?;
+        let rel = norm(&r) / r0;
+        history.push(rel);
+        if !(rel < 1e6) {
+            return Err(Error::Numerical(format!(
+                "the bivariate iteration diverged (relative residuals {history:?}); lower relaxation or force_scale"
+            )));
+        }
+    }
+    let displacement_mm = nodal(&u);
+    let stretch = spring_stretch_mm(springs, &displacement_mm, bone_displacement_mm)?;
+    let live = || stretch.iter().zip(&springs.springs).filter(|(_, s)| s.stiffness_n_per_mm3 > 0.0).map(|(x, _)| *x);
+    let mags: Vec<f64> = f.iter().map(|v| norm(v)).collect();
+    let forces = SpringForceStats {
+        max_traction_n_per_mm2: mags.iter().copied().fold(0.0, f64::max),
+        mean_traction_n_per_mm2: mags.iter().sum::<f64>() / nv as f64,
+        max_stretch_mm: live().fold(f64::NEG_INFINITY, f64::max).max(0.0),
+        min_stretch_mm: live().fold(f64::INFINITY, f64::min).min(0.0),
+    };
+    Ok(BivariateSolution { displacement_mm, residual_history: history, iterations, traction_n_per_mm2: f, forces })
+}
