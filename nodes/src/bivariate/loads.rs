@@ -95,25 +95,77 @@ pub fn spring_forces(
     Ok(f)
 }
 
-/// Tangent of eq. 6.1 at rest, per skin vertex: `−∂f_i/∂u_i = k_c Σ_s c_s n_s n_sᵀ` with the rest
-/// axis `n_s` (`c_s I` for a zero-length spring). Symmetric positive semidefinite.
-pub fn rest_tangents(springs: &SpringMesh, force_scale: f64) -> Vec<[[f64; 3]; 3]> {
-    let mut t = vec![[[0.0; 3]; 3]; springs.skin_mm.len()];
+/// Eq. 6.1 linearised about the rest axes `n₀` (small displacements, like the trivariate
+/// model's linear elasticity): `f_i = k_c Σ_s c_s n₀ (n₀·(τ_j − u_i))`. Linear, so the bivariate
+/// solve converges in one step.
+pub fn spring_forces_linearised(
+    springs: &SpringMesh,
+    skin_u: &[[f64; 3]],
+    bone_u: &[[f64; 3]],
+    force_scale: f64,
+) -> Result<Vec<[f64; 3]>> {
+    check_len("skin displacement", skin_u.len(), springs.skin_mm.len())?;
+    check_len("bone displacement", bone_u.len(), springs.skull_mm.len())?;
+    let mut f = vec![[0.0; 3]; springs.skin_mm.len()];
     for s in &springs.springs {
         let k = force_scale * s.stiffness_n_per_mm3;
         if k == 0.0 {
             continue;
         }
-        let d = sub(springs.skull_mm[s.skull as usize], springs.skin_mm[s.skin as usize]);
-        let l = norm3(d);
+        let (i, j) = (s.skin as usize, s.skull as usize);
+        let rel = sub(bone_u[j], skin_u[i]);
+        let d0 = sub(springs.skull_mm[j], springs.skin_mm[i]);
+        let l = norm3(d0);
+        for c in 0..3 {
+            f[i][c] += if l > 0.0 { k * d0[c] * (0..3).map(|a| d0[a] * rel[a]).sum::<f64>() / (l * l) } else { k * rel[c] };
+        }
+    }
+    Ok(f)
+}
+
+/// Springs whose current axis points against its rest axis (`d·d₀ ≤ 0`): the bone end has moved
+/// past the skin end, where eq. 6.1 flips from pushing to pulling.
+pub fn turned_over_springs(springs: &SpringMesh, skin_u: &[[f64; 3]], bone_u: &[[f64; 3]]) -> usize {
+    axes(springs, skin_u, bone_u)
+        .iter()
+        .zip(&springs.springs)
+        .filter(|(d, s)| {
+            let d0 = sub(springs.skull_mm[s.skull as usize], springs.skin_mm[s.skin as usize]);
+            s.stiffness_n_per_mm3 > 0.0 && s.rest_length_mm > 0.0 && (0..3).map(|a| d[a] * d0[a]).sum::<f64>() <= 0.0
+        })
+        .count()
+}
+
+/// Tangent of eq. 6.1 per skin vertex, `T_i ≈ −∂f_i/∂u_i = k_c Σ_s c_s (n nᵀ + max(0, 1 − ℓ/‖d‖)
+/// (I − n nᵀ))` along the current axes `n = d/‖d‖` (`c_s I` for a spring of zero current length).
+/// The lateral (geometric) term of a compressed spring is negative; it is dropped so `T_i` stays
+/// positive semidefinite. At rest (`u = τ = 0`) this is `k_c Σ c n₀n₀ᵀ`.
+pub fn spring_tangents(
+    springs: &SpringMesh,
+    skin_u: &[[f64; 3]],
+    bone_u: &[[f64; 3]],
+    force_scale: f64,
+) -> Result<Vec<[[f64; 3]; 3]>> {
+    check_len("skin displacement", skin_u.len(), springs.skin_mm.len())?;
+    check_len("bone displacement", bone_u.len(), springs.skull_mm.len())?;
+    let mut t = vec![[[0.0; 3]; 3]; springs.skin_mm.len()];
+    for (d, s) in axes(springs, skin_u, bone_u).iter().zip(&springs.springs) {
+        let k = force_scale * s.stiffness_n_per_mm3;
+        if k == 0.0 {
+            continue;
+        }
+        let l = norm3(*d);
+        let lateral = if l > 0.0 { (1.0 - s.rest_length_mm / l).max(0.0) } else { 1.0 };
         let ti = &mut t[s.skin as usize];
         for a in 0..3 {
             for b in 0..3 {
-                ti[a][b] += if l > 0.0 { k * d[a] * d[b] / (l * l) } else if a == b { k } else { 0.0 };
+                let nn = if l > 0.0 { d[a] * d[b] / (l * l) } else { 0.0 };
+                let id = if a == b { 1.0 } else { 0.0 };
+                ti[a][b] += k * (nn + lateral * (id - nn));
             }
         }
     }
-    t
+    Ok(t)
 }
 
 /// `L[dof][node] = ∫ Φ_dof N3_node du dv` (eq. 6.3 with the N3 force field of eq. 6.2):

@@ -8,7 +8,7 @@
 //! | [`build_spring_mesh`], [`SpringMesh`] | main + strut springs, rest lengths, stiffnesses (N/mm³) |
 //! | [`spring_forces`], [`load_interpolation`], [`surface_loads`] | eq. 6.1 tractions, N3-interpolated loads (6.2–6.3) |
 //! | [`alpha_beta_from_masks`], [`arc_length_chart`] | α, β per triangle from (φ, z) masks; surface parameters |
-//! | [`solve_bivariate`] | modified-Newton iteration until the spring forces settle |
+//! | [`solve_bivariate`] | (modified) Newton iteration until the spring forces settle |
 //!
 //! Units: lengths mm; c(x) N/mm² (a 1D tissue modulus); spring stiffness `c_k` N/mm³ (traction
 //! per mm of stretch, = c/ℓ for a uniform column); tractions N/mm²; α N/mm; β N·mm (with the
@@ -25,8 +25,8 @@ mod tests;
 #[cfg(test)]
 mod tests_compare;
 
-pub use self::loads::{load_interpolation, rest_tangents, spring_forces, spring_stretch_mm, surface_loads};
-pub use self::solve::{solve_bivariate, BivariateParams, BivariateSolution, SpringForceStats};
+pub use self::loads::{load_interpolation, spring_forces, spring_forces_linearised, spring_tangents, turned_over_springs, spring_stretch_mm, surface_loads};
+pub use self::solve::{solve_bivariate, BivariateParams, BivariateSolution, SpringForceStats, Tangent};
 pub use self::springs::{
     build_spring_mesh, build_spring_mesh_uniform, one_rings, Spring, SpringKind, SpringMesh, SpringParams,
     NO_BONE_ATTRIBUTE,

@@ -12,20 +12,29 @@
 //!
 //! The thesis iterates "load → solve K U = F → recompute loads". That plain loop needs K alone to
 //! be invertible (rigid skin vertices) and converges only when the springs are weak against the
-//! plate; a uniform bone translation could not be followed at all. We add the rest tangent of the
-//! springs to the matrix instead, `A = K ⊗ I₃ + L T₀` (`T₀ = k_c Σ c n₀n₀ᵀ` per vertex, a
-//! non-symmetric block matrix, factorised once by sparse LU), and iterate only for the geometric
-//! non-linearity of the spring lengths and directions (modified Newton):
+//! plate; a uniform bone translation could not be followed at all. We add the spring tangent to
+//! the matrix instead, `A = K ⊗ I₃ + L T` (`T` per vertex from [`spring_tangents`], a
+//! non-symmetric block matrix, sparse LU), and iterate only for the geometric non-linearity of
+//! the spring lengths and directions:
 //!
 //! ```text
-//! A ΔU = R(U_n),   U_{n+1} = U_n + ω ΔU,   until ‖R(U_n)‖ ≤ tol ‖R(0)‖
+//! A ΔU = R(U_n),   U_{n+1} = U_n + ω 2^{-h} ΔU,   until ‖R(U_n)‖ ≤ tol ‖R(0)‖
 //! ```
 //!
-//! Each step is the thesis's loop with `L T₀ U` moved to both sides; its fixed point is the same.
+//! Each step is the thesis's loop with `L T U` moved to both sides; its fixed point is the same.
+//! [`Tangent::Rest`] factorises once (`T₀ = k_c Σ c n₀n₀ᵀ`, modified Newton, linear convergence);
+//! [`Tangent::Current`] (default) refactorises at every iterate (Newton), which the phantom needs:
+//! where the bone moves by more than the tissue is thick, the springs turn far from their rest
+//! axes and the rest tangent diverges. `h` halvings (backtracking) keep ‖R‖ decreasing.
+//!
+//! [`spring_tangents`]: super::spring_tangents
 
 use serde::{Deserialize, Serialize};
 
-use super::loads::{load_interpolation, rest_tangents, spring_forces, spring_stretch_mm, surface_loads};
+use super::loads::{
+    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, surface_loads,
+    turned_over_springs,
+};
 use super::springs::SpringMesh;
 use super::surface::{arc_length_chart, AlphaBeta};
 use crate::fem::plate::{assemble_plate_membrane, PlateMembraneParams};
@@ -47,6 +56,26 @@ pub struct BivariateParams {
     pub max_iterations: usize,
     /// Under-relaxation ω of each update. Default 1, range (0, 1].
     pub relaxation: f64,
+    /// Which spring tangent the matrix carries. Default `Current`.
+    pub tangent: Tangent,
+    /// Use eq. 6.1 linearised about the rest axes ([`spring_forces_linearised`]) instead of the
+    /// full non-linear springs: one step, comparable with the linear trivariate model. Default false.
+    ///
+    /// [`spring_forces_linearised`]: super::spring_forces_linearised
+    pub linearised_springs: bool,
+    /// Step halvings allowed when a step does not lower the residual (0 = none). Default 12, range 0..=40.
+    pub max_halvings: usize,
+}
+
+/// The spring tangent in the iteration matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Tangent {
+    /// Rest tangent `k_c Σ c n₀n₀ᵀ`: one factorisation, linear convergence (modified Newton).
+    Rest,
+    /// Tangent at the current state, refactorised every iteration (Newton without the
+    /// destabilising lateral term of compressed springs): robust for moves comparable to the
+    /// tissue thickness.
+    Current,
 }
 
 impl Default for BivariateParams {
@@ -57,6 +86,9 @@ impl Default for BivariateParams {
             tolerance: 1e-10,
             max_iterations: 50,
             relaxation: 1.0,
+            tangent: Tangent::Current,
+            linearised_springs: false,
+            max_halvings: 12,
         }
     }
 }
@@ -76,6 +108,9 @@ impl BivariateParams {
         }
         if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
             return Err(Error::invalid(format!("relaxation {} must be in (0, 1]", self.relaxation)));
+        }
+        if self.max_halvings > 40 {
+            return Err(Error::invalid(format!("max_halvings {} must be in 0..=40", self.max_halvings)));
         }
         Ok(())
     }
@@ -169,21 +204,32 @@ pub fn solve_bivariate(
     let (k, dofs) = assemble_plate_membrane(&surface, &p.plate)?;
     let n = dofs.n_dofs();
     let l = load_interpolation(&surface, &dofs, &p.plate)?;
-    let a = system_matrix(&k, &l, &rest_tangents(springs, p.force_scale))?;
     let rigid = |v: u32| rigid_vertices.get(v as usize).copied().unwrap_or(false);
-    let mut fixed: Vec<usize> = (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
-    fixed.extend(dofs.edges.boundary_edges().chain(dofs.edges.interior_edges().map(|(e, _)| (0, e))).filter_map(
-        |(_, e)| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten(),
-    ));
+    let mut fixed: Vec<usize> =
+        (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
+    let edges = dofs.edges.boundary_edges().map(|(_, e)| e).chain(dofs.edges.interior_edges().map(|(e, _)| e));
+    fixed.extend(edges.filter_map(|e| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten()));
     fixed.sort_unstable();
     fixed.dedup();
     let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
-    let system = DirichletSystem::new(&a, &constrained)?;
     let zeros = vec![0.0; constrained.len()];
-    let lu = Factorization::new(system.k_ff(), FactorizationKind::Lu)?;
     let nodal = |u: &[f64]| -> Vec<[f64; 3]> { (0..nv).map(|v| std::array::from_fn(|c| u[c * n + 3 * v])).collect() };
-    let residual = |u: &[f64]| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
-        let f = spring_forces(springs, &nodal(u), bone_displacement_mm, p.force_scale)?;
+    let factorise = |u: &[f64]| -> Result<(DirichletSystem, Factorization)> {
+        let zero = vec![[0.0; 3]; nv];
+        let t = if p.linearised_springs {
+            spring_tangents(springs, &zero, &vec![[0.0; 3]; springs.skull_mm.len()], p.force_scale)?
+        } else {
+            spring_tangents(springs, &nodal(u), bone_displacement_mm, p.force_scale)?
+        };
+        let system = DirichletSystem::new(&system_matrix(&k, &l, &t)?, &constrained)?;
+        let lu = Factorization::new(system.k_ff(), FactorizationKind::Lu)?;
+        Ok((system, lu))
+    };
+    let (mut system, mut lu) = factorise(&vec![0.0; 3 * n])?;
+    // R(U) on the free DOFs (the constrained ones stay 0).
+    let residual = |u: &[f64], system: &DirichletSystem| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+        let law = if p.linearised_springs { spring_forces_linearised } else { spring_forces };
+        let f = law(springs, &nodal(u), bone_displacement_mm, p.force_scale)?;
         let loads = surface_loads(&l, &f);
         let mut r = Vec::with_capacity(3 * n);
         for (c, load) in loads.iter().enumerate() {
@@ -193,17 +239,23 @@ pub fn solve_bivariate(
         Ok((system.reduced_rhs(&r, &zeros)?, f))
     };
     let mut u = vec![0.0; 3 * n];
-    let (mut r, mut f) = residual(&u)?;
+    let (mut r, mut f) = residual(&u, &system)?;
     let r0 = norm(&r);
     let mut history = vec![if r0 > 0.0 { 1.0 } else { 0.0 }];
     let mut iterations = 0;
     while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
         if iterations == p.max_iterations {
             return Err(Error::Numerical(format!(
-                "the bivariate iteration did not converge in {} iterations (relative residuals {:?}); \
-                 raise max_iterations, lower relaxation, or soften the springs (force_scale)",
-                p.max_iterations, history
+                "the bivariate iteration did not converge in {} iterations (relative residuals {:?}; {} springs \
+                 turned over, their bone end moved past the skin end); raise max_iterations, soften the springs \
+                 (force_scale), or use linearised_springs",
+                p.max_iterations,
+                history,
+                turned_over_springs(springs, &nodal(&u), bone_displacement_mm)
             )));
+        }
+        if iterations > 0 && p.tangent == Tangent::Current && !p.linearised_springs {
+            (system, lu) = factorise(&u)?;
         }
         let du = lu.solve(&r)?;
         let check = norm(&mat_vec(system.k_ff(), &du).iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>());
@@ -213,11 +265,22 @@ pub fn solve_bivariate(
                  vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
             )));
         }
-        for (g, d) in system.free_dofs().iter().zip(du) {
-            u[*g] += p.relaxation * d;
+        // Backtracking: halve the step until the residual drops.
+        let (r_now, mut omega, mut halvings) = (norm(&r), p.relaxation, 0);
+        loop {
+            let mut trial = u.clone();
+            for (g, d) in system.free_dofs().iter().zip(&du) {
+                trial[*g] += omega * d;
+            }
+            let (rt, ft) = residual(&trial, &system)?;
+            if norm(&rt) < r_now || halvings >= p.max_halvings {
+                (u, r, f) = (trial, rt, ft);
+                break;
+            }
+            omega *= 0.5;
+            halvings += 1;
         }
         iterations += 1;
-        (r, f) = residual(&u)?;
         let rel = norm(&r) / r0;
         history.push(rel);
         if !(rel < 1e6) {

@@ -197,11 +197,20 @@ fn the_residual_history_decreases_monotonically_to_the_tolerance_on_a_curved_pat
     let (skin, skull) = patch(60.0, 50.0);
     let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
     let (ab, p) = soft_patch_params();
-    let s = solve_bivariate(&skin, &m, &local_move(&skull, 4.0), &ab, &[], &p).unwrap();
-    eprintln!("local 4 mm move: {} iterations, residuals {:?}", s.iterations, s.residual_history);
-    assert!(s.iterations >= 2, "the spring directions make the problem non-linear");
-    assert!(s.residual_history.windows(2).all(|w| w[1] < w[0]), "{:?}", s.residual_history);
-    assert!(*s.residual_history.last().unwrap() <= p.tolerance);
+    let mut last = None;
+    for tangent in [Tangent::Current, Tangent::Rest] {
+        let p = BivariateParams { tangent, ..p.clone() };
+        let s = solve_bivariate(&skin, &m, &local_move(&skull, 4.0), &ab, &[], &p).unwrap();
+        eprintln!("local 4 mm move, {tangent:?} tangent: {} iterations, residuals {:?}", s.iterations, s.residual_history);
+        assert!(s.iterations >= 2, "the spring directions make the problem non-linear");
+        assert!(s.residual_history.windows(2).all(|w| w[1] < w[0]), "{:?}", s.residual_history);
+        assert!(*s.residual_history.last().unwrap() <= p.tolerance);
+        // Both tangents converge to the same equilibrium.
+        if let Some(prev) = last.replace(s.displacement_mm.clone()) {
+            let d = s.displacement_mm.iter().zip(&prev).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()));
+            assert!(d.fold(0.0, f64::max) < 1e-9);
+        }
+    }
 }
 
 #[test]
@@ -249,7 +258,7 @@ fn main_springs_alone_cannot_hold_the_skin_and_say_so() {
     let e = solve_bivariate(&skin, &m, &vec![[0.0, 0.0, 2.0]; skull.n_vertices()], &ab, &[], &bp)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("singular") || e.contains("diverged"), "{e}");
+    assert!(e.contains("singular") || e.contains("diverged") || e.contains("did not converge"), "{e}");
 }
 
 #[test]
