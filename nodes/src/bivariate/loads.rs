@@ -42,11 +42,10 @@ fn axes(springs: &SpringMesh, skin_u: &[[f64; 3]], bone_u: &[[f64; 3]]) -> Vec<[
             let (i, j) = (s.skin as usize, s.skull as usize);
             let b = springs.skull_mm[j];
             let x = springs.skin_mm[i];
-            sub([b[0] + bone_u[j][0], b[1] + bone_u[j][1], b[2] + bone_u[j][2]], [
-                x[0] + skin_u[i][0],
-                x[1] + skin_u[i][1],
-                x[2] + skin_u[i][2],
-            ])
+            sub(
+                [b[0] + bone_u[j][0], b[1] + bone_u[j][1], b[2] + bone_u[j][2]],
+                [x[0] + skin_u[i][0], x[1] + skin_u[i][1], x[2] + skin_u[i][2]],
+            )
         })
         .collect()
 }
@@ -117,7 +116,8 @@ pub fn spring_forces_linearised(
         let d0 = sub(springs.skull_mm[j], springs.skin_mm[i]);
         let l = norm3(d0);
         for c in 0..3 {
-            f[i][c] += if l > 0.0 { k * d0[c] * (0..3).map(|a| d0[a] * rel[a]).sum::<f64>() / (l * l) } else { k * rel[c] };
+            f[i][c] +=
+                if l > 0.0 { k * d0[c] * (0..3).map(|a| d0[a] * rel[a]).sum::<f64>() / (l * l) } else { k * rel[c] };
         }
     }
     Ok(f)
@@ -170,7 +170,11 @@ pub fn spring_tangents(
 
 /// `L[dof][node] = ∫ Φ_dof N3_node du dv` (eq. 6.3 with the N3 force field of eq. 6.2):
 /// `n_dofs × n_nodes`, so the load of one component is `L f`.
-pub fn load_interpolation(mesh: &SurfaceMesh, dofs: &SurfaceDofs, params: &PlateMembraneParams) -> Result<SparseMatrix> {
+pub fn load_interpolation(
+    mesh: &SurfaceMesh,
+    dofs: &SurfaceDofs,
+    params: &PlateMembraneParams,
+) -> Result<SparseMatrix> {
     let rule = TriangleRule::vertex_collapsed(params.quadrature_order)?;
     let per: Vec<Vec<Triplet<usize, usize, f64>>> = (0..mesh.triangles.len())
         .into_par_iter()

@@ -14,6 +14,9 @@
 //! per mm of stretch, = c/ℓ for a uniform column); tractions N/mm²; α N/mm; β N·mm (with the
 //! arc-length parameters `(R̄ φ, z)` in mm). The thesis leaves all of these unspecified.
 
+// Negated comparisons deliberately reject NaN; index loops mirror the 3×3 tensor notation.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 mod loads;
 mod solve;
 mod springs;
@@ -25,7 +28,10 @@ mod tests;
 #[cfg(test)]
 mod tests_compare;
 
-pub use self::loads::{load_interpolation, spring_forces, spring_forces_linearised, spring_tangents, turned_over_springs, spring_stretch_mm, surface_loads};
+pub use self::loads::{
+    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, surface_loads,
+    turned_over_springs,
+};
 pub use self::solve::{solve_bivariate, BivariateParams, BivariateSolution, SpringForceStats, Tangent};
 pub use self::springs::{
     build_spring_mesh, build_spring_mesh_uniform, one_rings, Spring, SpringKind, SpringMesh, SpringParams,

@@ -80,7 +80,9 @@ pub fn stiffness_volume_from_ct(ct: &Volume, knots: &[StiffnessKnot]) -> Result<
         return Err(Error::invalid("no deformable tissue among the stiffness knots; springs would have no compliance"));
     }
     if knots.windows(2).any(|w| !(w[0].centroid_hu < w[1].centroid_hu)) {
-        return Err(Error::invalid("stiffness knots must have distinct centroids sorted ascending (use stiffness_knots)"));
+        return Err(Error::invalid(
+            "stiffness knots must have distinct centroids sorted ascending (use stiffness_knots)",
+        ));
     }
     let thresholds: Vec<f64> = knots.windows(2).map(|w| 0.5 * (w[0].centroid_hu + w[1].centroid_hu)).collect();
     let interp = |hu: f64| -> f64 {

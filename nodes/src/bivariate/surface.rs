@@ -170,7 +170,9 @@ pub fn alpha_beta_from_masks(
     for (t, tri) in triangles.iter().enumerate() {
         let mut c = [0.0; 2];
         for &v in tri {
-            let q = chart.get(v as usize).ok_or_else(|| Error::invalid(format!("triangle {t} references a vertex past the chart")))?;
+            let q = chart
+                .get(v as usize)
+                .ok_or_else(|| Error::invalid(format!("triangle {t} references a vertex past the chart")))?;
             c[0] += q[0] / 3.0;
             c[1] += q[1] / 3.0;
         }

@@ -140,7 +140,8 @@ fn uniform_bone_translation_along_the_main_springs_gives_c_delta_per_vertex() {
 fn the_load_vector_integrates_the_linearly_interpolated_traction() {
     let (uv, triangles) = structured_square_mesh(3, 12.0);
     let nt = triangles.len();
-    let mesh = SurfaceMesh { nodes_uv: uv.clone(), triangles, alpha: vec![[1.0, 0.0, 1.0]; nt], beta: vec![[1.0; 3]; nt] };
+    let mesh =
+        SurfaceMesh { nodes_uv: uv.clone(), triangles, alpha: vec![[1.0, 0.0, 1.0]; nt], beta: vec![[1.0; 3]; nt] };
     let params = PlateMembraneParams::default();
     let (_, dofs) = assemble_plate_membrane(&mesh, &params).unwrap();
     let l = load_interpolation(&mesh, &dofs, &params).unwrap();
@@ -184,7 +185,10 @@ fn a_uniform_bone_translation_translates_the_whole_skin() {
 /// Skull vertices within one ray and one slice of (φ = 0, z = 30 mm) move `delta_mm` anteriorly.
 fn local_move(skull: &TriMesh, delta_mm: f64) -> Vec<[f64; 3]> {
     let chart = skull.chart.as_ref().unwrap();
-    chart.iter().map(|[phi, z]| if phi.abs() < 0.15 && (z - 30.0).abs() < 7.0 { [0.0, -delta_mm, 0.0] } else { [0.0; 3] }).collect()
+    chart
+        .iter()
+        .map(|[phi, z]| if phi.abs() < 0.15 && (z - 30.0).abs() < 7.0 { [0.0, -delta_mm, 0.0] } else { [0.0; 3] })
+        .collect()
 }
 
 fn vertex_at(mesh: &TriMesh, phi: f64, z: f64) -> usize {
@@ -201,7 +205,10 @@ fn the_residual_history_decreases_monotonically_to_the_tolerance_on_a_curved_pat
     for tangent in [Tangent::Current, Tangent::Rest] {
         let p = BivariateParams { tangent, ..p.clone() };
         let s = solve_bivariate(&skin, &m, &local_move(&skull, 4.0), &ab, &[], &p).unwrap();
-        eprintln!("local 4 mm move, {tangent:?} tangent: {} iterations, residuals {:?}", s.iterations, s.residual_history);
+        eprintln!(
+            "local 4 mm move, {tangent:?} tangent: {} iterations, residuals {:?}",
+            s.iterations, s.residual_history
+        );
         assert!(s.iterations >= 2, "the spring directions make the problem non-linear");
         assert!(s.residual_history.windows(2).all(|w| w[1] < w[0]), "{:?}", s.residual_history);
         assert!(*s.residual_history.last().unwrap() <= p.tolerance);
@@ -255,9 +262,8 @@ fn main_springs_alone_cannot_hold_the_skin_and_say_so() {
     let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &p).unwrap();
     let (ab, bp) = soft_patch_params();
     // Radial springs do not resist sliding along the cylinder axis, and neither does the plate.
-    let e = solve_bivariate(&skin, &m, &vec![[0.0, 0.0, 2.0]; skull.n_vertices()], &ab, &[], &bp)
-        .unwrap_err()
-        .to_string();
+    let e =
+        solve_bivariate(&skin, &m, &vec![[0.0, 0.0, 2.0]; skull.n_vertices()], &ab, &[], &bp).unwrap_err().to_string();
     assert!(e.contains("singular") || e.contains("diverged") || e.contains("did not converge"), "{e}");
 }
 

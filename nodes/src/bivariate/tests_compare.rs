@@ -24,7 +24,8 @@ fn nearest(points: &[[f64; 3]], ids: impl Iterator<Item = usize>, q: [f64; 3]) -
 #[ignore = "builds the phantom, a range scan and both models (about a minute in debug); prints the comparison"]
 fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     let advance = [0.0, -6.0, 0.0];
-    let pp = PhantomParams { dims: [80, 92, 100], spacing_mm: [2.4; 3], mandibular_retrusion_mm: 6.0, ..Default::default() };
+    let pp =
+        PhantomParams { dims: [80, 92, 100], spacing_mm: [2.4; 3], mandibular_retrusion_mm: 6.0, ..Default::default() };
     let t0 = Instant::now();
     let ph = head_phantom(&pp).unwrap();
     let sp = RangeScanParams {
@@ -67,7 +68,8 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     let mut springs = build_spring_mesh(&face, &skull, &c_vol, &SpringParams::default()).unwrap();
     let n_detached = springs.detach(&detached).unwrap();
     let rigid = springs.springs.iter().filter(|s| s.stiffness_n_per_mm3 > 0.0 && s.series.soft_length_mm == 0.0);
-    let lengths: Vec<f64> = springs.springs.iter().filter(|s| s.kind == SpringKind::Main).map(|s| s.rest_length_mm).collect();
+    let lengths: Vec<f64> =
+        springs.springs.iter().filter(|s| s.kind == SpringKind::Main).map(|s| s.rest_length_mm).collect();
     eprintln!(
         "{} springs without soft tissue (rigid penalty); main spring length {:.1}..{:.1} mm",
         rigid.count(),
