@@ -330,7 +330,9 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         let (n, c, v) = pres.components[i];
-        return Err(NodeError::Other(format!("prescribed displacement of node {n}, component {c} is {v}: check the transform or vector that produced it")));
+        return Err(NodeError::Other(format!(
+            "prescribed displacement of node {n}, component {c} is {v}: check the transform or vector that produced it"
+        )));
     }
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
     (ctx.progress)(0.8, "solving");
@@ -368,11 +370,28 @@ fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]]) -> Re
     let mut nodes: Vec<u32> = bad.iter().flat_map(|p| p.nodes).collect();
     nodes.sort_unstable();
     nodes.dedup();
-    let blame: Vec<String> = pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} moves {k} of their nodes")).collect();
+    let blame: Vec<String> =
+        pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} moves {k} of their nodes")).collect();
     let behind = if blame.is_empty() { "no named prescribed set touches them".to_string() } else { blame.join("; ") };
+    let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j)).expect("non-empty");
+    if std::env::var_os("FACEFLOW_DEBUG_INVERTED").is_some() {
+        for p in bad.iter().take(6) {
+            for &n in &p.nodes {
+                eprintln!("prism {} node {n}: x {:?} u {:?}", p.prism, mesh.nodes[n as usize], u[n as usize]);
+            }
+        }
+    }
+    let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {
+        let x = mesh.nodes[n as usize];
+        [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
+    });
     Err(NodeError::Other(format!(
-        "{}. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
-        describe(&bad, 5)
+        "{}. The worst, prism {}, sits at ({:.1}, {:.1}, {:.1}) mm. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
+        describe(&bad, 5),
+        worst.prism,
+        c[0],
+        c[1],
+        c[2]
     )))
 }
 

@@ -13,6 +13,34 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(decimate_spec(), run_decimate));
     c.register(FnNode::new(distance_spec(), run_distance));
     c.register(FnNode::new(derivatives_spec(), run_derivatives));
+    c.register(FnNode::new(crop_spec(), run_crop).with_check(check_crop));
+}
+
+fn crop_spec() -> NodeSpec {
+    spec(
+        "CropMesh",
+        "Keeps the triangles whose vertices all lie in the slab z_min_mm ≤ z ≤ z_max_mm (LPS, mm) and drops unused vertices, carrying normals, chart, uv, colours and attributes: e.g. the face model's domain above the neck, where radial rays below the mandible find no bone.",
+        vec![PortSpec::new("mesh", T::TriMesh, "the mesh")],
+        vec![PortSpec::new("mesh", T::TriMesh, "the cropped mesh")],
+        vec![
+            ParamSpec::float("z_min_mm", -1e4, -1e4, 1e4, "mm", "lowest z kept"),
+            ParamSpec::float("z_max_mm", 1e4, -1e4, 1e4, "mm", "highest z kept"),
+        ],
+    )
+}
+
+fn check_crop(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    match (p.f64("z_min_mm"), p.f64("z_max_mm")) {
+        (Ok(lo), Ok(hi)) if lo >= hi => vec![("z_max_mm", format!("z_max_mm = {hi} must exceed z_min_mm = {lo}"))],
+        _ => vec![],
+    }
+}
+
+fn run_crop(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mesh: &TriMesh = ctx.input("mesh")?;
+    let out =
+        checked(faceflow_nodes::mesh_ops::crop_z(mesh, ctx.params.f64("z_min_mm")?, ctx.params.f64("z_max_mm")?))?;
+    Ok(outputs([("mesh", Data::TriMesh(out))]))
 }
 
 fn spec(

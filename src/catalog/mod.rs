@@ -5,6 +5,7 @@ mod fem;
 mod fn_node;
 mod imaging;
 mod mesh;
+mod model_mesh;
 mod registration;
 mod render;
 mod surgery;
@@ -29,6 +30,7 @@ impl Catalog {
         util::register(&mut c);
         imaging::register(&mut c);
         fem::register(&mut c);
+        model_mesh::register(&mut c);
         mesh::register(&mut c);
         registration::register(&mut c);
         render::register(&mut c);

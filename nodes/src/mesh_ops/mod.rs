@@ -6,11 +6,13 @@
 //! says `_in_place`. Per-vertex data (normals, chart, uv, colours, attributes) is carried through
 //! by [`submesh`].
 
+mod crop;
 mod distance;
 mod measure;
 mod smooth;
 mod topology;
 
+pub use self::crop::crop_z;
 pub use self::distance::{closest_point_on_triangle, hausdorff_distance, mesh_distance, DistanceStats, TriangleGrid};
 pub use self::measure::{
     chart_flipped_triangles, min_angle_histogram, signed_volume, surface_area, triangle_min_angles_deg,

@@ -5,7 +5,8 @@
 //! most half a voxel and trilinear CT sampling. The walk stops at the first sample at or above
 //! `bone_threshold_hu`, and bisection then refines the crossing. Without bone before
 //! `min_radius_mm` (orbits, nasal cavity, or a ray that leaves the CT), the skull point goes to
-//! `min_radius_mm` and the vertex is flagged `no_bone`. The skull mesh keeps the face's triangles
+//! `min_radius_mm` and the vertex is flagged `no_bone`; a skin point already inside that radius
+//! (the top of the head) walks down to `min_thickness_mm` below the skin at most. The skull mesh keeps the face's triangles
 //! and chart, so skin vertex `i` sits above skull vertex `i` ([`crate::fem::layered_prisms`]).
 
 use rayon::prelude::*;
@@ -96,13 +97,16 @@ fn project_vertex(
 ) -> Result<([f64; 3], f64, bool, bool)> {
     let (dx, dy) = (x[0] - axis[0], x[1] - axis[1]);
     let r = dx.hypot(dy);
-    if r.is_nan() || r <= p.min_radius_mm {
+    if r.is_nan() || r <= p.min_thickness_mm.max(1e-9) {
         return Err(Error::invalid(format!(
-            "vertex {v} at {x:?} mm lies {r:.2} mm from the axis {axis:?}, not outside min_radius_mm {}; \
-             check the cylinder axis or lower min_radius_mm",
-            p.min_radius_mm
+            "vertex {v} at {x:?} mm lies {r:.2} mm from the axis {axis:?}, within min_thickness_mm {} of it; \
+             check the cylinder axis",
+            p.min_thickness_mm
         )));
     }
+    // A skin point already inside min_radius (the top of the head, the cylinder's end) walks
+    // down to min_thickness only.
+    let floor = p.min_radius_mm.min(r - p.min_thickness_mm);
     let dir = [-dx / r, -dy / r];
     let at = |t: f64| [x[0] + t * dir[0], x[1] + t * dir[1], x[2]];
     let sample = |t: f64| ct.sample_mm(at(t));
@@ -112,7 +116,7 @@ fn project_vertex(
         )));
     };
     let voxel = ct.spacing_mm[0].min(ct.spacing_mm[1]);
-    let (step, tol, t_end) = (p.step_voxels * voxel, p.tolerance_voxels * voxel, r - p.min_radius_mm);
+    let (step, tol, t_end) = (p.step_voxels * voxel, p.tolerance_voxels * voxel, r - floor);
     let tau = p.bone_threshold_hu;
     let mut hit = (first >= tau).then_some(0.0);
     let mut lo = 0.0;
@@ -308,7 +312,7 @@ mod tests {
         let msg = project_to_skull(&f, &ct, [0.0, 0.0], &p).unwrap_err().to_string();
         assert!(msg.contains("vertex 3") && msg.contains("outside the CT"), "{msg}");
         let mut f = face.clone();
-        f.positions[5] = [20.0, 0.0, 2.0];
+        f.positions[5] = [0.5, 0.0, 2.0];
         let msg = project_to_skull(&f, &ct, [0.0, 0.0], &p).unwrap_err().to_string();
         assert!(msg.contains("vertex 5"), "{msg}");
         assert!(project_to_skull(&face, &ct, [f64::NAN, 0.0], &p).is_err());

@@ -1,0 +1,81 @@
+//! Cropping a mesh to a z slab: the FE domain of the face model stops above the neck, where
+//! radial rays below the mandible find no bone and the skull fallback would jump by centimetres.
+
+use crate::{Error, Result, TriMesh};
+
+/// Keeps the triangles whose three vertices have `z_min_mm ≤ z ≤ z_max_mm`, drops vertices no
+/// kept triangle uses, and carries normals, chart, uv, colours and attributes along.
+pub fn crop_z(mesh: &TriMesh, z_min_mm: f64, z_max_mm: f64) -> Result<TriMesh> {
+    if !(z_min_mm < z_max_mm) {
+        return Err(Error::invalid(format!("crop needs z_min_mm < z_max_mm, got {z_min_mm} and {z_max_mm}")));
+    }
+    let inside = |v: u32| mesh.positions.get(v as usize).is_some_and(|p| p[2] >= z_min_mm && p[2] <= z_max_mm);
+    let kept: Vec<[u32; 3]> = mesh.triangles.iter().copied().filter(|t| t.iter().all(|&v| inside(v))).collect();
+    if kept.is_empty() {
+        let (lo, hi) =
+            mesh.positions.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[2]), b.max(p[2])));
+        return Err(Error::invalid(format!(
+            "no triangle lies within z ∈ [{z_min_mm}, {z_max_mm}] mm; the mesh spans z ∈ [{lo:.1}, {hi:.1}] mm"
+        )));
+    }
+    let mut index = vec![u32::MAX; mesh.positions.len()];
+    let mut order = vec![];
+    for t in &kept {
+        for &v in t {
+            if index[v as usize] == u32::MAX {
+                index[v as usize] = order.len() as u32;
+                order.push(v as usize);
+            }
+        }
+    }
+    order.sort_unstable();
+    for (k, &v) in order.iter().enumerate() {
+        index[v] = k as u32;
+    }
+    let pick = |v: &Vec<[f64; 3]>| order.iter().map(|&i| v[i]).collect::<Vec<_>>();
+    let mut out = TriMesh::new(pick(&mesh.positions), kept.iter().map(|t| t.map(|v| index[v as usize])).collect());
+    out.normals = mesh.normals.as_ref().map(pick);
+    out.chart = mesh.chart.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
+    out.uv = mesh.uv.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
+    out.colors = mesh.colors.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
+    for (name, values) in &mesh.attributes {
+        if values.len() == mesh.positions.len() {
+            out.attributes.insert(name.clone(), order.iter().map(|&i| values[i]).collect());
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cropping_keeps_whole_triangles_in_the_slab_and_their_data() {
+        // A strip of 4 quads up the z axis, vertices at z = 0, 1, 2, 3, 4.
+        let mut pos = vec![];
+        for k in 0..5 {
+            pos.push([0.0, 0.0, k as f64]);
+            pos.push([1.0, 0.0, k as f64]);
+        }
+        let mut tris = vec![];
+        for k in 0..4u32 {
+            tris.push([2 * k, 2 * k + 1, 2 * k + 3]);
+            tris.push([2 * k, 2 * k + 3, 2 * k + 2]);
+        }
+        let mut m = TriMesh::new(pos, tris);
+        m.chart = Some((0..10).map(|i| [i as f64, 0.0]).collect());
+        m.attributes.insert("id".into(), (0..10).map(f64::from).collect());
+        let c = crop_z(&m, 0.5, 3.0).unwrap();
+        assert_eq!(c.triangles.len(), 4);
+        assert_eq!(c.positions.len(), 6);
+        assert!(c.positions.iter().all(|p| (1.0..=3.0).contains(&p[2])));
+        for (k, p) in c.positions.iter().enumerate() {
+            let id = c.attributes["id"][k] as usize;
+            assert_eq!(m.positions[id], *p);
+            assert_eq!(c.chart.as_ref().unwrap()[k][0], id as f64);
+        }
+        assert!(crop_z(&m, 10.0, 20.0).unwrap_err().to_string().contains("spans z"));
+        assert!(crop_z(&m, 2.0, 1.0).is_err());
+    }
+}

@@ -1,0 +1,227 @@
+//! What-if planning beyond the thesis: the soft-tissue responses to unit moves of each bone
+//! region, solved once on the factorised model, so that any plan is a weighted sum.
+//!
+//! `PlanBasis` solves one right-hand side per generator and region; `ApplyPlanBasis` turns
+//! the plan's transforms into weights and sums. With `basis: "affine"` (12 generators per
+//! region, see `faceflow_nodes::surgery::affine_basis`) the sum equals the direct solve up to
+//! round-off for any rigid move; `ApplyPlanBasis` reports that difference when the direct
+//! solve is connected.
+
+use super::fem::{deformed_top, elastic_params, factorised_model, mesh_with_poisson};
+use super::fn_node::{checked, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::{ParamKind, ParamSpec};
+use crate::port::{Data, PortType as T};
+use faceflow_nodes::expression::superpose::FieldBasis;
+use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::fem::shell::bottom_and_top_nodes;
+use faceflow_nodes::surgery::affine_basis::{affine_generator, affine_weights, AFFINE_NAMES, N_AFFINE};
+use faceflow_nodes::{Cell, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField};
+use std::time::Instant;
+
+const REGION_PORTS: [&str; 4] = ["a", "b", "c", "d"];
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(basis_spec(), run_basis));
+    c.register(FnNode::new(apply_spec(), run_apply));
+}
+
+fn spec(kind: &'static str, doc: &'static str, inputs: Vec<PortSpec>, outputs: Vec<PortSpec>, params: Vec<ParamSpec>) -> NodeSpec {
+    NodeSpec { kind, category: "surgery", doc, version: 1, inputs, outputs, params, weight: 2, cache: CachePolicy::Default }
+}
+
+fn strs_param(name: &'static str, doc: &'static str) -> ParamSpec {
+    ParamSpec { name, kind: ParamKind::Strs, default: None, unit: "", doc }
+}
+
+fn basis_spec() -> NodeSpec {
+    let mut inputs = vec![
+        PortSpec::new("mesh", T::PrismMesh, "the prism mesh"),
+        PortSpec::new("fixed", T::Prescribed, "nodes held still (PrescribeMasked mode fixed on the rigid mask)"),
+        PortSpec::new("landmarks", T::Landmarks, "reference points of the regions"),
+    ];
+    for (p, d) in REGION_PORTS.iter().zip(["first region's nodes", "second region", "third region", "fourth region"]) {
+        inputs.push(PortSpec::optional(p, T::Prescribed, d));
+    }
+    spec(
+        "PlanBasis",
+        "Precomputes the soft-tissue response to unit moves of each bone region (what-if planning): one factorisation of the model whose prescribed set is the fixed nodes plus every region's nodes (the same set as the direct SolveElastic, whose cached factorisation it shares), then one solve per generator: 12 per region (`tx, ty, tz` and the entries of R − I about the region's reference landmark), exact for any rigid move. Regions a, b, c, d are node sets in order; a later region takes the nodes it shares with an earlier one (the chin inside the mandible), as MergePrescribed does. Output: the skin-side displacement fields, named `<region>.<generator>`.",
+        inputs,
+        vec![
+            PortSpec::new("basis", T::FieldBasis, "skin-side response per region and generator (mm per unit)"),
+            PortSpec::new("stats", T::Table, "solves, factorisation reuse and times"),
+        ],
+        vec![
+            strs_param("regions", "region names, one per connected input a, b, c, d (e.g. the plan's le_fort_i, bsso, genioplasty)"),
+            strs_param("references", "reference landmark of each region (e.g. i_point, pogonion_bone)"),
+            ParamSpec::choice("formulation", "mixed", &["mixed", "displacement"], "as on SolveElastic"),
+            ParamSpec::float("poisson_ratio", -1.0, -1.0, 0.5, "", "as on SolveElastic (−1 keeps the mesh's ν)"),
+        ],
+    )
+}
+
+/// Region names, reference points and disjoint node sets (later regions win shared nodes).
+fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<(String, [f64; 3], Vec<u32>)>, NodeError> {
+    let names = ctx.params.strs("regions")?;
+    let refs = ctx.params.strs("references")?;
+    if names.len() != refs.len() {
+        return Err(NodeError::Other(format!(
+            "`regions` has {} names but `references` {}: give one reference landmark per region",
+            names.len(),
+            refs.len()
+        )));
+    }
+    let mut out = vec![];
+    for (k, (name, r)) in names.iter().zip(refs).enumerate() {
+        let port = REGION_PORTS.get(k).ok_or_else(|| NodeError::Other(format!("at most {} regions", REGION_PORTS.len())))?;
+        let set: &Prescribed = ctx
+            .input_opt(port)?
+            .ok_or_else(|| NodeError::Other(format!("region `{name}` (number {}) needs input `{port}` connected", k + 1)))?;
+        let c = landmarks.get(r).ok_or_else(|| {
+            NodeError::Other(format!("region `{name}`: reference landmark `{r}` is missing (have: {})", landmarks.names().join(", ")))
+        })?;
+        let mut nodes: Vec<u32> = set.components.iter().map(|c| c.0).collect();
+        nodes.dedup();
+        out.push((name.clone(), c, nodes));
+    }
+    for k in 0..out.len() {
+        let later: std::collections::BTreeSet<u32> = out[k + 1..].iter().flat_map(|r| r.2.iter().copied()).collect();
+        out[k].2.retain(|n| !later.contains(n));
+    }
+    Ok(out)
+}
+
+fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let input_mesh: &PrismMesh = ctx.input("mesh")?;
+    let mesh = mesh_with_poisson(ctx, input_mesh)?;
+    let mesh: &PrismMesh = &mesh;
+    let fixed: &Prescribed = ctx.input("fixed")?;
+    let landmarks: &Landmarks = ctx.input("landmarks")?;
+    let regions = regions(ctx, landmarks)?;
+    // The prescribed set: fixed nodes, then each region's (all three components).
+    let mut owner: std::collections::BTreeMap<u32, Option<usize>> = fixed.components.iter().map(|c| (c.0, None)).collect();
+    for (k, r) in regions.iter().enumerate() {
+        for &n in &r.2 {
+            owner.insert(n, Some(k));
+        }
+    }
+    let dofs: Vec<(u32, u8)> = owner.keys().flat_map(|&n| (0..3u8).map(move |c| (n, c))).collect();
+    let params = elastic_params(ctx)?;
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
+    let (_, top) = bottom_and_top_nodes(mesh);
+    let skin = deformed_top(mesh, &vec![[0.0; 3]; mesh.nodes.len()]);
+    let (mut names, mut fields) = (vec![], vec![]);
+    let total = regions.len() * N_AFFINE;
+    let t0 = Instant::now();
+    for (k, (name, c, _)) in regions.iter().enumerate() {
+        for (g, gname) in AFFINE_NAMES.iter().enumerate() {
+            (ctx.progress)((k * N_AFFINE + g) as f64 / total as f64, &format!("solving {name}.{gname}"));
+            let values: Vec<f64> = dofs
+                .iter()
+                .map(|&(n, comp)| match owner[&n] {
+                    Some(o) if o == k => affine_generator(g, mesh.nodes[n as usize], *c)[comp as usize],
+                    _ => 0.0,
+                })
+                .collect();
+            let sol = checked(model.solve(&values))?;
+            names.push(format!("{name}.{gname}"));
+            fields.extend(top.iter().flat_map(|&n| sol.displacement_mm[n as usize]));
+        }
+    }
+    let solve_s = t0.elapsed().as_secs_f64();
+    let basis = FieldBasis {
+        names,
+        rest_mm: skin.positions.clone(),
+        triangles: skin.triangles.clone(),
+        nodes: top.clone(),
+        displacements_mm: fields,
+    };
+    checked(basis.validate())?;
+    let mut t = Table::new(&["measure", "value"]);
+    for (k, v) in [
+        ("regions", regions.len() as f64),
+        ("solves", total as f64),
+        ("skin_vertices", top.len() as f64),
+        ("factorisation_reused", f64::from(u8::from(reused))),
+        ("assemble_factorise_s", if reused { 0.0 } else { factor_s }),
+        ("solves_s", solve_s),
+    ] {
+        t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
+    }
+    Ok(outputs([("basis", Data::FieldBasis(basis)), ("stats", Data::Table(t))]))
+}
+
+fn apply_spec() -> NodeSpec {
+    let mut inputs = vec![
+        PortSpec::new("basis", T::FieldBasis, "from PlanBasis"),
+        PortSpec::new("landmarks", T::Landmarks, "reference points, as given to PlanBasis"),
+        PortSpec::optional("direct", T::VectorField, "the direct SolveElastic displacement, to report the difference"),
+    ];
+    for p in REGION_PORTS {
+        inputs.push(PortSpec::optional(p, T::Transform, "the move of the region of the same letter (SurgicalPlan output)"));
+    }
+    spec(
+        "ApplyPlanBasis",
+        "Any plan from the precomputed basis (what-if planning): each region's transform (SurgicalPlan output) gives the 12 weights of its generators about the reference landmark, and the predicted skin is the rest skin plus the weighted sum of the fields — microseconds instead of a solve. With `direct` connected, reports the largest and RMS difference to the direct solve on the skin nodes. Unconnected regions stay still.",
+        inputs,
+        vec![
+            PortSpec::new("skin", T::TriMesh, "predicted skin with attribute displacement_mm"),
+            PortSpec::new("stats", T::Table, "evaluation time and the difference to the direct solve"),
+        ],
+        vec![
+            strs_param("regions", "region names, as on PlanBasis"),
+            strs_param("references", "reference landmark of each region, as on PlanBasis"),
+        ],
+    )
+}
+
+fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let basis: &FieldBasis = ctx.input("basis")?;
+    let landmarks: &Landmarks = ctx.input("landmarks")?;
+    let names = ctx.params.strs("regions")?;
+    let refs = ctx.params.strs("references")?;
+    if names.len() != refs.len() || names.len() > REGION_PORTS.len() {
+        return Err(NodeError::Other("give one reference landmark per region, at most four regions".into()));
+    }
+    let mut weights = vec![0.0; basis.n_fields()];
+    for ((name, r), port) in names.iter().zip(refs).zip(REGION_PORTS) {
+        let Some(t) = ctx.input_opt::<Transform>(port)? else { continue };
+        let c = landmarks
+            .get(r)
+            .ok_or_else(|| NodeError::Other(format!("region `{name}`: reference landmark `{r}` is missing")))?;
+        let w = checked(affine_weights(t, c))?;
+        for (g, gname) in AFFINE_NAMES.iter().enumerate() {
+            let field = format!("{name}.{gname}");
+            let k = basis.index_of(&field).ok_or_else(|| {
+                NodeError::Other(format!("the basis has no field `{field}`: PlanBasis was built for regions {:?}", basis.names))
+            })?;
+            weights[k] = w[g];
+        }
+    }
+    let t0 = Instant::now();
+    let u = checked(basis.displacement(&weights))?;
+    let eval_s = t0.elapsed().as_secs_f64();
+    let positions: Vec<[f64; 3]> =
+        basis.rest_mm.iter().zip(&u).map(|(x, d)| [x[0] + d[0], x[1] + d[1], x[2] + d[2]]).collect();
+    let mut skin = TriMesh::new(positions, basis.triangles.clone());
+    skin.attributes.insert("displacement_mm".into(), u.iter().map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()).collect());
+    let mut t = Table::new(&["measure", "value"]);
+    t.push(vec![Cell::Text("evaluation_us".into()), Cell::Num(eval_s * 1e6)]);
+    t.push(vec![Cell::Text("fields".into()), Cell::Num(basis.n_fields() as f64)]);
+    t.push(vec![Cell::Text("skin_vertices".into()), Cell::Num(basis.n_vertices() as f64)]);
+    if let Some(direct) = ctx.input_opt::<VectorField>("direct")? {
+        let (mut max, mut sum2) = (0.0f64, 0.0);
+        for (i, &n) in basis.nodes.iter().enumerate() {
+            let d = direct.vectors_mm.get(n as usize).ok_or_else(|| {
+                NodeError::Other(format!("the direct field has {} vectors but the basis refers to node {n}", direct.vectors_mm.len()))
+            })?;
+            let e = ((u[i][0] - d[0]).powi(2) + (u[i][1] - d[1]).powi(2) + (u[i][2] - d[2]).powi(2)).sqrt();
+            max = max.max(e);
+            sum2 += e * e;
+        }
+        t.push(vec![Cell::Text("max_difference_to_direct_mm".into()), Cell::Num(max)]);
+        t.push(vec![Cell::Text("rms_difference_to_direct_mm".into()), Cell::Num((sum2 / basis.n_vertices().max(1) as f64).sqrt())]);
+    }
+    Ok(outputs([("skin", Data::TriMesh(skin)), ("stats", Data::Table(t))]))
+}
