@@ -11,6 +11,7 @@
 //! | [`cache`] | memory and disk tiers, keys, atomic writes, gc |
 //! | [`exec`] | scheduler, events, manifest and `explain` |
 //! | [`viewer`] | Rerun logging of node outputs |
+//! | [`report`] | the self-contained HTML report of a run |
 
 pub mod cache;
 pub mod catalog;
@@ -19,4 +20,5 @@ pub mod graph;
 pub mod node;
 pub mod param;
 pub mod port;
+pub mod report;
 pub mod viewer;

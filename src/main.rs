@@ -33,6 +33,9 @@ struct Common {
     /// Write a JSON run report here.
     #[arg(long)]
     report_json: Option<PathBuf>,
+    /// Write the self-contained HTML run report here (overrides the graph's `report:` field).
+    #[arg(long)]
+    report: Option<PathBuf>,
     /// Fail a node whose Volume / LabelVolume output has more voxels than this (instead of running
     /// out of memory further down).
     #[arg(long, env = "FACEFLOW_MAX_VOXELS")]
@@ -117,6 +120,7 @@ fn run_args(file: PathBuf, c: Common) -> cli::run::RunArgs {
         explain: c.explain,
         report_json: c.report_json,
         max_voxels: c.max_voxels,
+        report: c.report,
     }
 }
 

@@ -128,7 +128,7 @@ const COLORS: [[u8; 3]; 3] = [[30, 90, 220], [20, 150, 60], [210, 40, 40]];
 
 fn profile_spec() -> NodeSpec {
     let d = ProfilePlotParams::default();
-    spec(
+    let mut s = spec(
         "ProfileLines",
         "Profile lines (thesis §8.1.1, Fig. 8.1a): intersects up to three meshes with a plane (default the mid-sagittal plane x = 0), chains the crossing points of the triangle edges into polylines, and plots them with equal aspect in one PNG with a mm grid: input a blue (pre-operative), b green (predicted), c red (post-operative), as in the thesis. The plot's horizontal axis is +z projected onto the plane crossed with the normal (for x = 0: y, anterior on the left), its vertical axis +z projected onto the plane. Fails when the plane misses a connected mesh.",
         vec![
@@ -136,7 +136,10 @@ fn profile_spec() -> NodeSpec {
             PortSpec::optional("b", T::TriMesh, "second mesh (green; the prediction)"),
             PortSpec::optional("c", T::TriMesh, "third mesh (red; the post-operative surface)"),
         ],
-        vec![PortSpec::new("lines", T::Table, "per input and polyline: points, closed, length (mm), extent in the plot axes (mm)")],
+        vec![
+            PortSpec::new("lines", T::Table, "per input and polyline: points, closed, length (mm), extent in the plot axes (mm)"),
+            PortSpec::new("ribbons", T::TriMesh, "the profile lines as thin ribbons (0.8 mm across the plane) in their colours, for Rerun"),
+        ],
         vec![
             ParamSpec::floats("point_mm", [0.0, 0.0, 0.0], -1e4, 1e4, "mm", "a point on the plane (LPS)"),
             ParamSpec::floats("normal", [1.0, 0.0, 0.0], -1e3, 1e3, "", "plane normal (any non-zero length; (1, 0, 0) = sagittal)"),
@@ -150,7 +153,9 @@ fn profile_spec() -> NodeSpec {
             },
             ParamSpec::int("width_px", d.width_px as i64, 200, 8192, "px", "image width (height from the equal aspect)"),
         ],
-    )
+    );
+    s.version = 2;
+    s
 }
 
 fn check_profile(p: &Params) -> Vec<(&'static str, String)> {
@@ -184,6 +189,8 @@ fn run_profile(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         .iter()
         .map(|(i, _, label, lines)| ProfileSet { label: label.clone(), color: COLORS[*i], lines })
         .collect();
+    let ribbon_sets: Vec<(&[ev::Polyline], [u8; 3])> = sections.iter().map(|(i, _, _, l)| (l.as_slice(), COLORS[*i])).collect();
+    let ribbons = ev::profile_ribbons(&ribbon_sets, checked(plane.unit_normal())?, 0.8);
     let plot = ProfilePlotParams { width_px: p.usize("width_px")? as u32, ..Default::default() };
     let img = checked(ev::plot_profiles(&sets, &plane, &plot))?;
     checked(faceflow_nodes::render::write_png(&img, p.path("path")?))?;
@@ -221,7 +228,7 @@ fn run_profile(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             ]);
         }
     }
-    Ok(outputs([("lines", Data::Table(t))]))
+    Ok(outputs([("lines", Data::Table(t)), ("ribbons", Data::TriMesh(ribbons))]))
 }
 
 #[cfg(test)]

@@ -4,15 +4,15 @@
 use super::fn_node::{checked, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{PValue, ParamKind, ParamSpec};
+use crate::param::{PValue, ParamKind, ParamSpec, Params};
 use crate::port::{Data, PortType as T};
-use faceflow_nodes::registration::{self as reg, FitMethod, FitParams, IcpParams};
+use faceflow_nodes::registration::{self as reg, ChartMask, FitMethod, FitParams, IcpParams};
 use faceflow_nodes::{landmarks_io, Cell, Landmarks, Table, Transform, TriMesh, Volume};
 
 pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(read_spec(), run_read));
     c.register(FnNode::new(register_spec(), run_register));
-    c.register(FnNode::new(icp_spec(), run_icp));
+    c.register(FnNode::new(icp_spec(), run_icp).with_check(check_icp));
     c.register(FnNode::new(apply_spec(), run_apply));
     c.register(FnNode::new(warp_spec(), run_warp));
     c.register(FnNode::new(rigid_spec(), run_rigid));
@@ -112,21 +112,72 @@ fn run_register(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 
 fn icp_spec() -> NodeSpec {
     let d = IcpParams::default();
-    spec(
+    let mut s = spec(
         "IcpRefine",
-        "Point-to-plane ICP of `source` onto `target`, starting from an optional initial transform; pairs farther than `outlier_distance_mm` are rejected. Outputs the refined transform and the RMS history.",
+        "Point-to-plane ICP of `source` onto `target`, starting from an optional initial transform (e.g. a RegisterLandmarks fit on landmarks of unaltered regions); pairs farther than `outlier_distance_mm` are rejected. `mask` restricts the source vertices that take part to boxes on the (φ, z) chart — the regions surgery did not change (thesis §8.1.1): `(keep: [(phi_deg: (-90, 90), z_mm: (-20, 120))], drop: [(phi_deg: (-30, 30), z_mm: (-120, -25))])` uses the keep boxes (all when empty) minus the drop boxes; φ is in degrees (0 = anterior, +x = patient left), z in mm, taken from the source mesh's chart (range-scan meshes) or about the vertical axis through `axis_xy_mm`. `mask_attribute` names a per-vertex attribute (> 0.5 = take part) instead. Outputs the refined transform, the RMS history and a stats table.",
         vec![
             PortSpec::new("source", T::TriMesh, "moving mesh"),
             PortSpec::new("target", T::TriMesh, "fixed mesh"),
             PortSpec::optional("initial", T::Transform, "starting target_from_source (identity if absent)"),
         ],
-        vec![PortSpec::new("transform", T::Transform, "refined target_from_source"), PortSpec::new("history", T::Table, "RMS per iteration")],
+        vec![
+            PortSpec::new("transform", T::Transform, "refined target_from_source"),
+            PortSpec::new("history", T::Table, "RMS per iteration"),
+            PortSpec::new("stats", T::Table, "iterations, converged, final RMS (mm), pairs, masked-in vertices, mean correction of the initial transform (mm)"),
+        ],
         vec![
             ParamSpec::int("max_iterations", d.max_iterations as i64, 1, 10_000, "", "iteration limit"),
             ParamSpec::float("tolerance_mm", d.tolerance_mm, 0.0, 10.0, "mm", "stop when the RMS changes less than this"),
             ParamSpec::float("outlier_distance_mm", d.outlier_distance_mm, 0.0, 1e4, "mm", "reject pairs farther apart (0 = off)"),
+            ParamSpec {
+                name: "mask",
+                kind: ParamKind::Record { type_name: "ChartMask", canon: crate::param::canon_ron::<ChartMask> },
+                default: Some(PValue::Record(ron::to_string(&ChartMask::default()).expect("serialisable"))),
+                unit: "",
+                doc: "source vertices that take part: (keep: [(phi_deg: (min, max), z_mm: (min, max))], drop: [...]); empty = all",
+            },
+            ParamSpec::floats("axis_xy_mm", [0.0, 0.0], -1e4, 1e4, "mm", "cylinder axis for φ when the source mesh has no chart"),
+            ParamSpec::string("mask_attribute", "", "per-vertex attribute of the source selecting vertices (> 0.5); empty = use `mask`"),
         ],
-    )
+    );
+    s.version = 2;
+    s
+}
+
+fn check_icp(p: &Params) -> Vec<(&'static str, String)> {
+    let mut errs = vec![];
+    match p.record::<ChartMask>("mask") {
+        Ok(m) => {
+            if let Err(e) = m.validate() {
+                errs.push(("mask", e.to_string()));
+            }
+            if !m.is_all() && p.str("mask_attribute").is_ok_and(|a| !a.is_empty()) {
+                errs.push(("mask_attribute", "give either `mask` boxes or `mask_attribute`, not both".to_string()));
+            }
+        }
+        Err(e) => errs.push(("mask", e.to_string())),
+    }
+    errs
+}
+
+/// The source vertices that take part in ICP, or `None` for all.
+fn icp_mask(ctx: &Ctx<'_>, source: &TriMesh) -> Result<Option<Vec<bool>>, NodeError> {
+    let attr = ctx.params.str("mask_attribute")?;
+    if !attr.is_empty() {
+        let a = source.attributes.get(attr).ok_or_else(|| {
+            let have: Vec<&str> = source.attributes.keys().map(String::as_str).collect();
+            NodeError::Other(format!(
+                "mask_attribute `{attr}` is not an attribute of the source mesh (it has: {})",
+                if have.is_empty() { "none".to_string() } else { have.join(", ") }
+            ))
+        })?;
+        return Ok(Some(a.iter().map(|&v| v > 0.5).collect()));
+    }
+    let m: ChartMask = ctx.params.record("mask")?;
+    if m.is_all() {
+        return Ok(None);
+    }
+    Ok(Some(checked(m.vertices(source, ctx.params.floats::<2>("axis_xy_mm")?))?))
 }
 
 fn run_icp(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
@@ -136,13 +187,39 @@ fn run_icp(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         outlier_distance_mm: ctx.params.f64("outlier_distance_mm")?,
         ..Default::default()
     };
+    let source: &TriMesh = ctx.input("source")?;
     let init = ctx.input_opt::<Transform>("initial")?.cloned().unwrap_or_default();
-    let r = checked(reg::icp_point_to_plane(ctx.input("source")?, ctx.input("target")?, &init, None, &ip))?;
+    let mask = icp_mask(ctx, source)?;
+    let r = checked(reg::icp_point_to_plane(source, ctx.input("target")?, &init, mask.as_deref(), &ip))?;
     let mut t = Table::new(&["iteration", "rms_mm"]);
     for (i, v) in r.rms_history_mm.iter().enumerate() {
         t.push(vec![Cell::Num(i as f64), Cell::Num(*v)]);
     }
-    Ok(outputs([("transform", Data::Transform(r.target_from_source)), ("history", Data::Table(t))]))
+    let active = mask.as_ref().map_or(source.n_vertices(), |m| m.iter().filter(|&&b| b).count());
+    // How far ICP moved the participating vertices away from the initial transform.
+    let (a, b) = (reg::transform_points(&init, &source.positions), reg::transform_points(&r.target_from_source, &source.positions));
+    let moved: Vec<f64> = (0..a.len())
+        .filter(|&i| mask.as_ref().is_none_or(|m| m[i]))
+        .map(|i| ((a[i][0] - b[i][0]).powi(2) + (a[i][1] - b[i][1]).powi(2) + (a[i][2] - b[i][2]).powi(2)).sqrt())
+        .collect();
+    let mean_moved = moved.iter().sum::<f64>() / moved.len().max(1) as f64;
+    let mut st = Table::new(&["measure", "value"]);
+    for (k, v) in [
+        ("iterations", r.iterations as f64),
+        ("converged", if r.converged { 1.0 } else { 0.0 }),
+        ("rms_mm", r.rms_mm),
+        ("pairs", r.n_pairs as f64),
+        ("masked_in_vertices", active as f64),
+        ("source_vertices", source.n_vertices() as f64),
+        ("mean_correction_mm", mean_moved),
+    ] {
+        st.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
+    }
+    Ok(outputs([
+        ("transform", Data::Transform(r.target_from_source)),
+        ("history", Data::Table(t)),
+        ("stats", Data::Table(st)),
+    ]))
 }
 
 fn apply_spec() -> NodeSpec {

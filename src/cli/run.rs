@@ -58,6 +58,8 @@ pub struct RunArgs {
     pub report_json: Option<PathBuf>,
     /// Largest accepted volume output, in voxels.
     pub max_voxels: Option<u64>,
+    /// Write the HTML run report here (overrides the graph's `report:`).
+    pub report: Option<PathBuf>,
 }
 
 fn print_report(r: &RunReport) {
@@ -107,6 +109,12 @@ pub fn run_once(engine: &mut Engine, graph: &Graph, args: &RunArgs, viewer: Opti
         engine.run(graph, &opts, &tx)
     });
     print_report(&report);
+    if let Some(p) = args.report.as_ref().or(graph.report.as_ref()) {
+        match faceflow::report::write(graph, &report, engine, p) {
+            Ok(bytes) => eprintln!("faceflow: report written to {} ({} kB)", p.display(), bytes.div_ceil(1024)),
+            Err(e) => eprintln!("error: the run report was not written: {e}"),
+        }
+    }
     if let Some(p) = &args.report_json {
         if let Err(e) = std::fs::write(p, serde_json::to_vec_pretty(&report_json(&report)).expect("json")) {
             eprintln!("warning: cannot write the report: {e} ({})", p.display());
@@ -128,6 +136,10 @@ pub fn print_plan(graph: &Graph, engine: &Engine) {
 
 /// `faceflow run`.
 pub fn run(args: RunArgs, catalog: &Catalog) -> i32 {
+    if let Some(Err(e)) = args.report.as_deref().map(faceflow::report::check_path) {
+        eprintln!("error: --report: {e}; nothing was run");
+        return 2;
+    }
     let Some(graph) = load_or_report(&args.file, catalog) else { return 2 };
     let mut engine = Engine::new(open_cache(&args.cache_dir, args.no_cache));
     let viewer = match &args.rerun {

@@ -154,6 +154,12 @@ impl Engine {
         self.disk.as_ref().and_then(|d| d.entry(key))
     }
 
+    /// A value by content hash, from memory or the disk tier (for the run report, which needs
+    /// cached nodes' outputs too).
+    pub fn value(&mut self, hash: &Hash) -> Result<Arc<Data>, String> {
+        self.load(hash)
+    }
+
     fn load(&mut self, hash: &Hash) -> Result<Arc<Data>, String> {
         let h = hex(hash);
         if let Some(v) = self.memory.value(&h) {

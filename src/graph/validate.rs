@@ -65,6 +65,8 @@ pub struct Graph {
     pub sources: SourceMap,
     /// Every file the graph depends on (graph, includes, path parameters), for `watch`.
     pub files: Vec<PathBuf>,
+    /// The optional top-level `report: "file.html"` (resolved against the graph's folder).
+    pub report: Option<PathBuf>,
 }
 
 impl Graph {
@@ -129,14 +131,15 @@ pub fn load_str(path: &Path, text: String, catalog: &Catalog) -> Result<Graph, L
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut sources = SourceMap::default();
     let file = sources.add(path, text);
-    let mut v = Validator { catalog, sources, diags: vec![], dir: dir.clone(), files: vec![path.to_path_buf()] };
+    let mut v =
+        Validator { catalog, sources, diags: vec![], dir: dir.clone(), files: vec![path.to_path_buf()], report: None };
     let nodes = v.graph(file);
     let order = v.order(&nodes);
     if !v.diags.is_empty() {
         v.diags.sort_by_key(|d| (d.file, d.span.start));
         return Err(LoadError::Invalid(v.diags, v.sources));
     }
-    Ok(Graph { path: path.to_path_buf(), dir, nodes, order, sources: v.sources, files: v.files })
+    Ok(Graph { path: path.to_path_buf(), dir, nodes, order, sources: v.sources, files: v.files, report: v.report })
 }
 
 struct Validator<'a> {
@@ -145,6 +148,7 @@ struct Validator<'a> {
     diags: Vec<Diag>,
     dir: PathBuf,
     files: Vec<PathBuf>,
+    report: Option<PathBuf>,
 }
 
 /// A node as declared, before its inputs are resolved.
@@ -194,10 +198,21 @@ impl Validator<'_> {
                 "version" => version = Some(val),
                 "nodes" => nodes_v = Some(val),
                 "description" => {}
+                "report" => match val.as_str() {
+                    Some(rel) => match crate::report::check_path(&self.dir.join(rel)) {
+                        Ok(()) => self.report = Some(self.dir.join(rel)),
+                        Err(msg) => {
+                            self.err(file, val.span.clone(), None, format!("`report`: {msg}"));
+                        }
+                    },
+                    None => {
+                        self.err(file, val.span.clone(), None, "`report` is a path string such as \"../out/report.html\"");
+                    }
+                },
                 other => {
-                    let hint = suggest(other, ["version", "nodes", "description"]);
+                    let hint = suggest(other, ["version", "nodes", "description", "report"]);
                     let d = self.err(file, fspan.clone(), None, format!("unknown graph field `{other}`"));
-                    d.help = Some(hint.map_or("fields are `version`, `nodes` and `description`".into(), |h| {
+                    d.help = Some(hint.map_or("fields are `version`, `nodes`, `description` and `report`".into(), |h| {
                         format!("did you mean `{h}`?")
                     }));
                 }

@@ -10,4 +10,5 @@ mod layering;
 mod parallel;
 mod recording;
 mod reliability;
+mod report;
 mod validate;

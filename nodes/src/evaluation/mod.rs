@@ -18,13 +18,17 @@
 mod font;
 mod map;
 mod profile;
+mod ribbon;
 mod scan_convert;
 mod volume;
 
 pub use self::map::{error_color, error_map, error_mesh, signed_error, ErrorMap, ErrorMapParams};
 pub use self::profile::{plane_section, plot_profiles, Plane, Polyline, ProfilePlotParams, ProfileSet};
+pub use self::ribbon::profile_ribbons;
 pub use self::scan_convert::heightfield_from_mesh;
 pub use self::volume::{check_same_chart, error_volume, ErrorVolume};
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod sphere_tests;

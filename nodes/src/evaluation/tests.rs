@@ -201,7 +201,7 @@ fn error_map_image_and_mesh() {
 }
 
 /// Icosphere of radius `r` about `c`, `levels` subdivisions (vertices on the sphere).
-fn icosphere(c: [f64; 3], r: f64, levels: usize) -> TriMesh {
+pub(super) fn icosphere(c: [f64; 3], r: f64, levels: usize) -> TriMesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut v: Vec<[f64; 3]> = vec![
         [-1.0, t, 0.0],

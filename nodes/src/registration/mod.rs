@@ -18,12 +18,14 @@
 mod apply;
 mod icp;
 mod linear;
+mod mask;
 mod nn_grid;
 mod rigid;
 
 pub use self::apply::{transform_landmarks, transform_mesh, transform_points, warp_volume};
 pub use self::icp::{icp_point_to_plane, IcpParams, IcpResult};
 pub use self::linear::fit_affine;
+pub use self::mask::{ChartBox, ChartMask};
 pub use self::nn_grid::PointGrid;
 pub use self::rigid::fit_rigid;
 
@@ -176,3 +178,5 @@ fn residuals(t: &Transform, source: &[[f64; 3]], target: &[[f64; 3]]) -> (Vec<f6
 pub(crate) mod test_obj;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod masked_tests;
