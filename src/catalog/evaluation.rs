@@ -189,7 +189,8 @@ fn run_profile(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         .iter()
         .map(|(i, _, label, lines)| ProfileSet { label: label.clone(), color: COLORS[*i], lines })
         .collect();
-    let ribbon_sets: Vec<(&[ev::Polyline], [u8; 3])> = sections.iter().map(|(i, _, _, l)| (l.as_slice(), COLORS[*i])).collect();
+    let ribbon_sets: Vec<(&[ev::Polyline], [u8; 3])> =
+        sections.iter().map(|(i, _, _, l)| (l.as_slice(), COLORS[*i])).collect();
     let ribbons = ev::profile_ribbons(&ribbon_sets, checked(plane.unit_normal())?, 0.8);
     let plot = ProfilePlotParams { width_px: p.usize("width_px")? as u32, ..Default::default() };
     let img = checked(ev::plot_profiles(&sets, &plane, &plot))?;

@@ -197,7 +197,10 @@ fn run_icp(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     let active = mask.as_ref().map_or(source.n_vertices(), |m| m.iter().filter(|&&b| b).count());
     // How far ICP moved the participating vertices away from the initial transform.
-    let (a, b) = (reg::transform_points(&init, &source.positions), reg::transform_points(&r.target_from_source, &source.positions));
+    let (a, b) = (
+        reg::transform_points(&init, &source.positions),
+        reg::transform_points(&r.target_from_source, &source.positions),
+    );
     let moved: Vec<f64> = (0..a.len())
         .filter(|&i| mask.as_ref().is_none_or(|m| m[i]))
         .map(|i| ((a[i][0] - b[i][0]).powi(2) + (a[i][1] - b[i][1]).powi(2) + (a[i][2] - b[i][2]).powi(2)).sqrt())
@@ -295,4 +298,29 @@ fn run_rigid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         * Rotation3::from_axis_angle(&Vector3::x_axis(), r[0]);
     let m = Matrix4::new_translation(&(Vector3::from(t) + c)) * rot.to_homogeneous() * Matrix4::new_translation(&-c);
     Ok(outputs([("transform", Data::Transform(Transform::from_matrix(&m)))]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn icp_params(mask: &str, attr: &str) -> Params {
+        let mut p = Params::default();
+        p.0.insert("mask".into(), PValue::Record(mask.into()));
+        p.0.insert("mask_attribute".into(), PValue::Str(attr.into()));
+        p
+    }
+
+    #[test]
+    fn icp_mask_parameters_are_checked_before_the_run() {
+        let spec = icp_spec();
+        let default = spec.params.iter().find(|p| p.name == "mask").unwrap().default.clone().unwrap();
+        let PValue::Record(text) = default else { panic!() };
+        assert!(check_icp(&icp_params(&text, "")).is_empty());
+        let boxed = "(keep:[(phi_deg:(-90.0,90.0),z_mm:(-15.0,120.0))],drop:[])";
+        assert!(check_icp(&icp_params(boxed, "")).is_empty());
+        let reversed = "(keep:[(phi_deg:(90.0,-90.0),z_mm:(-15.0,120.0))],drop:[])";
+        assert_eq!(check_icp(&icp_params(reversed, ""))[0].0, "mask");
+        assert_eq!(check_icp(&icp_params(boxed, "unaltered"))[0].0, "mask_attribute");
+    }
 }

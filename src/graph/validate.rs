@@ -206,15 +206,21 @@ impl Validator<'_> {
                         }
                     },
                     None => {
-                        self.err(file, val.span.clone(), None, "`report` is a path string such as \"../out/report.html\"");
+                        self.err(
+                            file,
+                            val.span.clone(),
+                            None,
+                            "`report` is a path string such as \"../out/report.html\"",
+                        );
                     }
                 },
                 other => {
                     let hint = suggest(other, ["version", "nodes", "description", "report"]);
                     let d = self.err(file, fspan.clone(), None, format!("unknown graph field `{other}`"));
-                    d.help = Some(hint.map_or("fields are `version`, `nodes`, `description` and `report`".into(), |h| {
-                        format!("did you mean `{h}`?")
-                    }));
+                    d.help =
+                        Some(hint.map_or("fields are `version`, `nodes`, `description` and `report`".into(), |h| {
+                            format!("did you mean `{h}`?")
+                        }));
                 }
             }
         }

@@ -28,10 +28,7 @@ use std::path::{Path, PathBuf};
 pub fn check_path(path: &Path) -> Result<(), String> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if !matches!(ext.as_deref(), Some("html" | "htm")) {
-        return Err(format!(
-            "the report is one HTML file: give a path ending in `.html` (got `{}`)",
-            path.display()
-        ));
+        return Err(format!("the report is one HTML file: give a path ending in `.html` (got `{}`)", path.display()));
     }
     if path.is_dir() {
         return Err(format!("`{}` is a folder; give a file name such as `report.html` inside it", path.display()));

@@ -72,11 +72,7 @@ pub(super) fn build(graph: &Graph, run: &RunReport, engine: &mut Engine, report:
 fn header(c: &Ctx<'_>, name: &str) -> String {
     let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     let failed = c.run.failures().len();
-    let status = if c.run.ok() {
-        "ok".to_string()
-    } else {
-        format!("{failed} node(s) failed; see Timings")
-    };
+    let status = if c.run.ok() { "ok".to_string() } else { format!("{failed} node(s) failed; see Timings") };
     let mut s = format!("<h1>Faceflow report: {}</h1>\n", esc(name));
     s += &table(
         &["", ""],
@@ -351,7 +347,8 @@ fn other_outputs(c: &mut Ctx<'_>) -> String {
                 }
                 PortType::Transform => {
                     if let Some(Data::Transform(t)) = c.output(&name, port).as_deref() {
-                        let rows: Vec<Vec<String>> = t.matrix.iter().map(|r| r.iter().map(|x| num(*x)).collect()).collect();
+                        let rows: Vec<Vec<String>> =
+                            t.matrix.iter().map(|r| r.iter().map(|x| num(*x)).collect()).collect();
                         let _ = write!(transforms, "<h3><code>{}.{}</code></h3>\n", esc(&name), esc(port));
                         transforms += &table(&["", "", "", ""], &rows);
                     }

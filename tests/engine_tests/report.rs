@@ -99,8 +99,10 @@ fn report_is_standalone_and_rewritten_on_a_cached_rerun() {
     assert_eq!(images(&again).len(), 2);
     assert!(again.contains("error_volume_mm3"), "cached tables are loaded from the cache");
     // No temporary file is left beside it.
-    let names: Vec<String> =
-        std::fs::read_dir(dir.path().join("out")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into()).collect();
+    let names: Vec<String> = std::fs::read_dir(dir.path().join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into())
+        .collect();
     assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
 
     // --report overrides the graph's field.
@@ -148,7 +150,9 @@ fn the_surgery_graph_writes_its_report() {
     );
     assert!(o.status.success(), "{}", text(&o).1);
     let html = std::fs::read_to_string(&report).unwrap();
-    for needle in ["error_map.png", "profiles.png", "before.png", "after.png", "error_volume_mm3", "Le Fort I", "formulation"] {
+    for needle in
+        ["error_map.png", "profiles.png", "before.png", "after.png", "error_volume_mm3", "Le Fort I", "formulation"]
+    {
         assert!(html.contains(needle), "report lacks `{needle}`");
     }
     assert!(images(&html).len() >= 6);

@@ -29,6 +29,6 @@ pub use self::scan_convert::heightfield_from_mesh;
 pub use self::volume::{check_same_chart, error_volume, ErrorVolume};
 
 #[cfg(test)]
-mod tests;
-#[cfg(test)]
 mod sphere_tests;
+#[cfg(test)]
+mod tests;

@@ -41,8 +41,9 @@ fn concentric_spheres_give_the_analytic_sector_volume() {
     eprintln!("sampled spheres: {:.3} mm³ vs {exact:.3} mm³ (rel {rel:.2e})", v.volume_mm3);
     assert!(rel < 1e-3, "{} vs {exact}", v.volume_mm3);
     assert!((v.signed_volume_mm3 - v.volume_mm3).abs() < 1e-9 * exact);
-    // Radial gaps √(R₂² − z²) − √(R₁² − z²) grow from 3 mm at the equator to 3.5 mm at |z| = 30.
-    assert!(v.mean_abs_mm > 3.0 && v.max_abs_mm < 3.6 && v.within_2mm == 0.0, "{v:?}");
+    // Radial gaps √(R₂² − z²) − √(R₁² − z²) grow from 3 mm at the equator to 4.348 mm at |z| = 30.
+    let gap_max = (r2 * r2 - 900.0f64).sqrt() - (r1 * r1 - 900.0f64).sqrt();
+    assert!((v.max_abs_mm - gap_max).abs() < 1e-9 && v.mean_abs_mm > 3.0 && v.within_2mm == 0.0, "{v:?}");
 }
 
 #[test]

@@ -60,9 +60,14 @@ fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]], keep: &[bool]) -> f64 {
 fn landmarks(mesh: &TriMesh) -> Landmarks {
     let mut l = Landmarks::default();
     // Vertex index = a + n_phi·s on the 121 × 91 grid.
-    for (name, a, s) in
-        [("pronasale", 60, 47), ("brow_r", 40, 63), ("brow_l", 86, 65), ("forehead", 60, 85), ("cheek_r", 20, 40), ("chin", 63, 10)]
-    {
+    for (name, a, s) in [
+        ("pronasale", 60, 47),
+        ("brow_r", 40, 63),
+        ("brow_l", 86, 65),
+        ("forehead", 60, 85),
+        ("cheek_r", 20, 40),
+        ("chin", 63, 10),
+    ] {
         l.set(name, mesh.positions[a + 121 * s]);
     }
     l
@@ -87,7 +92,9 @@ fn procrustes_then_masked_icp_restore_a_known_rigid_motion() {
     // With the moved chin landmark included, the fit is biased.
     let with_chin = FitParams { names: vec![], ..fp.clone() };
     let biased = register_landmarks(&landmarks(&post_scan), &landmarks(&pred), &with_chin).unwrap();
-    assert!(max_dist(&transform_points(&biased.target_from_source, &post_scan.positions), &post_true.positions, &all) > 0.1);
+    assert!(
+        max_dist(&transform_points(&biased.target_from_source, &post_scan.positions), &post_true.positions, &all) > 0.1
+    );
 
     // Step 2: masked ICP from a perturbed start (1.1°, 1.7 mm off) recovers it again.
     let mask = ChartMask {
@@ -95,7 +102,9 @@ fn procrustes_then_masked_icp_restore_a_known_rigid_motion() {
         drop: vec![ChartBox { phi_deg: (-20.0, 20.0), z_mm: (-60.0, -25.0) }],
     };
     let keep = mask.vertices(&post_scan, [0.0, 0.0]).unwrap(); // the scan's own chart
-    let start = Transform::from_matrix(&(motion([0.012, -0.015, 0.01], [1.0, -1.2, 0.6]).to_matrix() * reg.target_from_source.to_matrix()));
+    let start = Transform::from_matrix(
+        &(motion([0.012, -0.015, 0.01], [1.0, -1.2, 0.6]).to_matrix() * reg.target_from_source.to_matrix()),
+    );
     let ip = IcpParams { outlier_distance_mm: 8.0, max_iterations: 100, ..Default::default() };
     let icp = icp_point_to_plane(&post_scan, &pred, &start, Some(&keep), &ip).unwrap();
     let back = transform_points(&icp.target_from_source, &post_scan.positions);
@@ -108,7 +117,8 @@ fn procrustes_then_masked_icp_restore_a_known_rigid_motion() {
     assert!(err_icp < 1e-3, "masked ICP leaves {err_icp} mm");
     // Unmasked, the 4 mm chin pulls the fit away.
     let free = icp_point_to_plane(&post_scan, &pred, &start, None, &ip).unwrap();
-    let err_free = max_dist(&transform_points(&free.target_from_source, &post_scan.positions), &post_true.positions, &all);
+    let err_free =
+        max_dist(&transform_points(&free.target_from_source, &post_scan.positions), &post_true.positions, &all);
     eprintln!("unmasked ICP: max vertex error {err_free:.2e} mm");
     assert!(err_free > 10.0 * err_icp.max(1e-4), "unmasked {err_free} vs masked {err_icp}");
 }
@@ -118,7 +128,10 @@ fn a_landmark_missing_on_one_side_is_named() {
     let pred = face(0.0);
     let mut post = landmarks(&pred);
     post.points.retain(|l| l.name != "brow_l");
-    let fp = FitParams { names: ["pronasale", "brow_r", "brow_l", "forehead"].map(String::from).to_vec(), ..Default::default() };
+    let fp = FitParams {
+        names: ["pronasale", "brow_r", "brow_l", "forehead"].map(String::from).to_vec(),
+        ..Default::default()
+    };
     let e = register_landmarks(&post, &landmarks(&pred), &fp).unwrap_err().to_string();
     assert!(e.contains("source landmarks") && e.contains("'brow_l' missing"), "{e}");
 }

@@ -175,8 +175,8 @@ fn residuals(t: &Transform, source: &[[f64; 3]], target: &[[f64; 3]]) -> (Vec<f6
 }
 
 #[cfg(test)]
+mod masked_tests;
+#[cfg(test)]
 pub(crate) mod test_obj;
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-mod masked_tests;
