@@ -155,7 +155,7 @@ fn plan(c: &mut Ctx<'_>) -> String {
                 ]
             })
             .collect();
-        let _ = write!(s, "<h3>node <code>{}</code></h3>\n", esc(&name));
+        let _ = writeln!(s, "<h3>node <code>{}</code></h3>", esc(&name));
         s += &table(
             &["region", "osteotomy", "reference", "movement (mm)", "direction", "rotation (deg)", "relative_to"],
             &rows,
@@ -234,7 +234,7 @@ fn materials(c: &mut Ctx<'_>) -> String {
                 ]
             })
             .collect();
-        let _ = write!(s, "<h3>node <code>{}</code>: tissue table</h3>\n", esc(&name));
+        let _ = writeln!(s, "<h3>node <code>{}</code>: tissue table</h3>", esc(&name));
         s += &table(&["tissue", "label", "role", "centroid (HU)", "E (Pa)", "ν", "spring stiffness"], &rows);
         s += &c.table_output(&name, "classes");
     }
@@ -349,7 +349,7 @@ fn other_outputs(c: &mut Ctx<'_>) -> String {
                     if let Some(Data::Transform(t)) = c.output(&name, port).as_deref() {
                         let rows: Vec<Vec<String>> =
                             t.matrix.iter().map(|r| r.iter().map(|x| num(*x)).collect()).collect();
-                        let _ = write!(transforms, "<h3><code>{}.{}</code></h3>\n", esc(&name), esc(port));
+                        let _ = writeln!(transforms, "<h3><code>{}.{}</code></h3>", esc(&name), esc(port));
                         transforms += &table(&["", "", "", ""], &rows);
                     }
                 }
