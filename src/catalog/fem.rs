@@ -213,6 +213,7 @@ fn solve_spec() -> NodeSpec {
                 ParamSpec::choice("formulation", "mixed", &["mixed", "displacement"], "u–p mixed or displacement-only"),
                 ParamSpec::choice("solver", "direct", &["direct", "pcg"], "sparse direct, or Jacobi PCG (displacement only)"),
                 ParamSpec::float("poisson_ratio", -1.0, -1.0, 0.5, "", "ν for every prism, overriding the mesh's (−1 keeps the segmentation's values); 0.5 needs `mixed`"),
+                ParamSpec::int("max_inverted_prisms", 0, 0, 1_000_000, "prisms", "how many prisms may invert under the solution before the solve is refused (0: none); the count is always in `stats`"),
             ],
         )
     }
@@ -339,7 +340,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let t1 = Instant::now();
     let sol = checked(model.solve(&values))?;
     let solve_s = t1.elapsed().as_secs_f64();
-    check_not_inverted(mesh, pres, &sol.displacement_mm)?;
+    let n_inverted = check_not_inverted(mesh, pres, &sol.displacement_mm, ctx.params.usize("max_inverted_prisms")?)?;
     let field = VectorField { positions_mm: mesh.nodes.clone(), vectors_mm: sol.displacement_mm.clone() };
     let skin = deformed_top(mesh, &sol.displacement_mm);
     let mut t = Table::new(&["measure", "value"]);
@@ -353,6 +354,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("residual_u", sol.residual_u),
         ("residual_p", sol.residual_p),
         ("relative_volume_change", sol.relative_volume_change()),
+        ("inverted_prisms", n_inverted as f64),
     ] {
         t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
     }
@@ -362,10 +364,10 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 /// Refuses a solution under which prisms invert (a bone move larger than the tissue can follow
 /// in a linear model, or a mask that reaches the skin side), naming the prescribed sets behind
 /// the inverted prisms' nodes.
-fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]]) -> Result<(), NodeError> {
+fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]], allowed: usize) -> Result<usize, NodeError> {
     let bad = checked(inverted_prisms(mesh, Some(u)))?;
-    if bad.is_empty() {
-        return Ok(());
+    if bad.len() <= allowed {
+        return Ok(bad.len());
     }
     let mut nodes: Vec<u32> = bad.iter().flat_map(|p| p.nodes).collect();
     nodes.sort_unstable();
@@ -386,7 +388,7 @@ fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]]) -> Re
         [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
     });
     Err(NodeError::Other(format!(
-        "{}. The worst, prism {}, sits at ({:.1}, {:.1}, {:.1}) mm. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
+        "{} ({allowed} allowed by max_inverted_prisms). The worst, prism {}, sits at ({:.1}, {:.1}, {:.1}) mm. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
         describe(&bad, 5),
         worst.prism,
         c[0],

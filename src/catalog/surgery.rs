@@ -297,6 +297,8 @@ fn masked_spec() -> NodeSpec {
             },
             ParamSpec::choice("mode", "fixed", &["fixed", "transform"], "zero displacement, or the transform's"),
             ParamSpec::choice("select", "bottom", &["bottom", "top"], "skull-side or skin-side nodes"),
+            ParamSpec::int("erode_samples", 0, 0, 32, "samples", "shrink the mask by this many grid samples (4-neighbourhood) first: a free band along the cut, where bone segments part and the tissue over the osteotomy is not held"),
+            ParamSpec::float("free_within_radius_mm", 0.0, 0.0, 500.0, "mm", "leave nodes this close to the axis free: set it just above ProjectToSkull's min_radius_mm so no-bone fallback points (orbits, under the mandible) are tissue, not bone"),
         ],
     )
 }
@@ -322,7 +324,16 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let (bottom, top) = bottom_and_top_nodes(mesh);
     let select = ctx.params.str("select")?;
     let ids = if select == "top" { top } else { bottom };
-    let nodes = checked(sg::nodes_in_mask(&mesh.nodes, &ids, grid, &mask))?;
+    let mask = erode(mask, grid.n_phi, grid.n_z, ctx.params.usize("erode_samples")?);
+    let free_r = ctx.params.f64("free_within_radius_mm")?;
+    let mut nodes = checked(sg::nodes_in_mask(&mesh.nodes, &ids, grid, &mask))?;
+    if free_r > 0.0 {
+        let [ax, ay] = grid.axis_xy_mm;
+        nodes.retain(|&n| {
+            let x = mesh.nodes[n as usize];
+            (x[0] - ax).hypot(x[1] - ay) > free_r
+        });
+    }
     if nodes.is_empty() {
         return Err(NodeError::Other(format!(
             "no {select} node of the mesh lies in the mask ({} of {} grid samples set): check the mask against the mesh",
@@ -354,6 +365,31 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     ids.dedup();
     out.sources.push((format!("node `{}` ({} {})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?), ids));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
+}
+
+/// The mask shrunk by `n` samples: a sample stays set only if every sample within `n`
+/// 4-neighbour steps inside the grid is set.
+fn erode(mut mask: Vec<bool>, n_phi: usize, n_z: usize, n: usize) -> Vec<bool> {
+    for _ in 0..n {
+        let prev = mask.clone();
+        for s in 0..n_z {
+            for a in 0..n_phi {
+                let i = a + n_phi * s;
+                if prev[i] {
+                    let off = |da: i64, ds: i64| {
+                        let (aa, ss) = (a as i64 + da, s as i64 + ds);
+                        aa >= 0
+                            && ss >= 0
+                            && (aa as usize) < n_phi
+                            && (ss as usize) < n_z
+                            && !prev[aa as usize + n_phi * ss as usize]
+                    };
+                    mask[i] = !(off(-1, 0) || off(1, 0) || off(0, -1) || off(0, 1));
+                }
+            }
+        }
+    }
+    mask
 }
 
 fn plan_spec() -> NodeSpec {

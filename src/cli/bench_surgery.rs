@@ -242,16 +242,29 @@ pub fn parse_variants(specs: &[String]) -> Vec<Variant> {
 
 /// The shipped study of graphs/surgery.ron: the formulation and ν, and the prism layers.
 pub fn default_study() -> Vec<Variant> {
-    const SOLVE: &str = r#"params: { formulation: "mixed" }"#;
+    const SOLVE: &str = r#"params: { formulation: "mixed", max_inverted_prisms: 300 }"#;
     let v = |name: &str, edits: &[(&str, &str)]| Variant {
         name: name.into(),
         edits: edits.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
     };
     vec![
-        v("mixed, ν = 0.5", &[(SOLVE, r#"params: { formulation: "mixed", poisson_ratio: 0.5 }"#)]),
-        v("displacement, ν = 0.49", &[(SOLVE, r#"params: { formulation: "displacement", poisson_ratio: 0.49 }"#)]),
-        v("displacement, ν = 0.45 (segmentation)", &[(SOLVE, r#"params: { formulation: "displacement" }"#)]),
+        v(
+            "mixed, ν = 0.5",
+            &[(SOLVE, r#"params: { formulation: "mixed", max_inverted_prisms: 300, poisson_ratio: 0.5 }"#)],
+        ),
+        v(
+            "displacement, ν = 0.49",
+            &[(SOLVE, r#"params: { formulation: "displacement", max_inverted_prisms: 300, poisson_ratio: 0.49 }"#)],
+        ),
+        v(
+            "displacement, ν = 0.45 (segmentation)",
+            &[(SOLVE, r#"params: { formulation: "displacement", max_inverted_prisms: 300 }"#)],
+        ),
         v("mixed, 1 layer", &[("n_layers: 2", "n_layers: 1")]),
         v("mixed, 4 layers", &[("n_layers: 2", "n_layers: 4")]),
+        v(
+            "mixed, adaptive layers (h 2–6 mm, target 4)",
+            &[(r#"mode: "uniform", n_layers: 2"#, r#"mode: "adaptive", n_layers: 2"#)],
+        ),
     ]
 }
