@@ -6,7 +6,7 @@ use crate::{Error, Result, TriMesh};
 /// Keeps the triangles whose three vertices have `z_min_mm ≤ z ≤ z_max_mm`, drops vertices no
 /// kept triangle uses, and carries normals, chart, uv, colours and attributes along.
 pub fn crop_z(mesh: &TriMesh, z_min_mm: f64, z_max_mm: f64) -> Result<TriMesh> {
-    if !(z_min_mm < z_max_mm) {
+    if z_min_mm >= z_max_mm || z_min_mm.is_nan() || z_max_mm.is_nan() {
         return Err(Error::invalid(format!("crop needs z_min_mm < z_max_mm, got {z_min_mm} and {z_max_mm}")));
     }
     let inside = |v: u32| mesh.positions.get(v as usize).is_some_and(|p| p[2] >= z_min_mm && p[2] <= z_max_mm);
