@@ -7,6 +7,7 @@ pub mod decimate;
 pub mod derivatives;
 pub mod error;
 pub mod evaluation;
+pub mod expression;
 pub mod fem;
 pub mod isosurface;
 pub mod landmarks_io;

@@ -432,3 +432,62 @@ pub fn solve_elasticity(
     }
     Ok(sol)
 }
+
+/// Loads: nodal forces on the free DOFs besides the prescribed values (muscle forces, §19.1).
+impl ElasticModel {
+    /// Solves `K u = f` with prescribed values (mm, order of [`ElasticModel::new`]) and a nodal
+    /// force (N) per mesh node; force components on prescribed DOFs are reactions and ignored.
+    pub fn solve_with_forces(&self, values_mm: &[f64], nodal_forces_n: &[[f64; 3]]) -> Result<ElasticSolution> {
+        let mut out = self.solve_many_with_forces(&[(values_mm, nodal_forces_n)])?;
+        Ok(out.pop().expect("one case in, one solution out"))
+    }
+
+    /// Solves several load cases `(prescribed values mm, nodal forces N)` on the one factorisation
+    /// (multiple right-hand sides in one triangular-solve pass for the direct solver).
+    pub fn solve_many_with_forces(&self, cases: &[(&[f64], &[[f64; 3]])]) -> Result<Vec<ElasticSolution>> {
+        let n_nodes = self.mesh.n_nodes();
+        let n_total = n_dofs(&self.mesh, self.params.formulation);
+        let mut rhs = Vec::with_capacity(cases.len());
+        for (k, (values, forces)) in cases.iter().enumerate() {
+            if forces.len() != n_nodes {
+                return Err(Error::invalid(format!(
+                    "load case {k}: {} nodal forces for {n_nodes} mesh nodes; give one [fx, fy, fz] (N) per node",
+                    forces.len()
+                )));
+            }
+            if forces.iter().flatten().any(|f| !f.is_finite()) {
+                return Err(Error::invalid(format!("load case {k}: a nodal force is not finite")));
+            }
+            let mut global = vec![0.0; n_total];
+            for (n, f) in forces.iter().enumerate() {
+                global[3 * n..3 * n + 3].copy_from_slice(f);
+            }
+            rhs.push(self.system.reduced_rhs(&global, values)?);
+        }
+        let solutions = match &self.solver {
+            Solver::Direct(f) => f.solve_many(&rhs)?,
+            Solver::Pcg(p) => rhs
+                .iter()
+                .map(|b| Ok(solve_pcg_jacobi(self.system.k_ff(), b, None, p)?.solution))
+                .collect::<Result<Vec<_>>>()?,
+        };
+        let n_u = 3 * n_nodes;
+        cases
+            .iter()
+            .zip(solutions.iter().zip(&rhs))
+            .map(|((values, _), (u_f, b))| {
+                let r = mat_vec(self.system.k_ff(), u_f);
+                let (mut ru, mut rp) = (0.0, 0.0);
+                for ((&g, a), b) in self.system.free_dofs().iter().zip(&r).zip(b) {
+                    let d = (a - b) * (a - b);
+                    if g < n_u {
+                        ru += d;
+                    } else {
+                        rp += d;
+                    }
+                }
+                self.postprocess(&self.system.expand(u_f, values), ru.sqrt(), rp.sqrt())
+            })
+            .collect()
+    }
+}

@@ -138,6 +138,19 @@ pub(crate) fn compute(m: &HeadModel) -> Landmarks {
     }
     put("i_point", ip);
 
+    // Mouth corners and zygomatic arches (muscle attachments, nodes/src/expression/default_set.rs).
+    let z_li = li.map_or(z_li0, |p| p[2]);
+    let z_stomion = 0.5 * (z_ls + z_li);
+    let upper_bone = |p: V3| m.upper_bone_sdf(p) < 0.0;
+    for (sx, side) in [(-1.0, 'r'), (1.0, 'l')] {
+        // Cheilion: the skin at the lateral end of the lip curves (x = 24 mm) at stomion height;
+        // the lower frame's x shift (chin deviation) is averaged in.
+        let x_ch = 0.5 * (up([24.0 * sx, -80.0, z_stomion])[0] + lo([24.0 * sx, -80.0, z_stomion])[0]);
+        put(&format!("cheilion_{side}"), front(&skin, x_ch, z_stomion));
+        // Zygion: most lateral point of the zygomatic arch, reached from outside along ∓x.
+        put(&format!("zygion_{side}"), crossing(&upper_bone, [100.0 * sx, -20.0, -10.5], [-sx, 0.0, 0.0], 60.0, false));
+    }
+
     for (sx, side) in [(-1.0, 'r'), (1.0, 'l')] {
         let quad = if sx < 0.0 { 17 } else { 27 };
         if let Some(t) = m.dentition().tooth(27) {

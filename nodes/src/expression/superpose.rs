@@ -1,0 +1,142 @@
+//! Precomputed fields and their linear superposition (§19.8, eqs. 7.11–7.15).
+//!
+//! The model is linear, so with one factorised `K` the field of any weighted sum of action-unit
+//! loads is the weighted sum of the fields: `B' = B + Σ_k w_k U_k` (7.14). Composing costs 3
+//! multiplications and 3 additions per unit per vertex. The kernel keeps the rest positions and
+//! every field as one contiguous `f64` array (field-major, `[k][vertex][xyz]`) and runs
+//! cache-sized vertex blocks, all units per block, blocks in parallel: the output block stays in
+//! L1 while each field streams through once.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// Vertex-block length (values, 3 per vertex) of the kernel: 4096 doubles = 32 KiB.
+const BLOCK: usize = 4096;
+
+/// Named displacement fields over one set of skin vertices (the top nodes of a prism mesh).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FieldBasis {
+    /// Field names (action units, muscles or emotions), unique.
+    pub names: Vec<String>,
+    /// Rest positions `B` of the vertices, mm.
+    pub rest_mm: Vec<[f64; 3]>,
+    /// Skin triangles over the vertices.
+    pub triangles: Vec<[u32; 3]>,
+    /// Prism-mesh node of each vertex (empty if not from a prism mesh).
+    pub nodes: Vec<u32>,
+    /// The fields `U_k`, mm: `names.len() × rest_mm.len() × 3` values, field-major.
+    pub displacements_mm: Vec<f64>,
+}
+
+impl FieldBasis {
+    /// Number of vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.rest_mm.len()
+    }
+
+    /// Number of fields.
+    pub fn n_fields(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Field `k` as `3·n_vertices` values.
+    pub fn field(&self, k: usize) -> &[f64] {
+        let n = 3 * self.n_vertices();
+        &self.displacements_mm[k * n..(k + 1) * n]
+    }
+
+    /// Index of the field called `name`.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// Checks sizes, indices, unique names and finiteness.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.n_vertices();
+        if self.displacements_mm.len() != 3 * n * self.names.len() {
+            return Err(Error::invalid(format!(
+                "field basis holds {} values for {} fields × {n} vertices × 3",
+                self.displacements_mm.len(),
+                self.names.len()
+            )));
+        }
+        if !self.nodes.is_empty() && self.nodes.len() != n {
+            return Err(Error::invalid(format!("{} node ids for {n} vertices", self.nodes.len())));
+        }
+        if let Some(t) = self.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
+            return Err(Error::invalid(format!("triangle {t:?} references a vertex beyond the {n} vertices")));
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        if let Some(d) = self.names.iter().find(|s| !seen.insert(s.as_str())) {
+            return Err(Error::invalid(format!("field `{d}` appears twice in the basis")));
+        }
+        if self.displacements_mm.iter().chain(self.rest_mm.iter().flatten()).any(|x| !x.is_finite()) {
+            return Err(Error::invalid("field basis has a non-finite value"));
+        }
+        Ok(())
+    }
+
+    /// Weight per field from (name, weight) pairs; unknown names are an error naming the choices.
+    pub fn weight_vector(&self, pairs: &[(String, f64)]) -> Result<Vec<f64>> {
+        let mut w = vec![0.0; self.n_fields()];
+        for (name, v) in pairs {
+            let k = self.index_of(name).ok_or_else(|| {
+                Error::invalid(format!("no field `{name}` in the basis (it has: {})", self.names.join(", ")))
+            })?;
+            if !v.is_finite() {
+                return Err(Error::invalid(format!("weight of `{name}` is not finite")));
+            }
+            w[k] += v;
+        }
+        Ok(w)
+    }
+
+    /// The displacement `Σ w_k U_k` per vertex (mm).
+    pub fn displacement(&self, weights: &[f64]) -> Result<Vec<[f64; 3]>> {
+        let zero = vec![0.0; 3 * self.n_vertices()];
+        let mut out = vec![0.0; zero.len()];
+        superpose_into(&zero, &self.displacements_mm, weights, &mut out)?;
+        Ok(out.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    }
+}
+
+/// `out = rest + Σ_k w_k fields[k]` over flat arrays (`rest.len()` values per field), parallel over
+/// cache-sized blocks; zero weights are skipped.
+pub fn superpose_into(rest: &[f64], fields: &[f64], weights: &[f64], out: &mut [f64]) -> Result<()> {
+    let n = rest.len();
+    if out.len() != n || fields.len() != n * weights.len() {
+        return Err(Error::invalid(format!(
+            "superpose: rest {n}, out {}, fields {} for {} weights do not fit",
+            out.len(),
+            fields.len(),
+            weights.len()
+        )));
+    }
+    let active: Vec<(usize, f64)> = weights.iter().copied().enumerate().filter(|&(_, w)| w != 0.0).collect();
+    out.par_chunks_mut(BLOCK).enumerate().for_each(|(b, o)| {
+        let start = b * BLOCK;
+        o.copy_from_slice(&rest[start..start + o.len()]);
+        for &(k, w) in &active {
+            let f = &fields[k * n + start..k * n + start + o.len()];
+            for (y, x) in o.iter_mut().zip(f) {
+                *y += w * x;
+            }
+        }
+    });
+    Ok(())
+}
+
+/// The same sum without blocking, threads or flat arrays: the reference for tests and benchmarks.
+pub fn superpose_naive(rest: &[[f64; 3]], fields: &[Vec<[f64; 3]>], weights: &[f64]) -> Vec<[f64; 3]> {
+    let mut out = rest.to_vec();
+    for (f, &w) in fields.iter().zip(weights) {
+        for (o, u) in out.iter_mut().zip(f) {
+            for c in 0..3 {
+                o[c] += w * u[c];
+            }
+        }
+    }
+    out
+}
