@@ -5,6 +5,7 @@
 //! bit-identical outputs hash alike however they were produced — that is what gives the
 //! scheduler its early cutoff.
 
+use faceflow_nodes::expression::superpose::FieldBasis;
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::{HeightField, LabelVolume, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField, Volume};
 use serde::{Deserialize, Serialize};
@@ -35,11 +36,13 @@ pub enum PortType {
     Prescribed,
     /// One vector per point (displacements in mm).
     VectorField,
+    /// Named displacement fields (mm) over one skin mesh: precomputed action units (§19.8).
+    FieldBasis,
 }
 
 impl PortType {
     /// All port types, for listings.
-    pub const ALL: [PortType; 11] = [
+    pub const ALL: [PortType; 12] = [
         PortType::Volume,
         PortType::LabelVolume,
         PortType::TriMesh,
@@ -51,6 +54,7 @@ impl PortType {
         PortType::PrismMesh,
         PortType::Prescribed,
         PortType::VectorField,
+        PortType::FieldBasis,
     ];
     /// The type's name as written in docs and error messages.
     pub fn name(self) -> &'static str {
@@ -66,6 +70,7 @@ impl PortType {
             PortType::PrismMesh => "PrismMesh",
             PortType::Prescribed => "Prescribed",
             PortType::VectorField => "VectorField",
+            PortType::FieldBasis => "FieldBasis",
         }
     }
     /// How the viewer shows values of this type.
@@ -82,6 +87,7 @@ impl PortType {
             PortType::PrismMesh => "Mesh3D of the skull-side and skin-side faces",
             PortType::Prescribed => "TextDocument summary (count per component)",
             PortType::VectorField => "Arrows3D at the points",
+            PortType::FieldBasis => "Mesh3D of the rest skin plus Arrows3D per field",
         }
     }
 }
@@ -126,6 +132,8 @@ pub enum Data {
     Prescribed(Prescribed),
     /// See [`PortType::VectorField`].
     VectorField(VectorField),
+    /// See [`PortType::FieldBasis`].
+    FieldBasis(FieldBasis),
 }
 
 /// A blake3 content hash.
@@ -163,6 +171,7 @@ impl Data {
             Data::PrismMesh(_) => PortType::PrismMesh,
             Data::Prescribed(_) => PortType::Prescribed,
             Data::VectorField(_) => PortType::VectorField,
+            Data::FieldBasis(_) => PortType::FieldBasis,
         }
     }
     /// The cache encoding (bincode, little endian, fixed-width integers).
@@ -201,6 +210,9 @@ impl Data {
                 let max =
                     f.vectors_mm.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()).fold(0.0, f64::max);
                 format!("VectorField {} vectors, max |v| {max:.4} mm", f.vectors_mm.len())
+            }
+            Data::FieldBasis(b) => {
+                format!("FieldBasis {} fields × {} vertices: {}", b.n_fields(), b.n_vertices(), b.names.join(", "))
             }
         }
     }
@@ -243,6 +255,7 @@ from_data!(Table, Table);
 from_data!(PrismMesh, PrismMesh);
 from_data!(Prescribed, Prescribed);
 from_data!(VectorField, VectorField);
+from_data!(FieldBasis, FieldBasis);
 
 #[cfg(test)]
 mod tests {

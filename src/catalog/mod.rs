@@ -1,6 +1,7 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
 mod evaluation;
+mod expressions;
 mod fem;
 mod fn_node;
 mod imaging;
@@ -34,6 +35,7 @@ impl Catalog {
         render::register(&mut c);
         surgery::register(&mut c);
         evaluation::register(&mut c);
+        expressions::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

@@ -120,7 +120,26 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
             let vectors: Vec<[f32; 3]> = f.vectors_mm.iter().map(|p| p.map(|x| x as f32)).collect();
             rec.log(path, &rerun::Arrows3D::from_vectors(vectors).with_origins(origins)).map_err(e)
         }
+        Data::FieldBasis(b) => log_field_basis(rec, path, b).map_err(e),
     }
+}
+
+/// The rest skin as a mesh, and each field as arrows at the vertices under `<path>/<name>`.
+fn log_field_basis(
+    rec: &RecordingStream,
+    path: &str,
+    b: &faceflow_nodes::expression::superpose::FieldBasis,
+) -> Result<(), rerun::RecordingStreamError> {
+    let pos: Vec<[f32; 3]> = b.rest_mm.iter().map(|p| p.map(|x| x as f32)).collect();
+    rec.log(
+        format!("{path}/rest"),
+        &rerun::Mesh3D::new(pos.clone()).with_triangle_indices(b.triangles.iter().map(|t| rerun::datatypes::UVec3D::from(*t))),
+    )?;
+    for (k, name) in b.names.iter().enumerate() {
+        let vectors: Vec<[f32; 3]> = b.field(k).chunks_exact(3).map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]).collect();
+        rec.log(format!("{path}/{name}"), &rerun::Arrows3D::from_vectors(vectors).with_origins(pos.clone()))?;
+    }
+    Ok(())
 }
 
 fn log_volume(rec: &RecordingStream, path: &str, v: &Volume) -> Result<(), rerun::RecordingStreamError> {

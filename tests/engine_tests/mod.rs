@@ -4,6 +4,7 @@ mod cache;
 mod common;
 mod corruption;
 mod failures;
+mod expressions;
 mod fem;
 mod kill;
 mod layering;

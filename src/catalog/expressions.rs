@@ -1,0 +1,370 @@
+//! Facial-expression nodes (thesis ch. 7): muscles, the precomputed action-unit basis (one
+//! factorisation, one multi-RHS solve), the superposition of weighted units or a base emotion,
+//! and a picture grid of expressions.
+
+use super::fn_node::{checked, create_parent_dir, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::{canon_ron, PValue, ParamKind, ParamSpec};
+use crate::port::{Data, PortType as T, Scalar};
+use faceflow_nodes::expression::default_set::phantom_muscles;
+use faceflow_nodes::expression::emotions::{default_emotions, EmotionTable};
+use faceflow_nodes::expression::facs::{default_facs, FacsTable};
+use faceflow_nodes::expression::force::SkinSurface;
+use faceflow_nodes::expression::jaw::JawRotation;
+use faceflow_nodes::expression::muscles::MuscleSet;
+use faceflow_nodes::expression::superpose::{superpose_into, FieldBasis};
+use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticityParams, Formulation};
+use faceflow_nodes::fem::prism_mesh::PrismMesh;
+use faceflow_nodes::render::{self, RenderItem, RenderOptions, View};
+use faceflow_nodes::{Cell, Landmarks, Prescribed, Table, TriMesh};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(muscles_spec(), run_muscles));
+    c.register(FnNode::new(basis_spec(), run_basis));
+    c.register(FnNode::new(superpose_spec(), run_superpose).with_check(check_superpose));
+    c.register(FnNode::new(grid_spec(), run_grid));
+}
+
+fn spec(kind: &'static str, doc: &'static str, inputs: Vec<PortSpec>, outputs: Vec<PortSpec>, params: Vec<ParamSpec>) -> NodeSpec {
+    NodeSpec { kind, category: "expression", doc, version: 1, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+}
+
+/// An empty muscle set: "use the phantom's default set from the landmarks".
+const NO_MUSCLES: &str = "(muscles: [])";
+
+fn muscles_param() -> ParamSpec {
+    ParamSpec {
+        name: "muscles",
+        kind: ParamKind::Record { type_name: "MuscleSet", canon: canon_ron::<MuscleSet> },
+        default: Some(PValue::Record(NO_MUSCLES.into())),
+        unit: "",
+        doc: "muscle file MuscleSet(muscles: [(name, kind, skull_mm, skin_mm, width_mm, shape_k, stress_pa)]) (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default 27 muscles placed from the `landmarks` input",
+    }
+}
+
+/// The muscle set of a node: its parameter, or the phantom default from the landmarks.
+fn muscle_set(ctx: &Ctx<'_>) -> Result<MuscleSet, NodeError> {
+    let set: MuscleSet = ctx.params.record("muscles")?;
+    if !set.muscles.is_empty() {
+        checked(set.validate())?;
+        return Ok(set);
+    }
+    let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| {
+        NodeError::Other("no muscles: set the `muscles` parameter or connect `landmarks` for the phantom default set".into())
+    })?;
+    checked(phantom_muscles(lm))
+}
+
+fn muscles_spec() -> NodeSpec {
+    spec(
+        "Muscles",
+        "The muscle set (§19.1–19.2): from a muscle file, or the phantom's default 27 muscles placed from its landmarks (mirror symmetric about the mid-sagittal plane). Outputs the fibre ends as landmarks (<muscle>_skull, <muscle>_skin) for viewing and a table; `path` also writes the set as an editable RON muscle file.",
+        vec![PortSpec::optional("landmarks", T::Landmarks, "phantom landmarks (for the default set)")],
+        vec![
+            PortSpec::new("fibres", T::Landmarks, "skull and skin attachment of every muscle (mm)"),
+            PortSpec::new("table", T::Table, "per muscle: kind, length, width, k, traction"),
+        ],
+        vec![muscles_param(), ParamSpec::string("path", "", "also write the set as a RON muscle file here, relative to the graph (\"\" = don't)")],
+    )
+}
+
+fn run_muscles(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let set = muscle_set(ctx)?;
+    let mut fibres = Landmarks::default();
+    let mut t = Table::new(&["muscle", "kind", "length_mm", "width_mm", "shape_k", "stress_pa"]);
+    for m in &set.muscles {
+        fibres.set(&format!("{}_skull", m.name), m.skull_mm);
+        fibres.set(&format!("{}_skin", m.name), m.skin_mm);
+        let d: f64 = (0..3).map(|c| (m.skin_mm[c] - m.skull_mm[c]).powi(2)).sum::<f64>().sqrt();
+        let kind = match m.kind {
+            faceflow_nodes::expression::muscles::MuscleKind::Linear => "linear",
+            _ => "sphincter",
+        };
+        t.push(vec![
+            Cell::Text(m.name.clone()),
+            Cell::Text(kind.into()),
+            Cell::Num(d),
+            Cell::Num(m.width_mm),
+            Cell::Num(m.shape_k),
+            Cell::Num(m.stress_pa),
+        ]);
+    }
+    let path = ctx.params.str("path")?;
+    if !path.is_empty() {
+        let p = ctx.graph_dir.join(path);
+        create_parent_dir(&p)?;
+        std::fs::write(&p, set.to_ron() + "\n").map_err(|e| faceflow_nodes::Error::io(&p, e))?;
+    }
+    Ok(outputs([("fibres", Data::Landmarks(fibres)), ("table", Data::Table(t))]))
+}
+
+fn basis_spec() -> NodeSpec {
+    NodeSpec {
+        weight: 2,
+        ..spec(
+            "ActionUnitBasis",
+            "Precomputes one displacement field per FACS action unit (§19.8, eq. 7.11): the muscle forces of each unit (eqs. 7.1–7.9, tractions integrated over the prism tops) as loads, with all nodes of `prescribed` held (their values are ignored: fields are relative to the rest state), and jaw units (jaw_deg > 0) as the rotation u = R x − x of the `jaw` nodes about the axis through the condyle_l/condyle_r landmarks (§19.4). One assembly and factorisation, one multi-RHS solve. Jaw units are skipped when `jaw` is not connected.",
+            vec![
+                PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
+                PortSpec::new("prescribed", T::Prescribed, "the held bone nodes (must include the `jaw` nodes)"),
+                PortSpec::optional("jaw", T::Prescribed, "the mandible's nodes (e.g. PrescribeMasked on PhantomMasks.bsso)"),
+                PortSpec::optional("landmarks", T::Landmarks, "condyle_l/r for the jaw axis; the default muscles' landmarks"),
+            ],
+            vec![
+                PortSpec::new("basis", T::FieldBasis, "one field per action unit over the skin (top) nodes, mm"),
+                PortSpec::new("stats", T::Table, "per unit: max and mean skin displacement; factorise and solve times"),
+            ],
+            vec![
+                muscles_param(),
+                ParamSpec {
+                    name: "facs",
+                    kind: ParamKind::Record { type_name: "FacsTable", canon: canon_ron::<FacsTable> },
+                    default: Some(PValue::Record(ron::to_string(&default_facs()).expect("the default FACS table serialises"))),
+                    unit: "",
+                    doc: "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation 0..1}, jaw_deg 0..45)]); default: Table 7.1 over the default muscles, with jaw_drop (AU26, 10°) and mouth_stretch (AU27, 20°)",
+                },
+                ParamSpec::choice("formulation", "displacement", &["displacement", "mixed"], "displacement-only (Cholesky, ν < 0.5) or mixed u–p (LU, up to ν = 0.5)"),
+            ],
+        )
+    }
+}
+
+fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let mesh: &PrismMesh = ctx.input("mesh")?;
+    let pres: &Prescribed = ctx.input("prescribed")?;
+    let facs: FacsTable = ctx.params.record("facs")?;
+    checked(facs.validate())?;
+    let needs_muscles = facs.action_units.iter().any(|a| !a.muscles.is_empty());
+    let muscles = if needs_muscles { muscle_set(ctx)? } else { MuscleSet::default() };
+    checked(facs.check_muscles(&muscles))?;
+    if pres.components.is_empty() {
+        return Err(NodeError::Other("no prescribed nodes: hold the bone (e.g. PrescribeMasked) so the system is not singular".into()));
+    }
+    let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
+    let skin = checked(SkinSurface::of_prisms(mesh))?;
+    let n_nodes = mesh.nodes.len();
+
+    // Jaw: the rotation for each angle used, on the jaw nodes' prescribed components.
+    let jaw = ctx.input_opt::<Prescribed>("jaw")?;
+    let mut row_of = BTreeMap::new();
+    for (i, &d) in dofs.iter().enumerate() {
+        row_of.insert(d, i);
+    }
+    let jaw_values = |deg: f64| -> Result<Vec<f64>, NodeError> {
+        let jaw = jaw.expect("only called with the jaw connected");
+        let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| NodeError::Other("jaw units need the `landmarks` input (condyle_l, condyle_r)".into()))?;
+        let get = |n: &str| lm.get(n).ok_or_else(|| NodeError::Other(format!("jaw units need landmark `{n}` for the condylar axis")));
+        let rot = checked(JawRotation::new(get("condyle_l")?, get("condyle_r")?, deg.to_radians()))?;
+        let mut v = vec![0.0; dofs.len()];
+        for &(n, c, _) in &jaw.components {
+            let row = row_of.get(&(n, c)).ok_or_else(|| {
+                NodeError::Other(format!("jaw node {n} (component {c}) is not in `prescribed`: merge the jaw set into the held bone set"))
+            })?;
+            let x = mesh.nodes.get(n as usize).ok_or_else(|| NodeError::Other(format!("jaw node {n} is not in the mesh")))?;
+            v[*row] = rot.apply(*x)[c as usize] - x[c as usize];
+        }
+        Ok(v)
+    };
+
+    let mut names = vec![];
+    let mut cases: Vec<(Vec<f64>, Vec<[f64; 3]>)> = vec![];
+    let mut skipped = vec![];
+    let zeros_f = vec![[0.0; 3]; n_nodes];
+    let mut per_muscle: BTreeMap<String, Vec<[f64; 3]>> = BTreeMap::new();
+    for au in &facs.action_units {
+        if au.jaw_deg > 0.0 && jaw.is_none() {
+            skipped.push(au.name.clone());
+            continue;
+        }
+        let mut f = vec![[0.0; 3]; skin.positions_mm.len()];
+        for (m, &a) in &au.muscles {
+            if !per_muscle.contains_key(m) {
+                let muscle = muscles.get(m).expect("checked against the set");
+                per_muscle.insert(m.clone(), checked(skin.muscle_forces_n(muscle))?);
+            }
+            for (fi, g) in f.iter_mut().zip(&per_muscle[m]) {
+                for c in 0..3 {
+                    fi[c] += a * g[c];
+                }
+            }
+        }
+        let forces = if au.muscles.is_empty() { zeros_f.clone() } else { checked(skin.scatter(&f, n_nodes))? };
+        let values = if au.jaw_deg > 0.0 { jaw_values(au.jaw_deg)? } else { vec![0.0; dofs.len()] };
+        names.push(au.name.clone());
+        cases.push((values, forces));
+    }
+    if names.is_empty() {
+        return Err(NodeError::Other("no action unit to compute (jaw units need the `jaw` input)".into()));
+    }
+    let params = ElasticityParams {
+        formulation: if ctx.params.str("formulation")? == "mixed" { Formulation::MixedConstantPressure } else { Formulation::Displacement },
+        ..Default::default()
+    };
+    (ctx.progress)(0.1, "assembling and factorising");
+    let t0 = Instant::now();
+    let model = checked(ElasticModel::new(mesh, &dofs, &params))?;
+    let factor_s = t0.elapsed().as_secs_f64();
+    (ctx.progress)(0.7, "solving all action units");
+    let t1 = Instant::now();
+    let refs: Vec<(&[f64], &[[f64; 3]])> = cases.iter().map(|(v, f)| (v.as_slice(), f.as_slice())).collect();
+    let sols = checked(model.solve_many_with_forces(&refs))?;
+    let solve_s = t1.elapsed().as_secs_f64();
+
+    let mut displacements_mm = Vec::with_capacity(3 * skin.nodes.len() * names.len());
+    let mut t = Table::new(&["field", "max_mm", "mean_mm", "residual_n"]);
+    for (name, sol) in names.iter().zip(&sols) {
+        let (mut max, mut sum) = (0.0f64, 0.0);
+        for &n in &skin.nodes {
+            let u = sol.displacement_mm[n as usize];
+            displacements_mm.extend_from_slice(&u);
+            let m = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+            max = max.max(m);
+            sum += m;
+        }
+        t.push(vec![Cell::Text(name.clone()), Cell::Num(max), Cell::Num(sum / skin.nodes.len() as f64), Cell::Num(sol.residual_u)]);
+    }
+    for s in &skipped {
+        t.push(vec![Cell::Text(format!("{s} (skipped: no jaw input)")), Cell::Num(f64::NAN), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
+    }
+    t.push(vec![Cell::Text("assemble_factorise_s".into()), Cell::Num(factor_s), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
+    t.push(vec![Cell::Text("solve_all_s".into()), Cell::Num(solve_s), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
+    let basis = FieldBasis { names, rest_mm: skin.positions_mm, triangles: skin.triangles, nodes: skin.nodes, displacements_mm };
+    checked(basis.validate())?;
+    Ok(outputs([("basis", Data::FieldBasis(basis)), ("stats", Data::Table(t))]))
+}
+
+fn superpose_spec() -> NodeSpec {
+    spec(
+        "Superpose",
+        "An expression by linear superposition (eqs. 7.13–7.15): B' = B + Σ_k w_k U_k over the basis fields, with `weights` per action unit plus, if `emotion` is set, that emotion's units at percent/100 · `intensity` (Table 7.2; units the basis lacks are listed in the table and skipped). B is the basis's rest skin, or the `skin` input with the same vertices (e.g. SolveElastic.skin: the post-operative face, same K). Cost: 3 mult + 3 add per unit per vertex.",
+        vec![PortSpec::new("basis", T::FieldBasis, "precomputed fields (ActionUnitBasis)"), PortSpec::optional("skin", T::TriMesh, "base face B with the basis's vertices (default: the rest skin)")],
+        vec![
+            PortSpec::new("mesh", T::TriMesh, "the expression, with attribute displacement_mm (|u|, mm)"),
+            PortSpec::new("table", T::Table, "weight per field used, and emotion units the basis lacks"),
+        ],
+        vec![
+            ParamSpec {
+                name: "weights",
+                kind: ParamKind::Record { type_name: "{field: weight}", canon: canon_ron::<BTreeMap<String, f64>> },
+                default: Some(PValue::Record("{}".into())),
+                unit: "",
+                doc: "weight per basis field (e.g. { \"lip_corner_puller\": 0.7 }); dimensionless, any finite value (1 = the unit as precomputed)",
+            },
+            ParamSpec::string("emotion", "", "base emotion to add: a name in `emotions` (default table: surprise, fear, anger, disgust, sadness, happiness); \"\" = none"),
+            ParamSpec::float("intensity", 1.0, 0.0, 2.0, "", "scale of the emotion's Table 7.2 activations"),
+            ParamSpec {
+                name: "emotions",
+                kind: ParamKind::Record { type_name: "EmotionTable", canon: canon_ron::<EmotionTable> },
+                default: Some(PValue::Record(ron::to_string(&default_emotions()).expect("the default emotions serialise"))),
+                unit: "",
+                doc: "EmotionTable(emotions: [(name, action_units: {unit: percent 0..100})]); default: Table 7.2 as recoverable",
+            },
+        ],
+    )
+}
+
+fn check_superpose(p: &crate::param::Params) -> Vec<(&'static str, String)> {
+    let mut out = vec![];
+    if let Ok(w) = p.record::<BTreeMap<String, f64>>("weights") {
+        if let Some((k, v)) = w.iter().find(|(_, v)| !v.is_finite()) {
+            out.push(("weights", format!("weight of `{k}` is {v}; give a finite number")));
+        }
+    }
+    if let (Ok(t), Ok(e)) = (p.record::<EmotionTable>("emotions"), p.str("emotion")) {
+        if let Err(err) = t.validate() {
+            out.push(("emotions", err.to_string()));
+        } else if !e.is_empty() && t.get(e).is_none() {
+            out.push(("emotion", format!("`{e}` is not in the emotion table (it has: {})", t.names().join(", "))));
+        }
+    }
+    out
+}
+
+fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let basis: &FieldBasis = ctx.input("basis")?;
+    checked(basis.validate())?;
+    let mut pairs: Vec<(String, f64)> = ctx.params.record::<BTreeMap<String, f64>>("weights")?.into_iter().collect();
+    let emotion = ctx.params.str("emotion")?;
+    let mut missing = vec![];
+    if !emotion.is_empty() {
+        let table: EmotionTable = ctx.params.record("emotions")?;
+        let e = table.get(emotion).ok_or_else(|| NodeError::Other(format!("no emotion `{emotion}` in the table")))?;
+        let w = e.weights(&basis.names, ctx.params.f64("intensity")?);
+        pairs.extend(w.weights);
+        missing = w.missing;
+    }
+    let weights = checked(basis.weight_vector(&pairs))?;
+    let n = basis.n_vertices();
+    let base: Vec<f64> = match ctx.input_opt::<TriMesh>("skin")? {
+        Some(m) if m.positions.len() != n => {
+            return Err(NodeError::Other(format!("`skin` has {} vertices but the basis {n}: give the face the basis was computed on", m.positions.len())))
+        }
+        Some(m) => m.positions.iter().flatten().copied().collect(),
+        None => basis.rest_mm.iter().flatten().copied().collect(),
+    };
+    let mut out = vec![0.0; 3 * n];
+    checked(superpose_into(&base, &basis.displacements_mm, &weights, &mut out))?;
+    let positions: Vec<[f64; 3]> = out.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let mag = positions.iter().zip(base.chunks_exact(3)).map(|(p, b)| ((p[0] - b[0]).powi(2) + (p[1] - b[1]).powi(2) + (p[2] - b[2]).powi(2)).sqrt());
+    let mut mesh = TriMesh::new(positions.clone(), basis.triangles.clone());
+    mesh.attributes.insert("displacement_mm".into(), mag.collect());
+    let mut t = Table::new(&["field", "weight"]);
+    for (name, w) in basis.names.iter().zip(&weights).filter(|(_, w)| **w != 0.0) {
+        t.push(vec![Cell::Text(name.clone()), Cell::Num(*w)]);
+    }
+    for m in missing {
+        t.push(vec![Cell::Text(format!("{m} (not in the basis, skipped)")), Cell::Num(f64::NAN)]);
+    }
+    Ok(outputs([("mesh", Data::TriMesh(mesh)), ("table", Data::Table(t))]))
+}
+
+const GRID_PORTS: [&str; 6] = ["a", "b", "c", "d", "e", "f"];
+
+fn grid_spec() -> NodeSpec {
+    spec(
+        "ExpressionGrid",
+        "A PNG grid of up to six faces (e.g. the six base emotions from Superpose), one view per tile, `columns` tiles per row, in port order a–f.",
+        GRID_PORTS.iter().map(|&p| PortSpec::optional(p, T::TriMesh, "a face")).collect(),
+        vec![PortSpec::new("pixels", T::Scalar, "pixels written")],
+        vec![
+            ParamSpec::out_path("path", "out/expressions.png", "output PNG"),
+            ParamSpec::choice("view", "front", &["front", "left", "right", "top"], "camera of every tile"),
+            ParamSpec::int("width_px", 320, 16, 4096, "px", "width (and height) of each tile"),
+            ParamSpec::int("columns", 3, 1, 6, "", "tiles per row"),
+        ],
+    )
+}
+
+fn run_grid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let p = &ctx.params;
+    let width = p.usize("width_px")? as u32;
+    let view = checked(View::from_name(p.str("view")?))?;
+    let opts = RenderOptions { background: [40, 42, 48], ..Default::default() };
+    let mut tiles = vec![];
+    for port in GRID_PORTS {
+        if let Some(mesh) = ctx.input_opt::<TriMesh>(port)? {
+            let item = RenderItem::new(mesh, [224, 180, 154]);
+            tiles.push(checked(render::render_meshes_with(&[item], &view, width, width, &opts))?);
+        }
+    }
+    if tiles.is_empty() {
+        return Err(NodeError::Other("connect at least one face (inputs a–f)".into()));
+    }
+    let cols = p.usize("columns")?.min(tiles.len());
+    let rows: Vec<_> = tiles.chunks(cols).map(|r| render::hconcat(r, opts.background)).collect();
+    let (w, h) = (rows.iter().map(|r| r.width()).max().unwrap_or(1), rows.iter().map(|r| r.height()).sum::<u32>());
+    let bg = image::Rgb(opts.background);
+    let mut img = render::RgbImage::from_pixel(w, h, bg);
+    let mut y0 = 0;
+    for r in &rows {
+        image::imageops::replace(&mut img, r, 0, y0 as i64);
+        y0 += r.height();
+    }
+    let path = p.path("path")?;
+    create_parent_dir(path)?;
+    checked(render::write_png(&img, path))?;
+    Ok(outputs([("pixels", Data::Scalar(Scalar { value: w as f64 * h as f64, unit: "pixels".into() }))]))
+}

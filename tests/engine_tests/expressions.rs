@@ -1,0 +1,207 @@
+//! The expression nodes through the engine: superposition against a direct solve of the summed
+//! forces, re-runs of only the superposition after a weight edit, and the shipped phantom graph
+//! (directions of zygomaticus major, frontalis and the jaw rotation; mirror symmetry).
+
+use super::common::{executed, names, run_graph};
+use faceflow::catalog::Catalog;
+use faceflow::exec::{Engine, RunReport};
+use faceflow::graph::load;
+use faceflow::port::{hex, Data};
+use faceflow_nodes::expression::force::SkinSurface;
+use faceflow_nodes::expression::muscles::{parse_muscles, Muscle};
+use faceflow_nodes::expression::superpose::FieldBasis;
+use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticityParams, Formulation};
+use faceflow_nodes::fem::shell::{bottom_and_top_nodes, cylinder_shell, CylinderShellParams};
+use faceflow_nodes::Landmarks;
+use std::path::Path;
+use std::sync::Arc;
+
+fn output(engine: &Engine, report: &RunReport, node: &str, port: &str) -> Arc<Data> {
+    let h = report.hashes[node][port];
+    engine.memory.value(&hex(&h)).expect("outputs of a run stay in memory")
+}
+
+fn basis_of(engine: &Engine, r: &RunReport) -> FieldBasis {
+    match &*output(engine, r, "basis", "basis") {
+        Data::FieldBasis(b) => b.clone(),
+        _ => panic!("not a basis"),
+    }
+}
+
+const MUSCLES: &str = r#"MuscleSet(muscles: [
+    (name: "pull_l", kind: Linear, skull_mm: (30.0, -55.0, 45.0), skin_mm: (12.0, -76.0, 20.0), width_mm: 10.0, shape_k: 1.0, stress_pa: 40.0),
+    (name: "pull_r", kind: Linear, skull_mm: (-30.0, -55.0, 45.0), skin_mm: (-12.0, -76.0, 20.0), width_mm: 10.0, shape_k: 1.0, stress_pa: 40.0),
+])"#;
+
+#[test]
+fn superposed_action_units_equal_the_direct_solve_and_a_weight_edit_reruns_only_superpose() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("expr.ron");
+    let graph = format!(
+        r#"Graph(version: 1, nodes: {{
+            "shell": (kind: "CylinderShell", params: {{ height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 140.0 }}),
+            "held": (kind: "Prescribe", inputs: {{ mesh: "shell" }}, params: {{ select: "bottom", mode: "fixed" }}),
+            "basis": (kind: "ActionUnitBasis", inputs: {{ mesh: "shell", prescribed: "held" }}, params: {{
+                muscles: {MUSCLES},
+                facs: (action_units: [(name: "left", number: 1, muscles: {{ "pull_l": 1.0 }}), (name: "right", number: 2, muscles: {{ "pull_r": 1.0 }})]),
+            }}),
+            "mix": (kind: "Superpose", inputs: {{ basis: "basis" }}, params: {{ weights: {{ "left": 0.6, "right": 0.3 }} }}),
+        }})"#
+    );
+    std::fs::write(&g, &graph).unwrap();
+    let catalog = Catalog::standard();
+    let mut engine = Engine::new(None);
+    let (r1, _) = run_graph(&load(&g, &catalog).unwrap(), &mut engine, 2);
+    assert!(r1.ok(), "{:?}", r1.failures());
+    let basis = basis_of(&engine, &r1);
+    let Data::TriMesh(mix) = &*output(&engine, &r1, "mix", "mesh") else { panic!("not a mesh") };
+
+    // Direct solve of K u = 0.6 F_l + 0.3 F_r on the same mesh and held set (eq. 7.12).
+    let mesh = cylinder_shell(&CylinderShellParams { height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 140.0, ..Default::default() }).unwrap();
+    let (bottom, _) = bottom_and_top_nodes(&mesh);
+    let pres: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
+    let params = ElasticityParams { formulation: Formulation::Displacement, ..Default::default() };
+    let model = ElasticModel::new(&mesh, &pres, &params).unwrap();
+    let skin = SkinSurface::of_prisms(&mesh).unwrap();
+    let set = parse_muscles(MUSCLES).unwrap();
+    let force = |m: &Muscle| skin.muscle_forces_n(m).unwrap();
+    let (fl, fr) = (force(&set.muscles[0]), force(&set.muscles[1]));
+    let f: Vec<[f64; 3]> = fl.iter().zip(&fr).map(|(a, b)| [0.6 * a[0] + 0.3 * b[0], 0.6 * a[1] + 0.3 * b[1], 0.6 * a[2] + 0.3 * b[2]]).collect();
+    let direct = model.solve_with_forces(&vec![0.0; pres.len()], &skin.scatter(&f, mesh.nodes.len()).unwrap()).unwrap();
+    let mut scale = 0.0f64;
+    let mut err = 0.0f64;
+    for (k, &n) in basis.nodes.iter().enumerate() {
+        let u = direct.displacement_mm[n as usize];
+        for c in 0..3 {
+            scale = scale.max(u[c].abs());
+            err = err.max((mix.positions[k][c] - basis.rest_mm[k][c] - u[c]).abs());
+        }
+    }
+    assert!(scale > 1e-3, "the muscles barely move the skin ({scale} mm)");
+    assert!(err <= 1e-9 * scale, "superposition vs direct solve: {err} mm of {scale} mm");
+    eprintln!("linearity: max |superposed − direct| = {err:e} mm of max |u| = {scale} mm");
+
+    // A weight edit re-runs only the superposition: the basis (the solve) comes from the cache.
+    std::fs::write(&g, graph.replace("\"left\": 0.6", "\"left\": 0.5")).unwrap();
+    let (r2, _) = run_graph(&load(&g, &catalog).unwrap(), &mut engine, 2);
+    assert!(r2.ok(), "{:?}", r2.failures());
+    assert_eq!(executed(&r2), names(&["mix"]));
+}
+
+/// The shipped phantom graph, copied with its parameter files and `../out/` redirected.
+fn phantom_graph(dir: &Path) -> std::path::PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    for f in ["tissues_phantom.ron", "muscles_phantom.ron"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(src.join("expressions.ron")).unwrap().replace("../out/", "out/");
+    let g = dir.join("expressions.ron");
+    std::fs::write(&g, text).unwrap();
+    g
+}
+
+/// Index of the vertex nearest `p`, and its distance.
+fn nearest(points: &[[f64; 3]], p: [f64; 3]) -> (usize, f64) {
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, q)| (i, ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt()))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap()
+}
+
+fn field_at(b: &FieldBasis, name: &str, i: usize) -> [f64; 3] {
+    let f = b.field(b.index_of(name).unwrap_or_else(|| panic!("no field {name}")));
+    [f[3 * i], f[3 * i + 1], f[3 * i + 2]]
+}
+
+#[test]
+fn the_phantom_expressions_move_the_face_the_right_way() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = phantom_graph(dir.path());
+    let catalog = Catalog::standard();
+    let mut engine = Engine::new(None);
+    let t0 = std::time::Instant::now();
+    let (r1, _) = run_graph(&load(&g, &catalog).unwrap(), &mut engine, 2);
+    assert!(r1.ok(), "{:?}", r1.failures());
+    eprintln!("phantom expressions graph: {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(dir.path().join("out/expressions.png").exists());
+    let b = basis_of(&engine, &r1);
+    let Data::Landmarks(lm) = &*output(&engine, &r1, "phantom", "landmarks") else { panic!("not landmarks") };
+    let lm: &Landmarks = lm;
+    let at = |name: &str| {
+        let p = lm.get(name).unwrap();
+        let (i, d) = nearest(&b.rest_mm, p);
+        assert!(d < 6.0, "no skin vertex near {name} ({d} mm)");
+        i
+    };
+
+    // Zygomaticus major (AU12) pulls the mouth corner up (+z) and back (+y), and outward.
+    for side in ["l", "r"] {
+        let u = field_at(&b, "lip_corner_puller", at(&format!("cheilion_{side}")));
+        eprintln!("AU12 at cheilion_{side}: {u:?} mm");
+        assert!(u[2] > 0.3 && u[1] > 0.1, "cheilion_{side}: {u:?}");
+    }
+    // Frontalis (AU1, AU2) raises the brow: the skin above the brows moves up.
+    let gl = lm.get("glabella").unwrap();
+    for (au, dx) in [("inner_brow_raiser", 14.0), ("outer_brow_raiser", 36.0)] {
+        let (i, _) = nearest(&b.rest_mm, [gl[0] + dx, gl[1] + 6.0, gl[2] + 4.0]);
+        let u = field_at(&b, au, i);
+        eprintln!("{au} at the brow: {u:?} mm");
+        assert!(u[2] > 0.3, "{au}: {u:?}");
+    }
+
+    // Jaw drop (AU26, 10°): the chin follows the mandible's rotation about the condylar axis,
+    // |u| ≈ θ · lever arm (first order), pointing down and back.
+    let (cl, cr) = (lm.get("condyle_l").unwrap(), lm.get("condyle_r").unwrap());
+    let theta = 10f64.to_radians();
+    let lever = |p: [f64; 3]| {
+        let ax = [cl[0] - cr[0], cl[1] - cr[1], cl[2] - cr[2]];
+        let n = (ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]).sqrt();
+        let d = [p[0] - cr[0], p[1] - cr[1], p[2] - cr[2]];
+        let t = (d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2]) / n;
+        ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - t * t).sqrt()
+    };
+    let pog = lm.get("pogonion").unwrap();
+    let u = field_at(&b, "jaw_drop", at("pogonion"));
+    let mag = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    let expect = theta * lever(pog);
+    eprintln!("jaw_drop at pogonion: {u:?} mm, |u| = {mag:.2} mm, θ·lever = {expect:.2} mm");
+    assert!(u[2] < 0.0 && u[1] > 0.0, "{u:?}");
+    assert!((mag / expect - 1.0).abs() < 0.15, "|u| = {mag} mm vs θ·lever = {expect} mm");
+    // The mouth opens: the lower lip drops against the upper lip by about θ · its lever arm.
+    let (ul, ll) = (field_at(&b, "jaw_drop", at("labrale_superius")), field_at(&b, "jaw_drop", at("labrale_inferius")));
+    eprintln!("jaw_drop: labrale_superius {ul:?}, labrale_inferius {ll:?}");
+    assert!(ll[2] - ul[2] < -0.5 * theta * lever(lm.get("labrale_inferius").unwrap()), "{ul:?} {ll:?}");
+
+    // Mirror symmetry: the scan grid's vertices are mirror images (φ ↔ −φ), so each bilateral
+    // unit's field at a vertex mirrors the field at its mirror vertex; the cell diagonals all run
+    // one way, so the triangulation (and the solve) is only approximately symmetric.
+    let mut worst = (0.0f64, 0.0f64);
+    for au in ["lip_corner_puller", "inner_brow_raiser", "jaw_drop"] {
+        let k = b.index_of(au).unwrap();
+        let f = b.field(k);
+        let max = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let mut err = 0.0f64;
+        for (i, p) in b.rest_mm.iter().enumerate() {
+            let (j, d) = nearest(&b.rest_mm, [-p[0], p[1], p[2]]);
+            if d > 1e-6 {
+                continue;
+            }
+            let (a, m) = (&f[3 * i..3 * i + 3], &f[3 * j..3 * j + 3]);
+            err = err.max((a[0] + m[0]).abs()).max((a[1] - m[1]).abs()).max((a[2] - m[2]).abs());
+        }
+        eprintln!("{au}: mirror error {err:.4} mm of max {max:.3} mm");
+        worst = worst.max((err / max, max));
+    }
+    assert!(worst.0 < 0.1, "mirror asymmetry {:.3} of the field maximum", worst.0);
+
+    // Changing an emotion's weight re-runs that Superpose and the picture only.
+    let text = std::fs::read_to_string(&g).unwrap().replace("\"lip_corner_puller\": 0.3", "\"lip_corner_puller\": 0.5");
+    std::fs::write(&g, text).unwrap();
+    let (r2, _) = run_graph(&load(&g, &catalog).unwrap(), &mut engine, 2);
+    assert!(r2.ok(), "{:?}", r2.failures());
+    assert_eq!(executed(&r2), names(&["happiness", "grid"]));
+    let Data::TriMesh(smile) = &*output(&engine, &r2, "happiness", "mesh") else { panic!("not a mesh") };
+    assert_eq!(smile.positions.len(), b.n_vertices());
+}
