@@ -124,7 +124,7 @@ fn basis_spec() -> NodeSpec {
                     kind: ParamKind::Record { type_name: "FacsTable", canon: canon_ron::<FacsTable> },
                     default: Some(PValue::Record(ron::to_string(&default_facs()).expect("the default FACS table serialises"))),
                     unit: "",
-                    doc: "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation 0..1}, jaw_deg 0..45)]); default: Table 7.1 over the default muscles, with jaw_drop (AU26, 10°) and mouth_stretch (AU27, 20°)",
+                    doc: "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation 0..1}, jaw_deg 0..45)]); default: Table 7.1 over the default muscles, with jaw_drop (AU26, 5°) and mouth_stretch (AU27, 12°)",
                 },
                 ParamSpec::choice("formulation", "displacement", &["displacement", "mixed"], "displacement-only (Cholesky, ν < 0.5) or mixed u–p (LU, up to ν = 0.5)"),
             ],

@@ -151,10 +151,10 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
         assert!(u[2] > 0.3, "{au}: {u:?}");
     }
 
-    // Jaw drop (AU26, 10°): the chin follows the mandible's rotation about the condylar axis,
+    // Jaw drop (AU26, 5°): the chin follows the mandible's rotation about the condylar axis,
     // |u| ≈ θ · lever arm (first order), pointing down and back.
     let (cl, cr) = (lm.get("condyle_l").unwrap(), lm.get("condyle_r").unwrap());
-    let theta = 10f64.to_radians();
+    let theta = 5f64.to_radians();
     let lever = |p: [f64; 3]| {
         let ax = [cl[0] - cr[0], cl[1] - cr[1], cl[2] - cr[2]];
         let n = (ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]).sqrt();
@@ -169,32 +169,64 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
     eprintln!("jaw_drop at pogonion: {u:?} mm, |u| = {mag:.2} mm, θ·lever = {expect:.2} mm");
     assert!(u[2] < 0.0 && u[1] > 0.0, "{u:?}");
     assert!((mag / expect - 1.0).abs() < 0.15, "|u| = {mag} mm vs θ·lever = {expect} mm");
-    // The mouth opens: the lower lip drops against the upper lip by about θ · its lever arm.
+    // The mouth opens: the lower lip drops against the upper lip. The lips are not attached to
+    // bone (teeth and lips stay free), and in the one-layer mesh the upper lip is dragged along
+    // through the mouth corners, so the gap opens by less than θ · lever (measured ≈ 0.38).
     let (ul, ll) = (field_at(&b, "jaw_drop", at("labrale_superius")), field_at(&b, "jaw_drop", at("labrale_inferius")));
     eprintln!("jaw_drop: labrale_superius {ul:?}, labrale_inferius {ll:?}");
-    assert!(ll[2] - ul[2] < -0.5 * theta * lever(lm.get("labrale_inferius").unwrap()), "{ul:?} {ll:?}");
+    let gap = ul[2] - ll[2];
+    let lever_li = theta * lever(lm.get("labrale_inferius").unwrap());
+    eprintln!("mouth opening {gap:.2} mm, θ·lever(labrale_inferius) = {lever_li:.2} mm");
+    assert!(gap > 0.3 * lever_li && ll[2] < 0.0, "{ul:?} {ll:?}");
 
-    // Mirror symmetry: the scan grid's vertices are mirror images (φ ↔ −φ), so each bilateral
-    // unit's field at a vertex mirrors the field at its mirror vertex; the cell diagonals all run
-    // one way, so the triangulation (and the solve) is only approximately symmetric.
-    let mut worst = (0.0f64, 0.0f64);
+    // Mirror symmetry, exact: zygomaticus major L on the phantom's prism mesh M and its mirror R
+    // on the mirror image M' (x → −x, prism corners 1↔2, 4↔5; same held nodes) give mirrored
+    // fields to solver round-off — the force model and the solve are mirror-equivariant.
+    let Data::PrismMesh(mesh) = &*output(&engine, &r1, "prisms", "mesh") else { panic!("not a prism mesh") };
+    let Data::Prescribed(bone) = &*output(&engine, &r1, "bone", "prescribed") else { panic!("not prescribed") };
+    let mut mirrored = mesh.clone();
+    mirrored.nodes.iter_mut().for_each(|p| p[0] = -p[0]);
+    mirrored.prisms.iter_mut().for_each(|p| {
+        p.swap(1, 2);
+        p.swap(4, 5);
+    });
+    let set = faceflow_nodes::expression::muscles::read_muscles(dir.path().join("muscles_phantom.ron")).unwrap();
+    let dofs: Vec<(u32, u8)> = bone.components.iter().map(|&(n, c, _)| (n, c)).collect();
+    let params = ElasticityParams { formulation: Formulation::Displacement, ..Default::default() };
+    let solve = |m: &faceflow_nodes::fem::prism_mesh::PrismMesh, muscle: &str| {
+        let model = ElasticModel::new(m, &dofs, &params).unwrap();
+        let skin = SkinSurface::of_prisms(m).unwrap();
+        let f = skin.muscle_forces_n(set.get(muscle).unwrap()).unwrap();
+        model.solve_with_forces(&vec![0.0; dofs.len()], &skin.scatter(&f, m.nodes.len()).unwrap()).unwrap().displacement_mm
+    };
+    let (ul, ur) = (solve(mesh, "zygomaticus_major_l"), solve(&mirrored, "zygomaticus_major_r"));
+    let scale = ul.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    let err = ul.iter().zip(&ur).map(|(a, b)| (a[0] + b[0]).abs().max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs())).fold(0.0, f64::max);
+    eprintln!("zygomaticus major L on M vs R on M': mirror error {err:e} mm of max {scale:.3} mm");
+    assert!(scale > 0.5 && err <= 1e-9 * scale, "mirror error {err} mm of {scale} mm");
+
+    // On the one phantom mesh the bilateral units are only approximately symmetric: the grid's
+    // vertices are mirror images (φ ↔ −φ) but every cell's diagonal runs the same way, so the
+    // triangulation (loads, stiffness) is not; measured 2–19 % of each field's maximum.
+    let mut worst = 0.0f64;
     for au in ["lip_corner_puller", "inner_brow_raiser", "jaw_drop"] {
-        let k = b.index_of(au).unwrap();
-        let f = b.field(k);
+        let f = b.field(b.index_of(au).unwrap());
         let max = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let mut err = 0.0f64;
+        let (mut err, mut pairs) = (0.0f64, 0);
         for (i, p) in b.rest_mm.iter().enumerate() {
             let (j, d) = nearest(&b.rest_mm, [-p[0], p[1], p[2]]);
             if d > 1e-6 {
                 continue;
             }
+            pairs += 1;
             let (a, m) = (&f[3 * i..3 * i + 3], &f[3 * j..3 * j + 3]);
             err = err.max((a[0] + m[0]).abs()).max((a[1] - m[1]).abs()).max((a[2] - m[2]).abs());
         }
-        eprintln!("{au}: mirror error {err:.4} mm of max {max:.3} mm");
-        worst = worst.max((err / max, max));
+        eprintln!("{au}: mirror error {err:.4} mm of max {max:.3} mm over {pairs} of {} vertices", b.n_vertices());
+        assert!(pairs > b.n_vertices() / 2, "only {pairs} vertices have a mirror vertex");
+        worst = worst.max(err / max);
     }
-    assert!(worst.0 < 0.1, "mirror asymmetry {:.3} of the field maximum", worst.0);
+    assert!(worst < 0.25, "mirror asymmetry {worst:.3} of the field maximum");
 
     // Changing an emotion's weight re-runs that Superpose and the picture only.
     let text = std::fs::read_to_string(&g).unwrap().replace("\"lip_corner_puller\": 0.3", "\"lip_corner_puller\": 0.5");

@@ -125,7 +125,7 @@ pub fn default_facs() -> FacsTable {
     add("chin_raiser", 17, vec![("mentalis".into(), 1.0)], 0.0);
     add("lip_stretcher", 20, bilateral("risorius"), 0.0);
     add("lip_tightener", 23, vec![("orbicularis_oris".into(), 1.0)], 0.0);
-    add("jaw_drop", 26, vec![], 10.0);
-    add("mouth_stretch", 27, vec![], 20.0);
+    add("jaw_drop", 26, vec![], 5.0);
+    add("mouth_stretch", 27, vec![], 12.0);
     FacsTable { action_units: aus }
 }

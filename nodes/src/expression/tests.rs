@@ -310,3 +310,36 @@ fn loaded_solves_are_linear_and_match_lame_under_outer_pressure() {
     }
     assert!(model.solve_with_forces(&zeros, &f[1..]).is_err());
 }
+
+#[test]
+fn mirror_muscles_on_a_mirrored_prism_mesh_give_mirrored_displacements() {
+    // The shell's cell diagonals all run one way, so it is not mirror symmetric itself; its
+    // mirror image M' (x → −x, prism corners 1↔2 and 4↔5 swapped to keep the orientation) is.
+    // Muscle L on M and its mirror R on M' must then give mirrored fields to solver round-off.
+    let sp = CylinderShellParams { n_phi: 64, n_layers: 2, n_z: 6, height_mm: 60.0, youngs_modulus_pa: 140.0, ..Default::default() };
+    let mesh = cylinder_shell(&sp).unwrap();
+    let mut mirrored = mesh.clone();
+    for p in &mut mirrored.nodes {
+        p[0] = -p[0];
+    }
+    for pr in &mut mirrored.prisms {
+        pr.swap(1, 2);
+        pr.swap(4, 5);
+    }
+    let m = linear("pull_l", [30.0, -55.0, 45.0], [12.0, -76.0, 20.0], 10.0);
+    let r = mirror_muscle(&m, 0.0, "pull_r");
+    let params = ElasticityParams { formulation: Formulation::Displacement, ..Default::default() };
+    let solve = |mesh: &crate::fem::prism_mesh::PrismMesh, muscle: &Muscle| {
+        let (bottom, _) = bottom_and_top_nodes(mesh);
+        let pres: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
+        let model = ElasticModel::new(mesh, &pres, &params).unwrap();
+        let skin = SkinSurface::of_prisms(mesh).unwrap();
+        let f = skin.scatter(&skin.muscle_forces_n(muscle).unwrap(), mesh.nodes.len()).unwrap();
+        model.solve_with_forces(&vec![0.0; pres.len()], &f).unwrap().displacement_mm
+    };
+    let (ul, ur) = (solve(&mesh, &m), solve(&mirrored, &r));
+    let scale = ul.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(scale > 1e-3, "the muscle barely moves the skin: {scale} mm");
+    let err = ul.iter().zip(&ur).map(|(a, b)| (a[0] + b[0]).abs().max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs())).fold(0.0, f64::max);
+    assert!(err <= 1e-9 * scale, "mirror error {err} mm of max {scale} mm");
+}
