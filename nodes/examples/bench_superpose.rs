@@ -43,7 +43,8 @@ fn main() {
     });
     let naive = superpose_naive(&rest, &fields, &weights(3));
     superpose_into(&flat_rest, &flat, &weights(3), &mut out).expect("sizes fit");
-    let max_diff = out.chunks(3).zip(&naive).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs())).fold(0.0, f64::max);
+    let max_diff =
+        out.chunks(3).zip(&naive).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs())).fold(0.0, f64::max);
     println!(
         "{{\"vertices\": {n}, \"action_units\": {k}, \"frames\": {frames}, \"threads\": {}, \"kernel_ms_min\": {fast_min:.4}, \"kernel_ms_median\": {fast_med:.4}, \"naive_ms_min\": {naive_min:.4}, \"naive_ms_median\": {naive_med:.4}, \"speedup_median\": {:.2}, \"max_abs_diff\": {max_diff:e}, \"checksum\": {check:.3}}}",
         rayon::current_num_threads(),

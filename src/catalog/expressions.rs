@@ -28,8 +28,24 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(grid_spec(), run_grid));
 }
 
-fn spec(kind: &'static str, doc: &'static str, inputs: Vec<PortSpec>, outputs: Vec<PortSpec>, params: Vec<ParamSpec>) -> NodeSpec {
-    NodeSpec { kind, category: "expression", doc, version: 1, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec {
+        kind,
+        category: "expression",
+        doc,
+        version: 1,
+        inputs,
+        outputs,
+        params,
+        weight: 1,
+        cache: CachePolicy::Default,
+    }
 }
 
 /// An empty muscle set: "use the phantom's default set from the landmarks".
@@ -53,7 +69,9 @@ fn muscle_set(ctx: &Ctx<'_>) -> Result<MuscleSet, NodeError> {
         return Ok(set);
     }
     let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| {
-        NodeError::Other("no muscles: set the `muscles` parameter or connect `landmarks` for the phantom default set".into())
+        NodeError::Other(
+            "no muscles: set the `muscles` parameter or connect `landmarks` for the phantom default set".into(),
+        )
     })?;
     checked(phantom_muscles(lm))
 }
@@ -141,7 +159,9 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let muscles = if needs_muscles { muscle_set(ctx)? } else { MuscleSet::default() };
     checked(facs.check_muscles(&muscles))?;
     if pres.components.is_empty() {
-        return Err(NodeError::Other("no prescribed nodes: hold the bone (e.g. PrescribeMasked) so the system is not singular".into()));
+        return Err(NodeError::Other(
+            "no prescribed nodes: hold the bone (e.g. PrescribeMasked) so the system is not singular".into(),
+        ));
     }
     let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
     let skin = checked(SkinSurface::of_prisms(mesh))?;
@@ -155,15 +175,24 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     let jaw_values = |deg: f64| -> Result<Vec<f64>, NodeError> {
         let jaw = jaw.expect("only called with the jaw connected");
-        let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| NodeError::Other("jaw units need the `landmarks` input (condyle_l, condyle_r)".into()))?;
-        let get = |n: &str| lm.get(n).ok_or_else(|| NodeError::Other(format!("jaw units need landmark `{n}` for the condylar axis")));
+        let lm = ctx
+            .input_opt::<Landmarks>("landmarks")?
+            .ok_or_else(|| NodeError::Other("jaw units need the `landmarks` input (condyle_l, condyle_r)".into()))?;
+        let get = |n: &str| {
+            lm.get(n).ok_or_else(|| NodeError::Other(format!("jaw units need landmark `{n}` for the condylar axis")))
+        };
         let rot = checked(JawRotation::new(get("condyle_l")?, get("condyle_r")?, deg.to_radians()))?;
         let mut v = vec![0.0; dofs.len()];
         for &(n, c, _) in &jaw.components {
             let row = row_of.get(&(n, c)).ok_or_else(|| {
-                NodeError::Other(format!("jaw node {n} (component {c}) is not in `prescribed`: merge the jaw set into the held bone set"))
+                NodeError::Other(format!(
+                    "jaw node {n} (component {c}) is not in `prescribed`: merge the jaw set into the held bone set"
+                ))
             })?;
-            let x = mesh.nodes.get(n as usize).ok_or_else(|| NodeError::Other(format!("jaw node {n} is not in the mesh")))?;
+            let x = mesh
+                .nodes
+                .get(n as usize)
+                .ok_or_else(|| NodeError::Other(format!("jaw node {n} is not in the mesh")))?;
             v[*row] = rot.apply(*x)[c as usize] - x[c as usize];
         }
         Ok(v)
@@ -200,7 +229,11 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         return Err(NodeError::Other("no action unit to compute (jaw units need the `jaw` input)".into()));
     }
     let params = ElasticityParams {
-        formulation: if ctx.params.str("formulation")? == "mixed" { Formulation::MixedConstantPressure } else { Formulation::Displacement },
+        formulation: if ctx.params.str("formulation")? == "mixed" {
+            Formulation::MixedConstantPressure
+        } else {
+            Formulation::Displacement
+        },
         ..Default::default()
     };
     (ctx.progress)(0.1, "assembling and factorising");
@@ -224,14 +257,35 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             max = max.max(m);
             sum += m;
         }
-        t.push(vec![Cell::Text(name.clone()), Cell::Num(max), Cell::Num(sum / skin.nodes.len() as f64), Cell::Num(sol.residual_u)]);
+        t.push(vec![
+            Cell::Text(name.clone()),
+            Cell::Num(max),
+            Cell::Num(sum / skin.nodes.len() as f64),
+            Cell::Num(sol.residual_u),
+        ]);
     }
     for s in &skipped {
-        t.push(vec![Cell::Text(format!("{s} (skipped: no jaw input)")), Cell::Num(f64::NAN), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
+        t.push(vec![
+            Cell::Text(format!("{s} (skipped: no jaw input)")),
+            Cell::Num(f64::NAN),
+            Cell::Num(f64::NAN),
+            Cell::Num(f64::NAN),
+        ]);
     }
-    t.push(vec![Cell::Text("assemble_factorise_s".into()), Cell::Num(factor_s), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
+    t.push(vec![
+        Cell::Text("assemble_factorise_s".into()),
+        Cell::Num(factor_s),
+        Cell::Num(f64::NAN),
+        Cell::Num(f64::NAN),
+    ]);
     t.push(vec![Cell::Text("solve_all_s".into()), Cell::Num(solve_s), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
-    let basis = FieldBasis { names, rest_mm: skin.positions_mm, triangles: skin.triangles, nodes: skin.nodes, displacements_mm };
+    let basis = FieldBasis {
+        names,
+        rest_mm: skin.positions_mm,
+        triangles: skin.triangles,
+        nodes: skin.nodes,
+        displacements_mm,
+    };
     checked(basis.validate())?;
     Ok(outputs([("basis", Data::FieldBasis(basis)), ("stats", Data::Table(t))]))
 }
@@ -300,7 +354,10 @@ fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let n = basis.n_vertices();
     let base: Vec<f64> = match ctx.input_opt::<TriMesh>("skin")? {
         Some(m) if m.positions.len() != n => {
-            return Err(NodeError::Other(format!("`skin` has {} vertices but the basis {n}: give the face the basis was computed on", m.positions.len())))
+            return Err(NodeError::Other(format!(
+                "`skin` has {} vertices but the basis {n}: give the face the basis was computed on",
+                m.positions.len()
+            )))
         }
         Some(m) => m.positions.iter().flatten().copied().collect(),
         None => basis.rest_mm.iter().flatten().copied().collect(),
@@ -308,7 +365,10 @@ fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mut out = vec![0.0; 3 * n];
     checked(superpose_into(&base, &basis.displacements_mm, &weights, &mut out))?;
     let positions: Vec<[f64; 3]> = out.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let mag = positions.iter().zip(base.chunks_exact(3)).map(|(p, b)| ((p[0] - b[0]).powi(2) + (p[1] - b[1]).powi(2) + (p[2] - b[2]).powi(2)).sqrt());
+    let mag = positions
+        .iter()
+        .zip(base.chunks_exact(3))
+        .map(|(p, b)| ((p[0] - b[0]).powi(2) + (p[1] - b[1]).powi(2) + (p[2] - b[2]).powi(2)).sqrt());
     let mut mesh = TriMesh::new(positions.clone(), basis.triangles.clone());
     mesh.attributes.insert("displacement_mm".into(), mag.collect());
     let mut t = Table::new(&["field", "weight"]);

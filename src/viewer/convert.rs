@@ -133,10 +133,12 @@ fn log_field_basis(
     let pos: Vec<[f32; 3]> = b.rest_mm.iter().map(|p| p.map(|x| x as f32)).collect();
     rec.log(
         format!("{path}/rest"),
-        &rerun::Mesh3D::new(pos.clone()).with_triangle_indices(b.triangles.iter().map(|t| rerun::datatypes::UVec3D::from(*t))),
+        &rerun::Mesh3D::new(pos.clone())
+            .with_triangle_indices(b.triangles.iter().map(|t| rerun::datatypes::UVec3D::from(*t))),
     )?;
     for (k, name) in b.names.iter().enumerate() {
-        let vectors: Vec<[f32; 3]> = b.field(k).chunks_exact(3).map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]).collect();
+        let vectors: Vec<[f32; 3]> =
+            b.field(k).chunks_exact(3).map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]).collect();
         rec.log(format!("{path}/{name}"), &rerun::Arrows3D::from_vectors(vectors).with_origins(pos.clone()))?;
     }
     Ok(())

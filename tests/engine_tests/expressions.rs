@@ -57,7 +57,15 @@ fn superposed_action_units_equal_the_direct_solve_and_a_weight_edit_reruns_only_
     let Data::TriMesh(mix) = &*output(&engine, &r1, "mix", "mesh") else { panic!("not a mesh") };
 
     // Direct solve of K u = 0.6 F_l + 0.3 F_r on the same mesh and held set (eq. 7.12).
-    let mesh = cylinder_shell(&CylinderShellParams { height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 140.0, ..Default::default() }).unwrap();
+    let mesh = cylinder_shell(&CylinderShellParams {
+        height_mm: 60.0,
+        n_phi: 64,
+        n_layers: 2,
+        n_z: 6,
+        youngs_modulus_pa: 140.0,
+        ..Default::default()
+    })
+    .unwrap();
     let (bottom, _) = bottom_and_top_nodes(&mesh);
     let pres: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
     let params = ElasticityParams { formulation: Formulation::Displacement, ..Default::default() };
@@ -66,7 +74,11 @@ fn superposed_action_units_equal_the_direct_solve_and_a_weight_edit_reruns_only_
     let set = parse_muscles(MUSCLES).unwrap();
     let force = |m: &Muscle| skin.muscle_forces_n(m).unwrap();
     let (fl, fr) = (force(&set.muscles[0]), force(&set.muscles[1]));
-    let f: Vec<[f64; 3]> = fl.iter().zip(&fr).map(|(a, b)| [0.6 * a[0] + 0.3 * b[0], 0.6 * a[1] + 0.3 * b[1], 0.6 * a[2] + 0.3 * b[2]]).collect();
+    let f: Vec<[f64; 3]> = fl
+        .iter()
+        .zip(&fr)
+        .map(|(a, b)| [0.6 * a[0] + 0.3 * b[0], 0.6 * a[1] + 0.3 * b[1], 0.6 * a[2] + 0.3 * b[2]])
+        .collect();
     let direct = model.solve_with_forces(&vec![0.0; pres.len()], &skin.scatter(&f, mesh.nodes.len()).unwrap()).unwrap();
     let mut scale = 0.0f64;
     let mut err = 0.0f64;
@@ -197,11 +209,18 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
         let model = ElasticModel::new(m, &dofs, &params).unwrap();
         let skin = SkinSurface::of_prisms(m).unwrap();
         let f = skin.muscle_forces_n(set.get(muscle).unwrap()).unwrap();
-        model.solve_with_forces(&vec![0.0; dofs.len()], &skin.scatter(&f, m.nodes.len()).unwrap()).unwrap().displacement_mm
+        model
+            .solve_with_forces(&vec![0.0; dofs.len()], &skin.scatter(&f, m.nodes.len()).unwrap())
+            .unwrap()
+            .displacement_mm
     };
     let (ul, ur) = (solve(mesh, "zygomaticus_major_l"), solve(&mirrored, "zygomaticus_major_r"));
     let scale = ul.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
-    let err = ul.iter().zip(&ur).map(|(a, b)| (a[0] + b[0]).abs().max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs())).fold(0.0, f64::max);
+    let err = ul
+        .iter()
+        .zip(&ur)
+        .map(|(a, b)| (a[0] + b[0]).abs().max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs()))
+        .fold(0.0, f64::max);
     eprintln!("zygomaticus major L on M vs R on M': mirror error {err:e} mm of max {scale:.3} mm");
     assert!(scale > 0.5 && err <= 1e-9 * scale, "mirror error {err} mm of {scale} mm");
 

@@ -3,8 +3,8 @@
 mod cache;
 mod common;
 mod corruption;
-mod failures;
 mod expressions;
+mod failures;
 mod fem;
 mod kill;
 mod layering;

@@ -80,10 +80,20 @@ pub fn phantom_muscles(lm: &Landmarks) -> Result<MuscleSet> {
     let zm_skull = at(zy, [-8.0, -30.0, -10.0]);
     let left = vec![
         linear("frontalis_medial_l", at(gl, [14.0, 30.0, 55.0]), at(gl, [14.0, 3.0, -1.0]), 12.0),
-        linear("frontalis_lateral_l", [ex[0] - 8.0, gl[1] + 38.0, gl[2] + 50.0], [ex[0] - 6.0, gl[1] + 9.0, gl[2] - 1.0], 12.0),
+        linear(
+            "frontalis_lateral_l",
+            [ex[0] - 8.0, gl[1] + 38.0, gl[2] + 50.0],
+            [ex[0] - 6.0, gl[1] + 9.0, gl[2] - 1.0],
+            12.0,
+        ),
         linear("corrugator_l", at(n, [5.0, 6.0, 6.0]), at(gl, [24.0, 6.0, 1.0]), 8.0),
         linear("levator_labii_alaeque_nasi_l", at(n, [7.0, 7.0, -6.0]), at(sn, [12.0, 6.0, -8.0]), 7.0),
-        linear("levator_labii_superioris_l", at(ex, [-14.0, -10.0, -14.0]), at(lerp(mid(ls), ch, 0.45), [0.0, 0.0, 3.0]), 9.0),
+        linear(
+            "levator_labii_superioris_l",
+            at(ex, [-14.0, -10.0, -14.0]),
+            at(lerp(mid(ls), ch, 0.45), [0.0, 0.0, 3.0]),
+            9.0,
+        ),
         linear("zygomaticus_minor_l", at(zy, [-14.0, -38.0, -2.0]), at(lerp(mid(ls), ch, 0.7), [0.0, 0.0, 2.0]), 8.0),
         linear("zygomaticus_major_l", zm_skull, beyond(zm_skull, ch, 0.25), 10.0),
         linear("levator_anguli_oris_l", at(ch, [2.0, 14.0, 26.0]), at(ch, [0.0, 0.0, -4.0]), 8.0),

@@ -83,7 +83,9 @@ impl Emotion {
 /// Parses and validates an emotion table.
 pub fn parse_emotions(text: &str) -> Result<EmotionTable> {
     let t: EmotionTable = ron::from_str(text).map_err(|e| {
-        Error::invalid(format!("emotion table does not parse: {e} (expected EmotionTable(emotions: [(name, action_units: {{...}})]))"))
+        Error::invalid(format!(
+            "emotion table does not parse: {e} (expected EmotionTable(emotions: [(name, action_units: {{...}})]))"
+        ))
     })?;
     t.validate()?;
     Ok(t)

@@ -93,7 +93,9 @@ impl FacsTable {
 /// Parses and validates a FACS table.
 pub fn parse_facs(text: &str) -> Result<FacsTable> {
     let t: FacsTable = ron::from_str(text).map_err(|e| {
-        Error::invalid(format!("FACS table does not parse: {e} (expected FacsTable(action_units: [(name, number, muscles, jaw_deg)]))"))
+        Error::invalid(format!(
+            "FACS table does not parse: {e} (expected FacsTable(action_units: [(name, number, muscles, jaw_deg)]))"
+        ))
     })?;
     t.validate()?;
     Ok(t)

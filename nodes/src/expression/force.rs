@@ -78,7 +78,9 @@ impl SkinSurface {
             .map(|p| [index[p[3] as usize], index[p[4] as usize], index[p[5] as usize]])
             .collect();
         if triangles.is_empty() {
-            return Err(Error::invalid("the prism mesh has no skin-side faces (no prism top lies on the outer surface)"));
+            return Err(Error::invalid(
+                "the prism mesh has no skin-side faces (no prism top lies on the outer surface)",
+            ));
         }
         let positions_mm = top.iter().map(|&n| mesh.nodes[n as usize]).collect();
         Ok(Self { nodes: top, positions_mm, triangles })
@@ -182,14 +184,16 @@ impl SkinSurface {
                         }
                         let p = v3::sub(d, v3::scale(m, rho)); // (7.3)
                         let gamma = v3::norm(v3::sub(p, v3::scale(n, v3::dot(p, n)))); // (7.4)
-                        v3::scale(pull, w_long * raised_cosine(gamma, muscle.width_mm)) // (7.6), (7.7)
+                        v3::scale(pull, w_long * raised_cosine(gamma, muscle.width_mm))
+                        // (7.6), (7.7)
                     })
                     .collect()
             }
             MuscleKind::Sphincter { semi_axes_mm: [ax, bx] } => {
                 let n = m;
                 let lr = v3::sub([1.0, 0.0, 0.0], v3::scale(n, n[0]));
-                let a_hat = v3::unit(lr).unwrap_or_else(|| v3::unit(v3::cross([0.0, 0.0, 1.0], n)).unwrap_or([0.0, 1.0, 0.0]));
+                let a_hat =
+                    v3::unit(lr).unwrap_or_else(|| v3::unit(v3::cross([0.0, 0.0, 1.0], n)).unwrap_or([0.0, 1.0, 0.0]));
                 let b_hat = v3::cross(n, a_hat);
                 self.positions_mm
                     .iter()

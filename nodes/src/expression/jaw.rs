@@ -24,9 +24,7 @@ impl JawRotation {
     /// The rotation by `angle_rad` (|θ| ≤ π/4; positive opens) about the axis through the condyles.
     pub fn new(condyle_left_mm: V, condyle_right_mm: V, angle_rad: f64) -> Result<Self> {
         if !(angle_rad.is_finite() && angle_rad.abs() <= std::f64::consts::FRAC_PI_4) {
-            return Err(Error::invalid(format!(
-                "jaw angle {angle_rad} rad must be finite and within ±π/4 (45°)"
-            )));
+            return Err(Error::invalid(format!("jaw angle {angle_rad} rad must be finite and within ±π/4 (45°)")));
         }
         if condyle_left_mm.iter().chain(&condyle_right_mm).any(|x| !x.is_finite()) {
             return Err(Error::invalid("condyle positions must be finite"));

@@ -82,13 +82,13 @@ impl Muscle {
     pub fn validate(&self) -> Result<()> {
         let n = &self.name;
         if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(Error::invalid(format!(
-                "muscle name `{n}` must be non-empty snake_case (letters, digits, _)"
-            )));
+            return Err(Error::invalid(format!("muscle name `{n}` must be non-empty snake_case (letters, digits, _)")));
         }
         for (what, p) in [("skull_mm", self.skull_mm), ("skin_mm", self.skin_mm)] {
             if p.iter().any(|x| !(x.is_finite() && x.abs() <= MAX_MM)) {
-                return Err(Error::invalid(format!("muscle `{n}`: {what} {p:?} must be finite and within ±{MAX_MM} mm")));
+                return Err(Error::invalid(format!(
+                    "muscle `{n}`: {what} {p:?} must be finite and within ±{MAX_MM} mm"
+                )));
             }
         }
         let len = super::v3::norm(super::v3::sub(self.skin_mm, self.skull_mm));

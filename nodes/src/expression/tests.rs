@@ -14,7 +14,15 @@ use crate::phantom::{head_phantom, PhantomParams};
 use std::f64::consts::PI;
 
 fn linear(name: &str, skull: [f64; 3], skin: [f64; 3], width: f64) -> Muscle {
-    Muscle { name: name.into(), kind: MuscleKind::Linear, skull_mm: skull, skin_mm: skin, width_mm: width, shape_k: 1.0, stress_pa: 40.0 }
+    Muscle {
+        name: name.into(),
+        kind: MuscleKind::Linear,
+        skull_mm: skull,
+        skin_mm: skin,
+        width_mm: width,
+        shape_k: 1.0,
+        stress_pa: 40.0,
+    }
 }
 
 /// A bumpy surface y = f(x², z) on a grid exactly symmetric about x = 0 (x = (i − n/2)·h).
@@ -160,7 +168,14 @@ fn default_set_is_mirror_symmetric_and_round_trips_through_ron() {
     // The shipped file is this set.
     let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/../graphs/muscles_phantom.ron");
     if std::env::var_os("FACEFLOW_WRITE_MUSCLES").is_some() {
-        std::fs::write(shipped, format!("// Default phantom muscles (nodes/src/expression/default_set.rs); edit freely.\n{}\n", set.to_ron())).unwrap();
+        std::fs::write(
+            shipped,
+            format!(
+                "// Default phantom muscles (nodes/src/expression/default_set.rs); edit freely.\n{}\n",
+                set.to_ron()
+            ),
+        )
+        .unwrap();
     }
     assert_eq!(super::muscles::read_muscles(shipped).unwrap(), set, "regenerate with FACEFLOW_WRITE_MUSCLES=1");
 }
@@ -207,7 +222,15 @@ fn facs_and_emotion_tables_hold_the_thesis_content() {
     assert_eq!(emo.names(), ["surprise", "fear", "anger", "disgust", "sadness", "happiness"]);
     // Fear, the high-confidence row: AU1 50, AU2 10, AU4 80, AU5 60, AU15 30, AU20 10, AU26 30.
     let fear = &emo.get("fear").unwrap().action_units;
-    let expect = [("inner_brow_raiser", 50.0), ("outer_brow_raiser", 10.0), ("brow_lowerer", 80.0), ("upper_lid_raiser", 60.0), ("lip_corner_depressor", 30.0), ("lip_stretcher", 10.0), ("jaw_drop", 30.0)];
+    let expect = [
+        ("inner_brow_raiser", 50.0),
+        ("outer_brow_raiser", 10.0),
+        ("brow_lowerer", 80.0),
+        ("upper_lid_raiser", 60.0),
+        ("lip_corner_depressor", 30.0),
+        ("lip_stretcher", 10.0),
+        ("jaw_drop", 30.0),
+    ];
     assert_eq!(fear.len(), expect.len());
     for (k, v) in expect {
         assert_eq!(fear[k], v, "{k}");
@@ -259,7 +282,12 @@ fn the_blocked_kernel_equals_the_naive_sum() {
             assert!((a[c] - b[c]).abs() < 1e-14, "{} vs {}", a[c], b[c]);
         }
     }
-    let basis = FieldBasis { names: (0..k).map(|i| format!("f{i}")).collect(), rest_mm: rest, displacements_mm: flat, ..Default::default() };
+    let basis = FieldBasis {
+        names: (0..k).map(|i| format!("f{i}")).collect(),
+        rest_mm: rest,
+        displacements_mm: flat,
+        ..Default::default()
+    };
     basis.validate().unwrap();
     assert!(basis.weight_vector(&[("nope".into(), 1.0)]).unwrap_err().to_string().contains("f0, f1"));
     assert!(superpose_into(&flat_rest, &basis.displacements_mm[1..], &w, &mut out).is_err());
@@ -280,20 +308,29 @@ fn loaded_solves_are_linear_and_match_lame_under_outer_pressure() {
     let zeros = vec![0.0; pres.len()];
     let skin = SkinSurface::of_prisms(&mesh).unwrap();
     let p_pa = 10.0;
-    let t: Vec<[f64; 3]> = skin.positions_mm.iter().map(|x| {
-        let r = x[0].hypot(x[1]);
-        [-p_pa * x[0] / r, -p_pa * x[1] / r, 0.0]
-    }).collect();
+    let t: Vec<[f64; 3]> = skin
+        .positions_mm
+        .iter()
+        .map(|x| {
+            let r = x[0].hypot(x[1]);
+            [-p_pa * x[0] / r, -p_pa * x[1] / r, 0.0]
+        })
+        .collect();
     let f = skin.scatter(&skin.nodal_forces_n(&t).unwrap(), mesh.nodes.len()).unwrap();
     let sol = model.solve_with_forces(&zeros, &f).unwrap();
     let m = Moduli::new(sp.youngs_modulus_pa, sp.poisson_ratio);
     let (ri, ro) = (sp.r_inner_mm, sp.r_outer_mm);
     let a = -p_pa * 1e-6 / (2.0 * (m.lame_lambda_mpa + m.shear_mpa) + 2.0 * m.shear_mpa * ri * ri / (ro * ro));
     let exact_o = a * (ro - ri * ri / ro);
-    let err = mesh.nodes.iter().zip(&sol.displacement_mm).map(|(x, u)| {
-        let r = x[0].hypot(x[1]);
-        ((u[0] * x[0] + u[1] * x[1]) / r - a * (r - ri * ri / r)).abs()
-    }).fold(0.0, f64::max);
+    let err = mesh
+        .nodes
+        .iter()
+        .zip(&sol.displacement_mm)
+        .map(|(x, u)| {
+            let r = x[0].hypot(x[1]);
+            ((u[0] * x[0] + u[1] * x[1]) / r - a * (r - ri * ri / r)).abs()
+        })
+        .fold(0.0, f64::max);
     assert!(err < 0.01 * exact_o.abs(), "Lamé: max error {err} mm vs u(r_o) = {exact_o} mm");
 
     // Linearity: solve(f1 + f2) = solve(f1) + solve(f2), in one multi-RHS call.
@@ -316,7 +353,14 @@ fn mirror_muscles_on_a_mirrored_prism_mesh_give_mirrored_displacements() {
     // The shell's cell diagonals all run one way, so it is not mirror symmetric itself; its
     // mirror image M' (x → −x, prism corners 1↔2 and 4↔5 swapped to keep the orientation) is.
     // Muscle L on M and its mirror R on M' must then give mirrored fields to solver round-off.
-    let sp = CylinderShellParams { n_phi: 64, n_layers: 2, n_z: 6, height_mm: 60.0, youngs_modulus_pa: 140.0, ..Default::default() };
+    let sp = CylinderShellParams {
+        n_phi: 64,
+        n_layers: 2,
+        n_z: 6,
+        height_mm: 60.0,
+        youngs_modulus_pa: 140.0,
+        ..Default::default()
+    };
     let mesh = cylinder_shell(&sp).unwrap();
     let mut mirrored = mesh.clone();
     for p in &mut mirrored.nodes {
@@ -340,6 +384,10 @@ fn mirror_muscles_on_a_mirrored_prism_mesh_give_mirrored_displacements() {
     let (ul, ur) = (solve(&mesh, &m), solve(&mirrored, &r));
     let scale = ul.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
     assert!(scale > 1e-3, "the muscle barely moves the skin: {scale} mm");
-    let err = ul.iter().zip(&ur).map(|(a, b)| (a[0] + b[0]).abs().max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs())).fold(0.0, f64::max);
+    let err = ul
+        .iter()
+        .zip(&ur)
+        .map(|(a, b)| (a[0] + b[0]).abs().max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs()))
+        .fold(0.0, f64::max);
     assert!(err <= 1e-9 * scale, "mirror error {err} mm of max {scale} mm");
 }
