@@ -84,9 +84,9 @@ fn superposed_action_units_equal_the_direct_solve_and_a_weight_edit_reruns_only_
     let mut err = 0.0f64;
     for (k, &n) in basis.nodes.iter().enumerate() {
         let u = direct.displacement_mm[n as usize];
-        for c in 0..3 {
-            scale = scale.max(u[c].abs());
-            err = err.max((mix.positions[k][c] - basis.rest_mm[k][c] - u[c]).abs());
+        for (c, uc) in u.iter().enumerate() {
+            scale = scale.max(uc.abs());
+            err = err.max((mix.positions[k][c] - basis.rest_mm[k][c] - uc).abs());
         }
     }
     assert!(scale > 1e-3, "the muscles barely move the skin ({scale} mm)");
