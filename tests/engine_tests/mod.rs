@@ -3,6 +3,7 @@
 mod cache;
 mod common;
 mod corruption;
+mod expressions;
 mod failures;
 mod fem;
 mod kill;
