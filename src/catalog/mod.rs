@@ -7,6 +7,7 @@ mod fn_node;
 mod imaging;
 mod mesh;
 mod model_mesh;
+mod plan_basis;
 mod registration;
 mod render;
 mod surgery;
@@ -32,6 +33,7 @@ impl Catalog {
         imaging::register(&mut c);
         fem::register(&mut c);
         model_mesh::register(&mut c);
+        plan_basis::register(&mut c);
         mesh::register(&mut c);
         registration::register(&mut c);
         render::register(&mut c);

@@ -27,8 +27,24 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(apply_spec(), run_apply));
 }
 
-fn spec(kind: &'static str, doc: &'static str, inputs: Vec<PortSpec>, outputs: Vec<PortSpec>, params: Vec<ParamSpec>) -> NodeSpec {
-    NodeSpec { kind, category: "surgery", doc, version: 1, inputs, outputs, params, weight: 2, cache: CachePolicy::Default }
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec {
+        kind,
+        category: "surgery",
+        doc,
+        version: 1,
+        inputs,
+        outputs,
+        params,
+        weight: 2,
+        cache: CachePolicy::Default,
+    }
 }
 
 fn strs_param(name: &'static str, doc: &'static str) -> ParamSpec {
@@ -74,12 +90,16 @@ fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<(String, [f64; 3]
     }
     let mut out = vec![];
     for (k, (name, r)) in names.iter().zip(refs).enumerate() {
-        let port = REGION_PORTS.get(k).ok_or_else(|| NodeError::Other(format!("at most {} regions", REGION_PORTS.len())))?;
-        let set: &Prescribed = ctx
-            .input_opt(port)?
-            .ok_or_else(|| NodeError::Other(format!("region `{name}` (number {}) needs input `{port}` connected", k + 1)))?;
+        let port =
+            REGION_PORTS.get(k).ok_or_else(|| NodeError::Other(format!("at most {} regions", REGION_PORTS.len())))?;
+        let set: &Prescribed = ctx.input_opt(port)?.ok_or_else(|| {
+            NodeError::Other(format!("region `{name}` (number {}) needs input `{port}` connected", k + 1))
+        })?;
         let c = landmarks.get(r).ok_or_else(|| {
-            NodeError::Other(format!("region `{name}`: reference landmark `{r}` is missing (have: {})", landmarks.names().join(", ")))
+            NodeError::Other(format!(
+                "region `{name}`: reference landmark `{r}` is missing (have: {})",
+                landmarks.names().join(", ")
+            ))
         })?;
         let mut nodes: Vec<u32> = set.components.iter().map(|c| c.0).collect();
         nodes.dedup();
@@ -100,7 +120,8 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let landmarks: &Landmarks = ctx.input("landmarks")?;
     let regions = regions(ctx, landmarks)?;
     // The prescribed set: fixed nodes, then each region's (all three components).
-    let mut owner: std::collections::BTreeMap<u32, Option<usize>> = fixed.components.iter().map(|c| (c.0, None)).collect();
+    let mut owner: std::collections::BTreeMap<u32, Option<usize>> =
+        fixed.components.iter().map(|c| (c.0, None)).collect();
     for (k, r) in regions.iter().enumerate() {
         for &n in &r.2 {
             owner.insert(n, Some(k));
@@ -111,24 +132,29 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
     let (_, top) = bottom_and_top_nodes(mesh);
     let skin = deformed_top(mesh, &vec![[0.0; 3]; mesh.nodes.len()]);
-    let (mut names, mut fields) = (vec![], vec![]);
     let total = regions.len() * N_AFFINE;
     let t0 = Instant::now();
+    (ctx.progress)(0.5, &format!("solving {total} unit moves on one factorisation"));
+    let mut names = vec![];
+    let mut cases: Vec<Vec<f64>> = vec![];
     for (k, (name, c, _)) in regions.iter().enumerate() {
         for (g, gname) in AFFINE_NAMES.iter().enumerate() {
-            (ctx.progress)((k * N_AFFINE + g) as f64 / total as f64, &format!("solving {name}.{gname}"));
-            let values: Vec<f64> = dofs
-                .iter()
-                .map(|&(n, comp)| match owner[&n] {
-                    Some(o) if o == k => affine_generator(g, mesh.nodes[n as usize], *c)[comp as usize],
-                    _ => 0.0,
-                })
-                .collect();
-            let sol = checked(model.solve(&values))?;
             names.push(format!("{name}.{gname}"));
-            fields.extend(top.iter().flat_map(|&n| sol.displacement_mm[n as usize]));
+            cases.push(
+                dofs.iter()
+                    .map(|&(n, comp)| match owner[&n] {
+                        Some(o) if o == k => affine_generator(g, mesh.nodes[n as usize], *c)[comp as usize],
+                        _ => 0.0,
+                    })
+                    .collect(),
+            );
         }
     }
+    let no_forces = vec![[0.0; 3]; mesh.nodes.len()];
+    let rhs: Vec<(&[f64], &[[f64; 3]])> = cases.iter().map(|v| (v.as_slice(), no_forces.as_slice())).collect();
+    let sols = checked(model.solve_many_with_forces(&rhs))?;
+    let fields: Vec<f64> =
+        sols.iter().flat_map(|sol| top.iter().flat_map(|&n| sol.displacement_mm[n as usize])).collect();
     let solve_s = t0.elapsed().as_secs_f64();
     let basis = FieldBasis {
         names,
@@ -159,7 +185,11 @@ fn apply_spec() -> NodeSpec {
         PortSpec::optional("direct", T::VectorField, "the direct SolveElastic displacement, to report the difference"),
     ];
     for p in REGION_PORTS {
-        inputs.push(PortSpec::optional(p, T::Transform, "the move of the region of the same letter (SurgicalPlan output)"));
+        inputs.push(PortSpec::optional(
+            p,
+            T::Transform,
+            "the move of the region of the same letter (SurgicalPlan output)",
+        ));
     }
     spec(
         "ApplyPlanBasis",
@@ -194,7 +224,10 @@ fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         for (g, gname) in AFFINE_NAMES.iter().enumerate() {
             let field = format!("{name}.{gname}");
             let k = basis.index_of(&field).ok_or_else(|| {
-                NodeError::Other(format!("the basis has no field `{field}`: PlanBasis was built for regions {:?}", basis.names))
+                NodeError::Other(format!(
+                    "the basis has no field `{field}`: PlanBasis was built for regions {:?}",
+                    basis.names
+                ))
             })?;
             weights[k] = w[g];
         }
@@ -205,7 +238,8 @@ fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let positions: Vec<[f64; 3]> =
         basis.rest_mm.iter().zip(&u).map(|(x, d)| [x[0] + d[0], x[1] + d[1], x[2] + d[2]]).collect();
     let mut skin = TriMesh::new(positions, basis.triangles.clone());
-    skin.attributes.insert("displacement_mm".into(), u.iter().map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()).collect());
+    skin.attributes
+        .insert("displacement_mm".into(), u.iter().map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()).collect());
     let mut t = Table::new(&["measure", "value"]);
     t.push(vec![Cell::Text("evaluation_us".into()), Cell::Num(eval_s * 1e6)]);
     t.push(vec![Cell::Text("fields".into()), Cell::Num(basis.n_fields() as f64)]);
@@ -214,14 +248,20 @@ fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         let (mut max, mut sum2) = (0.0f64, 0.0);
         for (i, &n) in basis.nodes.iter().enumerate() {
             let d = direct.vectors_mm.get(n as usize).ok_or_else(|| {
-                NodeError::Other(format!("the direct field has {} vectors but the basis refers to node {n}", direct.vectors_mm.len()))
+                NodeError::Other(format!(
+                    "the direct field has {} vectors but the basis refers to node {n}",
+                    direct.vectors_mm.len()
+                ))
             })?;
             let e = ((u[i][0] - d[0]).powi(2) + (u[i][1] - d[1]).powi(2) + (u[i][2] - d[2]).powi(2)).sqrt();
             max = max.max(e);
             sum2 += e * e;
         }
         t.push(vec![Cell::Text("max_difference_to_direct_mm".into()), Cell::Num(max)]);
-        t.push(vec![Cell::Text("rms_difference_to_direct_mm".into()), Cell::Num((sum2 / basis.n_vertices().max(1) as f64).sqrt())]);
+        t.push(vec![
+            Cell::Text("rms_difference_to_direct_mm".into()),
+            Cell::Num((sum2 / basis.n_vertices().max(1) as f64).sqrt()),
+        ]);
     }
     Ok(outputs([("skin", Data::TriMesh(skin)), ("stats", Data::Table(t))]))
 }
