@@ -2,7 +2,7 @@
 //! with a factorisation cache, so changing only prescribed values re-solves without
 //! re-assembling or re-factorising.
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::{checked, finite_transform, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec};
@@ -137,7 +137,7 @@ fn run_prescribe(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         })
         .collect();
     let mode = p.str("mode")?;
-    let transform = ctx.input_opt::<Transform>("transform")?;
+    let transform = ctx.input_opt::<Transform>("transform")?.map(|t| finite_transform(t, "transform")).transpose()?;
     if mode == "transform" && transform.is_none() {
         return Err(NodeError::Other("mode `transform` needs the `transform` input connected".into()));
     }
@@ -229,6 +229,26 @@ fn model_cache() -> &'static ModelCache {
     CACHE.get_or_init(|| Mutex::new(Vec::new()))
 }
 
+/// Refuses NaN or infinite prescribed displacements before assembly (the solve would return NaN
+/// everywhere), naming the first offending mesh nodes and components.
+fn check_prescribed_finite(pres: &Prescribed) -> Result<(), NodeError> {
+    let bad: Vec<&(u32, u8, f64)> = pres.components.iter().filter(|c| !c.2.is_finite()).collect();
+    if bad.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<String> = bad
+        .iter()
+        .take(5)
+        .map(|&&(n, c, v)| format!("node {n} {} = {v}", ["x", "y", "z"][usize::from(c.min(2))]))
+        .collect();
+    Err(NodeError::Other(format!(
+        "{} prescribed displacement(s) are not finite ({}{}): check the node that made them (its transform or displacement)",
+        bad.len(),
+        shown.join(", "),
+        if bad.len() > shown.len() { ", …" } else { "" }
+    )))
+}
+
 fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mesh: &PrismMesh = ctx.input("mesh")?;
     let pres: &Prescribed = ctx.input("prescribed")?;
@@ -246,6 +266,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             "no prescribed displacements: the system is singular (rigid-body motion is free); fix some nodes".into(),
         ));
     }
+    check_prescribed_finite(pres)?;
     let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
     check_rigid_modes_fixed(mesh, &dofs)?;
     let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();

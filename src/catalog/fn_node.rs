@@ -49,3 +49,18 @@ pub fn create_parent_dir(path: &std::path::Path) -> Result<(), NodeError> {
     }
     Ok(())
 }
+
+/// Refuses a transform input with a NaN or infinite entry (it would make every displacement
+/// derived from it NaN), naming the input port.
+pub fn finite_transform<'t>(
+    t: &'t faceflow_nodes::Transform,
+    port: &str,
+) -> Result<&'t faceflow_nodes::Transform, NodeError> {
+    if t.matrix.iter().flatten().all(|v| v.is_finite()) {
+        return Ok(t);
+    }
+    Err(NodeError::Other(format!(
+        "the `{port}` input has a non-finite entry ({:?}): check the node that computed it",
+        t.matrix
+    )))
+}

@@ -2,7 +2,7 @@
 //! masks on, the phantom's default masks, mask-selected prescribed displacements, and the
 //! planning table turned into one rigid transform per bone segment.
 
-use super::fn_node::{checked, create_parent_dir, FnNode};
+use super::fn_node::{checked, create_parent_dir, finite_transform, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec};
@@ -202,10 +202,11 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         )));
     }
     let transform = match ctx.params.str("mode")? {
-        "transform" => Some(
+        "transform" => Some(finite_transform(
             ctx.input_opt::<Transform>("transform")?
                 .ok_or_else(|| NodeError::Other("mode `transform` needs the `transform` input connected".into()))?,
-        ),
+            "transform",
+        )?),
         _ => None,
     };
     let mut out = Prescribed::default();

@@ -4,12 +4,28 @@
 //! # Thread safety
 //! A [`Viewer`] wraps a `rerun::RecordingStream`, which is thread-safe and batches internally;
 //! the CLI logs from its event thread only, never while the scheduler holds state.
+//!
+//! # Without the `viewer` feature
+//! `cargo build --no-default-features` leaves rerun out (the fuzz targets build the engine this
+//! way: rerun under a sanitizer is too slow to build). Parsing a [`Target`] then always fails
+//! with [`NO_VIEWER`], so `--rerun …` is refused on the command line, and [`Viewer`] is a type
+//! with no values.
 
+#[cfg(feature = "viewer")]
 mod convert;
+#[cfg(not(feature = "viewer"))]
+mod disabled;
+#[cfg(feature = "viewer")]
+mod stream;
 
-use crate::port::Data;
+#[cfg(not(feature = "viewer"))]
+pub use disabled::Viewer;
 use std::path::PathBuf;
-use std::sync::Arc;
+#[cfg(feature = "viewer")]
+pub use stream::Viewer;
+
+/// The message for `--rerun` in a build without the `viewer` feature.
+pub const NO_VIEWER: &str = "this build has no Rerun viewer (built without the `viewer` feature)";
 
 /// Where the recording goes.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,6 +41,9 @@ pub enum Target {
 impl std::str::FromStr for Target {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
+        if cfg!(not(feature = "viewer")) {
+            return Err(NO_VIEWER.into());
+        }
         match s.split_once('=') {
             None if s == "spawn" => Ok(Target::Spawn),
             None if s == "connect" => Ok(Target::Connect(None)),
@@ -32,61 +51,5 @@ impl std::str::FromStr for Target {
             Some(("save", path)) if !path.is_empty() => Ok(Target::Save(path.into())),
             _ => Err(format!("`{s}` is not spawn, connect[=ADDR] or save=PATH")),
         }
-    }
-}
-
-/// A live recording.
-pub struct Viewer {
-    rec: rerun::RecordingStream,
-    step: std::sync::atomic::AtomicI64,
-}
-
-impl Viewer {
-    /// Opens a recording whose id is derived from the graph, so re-runs of one graph share it.
-    pub fn open(target: &Target, recording_id: &str) -> Result<Self, String> {
-        if let Target::Save(p) = target {
-            if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
-            }
-        }
-        let b = rerun::RecordingStreamBuilder::new("faceflow").recording_id(recording_id.to_string());
-        let rec = match target {
-            Target::Spawn => b.spawn(),
-            Target::Connect(None) => b.connect_grpc(),
-            Target::Connect(Some(url)) => b.connect_grpc_opts(url.clone()),
-            Target::Save(p) => b.save(p),
-        }
-        .map_err(|e| format!("cannot open the Rerun recording: {e}"))?;
-        // LPS: +x left, +y posterior, +z superior — right-handed with z up.
-        let _ = rec.log_static("/", &rerun::ViewCoordinates::LEFT_HAND_Z_UP());
-        Ok(Self { rec, step: std::sync::atomic::AtomicI64::new(0) })
-    }
-
-    /// Sets the `run` timeline for what follows.
-    pub fn set_run(&self, run: i64) {
-        self.rec.set_time_sequence("run", run);
-    }
-
-    /// Logs a node's outputs on the next step of the `node_step` timeline.
-    pub fn log_outputs(&self, node: &str, outputs: &[(String, Arc<Data>)]) {
-        let step = self.step.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        self.rec.set_time_sequence("node_step", step);
-        for (port, data) in outputs {
-            let path = format!("/{node}/{port}");
-            if let Err(e) = convert::log_data(&self.rec, &path, data) {
-                self.log_text(node, "WARN", &format!("could not log `{port}`: {e}"));
-            }
-        }
-    }
-
-    /// Appends a line to the node's text log.
-    pub fn log_text(&self, node: &str, level: &str, text: &str) {
-        let _ =
-            self.rec.log(format!("/{node}/log"), &rerun::TextLog::new(text.to_string()).with_level(level.to_string()));
-    }
-
-    /// Flushes everything to the sink.
-    pub fn flush(&self) {
-        let _ = self.rec.flush_blocking();
     }
 }

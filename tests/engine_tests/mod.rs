@@ -6,8 +6,11 @@ mod corruption;
 mod failures;
 mod fem;
 mod kill;
+mod kill_loop;
 mod layering;
+mod numerical;
 mod parallel;
+#[cfg(feature = "viewer")]
 mod recording;
 mod reliability;
 mod validate;

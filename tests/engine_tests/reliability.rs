@@ -245,6 +245,29 @@ fn fuzz_regressions_give_errors_not_panics() {
                 };
                 let _ = faceflow_nodes::rangescan::read_range_image(&f, &p);
             }
+            "png_mask" => {
+                // As in fuzz/fuzz_targets/png_mask.rs: the grid size is the one the header declares.
+                let f = tmp.path().join("mask.png");
+                std::fs::write(&f, &bytes).unwrap();
+                let be =
+                    |i: usize| bytes.get(i..i + 4).map_or(1, |b| u32::from_be_bytes(b.try_into().unwrap()) as usize);
+                let _ = faceflow_nodes::surgery::read_mask_png(&f, be(16), be(20));
+                let _ = faceflow_nodes::render::read_image(&f);
+            }
+            "plan" => {
+                // As in fuzz/fuzz_targets/plan.rs: an accepted plan gives finite transforms.
+                let Ok(plan) = ron::from_str::<faceflow_nodes::surgery::SurgicalPlan>(&String::from_utf8_lossy(&bytes))
+                else {
+                    return;
+                };
+                let mut lm = faceflow_nodes::Landmarks::default();
+                for m in &plan.moves {
+                    lm.set(&m.reference, [0.0; 3]);
+                }
+                if let Ok(ts) = faceflow_nodes::surgery::plan_transforms(&plan, &lm) {
+                    assert!(ts.iter().all(|(_, t)| t.matrix.iter().flatten().all(|v| v.is_finite())), "{ts:?}");
+                }
+            }
             other => panic!("unknown fuzz target prefix `{other}` in {name}"),
         });
         assert!(result.is_ok(), "{name} panics again");

@@ -220,6 +220,12 @@ pub fn plan_transforms(plan: &SurgicalPlan, landmarks: &Landmarks) -> Result<Vec
         for &k in chain.iter().rev() {
             t *= own[k];
         }
+        // Finite rows can still compose to ±inf (two 1e308 mm moves): refuse, never emit NaN.
+        if t.iter().any(|v: &f64| !v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "plan: the transform of region `{name}` is not finite: its moves or matrices are too large to compose"
+            )));
+        }
         out.push((name.to_string(), Transform::from_matrix(&t)));
     }
     Ok(out)
