@@ -110,3 +110,19 @@ fn a_plan_whose_moves_overflow_is_refused_at_validation() {
         .to_string();
     assert!(err.contains("plan: the transform of region `bsso` is not finite"), "{err}");
 }
+
+/// NaN and infinite float parameters (RON reads `NaN` and `inf`) are refused at validation.
+#[test]
+fn nan_and_inf_parameters_are_refused_at_validation() {
+    let g = r#"Graph(version: 1, nodes: {
+        "shell": (kind: "CylinderShell", params: { n_phi: 16, n_layers: 1 }),
+        "a": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { mode: "radial", radial_mm: NaN }),
+        "b": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { mode: "vector", vector_mm: [inf, 0.0, 0.0] }),
+    })"#;
+    let err = faceflow::graph::load_str(Path::new("/nonexistent/nan.ron"), g.into(), &Catalog::standard())
+        .err()
+        .expect("the graph must not load")
+        .to_string();
+    assert!(err.contains("`radial_mm` must be finite, got NaN"), "{err}");
+    assert!(err.contains("element inf of `vector_mm` is outside [-10000, 10000] mm"), "{err}");
+}
