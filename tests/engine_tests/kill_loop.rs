@@ -178,6 +178,7 @@ fn kill_loop(graph_name: &str, kills: usize, seed: u64) -> LoopSummary {
     while s.kills < kills {
         let moment = rng.next_f64();
         let deadline = Duration::from_secs_f64(moment * s.reference_s);
+        let fresh = !cache.exists();
         let mut child = spawn_run(&graph, &cache, &log);
         let started = Instant::now();
         let exited = loop {
@@ -196,6 +197,11 @@ fn kill_loop(graph_name: &str, kills: usize, seed: u64) -> LoopSummary {
         s.reused_after_kill += finished.intersection(&logged(&text, "cached")).count();
         if let Some(status) = exited {
             assert!(status.success(), "a run failed:\n{text}");
+            if fresh {
+                // A whole run was faster than the reference (load varies): spread later moments
+                // over the shorter duration, so that they still land inside runs.
+                s.reference_s = s.reference_s.min(started.elapsed().as_secs_f64());
+            }
             check_completed(&mut s, &text, &finished);
             finished.clear();
             std::fs::remove_dir_all(&cache).unwrap();
@@ -235,7 +241,7 @@ fn kill_loop(graph_name: &str, kills: usize, seed: u64) -> LoopSummary {
 /// CI: 50 kills over `graphs/lame.ron` (the Lamé verification: 5 nodes, the FEM solve dominating).
 #[test]
 fn fifty_random_kills_of_the_lame_pipeline_leave_the_cache_consistent_and_lose_nothing() {
-    let s = kill_loop("lame.ron", 50, 0x5EED_0F_F1CE);
+    let s = kill_loop("lame.ron", 50, 0x5EED_F1CE);
     assert_eq!(s.kills, 50);
     assert!(s.deciles.iter().filter(|&&n| n > 0).count() >= 7, "kill moments not spread: {:?}", s.deciles);
     assert!(s.reused_after_kill > 0, "no kill ever left a finished node to reuse: {s:?}");

@@ -104,10 +104,10 @@ fn a_plan_whose_moves_overflow_is_refused_at_validation() {
             (region: "bsso", reference: "pogonion_bone", movement_mm: 1e308, direction: "anterior"),
         ]) }),
     })"#;
-    let err = faceflow::graph::load_str(Path::new("/nonexistent/plan.ron"), g.into(), &Catalog::standard())
-        .err()
-        .expect("the graph must not load")
-        .to_string();
+    let Err(err) = faceflow::graph::load_str(Path::new("/nonexistent/plan.ron"), g.into(), &Catalog::standard()) else {
+        panic!("the graph must not load");
+    };
+    let err = err.to_string();
     assert!(err.contains("plan: the transform of region `bsso` is not finite"), "{err}");
 }
 
@@ -119,10 +119,10 @@ fn nan_and_inf_parameters_are_refused_at_validation() {
         "a": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { mode: "radial", radial_mm: NaN }),
         "b": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { mode: "vector", vector_mm: [inf, 0.0, 0.0] }),
     })"#;
-    let err = faceflow::graph::load_str(Path::new("/nonexistent/nan.ron"), g.into(), &Catalog::standard())
-        .err()
-        .expect("the graph must not load")
-        .to_string();
+    let Err(err) = faceflow::graph::load_str(Path::new("/nonexistent/nan.ron"), g.into(), &Catalog::standard()) else {
+        panic!("the graph must not load");
+    };
+    let err = err.to_string();
     assert!(err.contains("`radial_mm` must be finite, got NaN"), "{err}");
     assert!(err.contains("element inf of `vector_mm` is outside [-10000, 10000] mm"), "{err}");
 }
