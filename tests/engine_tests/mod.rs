@@ -7,8 +7,11 @@ mod expressions;
 mod failures;
 mod fem;
 mod kill;
+mod kill_loop;
 mod layering;
+mod numerical;
 mod parallel;
+#[cfg(feature = "viewer")]
 mod recording;
 mod reliability;
 mod report;
