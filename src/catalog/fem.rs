@@ -240,7 +240,11 @@ fn check_solve(p: &crate::param::Params) -> Vec<(&'static str, String)> {
     out
 }
 
-type ModelCache = Mutex<Vec<([u8; 32], Arc<ElasticModel>)>>;
+/// One model slot: filled by the first node that needs it; a second node needing the same model
+/// at the same time (SolveElastic and PlanBasis run in parallel) waits on the slot's lock
+/// instead of factorising it again.
+type ModelSlot = Arc<Mutex<Option<Arc<ElasticModel>>>>;
+type ModelCache = Mutex<Vec<([u8; 32], ModelSlot)>>;
 
 /// Factorised models, most recent last; a few are kept so what-if re-solves are instant.
 fn model_cache() -> &'static ModelCache {
@@ -316,23 +320,33 @@ pub(super) fn factorised_model(
         *h.finalize().as_bytes()
     };
     let t0 = Instant::now();
-    let cached =
-        model_cache().lock().expect("model cache lock").iter().find(|(k, _)| *k == key).map(|(_, m)| m.clone());
-    let reused = cached.is_some();
-    let model = match cached {
-        Some(m) => m,
+    let slot = {
+        let mut c = model_cache().lock().expect("model cache lock");
+        match c.iter().find(|(k, _)| *k == key) {
+            Some((_, slot)) => slot.clone(),
+            None => {
+                let slot = ModelSlot::default();
+                c.push((key, slot.clone()));
+                if c.len() > 4 {
+                    c.remove(0);
+                }
+                slot
+            }
+        }
+    };
+    let mut guard = slot.lock().expect("model slot lock");
+    let reused = guard.is_some();
+    let model = match &*guard {
+        Some(m) => m.clone(),
         None => {
             checked(ensure_no_inverted_prisms(mesh, None))?;
             (ctx.progress)(0.1, "assembling and factorising");
             let m = Arc::new(checked(ElasticModel::new(mesh, dofs, params))?);
-            let mut c = model_cache().lock().expect("model cache lock");
-            c.push((key, m.clone()));
-            if c.len() > 4 {
-                c.remove(0);
-            }
+            *guard = Some(m.clone());
             m
         }
     };
+    drop(guard);
     Ok((model, reused, t0.elapsed().as_secs_f64()))
 }
 

@@ -259,6 +259,10 @@ fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         }
         t.push(vec![Cell::Text("max_difference_to_direct_mm".into()), Cell::Num(max)]);
         t.push(vec![
+            Cell::Text("max_displacement_mm".into()),
+            Cell::Num(u.iter().map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()).fold(0.0, f64::max)),
+        ]);
+        t.push(vec![
             Cell::Text("rms_difference_to_direct_mm".into()),
             Cell::Num((sum2 / basis.n_vertices().max(1) as f64).sqrt()),
         ]);
