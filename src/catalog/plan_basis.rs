@@ -77,8 +77,11 @@ fn basis_spec() -> NodeSpec {
     )
 }
 
+/// A bone region: its name, reference point (mm) and skull-side nodes.
+type Region = (String, [f64; 3], Vec<u32>);
+
 /// Region names, reference points and disjoint node sets (later regions win shared nodes).
-fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<(String, [f64; 3], Vec<u32>)>, NodeError> {
+fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<Region>, NodeError> {
     let names = ctx.params.strs("regions")?;
     let refs = ctx.params.strs("references")?;
     if names.len() != refs.len() {

@@ -42,7 +42,7 @@ impl Node for BadNumbers {
     fn run(&self, _ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         let mut t = Transform::identity();
         t.matrix[0][3] = f64::NAN;
-        let p = Prescribed { components: vec![(0, 0, f64::NAN), (1, 2, f64::INFINITY)] };
+        let p = Prescribed { components: vec![(0, 0, f64::NAN), (1, 2, f64::INFINITY)], ..Default::default() };
         Ok(outputs([("transform", Data::Transform(t)), ("prescribed", Data::Prescribed(p))]))
     }
 }

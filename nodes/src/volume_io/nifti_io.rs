@@ -26,11 +26,43 @@ use super::samples::{decode_samples, n_voxels_checked, SampleType};
 use crate::error::{Error, Result};
 use crate::types::{Volume, VoxelData};
 
+/// Most a deflate stream can expand (its format caps the ratio near 1032:1).
+const MAX_GZIP_RATIO: u128 = 1100;
+
+/// Refuses a header whose declared data cannot be in the file (a fuzz find: a 468-byte file
+/// declaring gigabytes made the reader allocate them), before any voxel buffer is allocated.
+fn check_declared_size(path: &Path) -> Result<()> {
+    let hdr =
+        NiftiHeader::from_file(path).map_err(|e| Error::format(path, format!("cannot read NIfTI header: {e}")))?;
+    let ndim = (hdr.dim[0].max(1) as usize).min(7);
+    let voxels: u128 = hdr.dim[1..=ndim].iter().map(|&d| u128::from(d.max(1))).product();
+    let need = voxels * (hdr.bitpix / 8).max(1) as u128;
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    let data = if name.ends_with(".hdr") { path.with_extension("img") } else { path.to_path_buf() };
+    let have = u128::from(std::fs::metadata(&data).map_err(|e| Error::io(&data, e))?.len());
+    let gz = data.to_string_lossy().to_ascii_lowercase().ends_with(".gz");
+    let limit = if gz { have * MAX_GZIP_RATIO } else { have };
+    if need > limit {
+        return Err(Error::format(
+            path,
+            format!(
+                "NIfTI header declares {:?} voxels of {} bits = {need} bytes, but {} holds only {have} bytes{}: truncated or corrupt",
+                &hdr.dim[1..=ndim],
+                hdr.bitpix,
+                data.display(),
+                if gz { " compressed" } else { "" }
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Reads a NIfTI-1 file (`.nii`, `.nii.gz`, or `.hdr`/`.img` pair) into an LPS volume.
 ///
 /// 3D scalar volumes only (a 4D file with a single time point is accepted). Supported data
 /// types: uint8, int8, int16, uint16, int32, uint32, float32, float64.
 pub fn read_nifti(path: &Path) -> Result<Volume> {
+    check_declared_size(path)?;
     let obj =
         ReaderOptions::new().read_file(path).map_err(|e| Error::format(path, format!("cannot read NIfTI: {e}")))?;
     let hdr = obj.header().clone();

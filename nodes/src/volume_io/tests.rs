@@ -482,3 +482,21 @@ fn randomly_corrupted_files_return_errors_without_panicking() {
         }
     }
 }
+
+#[test]
+fn a_nifti_header_declaring_more_data_than_the_file_holds_is_refused_before_allocating() {
+    // Fuzz find (tests/fixtures/fuzz-regressions/volume-nifti-declares-more-than-the-file, its
+    // first byte the fuzz target's file-name selector): 467 bytes whose header declares a
+    // volume of gigabytes; the reader used to allocate it and ran out of memory.
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/fixtures/fuzz-regressions/volume-nifti-declares-more-than-the-file"
+    ))
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("ff-nifti-oom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("v.nii");
+    std::fs::write(&path, &bytes[1..]).unwrap();
+    let err = read_volume(&path, None).unwrap_err().to_string();
+    assert!(err.contains("truncated or corrupt") && err.contains("bytes"), "{err}");
+}
