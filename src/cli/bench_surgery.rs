@@ -240,31 +240,28 @@ pub fn parse_variants(specs: &[String]) -> Vec<Variant> {
         .collect()
 }
 
-/// The shipped study of graphs/surgery.ron: the formulation and ν, and the prism layers.
+/// The shipped study of graphs/surgery.ron: the formulation and ν, and the prism layers. Every
+/// variant lets up to 1,000 prisms fold (the sliver prisms where the bone surface jumps, see the
+/// README) so the comparison runs; each reports its count.
 pub fn default_study() -> Vec<Variant> {
     const SOLVE: &str = r#"params: { formulation: "mixed", max_inverted_prisms: 300 }"#;
-    let v = |name: &str, edits: &[(&str, &str)]| Variant {
+    let solve = |extra: &str| (SOLVE.to_string(), format!(r#"params: {{ max_inverted_prisms: 1000, {extra} }}"#));
+    let v = |name: &str, extra: &str, more: &[(&str, &str)]| Variant {
         name: name.into(),
-        edits: edits.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+        edits: std::iter::once(solve(extra)).chain(more.iter().map(|(a, b)| (a.to_string(), b.to_string()))).collect(),
     };
+    const LAYERS: &str = r#"mode: "uniform", n_layers: 2"#;
     vec![
+        v("mixed, ν = 0.45 (segmentation), 2 layers", r#"formulation: "mixed""#, &[]),
+        v("mixed, ν = 0.5", r#"formulation: "mixed", poisson_ratio: 0.5"#, &[]),
+        v("displacement, ν = 0.49", r#"formulation: "displacement", poisson_ratio: 0.49"#, &[]),
+        v("displacement, ν = 0.45 (segmentation)", r#"formulation: "displacement""#, &[]),
+        v("mixed, 1 layer", r#"formulation: "mixed""#, &[(LAYERS, r#"mode: "uniform", n_layers: 1"#)]),
+        v("mixed, 4 layers", r#"formulation: "mixed""#, &[(LAYERS, r#"mode: "uniform", n_layers: 4"#)]),
         v(
-            "mixed, ν = 0.5",
-            &[(SOLVE, r#"params: { formulation: "mixed", max_inverted_prisms: 300, poisson_ratio: 0.5 }"#)],
-        ),
-        v(
-            "displacement, ν = 0.49",
-            &[(SOLVE, r#"params: { formulation: "displacement", max_inverted_prisms: 300, poisson_ratio: 0.49 }"#)],
-        ),
-        v(
-            "displacement, ν = 0.45 (segmentation)",
-            &[(SOLVE, r#"params: { formulation: "displacement", max_inverted_prisms: 300 }"#)],
-        ),
-        v("mixed, 1 layer", &[("n_layers: 2", "n_layers: 1")]),
-        v("mixed, 4 layers", &[("n_layers: 2", "n_layers: 4")]),
-        v(
-            "mixed, adaptive layers (h 2–6 mm, target 4)",
-            &[(r#"mode: "uniform", n_layers: 2"#, r#"mode: "adaptive", n_layers: 2"#)],
+            "mixed, adaptive layers (h 2–6 mm, target 4, at most 6)",
+            r#"formulation: "mixed""#,
+            &[(LAYERS, r#"mode: "adaptive", n_layers: 2, max_layers: 6"#)],
         ),
     ]
 }

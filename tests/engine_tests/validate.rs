@@ -125,8 +125,10 @@ fn every_shipped_graph_validates() {
     let mut checked = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
-        let is_graph = p.extension().is_some_and(|x| x == "ron")
-            && std::fs::read_to_string(&p).unwrap().lines().any(|l| l.trim_start().starts_with("Graph("));
+        if p.extension().is_none_or(|x| x != "ron") {
+            continue;
+        }
+        let is_graph = std::fs::read_to_string(&p).unwrap().lines().any(|l| l.trim_start().starts_with("Graph("));
         let needs_data = std::fs::read_to_string(&p).unwrap().contains("shared/data");
         if needs_data && !dir.join("../../shared/data").is_dir() {
             eprintln!("skipping {}: ../shared/data is not here", p.display());

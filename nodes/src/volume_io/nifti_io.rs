@@ -41,16 +41,18 @@ fn check_declared_size(path: &Path) -> Result<()> {
     let data = if name.ends_with(".hdr") { path.with_extension("img") } else { path.to_path_buf() };
     let have = u128::from(std::fs::metadata(&data).map_err(|e| Error::io(&data, e))?.len());
     let gz = data.to_string_lossy().to_ascii_lowercase().ends_with(".gz");
-    let limit = if gz { have * MAX_GZIP_RATIO } else { have };
+    // A single .nii keeps its voxels after vox_offset; a .hdr's data file starts at 0.
+    let offset = if gz || data != path { 0 } else { hdr.vox_offset.max(0.0) as u128 };
+    let limit = if gz { have * MAX_GZIP_RATIO } else { have.saturating_sub(offset) };
     if need > limit {
         return Err(Error::format(
             path,
             format!(
-                "NIfTI header declares {:?} voxels of {} bits = {need} bytes, but {} holds only {have} bytes{}: truncated or corrupt",
+                "NIfTI header declares {:?} voxels of {} bits = {need} bytes, but {} holds only {limit} bytes of data{}: truncated or corrupt",
                 &hdr.dim[1..=ndim],
                 hdr.bitpix,
                 data.display(),
-                if gz { " compressed" } else { "" }
+                if gz { " (at most, compressed)" } else { "" }
             ),
         ));
     }
