@@ -405,13 +405,6 @@ fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]], allow
         pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} moves {k} of their nodes")).collect();
     let behind = if blame.is_empty() { "no named prescribed set touches them".to_string() } else { blame.join("; ") };
     let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j)).expect("non-empty");
-    if std::env::var_os("FACEFLOW_DEBUG_INVERTED").is_some() {
-        for p in bad.iter().take(6) {
-            for &n in &p.nodes {
-                eprintln!("prism {} node {n}: x {:?} u {:?}", p.prism, mesh.nodes[n as usize], u[n as usize]);
-            }
-        }
-    }
     let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {
         let x = mesh.nodes[n as usize];
         [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
