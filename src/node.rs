@@ -96,9 +96,15 @@ pub struct Ctx<'a> {
     pub graph_dir: &'a Path,
     /// Reports progress in [0, 1] with a short message.
     pub progress: &'a (dyn Fn(f64, &str) + Sync),
+    /// Where record-parameter rows are written (`"plan.moves[1]"` → `"plan.ron:14:9"`).
+    pub record_items: &'a BTreeMap<String, String>,
 }
 
 impl Ctx<'_> {
+    /// The file:line:col of a record parameter's row, e.g. `locate("plan", "moves", 1)`.
+    pub fn locate(&self, param: &str, field: &str, index: usize) -> Option<String> {
+        self.record_items.get(&format!("{param}.{field}[{index}]")).cloned()
+    }
     /// A required input of type `T`.
     pub fn input<T: FromData>(&self, port: &str) -> Result<&T, NodeError> {
         self.inputs.get(port).and_then(|d| T::from_data(d)).ok_or_else(|| NodeError::Input(port.into()))

@@ -11,7 +11,7 @@ pub fn params_bytes(p: &Params) -> Vec<u8> {
 
 /// The key of a node given its upstream output hashes, in the order of `node.inputs`.
 ///
-/// Key = blake3(kind, implementation version, canonical params, hashes of referenced files,
+/// Key = blake3(kind, implementation version, canonical params, record-row locations, hashes of referenced files,
 /// (input port, upstream content hash) pairs). Seeds are ordinary parameters.
 pub fn node_key(node: &GraphNode, input_hashes: &[Hash]) -> Hash {
     let spec = node.node.spec();
@@ -21,6 +21,13 @@ pub fn node_key(node: &GraphNode, input_hashes: &[Hash]) -> Hash {
     h.update(&[0]);
     h.update(&spec.version.to_le_bytes());
     h.update(&params_bytes(&node.params));
+    // Row locations only where a record has list rows, so other keys stay as they were.
+    for (item, at) in &node.record_items {
+        h.update(item.as_bytes());
+        h.update(&[0]);
+        h.update(at.as_bytes());
+        h.update(&[0]);
+    }
     for (name, fh) in &node.file_hashes {
         h.update(name.as_bytes());
         h.update(fh);

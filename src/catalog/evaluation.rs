@@ -271,6 +271,7 @@ mod tests {
             inputs: &inputs,
             graph_dir: std::path::Path::new("."),
             progress: &|_, _| {},
+            record_items: &Default::default(),
         };
         run(&ctx)
     }

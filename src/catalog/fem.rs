@@ -170,7 +170,11 @@ fn run_prescribe(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mut ids: Vec<u32> = nodes.to_vec();
     ids.sort_unstable();
     ids.dedup();
-    out.sources.push((format!("node `{}` ({} {})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?), ids));
+    let from_plan = transform.and_then(|t| t.label.as_ref()).map(|l| format!(", {l}")).unwrap_or_default();
+    out.sources.push((
+        format!("node `{}` ({} {}{from_plan})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?),
+        ids,
+    ));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }
 
@@ -364,7 +368,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     check_prescribed_finite(pres)?;
     let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
     let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
-    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params).map_err(|e| with_sources(e, pres))?;
     (ctx.progress)(0.8, "solving");
     let t1 = Instant::now();
     let sol = checked(model.solve(&values))?;
@@ -536,6 +540,17 @@ fn run_sample(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ]);
     }
     Ok(outputs([("table", Data::Table(t))]))
+}
+
+/// An under-constrained system's error with the prescribed sets that were given (graph nodes and
+/// the plan rows behind them), so the user sees which mask holds too little.
+fn with_sources(e: NodeError, pres: &Prescribed) -> NodeError {
+    let msg = e.to_string();
+    if !msg.contains("under-constrained") || pres.sources.is_empty() {
+        return e;
+    }
+    let sets: Vec<String> = pres.sources.iter().map(|(s, n)| format!("{s} holds {} nodes", n.len())).collect();
+    NodeError::Other(format!("{msg}. The prescribed sets: {}", sets.join("; ")))
 }
 
 /// Refuses prescribed sets that leave a rigid-body motion free: the LU of the mixed system does

@@ -364,7 +364,11 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mut ids: Vec<u32> = nodes.to_vec();
     ids.sort_unstable();
     ids.dedup();
-    out.sources.push((format!("node `{}` ({} {})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?), ids));
+    let from_plan = transform.and_then(|t| t.label.as_ref()).map(|l| format!(", {l}")).unwrap_or_default();
+    out.sources.push((
+        format!("node `{}` ({} {}{from_plan})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?),
+        ids,
+    ));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }
 
@@ -424,7 +428,8 @@ fn check_plan(p: &crate::param::Params) -> Vec<(&'static str, String)> {
     for m in &plan.moves {
         l.set(&m.reference, [0.0; 3]);
     }
-    match sg::plan_transforms(&plan, &l) {
+    // `@moves[i]` markers: the validator points the message at that row of the plan file.
+    match sg::plan_transforms_located(&plan, &l, &|field, i| Some(format!("@{field}[{i}]"))) {
         Err(e) => vec![("plan", e.to_string())],
         Ok(_) => vec![],
     }
@@ -433,7 +438,7 @@ fn check_plan(p: &crate::param::Params) -> Vec<(&'static str, String)> {
 fn run_plan(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let plan: SurgicalPlan = ctx.params.record("plan")?;
     let l: &Landmarks = ctx.input("landmarks")?;
-    let ts = checked(sg::plan_transforms(&plan, l))?;
+    let ts = checked(sg::plan_transforms_located(&plan, l, &|field, i| ctx.locate("plan", field, i)))?;
     let mut t = Table::new(&["region", "dx_mm", "dy_mm", "dz_mm", "reference"]);
     let mut out = Outputs::new();
     for (region, tr) in ts {

@@ -56,6 +56,7 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
                 inputs: &inputs,
                 graph_dir: &graph.dir,
                 progress: &|_, _| {},
+                record_items: &gn.record_items,
             };
             let o = gn.node.run(&ctx).expect("math runs");
             values[i] = o.into_values().next().map(std::sync::Arc::new);

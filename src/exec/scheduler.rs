@@ -211,6 +211,7 @@ impl Engine {
                             inputs: &job.inputs,
                             graph_dir: &graph.dir,
                             progress: &progress,
+                            record_items: &gn.record_items,
                         };
                         let t = Instant::now();
                         // A panicking node must not take the run down: report it as that node's failure.

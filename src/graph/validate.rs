@@ -5,7 +5,7 @@
 //! type mismatches and cycles (the whole cycle is named, found with `tarjan_scc`).
 
 use super::diag::{suggest, Diag, FileId, SourceMap};
-use super::ron_span::{parse, SValue, Span, VKind};
+use super::ron_span::{line_col, parse, SValue, Span, VKind};
 use crate::catalog::Catalog;
 use crate::node::{CachePolicy, Node};
 use crate::param::{convert, PValue, ParamKind, Params};
@@ -40,6 +40,10 @@ pub struct GraphNode {
     pub cache: CachePolicy,
     /// Content hashes of the files named by `Path` parameters.
     pub file_hashes: Vec<(String, Hash)>,
+    /// Where each list item of a record parameter is written: `"plan.moves[1]"` →
+    /// `"graphs/plan_phantom.ron:14:9"` (for messages naming a plan row; part of the cache key,
+    /// since outputs quote it).
+    pub record_items: BTreeMap<String, String>,
     /// Where the node is declared.
     pub span: (FileId, Span),
 }
@@ -160,6 +164,7 @@ struct Decl {
     inputs: Vec<(String, Span, String, Span)>,
     cache: CachePolicy,
     file_hashes: Vec<(String, Hash)>,
+    record_items: BTreeMap<String, String>,
 }
 
 impl Validator<'_> {
@@ -264,7 +269,7 @@ impl Validator<'_> {
                 continue;
             };
             if let Some(prev) = decls.iter().find(|d| d.name == name) {
-                let (l, c) = super::ron_span::line_col(self.sources.text(file), prev.name_span.start);
+                let (l, c) = line_col(self.sources.text(file), prev.name_span.start);
                 self.err(
                     file,
                     k.span.clone(),
@@ -290,6 +295,7 @@ impl Validator<'_> {
             inputs: vec![],
             cache: CachePolicy::Default,
             file_hashes: vec![],
+            record_items: BTreeMap::new(),
         };
         let VKind::Struct(_, fields) = &val.kind else {
             self.err(
@@ -386,6 +392,7 @@ impl Validator<'_> {
         let errors_before = self.diags.len();
         let mut values: BTreeMap<String, PValue> = BTreeMap::new();
         let mut seen: HashMap<String, Span> = HashMap::new();
+        let mut item_spans: HashMap<String, (FileId, Span)> = HashMap::new();
         let entries: Vec<(String, Span, SValue)> = match given.map(|g| &g.kind) {
             None => vec![],
             Some(VKind::Map(e)) => {
@@ -422,6 +429,14 @@ impl Validator<'_> {
                 },
                 _ => (file, pval.clone()),
             };
+            if matches!(ps.kind, ParamKind::Record { .. }) {
+                for (item, span) in record_list_items(&value) {
+                    let (l, c) = line_col(self.sources.text(vfile), span.start);
+                    let at = format!("{}:{l}:{c}", self.sources.path(vfile).display());
+                    decl.record_items.insert(format!("{pname}.{item}"), at);
+                    item_spans.insert(format!("{pname}.{item}"), (vfile, span));
+                }
+            }
             let text = self.sources.text(vfile)[value.span.clone()].to_string();
             let base = self.sources.path(vfile).parent().map(Path::to_path_buf).unwrap_or_else(|| self.dir.clone());
             match convert(ps, &value, &text, &base) {
@@ -479,7 +494,19 @@ impl Validator<'_> {
         if self.diags.len() == errors_before {
             for (pname, msg) in node.check(&decl.params) {
                 let span = seen.get(pname).cloned().unwrap_or_else(|| name_span.clone());
-                self.err(file, span, Some(name), format!("parameter `{pname}`: {msg}"));
+                // `@field[i]` in a check message points into a record parameter: the message is
+                // placed at that item and the marker replaced by its file:line:col.
+                let (mut at, mut placed, mut msg) = ((file, span), false, msg);
+                for (item, loc) in decl.record_items.iter().filter(|(k, _)| k.starts_with(&format!("{pname}."))) {
+                    let marker = format!("@{}", &item[pname.len() + 1..]);
+                    while let Some(pos) = msg.find(&marker) {
+                        if !placed {
+                            (at, placed) = (item_spans[item].clone(), true);
+                        }
+                        msg.replace_range(pos..pos + marker.len(), loc);
+                    }
+                }
+                self.err(at.0, at.1, Some(name), format!("parameter `{pname}`: {msg}"));
             }
         }
     }
@@ -650,6 +677,7 @@ impl Validator<'_> {
                 inputs: inputs.into_iter().filter_map(|e| Some(Edge { from: remap[e.from]?, ..e })).collect(),
                 cache: d.cache,
                 file_hashes: d.file_hashes.clone(),
+                record_items: d.record_items.clone(),
                 span: (file, d.name_span.clone()),
             })
             .collect()
@@ -758,4 +786,21 @@ pub fn hash_path(p: &Path) -> std::io::Result<Hash> {
         h.update_reader(std::fs::File::open(p)?)?;
     }
     Ok(*h.finalize().as_bytes())
+}
+
+/// The items of the lists directly inside a record value (`moves[0]`, `explicit[2]`, …) with
+/// their spans: the rows a message may want to point at.
+fn record_list_items(v: &SValue) -> Vec<(String, Span)> {
+    let fields: Vec<(&str, &SValue)> = match &v.kind {
+        VKind::Struct(_, f) => f.iter().map(|(k, _, v)| (k.as_str(), v)).collect(),
+        VKind::Map(e) => e.iter().filter_map(|(k, v)| Some((k.as_str()?, v))).collect(),
+        _ => vec![],
+    };
+    let mut out = vec![];
+    for (field, value) in fields {
+        if let VKind::List(items) = &value.kind {
+            out.extend(items.iter().enumerate().map(|(i, it)| (format!("{field}[{i}]"), it.span.clone())));
+        }
+    }
+    out
 }

@@ -11,6 +11,7 @@ mod kill_loop;
 mod layering;
 mod numerical;
 mod parallel;
+mod plan_errors;
 #[cfg(feature = "viewer")]
 mod recording;
 mod reliability;

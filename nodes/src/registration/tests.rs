@@ -83,6 +83,7 @@ fn affine_fit_recovers_a_known_affine_exactly() {
     let Some(face) = fran_face() else { return };
     let truth = Transform {
         matrix: [[1.1, 0.05, -0.02, 12.0], [-0.03, 0.92, 0.1, -7.5], [0.04, -0.06, 1.05, 30.0], [0.0, 0.0, 0.0, 1.0]],
+        label: None,
     };
     let ids = [0usize, 100, 333, 500, 777, 900, 1200, 1500, 1800, 2000, 2100, 2204];
     let src: Vec<[f64; 3]> = ids.iter().map(|&i| face.positions[i]).collect();
@@ -212,14 +213,18 @@ fn point_grid_matches_brute_force_nearest() {
 fn transform_mesh_keeps_normals_perpendicular_under_shear_and_flips_winding_on_reflection() {
     let mut mesh = TriMesh::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]);
     mesh.normals = Some(mesh.compute_normals());
-    let shear =
-        Transform { matrix: [[1.0, 0.7, 0.2, 0.0], [0.0, 1.0, 0.5, 0.0], [0.3, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 1.0]] };
+    let shear = Transform {
+        matrix: [[1.0, 0.7, 0.2, 0.0], [0.0, 1.0, 0.5, 0.0], [0.3, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        label: None,
+    };
     let out = transform_mesh(&shear, &mesh).unwrap();
     let n = out.normals.as_ref().unwrap()[0];
     let expect = out.compute_normals()[0];
     assert!((0..3).all(|k| (n[k] - expect[k]).abs() < 1e-12), "{n:?} vs {expect:?}");
-    let mirror =
-        Transform { matrix: [[-1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]] };
+    let mirror = Transform {
+        matrix: [[-1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        label: None,
+    };
     let out = transform_mesh(&mirror, &mesh).unwrap();
     let n = out.normals.as_ref().unwrap()[0];
     assert!((n[2] - out.compute_normals()[0][2]).abs() < 1e-12);
@@ -243,6 +248,7 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
     src.data = VoxelData::F32(data);
     let m = Transform {
         matrix: [[1.05, 0.03, 0.0, 2.0], [0.0, 0.97, 0.02, -1.0], [0.01, 0.0, 1.02, 1.5], [0.0, 0.0, 0.0, 1.0]],
+        label: None,
     };
     let out = warp_volume(&src, &m, ([24, 20, 18], [1.4, 1.9, 2.4], [-12.0, 4.0, -1.0]), -1000.0).unwrap();
     let inv = m.inverse().unwrap();
@@ -267,7 +273,7 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
         }
     }
     assert!(inside > 1000 && outside > 100);
-    assert!(warp_volume(&src, &Transform { matrix: [[0.0; 4]; 4] }, (dims, spacing, origin), 0.0).is_err());
+    assert!(warp_volume(&src, &Transform { matrix: [[0.0; 4]; 4], label: None }, (dims, spacing, origin), 0.0).is_err());
 }
 
 /// The headsq CT (64 × 64 × 93, 3.2 × 3.2 × 1.5 mm, ≈ HU) from its raw slices.
@@ -321,6 +327,7 @@ fn warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
     };
     let m = Transform {
         matrix: [[1.04, 0.02, 0.0, 3.0], [-0.02, 0.98, 0.03, -2.0], [0.0, -0.01, 1.02, 1.0], [0.0, 0.0, 0.0, 1.0]],
+        label: None,
     };
     let mad = round_trip_mad(&m);
     let worst = round_trip_mad(&Transform::translation([1.6, 1.6, 0.75]));

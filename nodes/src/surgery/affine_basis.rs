@@ -90,7 +90,7 @@ mod tests {
         let c = [1.0, 2.0, 3.0];
         assert_eq!(affine_generator(1, [9.0, 9.0, 9.0], c), [0.0, 1.0, 0.0]);
         assert_eq!(affine_generator(3 + 3 * 2, [5.0, 9.0, 9.0], c), [0.0, 0.0, 4.0]);
-        let bad = Transform { matrix: [[f64::NAN; 4]; 4] };
+        let bad = Transform { matrix: [[f64::NAN; 4]; 4], label: None };
         assert!(affine_weights(&bad, c).is_err());
     }
 }

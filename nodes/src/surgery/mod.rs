@@ -28,4 +28,7 @@ pub use self::masks::{
     grid_sample_of, mask_heightfield, mask_of_heightfield, nodes_in_mask, phantom_masks, read_mask_png,
     write_heightfield_png8, write_mask_png, PHANTOM_MASK_NAMES,
 };
-pub use self::plan::{plan_transforms, Direction, ExplicitMove, PlanMove, SurgicalPlan, STANDARD_REGIONS};
+pub use self::plan::{
+    describe_move, plan_transforms, plan_transforms_located, Direction, ExplicitMove, PlanLocator, PlanMove,
+    SurgicalPlan, STANDARD_REGIONS,
+};

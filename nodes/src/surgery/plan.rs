@@ -126,13 +126,54 @@ fn unknown_region(name: &str) -> String {
 /// entry) index and region: unknown region or landmark (listing those available), cyclic or
 /// conflicting `relative_to`, zero-length or unknown direction, NaN, a non-rigid matrix.
 pub fn plan_transforms(plan: &SurgicalPlan, landmarks: &Landmarks) -> Result<Vec<(String, Transform)>> {
+    plan_transforms_located(plan, landmarks, &|_, _| None)
+}
+
+/// Where a plan row is written, for messages: `locate("moves" | "explicit", index)` returns e.g.
+/// `graphs/plan_phantom.ron:14:9`, or `None` when unknown.
+pub type PlanLocator<'a> = &'a dyn Fn(&str, usize) -> Option<String>;
+
+/// How a plan row is named in messages and transform labels: ``plan move 1 (region `bsso`,
+/// bilateral sagittal split, 6 mm anterior at `pogonion_bone`; plan.ron:14:9)``.
+pub fn describe_move(plan: &SurgicalPlan, i: usize, locate: PlanLocator<'_>) -> String {
+    let Some(mv) = plan.moves.get(i) else { return format!("plan move {i}") };
+    let mut what = vec![format!("region `{}`", mv.region)];
+    if !mv.osteotomy.is_empty() {
+        what.push(mv.osteotomy.clone());
+    }
+    let dir = match &mv.direction {
+        Direction::Named(n) => n.clone(),
+        Direction::Vector(v) => format!("{v:?}"),
+    };
+    let mut motion = format!("{} mm {dir}", mv.movement_mm);
+    if let Some(r) = &mv.rotation_deg {
+        motion.push_str(&format!(" after rotating {r:?}°"));
+    }
+    what.push(format!("{motion} at `{}`", mv.reference));
+    let at = locate("moves", i).map(|l| format!("; {l}")).unwrap_or_default();
+    format!("plan move {i} ({}{at})", what.join(", "))
+}
+
+fn describe_explicit(plan: &SurgicalPlan, i: usize, locate: PlanLocator<'_>) -> String {
+    let region = plan.explicit.get(i).map_or("?", |e| e.region.as_str());
+    let at = locate("explicit", i).map(|l| format!("; {l}")).unwrap_or_default();
+    format!("plan explicit {i} (region `{region}`, a 4×4 matrix{at})")
+}
+
+/// [`plan_transforms`] with each region's transform labelled by the plan rows behind it (its
+/// own rows, then those of the regions it is relative to), and errors naming the row's file line.
+pub fn plan_transforms_located(
+    plan: &SurgicalPlan,
+    landmarks: &Landmarks,
+    locate: PlanLocator<'_>,
+) -> Result<Vec<(String, Transform)>> {
     let nr = STANDARD_REGIONS.len();
     let mut own = vec![Matrix4::<f64>::identity(); nr];
     // (parent region, move index that set it; None = the default chin-with-mandible link).
     let mut parent: Vec<Option<(usize, Option<usize>)>> = vec![None; nr];
     let mut planned = vec![false; nr];
     for (i, mv) in plan.moves.iter().enumerate() {
-        let err = |msg: String| Error::invalid(format!("plan move {i} (region `{}`): {msg}", mv.region));
+        let err = |msg: String| Error::invalid(format!("{}: {msg}", describe_move(plan, i, locate)));
         let r = region_index(&mv.region).ok_or_else(|| err(unknown_region(&mv.region)))?;
         planned[r] = true;
         let p = landmarks.get(&mv.reference).ok_or_else(|| {
@@ -172,7 +213,7 @@ pub fn plan_transforms(plan: &SurgicalPlan, landmarks: &Landmarks) -> Result<Vec
         own[r] = m * own[r];
     }
     for (i, ex) in plan.explicit.iter().enumerate() {
-        let err = |msg: String| Error::invalid(format!("plan explicit {i} (region `{}`): {msg}", ex.region));
+        let err = |msg: String| Error::invalid(format!("{}: {msg}", describe_explicit(plan, i, locate)));
         let r = region_index(&ex.region).ok_or_else(|| err(unknown_region(&ex.region)))?;
         planned[r] = true;
         if ex.matrix.len() != 4 || ex.matrix.iter().any(|r| r.len() != 4) {
@@ -208,7 +249,7 @@ pub fn plan_transforms(plan: &SurgicalPlan, landmarks: &Landmarks) -> Result<Vec
             if chain.contains(&p) {
                 let names: Vec<&str> = chain.iter().chain([&p]).map(|&k| STANDARD_REGIONS[k]).collect();
                 let at = match i {
-                    Some(i) => format!("plan move {i} (region `{}`)", STANDARD_REGIONS[cur]),
+                    Some(i) => describe_move(plan, i, locate),
                     None => "plan (an unplanned genioplasty follows the mandible)".into(),
                 };
                 return Err(Error::invalid(format!("{at}: cyclic relative_to: {}", names.join(" → "))));
@@ -226,7 +267,22 @@ pub fn plan_transforms(plan: &SurgicalPlan, landmarks: &Landmarks) -> Result<Vec
                 "plan: the transform of region `{name}` is not finite: its moves or matrices are too large to compose"
             )));
         }
-        out.push((name.to_string(), Transform::from_matrix(&t)));
+        let mut tr = Transform::from_matrix(&t);
+        let rows: Vec<String> = chain
+            .iter()
+            .flat_map(|&k| {
+                let moves = (0..plan.moves.len()).filter(move |&i| plan.moves[i].region == STANDARD_REGIONS[k]);
+                let explicit =
+                    (0..plan.explicit.len()).filter(move |&i| plan.explicit[i].region == STANDARD_REGIONS[k]);
+                moves
+                    .map(|i| describe_move(plan, i, locate))
+                    .chain(explicit.map(|i| describe_explicit(plan, i, locate)))
+            })
+            .collect();
+        if !rows.is_empty() {
+            tr.label = Some(format!("`{name}` moved by {}", rows.join(", composed with ")));
+        }
+        out.push((name.to_string(), tr));
     }
     Ok(out)
 }

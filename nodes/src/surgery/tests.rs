@@ -316,6 +316,36 @@ fn plan_errors_name_the_move_and_the_cause() {
 }
 
 #[test]
+fn plan_transforms_are_labelled_with_their_rows_and_file_lines() {
+    let l = landmarks();
+    let p = plan(
+        r#"(moves: [
+            (region: "bsso", osteotomy: "sagittal split", reference: "pogonion_bone", movement_mm: 6.0),
+            (region: "genioplasty", reference: "menton", movement_mm: 2.0, direction: "superior", relative_to: Some("bsso")),
+        ])"#,
+    );
+    let locate = |field: &str, i: usize| Some(format!("plan.ron:{}:9 ({field})", 2 + i));
+    let t = plan_transforms_located(&p, &l, &locate).unwrap();
+    let label_of = |r: &str| t.iter().find(|(n, _)| n == r).unwrap().1.label.clone();
+    assert_eq!(label_of("le_fort_i"), None, "an unplanned region has no rows behind it");
+    let bsso = label_of("bsso").unwrap();
+    assert!(
+        bsso.contains(
+            "plan move 0 (region `bsso`, sagittal split, 6 mm anterior at `pogonion_bone`; plan.ron:2:9 (moves))"
+        ),
+        "{bsso}"
+    );
+    // The chin composes with the mandible: both rows are named, its own first.
+    let chin = label_of("genioplasty").unwrap();
+    let (own, parent) = (chin.find("plan move 1").unwrap(), chin.find("plan move 0").unwrap());
+    assert!(own < parent && chin.contains("plan.ron:3:9"), "{chin}");
+    let e = plan_transforms_located(&plan(r#"(moves: [(region: "bsso", reference: "b_point")])"#), &l, &locate)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("plan move 0") && e.contains("plan.ron:2:9") && e.contains("b_point"), "{e}");
+}
+
+#[test]
 fn plans_survive_the_canonical_ron_round_trip() {
     let p = plan(
         r#"(moves: [

@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 pub struct Transform {
     /// Row-major 4×4 matrix; the last row is (0, 0, 0, 1).
     pub matrix: [[f64; 4]; 4],
+    /// Where the transform came from, for error messages (e.g. the plan rows behind a bone
+    /// segment's move and their file lines); `None` for computed transforms.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 impl Default for Transform {
@@ -29,7 +33,7 @@ impl Transform {
                 *v = m[(r, c)];
             }
         }
-        Self { matrix }
+        Self { matrix, label: None }
     }
     /// As a nalgebra matrix.
     pub fn to_matrix(&self) -> Matrix4<f64> {
