@@ -466,6 +466,7 @@ fn scan_prisms_spec() -> NodeSpec {
             ParamSpec::float("min_thickness_mm", d.min_thickness_mm, 0.0, 100.0, "mm", "leave out cells with thinner tissue"),
             ParamSpec::float("youngs_modulus_pa", d.youngs_modulus_pa, 1e-6, 1e12, "Pa", "E where no material volume or soft sample is available"),
             ParamSpec::float("poisson_ratio", d.poisson_ratio, 0.0, 0.5, "", "ν likewise"),
+            ParamSpec::bool("mirror_diagonals", d.mirror_diagonals, "split cells left and right of the middle φ column along mirrored diagonals, so a symmetric head gives a mirror-symmetric mesh (needs an odd n_angles)"),
         ],
     )
 }
@@ -477,6 +478,7 @@ fn run_scan_prisms(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         min_thickness_mm: p.f64("min_thickness_mm")?,
         youngs_modulus_pa: p.f64("youngs_modulus_pa")?,
         poisson_ratio: p.f64("poisson_ratio")?,
+        mirror_diagonals: p.bool("mirror_diagonals")?,
     };
     let mut mesh =
         checked(prisms_from_heightfields(ctx.input::<HeightField>("face")?, ctx.input::<HeightField>("skull")?, &sp))?;

@@ -16,4 +16,5 @@ mod plan_errors;
 mod recording;
 mod reliability;
 mod report;
+mod symmetry;
 mod validate;

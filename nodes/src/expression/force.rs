@@ -115,14 +115,24 @@ impl SkinSurface {
         acc.into_iter().map(|n| v3::unit(n).unwrap_or([0.0; 3])).collect()
     }
 
-    fn nearest(&self, q: V) -> usize {
+    /// The normal of the skin vertex nearest `q`; the sum over vertices tied for nearest (to
+    /// 1e-9 relative), so a point on a symmetric mesh's mirror plane, equidistant from a mirrored
+    /// pair (the procerus origin behind the nose root), gets a mirror-symmetric normal instead of
+    /// the lower-indexed one's.
+    fn normal_nearest(&self, normals: &[V], q: V) -> V {
         let d2 = |p: &V| {
             let d = v3::sub(*p, q);
             v3::dot(d, d)
         };
-        (0..self.positions_mm.len())
-            .min_by(|&a, &b| d2(&self.positions_mm[a]).total_cmp(&d2(&self.positions_mm[b])).then(a.cmp(&b)))
-            .unwrap_or(0)
+        let min = self.positions_mm.iter().map(d2).fold(f64::INFINITY, f64::min);
+        let tie = min * (1.0 + 1e-9) + 1e-18;
+        let sum = self
+            .positions_mm
+            .iter()
+            .zip(normals)
+            .filter(|(p, _)| d2(p) <= tie)
+            .fold([0.0; 3], |acc, (_, n)| v3::add(acc, *n));
+        v3::unit(sum).unwrap_or([0.0; 3])
     }
 
     /// Consistent nodal forces (N) of a per-vertex traction field (Pa), linear over each triangle.
@@ -164,8 +174,8 @@ impl SkinSurface {
         let s0 = muscle.stress_pa;
         let out = match muscle.kind {
             MuscleKind::Linear => {
-                let ns = normals[self.nearest(ms)];
-                let mut nb = normals[self.nearest(mb)];
+                let ns = self.normal_nearest(&normals, ms);
+                let mut nb = self.normal_nearest(&normals, mb);
                 if v3::dot(ns, nb) < 0.0 {
                     nb = v3::scale(nb, -1.0);
                 }

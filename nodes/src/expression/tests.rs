@@ -115,6 +115,8 @@ fn mirror_muscles_on_a_mirror_symmetric_mesh_give_mirrored_forces() {
     let mirror_of = |k: usize| (k / n) * n + (n - 1 - k % n);
     let muscles = [
         linear("zm_l", [40.0, -50.0, -10.0], [15.0, -82.0, -35.0], 10.0),
+        // A midline muscle is its own mirror image.
+        linear("procerus", [0.0, -60.0, 10.0], [0.0, -82.0, 30.0], 8.0),
         Muscle {
             name: "oo".into(),
             kind: MuscleKind::Sphincter { semi_axes_mm: [22.0, 10.0] },

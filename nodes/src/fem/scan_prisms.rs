@@ -19,11 +19,22 @@ pub struct ScanPrismParams {
     pub youngs_modulus_pa: f64,
     /// Poisson's ratio used likewise, in [0, 0.5]. Default 0.45.
     pub poisson_ratio: f64,
+    /// Split the cells left of the grid's middle φ column along one diagonal and those right of
+    /// it along the other, so that the mesh maps onto itself under φ → −φ (a mirror-symmetric
+    /// model of a symmetric head; with one diagonal direction every cell's mirror is split the
+    /// other way). Needs an even number of cells across, i.e. an odd `n_phi`. Default false.
+    pub mirror_diagonals: bool,
 }
 
 impl Default for ScanPrismParams {
     fn default() -> Self {
-        Self { n_layers: 2, min_thickness_mm: 1.0, youngs_modulus_pa: 3000.0, poisson_ratio: 0.45 }
+        Self {
+            n_layers: 2,
+            min_thickness_mm: 1.0,
+            youngs_modulus_pa: 3000.0,
+            poisson_ratio: 0.45,
+            mirror_diagonals: false,
+        }
     }
 }
 
@@ -63,6 +74,11 @@ pub fn prisms_from_heightfields(face: &HeightField, skull: &HeightField, p: &Sca
         ));
     }
     let (na, nz, nl) = (face.n_phi, face.n_z, p.n_layers);
+    if p.mirror_diagonals && na % 2 == 0 {
+        return Err(Error::invalid(format!(
+            "mirror_diagonals needs an odd number of scan angles (φ = 0 on a grid column, an even number of cells); got n_phi = {na}"
+        )));
+    }
     let ok = |a: usize, s: usize| {
         let (f, b) = (face.r(a, s), skull.r(a, s));
         f.is_finite() && b.is_finite() && f - b >= p.min_thickness_mm
@@ -99,8 +115,15 @@ pub fn prisms_from_heightfields(face: &HeightField, skull: &HeightField, p: &Sca
     let node = |a: usize, s: usize, k: usize| id[a + na * s] * (nl as u32 + 1) + k as u32;
     let mut prisms = Vec::with_capacity(cells.len() * 2 * nl);
     for &(a, s) in &cells {
-        // Counter-clockwise in (φ, z) seen from outside, as in `heightfield_to_mesh`.
-        for tri in [[(a, s), (a + 1, s), (a + 1, s + 1)], [(a, s), (a + 1, s + 1), (a, s + 1)]] {
+        // Counter-clockwise in (φ, z) seen from outside, as in `heightfield_to_mesh`; the
+        // anti-diagonal split is the mirror image of the main one.
+        let anti = p.mirror_diagonals && 2 * a >= na - 1;
+        let tris = if anti {
+            [[(a, s), (a + 1, s), (a, s + 1)], [(a + 1, s), (a + 1, s + 1), (a, s + 1)]]
+        } else {
+            [[(a, s), (a + 1, s), (a + 1, s + 1)], [(a, s), (a + 1, s + 1), (a, s + 1)]]
+        };
+        for tri in tris {
             for k in 0..nl {
                 let b = tri.map(|(x, y)| node(x, y, k));
                 let t = tri.map(|(x, y)| node(x, y, k + 1));
@@ -200,6 +223,57 @@ mod tests {
         for r in radii {
             assert!([60.0, 64.0, 68.0, 72.0].iter().any(|l| (r - l).abs() < 1e-9), "node at r = {r}");
         }
+    }
+
+    #[test]
+    fn mirrored_diagonals_make_the_mesh_its_own_mirror_image() {
+        // A grid symmetric about φ = 0 (odd n_phi) with a radius that is not: the mesh's prisms,
+        // mirrored x → −x, are the prisms of the mesh built on the mirrored radii.
+        let hf = |f: &dyn Fn(usize, usize) -> f64| HeightField {
+            n_phi: 9,
+            n_z: 4,
+            phi0_rad: -0.8,
+            dphi_rad: 0.2,
+            z0_mm: 0.0,
+            dz_mm: 5.0,
+            axis_xy_mm: [0.0, 0.0],
+            r_mm: (0..36).map(|i| f(i % 9, i / 9)).collect(),
+        };
+        let skull = hf(&|a, s| 60.0 + 0.3 * a as f64 + 0.1 * s as f64);
+        let face = hf(&|a, s| 72.0 + 0.2 * (a * s) as f64);
+        let flip = |h: &HeightField| HeightField {
+            r_mm: (0..36).map(|i| h.r_mm[(8 - i % 9) + 9 * (i / 9)]).collect(),
+            ..h.clone()
+        };
+        let p = ScanPrismParams { n_layers: 1, mirror_diagonals: true, ..Default::default() };
+        let m = prisms_from_heightfields(&face, &skull, &p).unwrap();
+        let mm = prisms_from_heightfields(&flip(&face), &flip(&skull), &p).unwrap();
+        let key = |x: [f64; 3]| [(x[0] * 1e6).round() as i64, (x[1] * 1e6).round() as i64, (x[2] * 1e6).round() as i64];
+        let prism_set = |m: &PrismMesh, sign: f64| {
+            let mut v: Vec<Vec<[i64; 3]>> = m
+                .prisms
+                .iter()
+                .map(|pr| {
+                    let mut c: Vec<[i64; 3]> =
+                        pr.iter().map(|&n| m.nodes[n as usize]).map(|x| key([sign * x[0], x[1], x[2]])).collect();
+                    c.sort_unstable();
+                    c
+                })
+                .collect();
+            v.sort_unstable();
+            v
+        };
+        assert_eq!(prism_set(&m, -1.0), prism_set(&mm, 1.0));
+        // With one diagonal direction the mirror image is a different mesh.
+        let p1 = ScanPrismParams { mirror_diagonals: false, ..p.clone() };
+        let (a, b) = (
+            prisms_from_heightfields(&face, &skull, &p1).unwrap(),
+            prisms_from_heightfields(&flip(&face), &flip(&skull), &p1).unwrap(),
+        );
+        assert_ne!(prism_set(&a, -1.0), prism_set(&b, 1.0));
+        let even = HeightField { n_phi: 4, r_mm: vec![70.0; 16], ..face.clone() };
+        let e = prisms_from_heightfields(&even, &HeightField { r_mm: vec![60.0; 16], ..even.clone() }, &p).unwrap_err();
+        assert!(e.to_string().contains("odd number of scan angles"), "{e}");
     }
 
     #[test]
