@@ -273,6 +273,18 @@ mod tests {
     }
 
     #[test]
+    fn transforms_round_trip_with_and_without_a_label() {
+        // bincode is not self-describing: a field skipped when empty would not decode.
+        for label in [None, Some("`bsso` moved by plan move 0 (plan.ron:3:9)".to_string())] {
+            let a = Data::Transform(faceflow_nodes::Transform {
+                label,
+                ..faceflow_nodes::Transform::translation([1.0, 2.0, 3.0])
+            });
+            assert_eq!(Data::decode(&a.encode()).unwrap(), a);
+        }
+    }
+
+    #[test]
     fn truncated_blobs_are_rejected() {
         let a = Data::Table(Table::new(&["a", "b"]));
         let bytes = a.encode();

@@ -406,7 +406,7 @@ fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]], allow
     nodes.sort_unstable();
     nodes.dedup();
     let blame: Vec<String> =
-        pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} moves {k} of their nodes")).collect();
+        pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} prescribes {k} of their nodes")).collect();
     let behind = if blame.is_empty() { "no named prescribed set touches them".to_string() } else { blame.join("; ") };
     let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j)).expect("non-empty");
     let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {

@@ -9,8 +9,9 @@ pub struct Transform {
     /// Row-major 4×4 matrix; the last row is (0, 0, 0, 1).
     pub matrix: [[f64; 4]; 4],
     /// Where the transform came from, for error messages (e.g. the plan rows behind a bone
-    /// segment's move and their file lines); `None` for computed transforms.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// segment's move and their file lines); `None` for computed transforms. (No
+    /// `skip_serializing_if`: the cache stores values with bincode, which needs every field.)
+    #[serde(default)]
     pub label: Option<String>,
 }
 
