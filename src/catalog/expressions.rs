@@ -2,6 +2,7 @@
 //! factorisation, one multi-RHS solve), the superposition of weighted units or a base emotion,
 //! and a picture grid of expressions.
 
+use super::fem::{elastic_params, factorised_model};
 use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
 use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
@@ -14,7 +15,6 @@ use faceflow_nodes::expression::force::SkinSurface;
 use faceflow_nodes::expression::jaw::JawRotation;
 use faceflow_nodes::expression::muscles::MuscleSet;
 use faceflow_nodes::expression::superpose::{superpose_into, FieldBasis};
-use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticityParams, Formulation};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::render::{self, RenderItem, RenderOptions, View};
 use faceflow_nodes::{Cell, Landmarks, Prescribed, Table, TriMesh};
@@ -122,9 +122,10 @@ fn run_muscles(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 fn basis_spec() -> NodeSpec {
     NodeSpec {
         weight: 2,
+        version: 2,
         ..spec(
             "ActionUnitBasis",
-            "Precomputes one displacement field per FACS action unit (§19.8, eq. 7.11): the muscle forces of each unit (eqs. 7.1–7.9, tractions integrated over the prism tops) as loads, with all nodes of `prescribed` held (their values are ignored: fields are relative to the rest state), and jaw units (jaw_deg > 0) as the rotation u = R x − x of the `jaw` nodes about the axis through the condyle_l/condyle_r landmarks (§19.4). One assembly and factorisation, one multi-RHS solve. Jaw units are skipped when `jaw` is not connected.",
+            "Precomputes one displacement field per FACS action unit (§19.8, eq. 7.11): the muscle forces of each unit (eqs. 7.1–7.9, tractions integrated over the prism tops) as loads, with all nodes of `prescribed` held (their values are ignored: fields are relative to the rest state), and jaw units (jaw_deg > 0) as the rotation u = R x − x of the `jaw` nodes about the axis through the condyle_l/condyle_r landmarks (§19.4). One assembly and factorisation, one multi-RHS solve; the factorisation is shared (in memory) with a SolveElastic on the same mesh and prescribed set with the same formulation, e.g. a surgery's solve (stats: factorisation_reused). Jaw units are skipped when `jaw` is not connected.",
             vec![
                 PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
                 PortSpec::new("prescribed", T::Prescribed, "the held bone nodes (must include the `jaw` nodes)"),
@@ -228,18 +229,10 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     if names.is_empty() {
         return Err(NodeError::Other("no action unit to compute (jaw units need the `jaw` input)".into()));
     }
-    let params = ElasticityParams {
-        formulation: if ctx.params.str("formulation")? == "mixed" {
-            Formulation::MixedConstantPressure
-        } else {
-            Formulation::Displacement
-        },
-        ..Default::default()
-    };
-    (ctx.progress)(0.1, "assembling and factorising");
-    let t0 = Instant::now();
-    let model = checked(ElasticModel::new(mesh, &dofs, &params))?;
-    let factor_s = t0.elapsed().as_secs_f64();
+    // The same parameters as a SolveElastic on this mesh and prescribed set (direct solver), so
+    // both find one factorisation in the in-memory model cache.
+    let params = elastic_params(ctx)?;
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
     (ctx.progress)(0.7, "solving all action units");
     let t1 = Instant::now();
     let refs: Vec<(&[f64], &[[f64; 3]])> = cases.iter().map(|(v, f)| (v.as_slice(), f.as_slice())).collect();
@@ -274,7 +267,13 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     t.push(vec![
         Cell::Text("assemble_factorise_s".into()),
-        Cell::Num(factor_s),
+        Cell::Num(if reused { 0.0 } else { factor_s }),
+        Cell::Num(f64::NAN),
+        Cell::Num(f64::NAN),
+    ]);
+    t.push(vec![
+        Cell::Text("factorisation_reused".into()),
+        Cell::Num(f64::from(u8::from(reused))),
         Cell::Num(f64::NAN),
         Cell::Num(f64::NAN),
     ]);
@@ -291,10 +290,14 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 }
 
 fn superpose_spec() -> NodeSpec {
-    spec(
+    NodeSpec { version: 2, ..spec(
         "Superpose",
-        "An expression by linear superposition (eqs. 7.13–7.15): B' = B + Σ_k w_k U_k over the basis fields, with `weights` per action unit plus, if `emotion` is set, that emotion's units at percent/100 · `intensity` (Table 7.2; units the basis lacks are listed in the table and skipped). B is the basis's rest skin, or the `skin` input with the same vertices (e.g. SolveElastic.skin: the post-operative face, same K). Cost: 3 mult + 3 add per unit per vertex.",
-        vec![PortSpec::new("basis", T::FieldBasis, "precomputed fields (ActionUnitBasis)"), PortSpec::optional("skin", T::TriMesh, "base face B with the basis's vertices (default: the rest skin)")],
+        "An expression by linear superposition (eqs. 7.13–7.15): B' = B + Σ_k w_k U_k over the basis fields, with `weights` per action unit plus, if `emotion` is set, that emotion's units at percent/100 · `intensity` (Table 7.2; units the basis lacks are listed in the table and skipped). B is the basis's rest skin, or the `skin` input with the same vertices in the same order: a base field, e.g. SolveElastic.skin = rest + the surgery's displacement, so the post-operative face smiles (same K, same held nodes: by linearity the sum is the solve of both loads). `face` (the mesh the prism mesh was built from, e.g. a textured scan) lends its uv and vertex colours, matched by rest position, so ExpressionGrid can texture the result. Cost: 3 mult + 3 add per unit per vertex.",
+        vec![
+            PortSpec::new("basis", T::FieldBasis, "precomputed fields (ActionUnitBasis)"),
+            PortSpec::optional("skin", T::TriMesh, "base face B with the basis's vertices (default: the rest skin)"),
+            PortSpec::optional("face", T::TriMesh, "uv / colour donor: a mesh holding every rest vertex of the basis at the same position"),
+        ],
         vec![
             PortSpec::new("mesh", T::TriMesh, "the expression, with attribute displacement_mm (|u|, mm)"),
             PortSpec::new("table", T::Table, "weight per field used, and emotion units the basis lacks"),
@@ -317,7 +320,30 @@ fn superpose_spec() -> NodeSpec {
                 doc: "EmotionTable(emotions: [(name, action_units: {unit: percent 0..100})]); default: Table 7.2 as recoverable",
             },
         ],
-    )
+    ) }
+}
+
+/// The uv and colours of `face` at the basis's rest vertices, matched by exact position (prism
+/// tops are copies of the face vertices they were built on).
+fn appearance_of(face: &TriMesh, basis: &FieldBasis) -> Result<(Option<Vec<[f32; 2]>>, Option<Vec<[u8; 3]>>), NodeError> {
+    let key = |p: &[f64; 3]| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()];
+    let index: std::collections::HashMap<[u64; 3], usize> =
+        face.positions.iter().enumerate().map(|(i, p)| (key(p), i)).collect();
+    let src: Vec<usize> = basis
+        .rest_mm
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            index.get(&key(p)).copied().ok_or_else(|| {
+                NodeError::Other(format!(
+                    "`face`: basis vertex {k} at {p:?} mm is not a vertex of it; connect the face mesh the prism mesh was built from"
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let uv = face.uv.as_ref().map(|uv| src.iter().map(|&i| uv[i]).collect());
+    let colors = face.colors.as_ref().map(|c| src.iter().map(|&i| c[i]).collect());
+    Ok((uv, colors))
 }
 
 fn check_superpose(p: &crate::param::Params) -> Vec<(&'static str, String)> {
@@ -371,6 +397,9 @@ fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         .map(|(p, b)| ((p[0] - b[0]).powi(2) + (p[1] - b[1]).powi(2) + (p[2] - b[2]).powi(2)).sqrt());
     let mut mesh = TriMesh::new(positions.clone(), basis.triangles.clone());
     mesh.attributes.insert("displacement_mm".into(), mag.collect());
+    if let Some(face) = ctx.input_opt::<TriMesh>("face")? {
+        (mesh.uv, mesh.colors) = appearance_of(face, basis)?;
+    }
     let mut t = Table::new(&["field", "weight"]);
     for (name, w) in basis.names.iter().zip(&weights).filter(|(_, w)| **w != 0.0) {
         t.push(vec![Cell::Text(name.clone()), Cell::Num(*w)]);
@@ -384,9 +413,9 @@ fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 const GRID_PORTS: [&str; 6] = ["a", "b", "c", "d", "e", "f"];
 
 fn grid_spec() -> NodeSpec {
-    spec(
+    NodeSpec { version: 2, ..spec(
         "ExpressionGrid",
-        "A PNG grid of up to six faces (e.g. the six base emotions from Superpose), one view per tile, `columns` tiles per row, in port order a–f.",
+        "A PNG grid of up to six faces (e.g. the six base emotions from Superpose), one view per tile, `columns` tiles per row, in port order a–f. With `texture` every face is textured through its uv (Superpose's `face` input carries a scan's uv over); vertex colours, where present and without texture, replace the skin colour.",
         GRID_PORTS.iter().map(|&p| PortSpec::optional(p, T::TriMesh, "a face")).collect(),
         vec![PortSpec::new("pixels", T::Scalar, "pixels written")],
         vec![
@@ -394,8 +423,9 @@ fn grid_spec() -> NodeSpec {
             ParamSpec::choice("view", "front", &["front", "left", "right", "top"], "camera of every tile"),
             ParamSpec::int("width_px", 320, 16, 4096, "px", "width (and height) of each tile"),
             ParamSpec::int("columns", 3, 1, 6, "", "tiles per row"),
+            ParamSpec::string("texture", "", "PNG textured onto every face through its uv, relative to the graph file (\"\" = none)"),
         ],
-    )
+    ) }
 }
 
 fn run_grid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
@@ -403,10 +433,21 @@ fn run_grid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let width = p.usize("width_px")? as u32;
     let view = checked(View::from_name(p.str("view")?))?;
     let opts = RenderOptions { background: [40, 42, 48], ..Default::default() };
+    let tex_name = p.str("texture")?;
+    let texture =
+        if tex_name.is_empty() { None } else { Some(checked(render::read_image(&ctx.graph_dir.join(tex_name)))?) };
     let mut tiles = vec![];
     for port in GRID_PORTS {
         if let Some(mesh) = ctx.input_opt::<TriMesh>(port)? {
-            let item = RenderItem::new(mesh, [224, 180, 154]);
+            let mut item = RenderItem::new(mesh, [224, 180, 154]);
+            if let Some(t) = &texture {
+                if mesh.uv.is_none() {
+                    return Err(NodeError::Other(format!(
+                        "`texture` is set but face `{port}` has no uv: connect Superpose's `face` input to the textured scan"
+                    )));
+                }
+                item = item.with_texture(t);
+            }
             tiles.push(checked(render::render_meshes_with(&[item], &view, width, width, &opts))?);
         }
     }

@@ -7,6 +7,7 @@ mod fn_node;
 mod imaging;
 mod mesh;
 mod model_mesh;
+mod scan_model;
 mod plan_basis;
 mod registration;
 mod render;
@@ -40,6 +41,7 @@ impl Catalog {
         surgery::register(&mut c);
         evaluation::register(&mut c);
         expressions::register(&mut c);
+        scan_model::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

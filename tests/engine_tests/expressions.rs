@@ -256,3 +256,73 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
     let Data::TriMesh(smile) = &*output(&engine, &r2, "happiness", "mesh") else { panic!("not a mesh") };
     assert_eq!(smile.positions.len(), b.n_vertices());
 }
+
+/// The real data folder (../shared/data beside the repository, else /work/shared/data).
+fn shared_data() -> Option<std::path::PathBuf> {
+    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
+        .iter()
+        .map(std::path::PathBuf::from)
+        .find(|p| p.join("fran_face/fran_cut_mm.obj").is_file() && p.join("cthead/cthead_hu.nii.gz").is_file())
+}
+
+/// The shipped fran graph in `dir`, with its parameter and landmark files, the data folder
+/// made absolute and `../out/` redirected.
+fn fran_graph(dir: &Path, data: &Path) -> std::path::PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    std::fs::create_dir_all(dir.join("data")).unwrap();
+    std::fs::copy(src.join("muscles_fran.ron"), dir.join("muscles_fran.ron")).unwrap();
+    for f in ["fran_axes_scan", "fran_axes_lps", "fran_face", "cthead", "cthead_bone"] {
+        let name = format!("{f}.landmarks.ron");
+        std::fs::copy(src.join("data").join(&name), dir.join("data").join(&name)).unwrap();
+    }
+    let text = std::fs::read_to_string(src.join("expressions_fran.ron"))
+        .unwrap()
+        .replace("../../shared/data", &data.display().to_string())
+        .replace("../out/", "out/");
+    let g = dir.join("expressions_fran.ron");
+    std::fs::write(&g, text).unwrap();
+    g
+}
+
+#[test]
+fn the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
+    let Some(data) = shared_data() else {
+        eprintln!("skipping: ../shared/data (fran_face, cthead) is not here");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let g = fran_graph(dir.path(), &data);
+    let catalog = Catalog::standard();
+    let mut engine = Engine::new(None);
+    let t0 = std::time::Instant::now();
+    let (r, _) = run_graph(&load(&g, &catalog).unwrap(), &mut engine, 2);
+    assert!(r.ok(), "{:?}", r.failures());
+    eprintln!("fran expressions graph: {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(dir.path().join("out/expressions_fran.png").exists());
+    let b = basis_of(&engine, &r);
+    let Data::Landmarks(lm) = &*output(&engine, &r, "lm_face", "landmarks") else { panic!("not landmarks") };
+    let near = |p: [f64; 3], what: &str| {
+        let (i, d) = nearest(&b.rest_mm, p);
+        assert!(d < 5.0, "no skin vertex near {what} ({d:.1} mm)");
+        i
+    };
+    // The smile's zygomaticus major (AU12) lifts both mouth corners.
+    for side in ["l", "r"] {
+        let u = field_at(&b, "lip_corner_puller", near(lm.get(&format!("cheilion_{side}")).unwrap(), "cheilion"));
+        eprintln!("AU12 at cheilion_{side}: {u:?} mm");
+        assert!(u[2] > 0.3, "cheilion_{side}: {u:?}");
+    }
+    // Frontalis (AU1 medial, AU2 lateral) raises the brows: at each belly's skin end, the brow.
+    let set = parse_muscles(&std::fs::read_to_string(dir.path().join("muscles_fran.ron")).unwrap()).unwrap();
+    for (au, muscle) in [("inner_brow_raiser", "frontalis_medial"), ("outer_brow_raiser", "frontalis_lateral")] {
+        for side in ["l", "r"] {
+            let skin = set.get(&format!("{muscle}_{side}")).unwrap().skin_mm;
+            let u = field_at(&b, au, near(skin, muscle));
+            eprintln!("{au} at {muscle}_{side}'s skin end: {u:?} mm");
+            assert!(u[2] > 0.3, "{au} {side}: {u:?}");
+        }
+    }
+    // The textured tiles: the expressions carry the scan's uv.
+    let Data::TriMesh(smile) = &*output(&engine, &r, "happiness", "mesh") else { panic!("not a mesh") };
+    assert_eq!(smile.uv.as_ref().map(Vec::len), Some(b.n_vertices()));
+}

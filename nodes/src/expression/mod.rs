@@ -18,6 +18,7 @@ pub mod facs;
 pub mod force;
 pub mod jaw;
 pub mod muscles;
+pub mod scan_masks;
 pub mod superpose;
 #[cfg(test)]
 mod tests;
