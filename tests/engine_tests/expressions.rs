@@ -326,3 +326,85 @@ fn the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
     let Data::TriMesh(smile) = &*output(&engine, &r, "happiness", "mesh") else { panic!("not a mesh") };
     assert_eq!(smile.uv.as_ref().map(Vec::len), Some(b.n_vertices()));
 }
+
+fn stat(engine: &Engine, r: &RunReport, node: &str, row: &str) -> f64 {
+    let Data::Table(t) = &*output(engine, r, node, "stats") else { panic!("not a table") };
+    let text = t.to_markdown();
+    let line = text.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap_or_else(|| panic!("no row {row}"));
+    line.split('|').nth(2).unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_together() {
+    // A "surgery" (the skull side moved by (1, −2, 0.5) mm) solved by SolveElastic, the
+    // muscles' basis on the same mesh and held set (sharing its factorisation), and Superpose
+    // with the solve's skin as base B: B + Σ w_k U_k must equal one solve with both the bone
+    // move and the weighted muscle forces (linearity, eqs. 7.12–7.14).
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("post_op.ron");
+    let graph = format!(
+        r#"Graph(version: 1, nodes: {{
+            "shell": (kind: "CylinderShell", params: {{ height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 140.0 }}),
+            "bone": (kind: "Prescribe", inputs: {{ mesh: "shell" }}, params: {{ select: "bottom", mode: "vector", vector_mm: [1.0, -2.0, 0.5] }}),
+            "solve": (kind: "SolveElastic", inputs: {{ mesh: "shell", prescribed: "bone" }}, params: {{ formulation: "displacement" }}),
+            "basis": (kind: "ActionUnitBasis", inputs: {{ mesh: "shell", prescribed: "bone" }}, params: {{
+                muscles: {MUSCLES},
+                facs: (action_units: [(name: "left", number: 1, muscles: {{ "pull_l": 1.0 }}), (name: "right", number: 2, muscles: {{ "pull_r": 1.0 }})]),
+            }}),
+            "post_op_smile": (kind: "Superpose", inputs: {{ basis: "basis", skin: "solve.skin" }}, params: {{ weights: {{ "left": 0.6, "right": 0.3 }} }}),
+        }})"#
+    );
+    std::fs::write(&g, &graph).unwrap();
+    let mut engine = Engine::new(None);
+    let (r, _) = run_graph(&load(&g, &Catalog::standard()).unwrap(), &mut engine, 2);
+    assert!(r.ok(), "{:?}", r.failures());
+    // One factorisation for both: whichever ran second found it in the model cache.
+    let reused = stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
+    assert_eq!(reused, 1.0, "solve and basis should share one factorisation");
+
+    let b = basis_of(&engine, &r);
+    let Data::TriMesh(base) = &*output(&engine, &r, "solve", "skin") else { panic!("not a mesh") };
+    let Data::TriMesh(out) = &*output(&engine, &r, "post_op_smile", "mesh") else { panic!("not a mesh") };
+    // Exactly B + 0.6 U_left + 0.3 U_right, vertex by vertex.
+    let (ul, ur) = (b.field(0), b.field(1));
+    let mut sum_err = 0.0f64;
+    for (k, p) in out.positions.iter().enumerate() {
+        for c in 0..3 {
+            let want = base.positions[k][c] + 0.6 * ul[3 * k + c] + 0.3 * ur[3 * k + c];
+            sum_err = sum_err.max((p[c] - want).abs());
+        }
+    }
+    assert!(sum_err <= 1e-12, "B + Σ w U differs by {sum_err} mm");
+
+    // The direct solve of the bone move and the summed forces together.
+    let mesh = cylinder_shell(&CylinderShellParams {
+        height_mm: 60.0,
+        n_phi: 64,
+        n_layers: 2,
+        n_z: 6,
+        youngs_modulus_pa: 140.0,
+        ..Default::default()
+    })
+    .unwrap();
+    let (bottom, _) = bottom_and_top_nodes(&mesh);
+    let pres: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
+    let values: Vec<f64> = pres.iter().map(|&(_, c)| [1.0, -2.0, 0.5][c as usize]).collect();
+    let model = ElasticModel::new(&mesh, &pres, &ElasticityParams { formulation: Formulation::Displacement, ..Default::default() }).unwrap();
+    let skin = SkinSurface::of_prisms(&mesh).unwrap();
+    let set = parse_muscles(MUSCLES).unwrap();
+    let (fl, fr) = (skin.muscle_forces_n(&set.muscles[0]).unwrap(), skin.muscle_forces_n(&set.muscles[1]).unwrap());
+    let f: Vec<[f64; 3]> = fl.iter().zip(&fr).map(|(a, b)| [0, 1, 2].map(|c| 0.6 * a[c] + 0.3 * b[c])).collect();
+    let direct = model.solve_with_forces(&values, &skin.scatter(&f, mesh.nodes.len()).unwrap()).unwrap();
+    let (mut err, mut smile) = (0.0f64, 0.0f64);
+    for (k, &n) in b.nodes.iter().enumerate() {
+        let x = mesh.nodes[n as usize];
+        let u = direct.displacement_mm[n as usize];
+        for c in 0..3 {
+            err = err.max((out.positions[k][c] - x[c] - u[c]).abs());
+            smile = smile.max((out.positions[k][c] - base.positions[k][c]).abs());
+        }
+    }
+    assert!(smile > 1e-2, "the muscles barely move the skin ({smile} mm)");
+    assert!(err <= 1e-9 * (2.0 + smile), "superposed post-op smile vs direct solve: {err} mm");
+    eprintln!("post-op smile: max |B + Σ w U − direct| = {err:e} mm (smile up to {smile:.3} mm, bone move 2.3 mm)");
+}
