@@ -323,9 +323,10 @@ fn superpose_spec() -> NodeSpec {
     ) }
 }
 
-/// The uv and colours of `face` at the basis's rest vertices, matched by exact position (prism
-/// tops are copies of the face vertices they were built on).
-fn appearance_of(face: &TriMesh, basis: &FieldBasis) -> Result<(Option<Vec<[f32; 2]>>, Option<Vec<[u8; 3]>>), NodeError> {
+/// Gives `mesh` (over the basis's vertices) the uv and colours of `face` at the basis's rest
+/// vertices, matched by exact position (prism tops are copies of the face vertices they were
+/// built on).
+fn take_appearance(mesh: &mut TriMesh, face: &TriMesh, basis: &FieldBasis) -> Result<(), NodeError> {
     let key = |p: &[f64; 3]| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()];
     let index: std::collections::HashMap<[u64; 3], usize> =
         face.positions.iter().enumerate().map(|(i, p)| (key(p), i)).collect();
@@ -341,9 +342,9 @@ fn appearance_of(face: &TriMesh, basis: &FieldBasis) -> Result<(Option<Vec<[f32;
             })
         })
         .collect::<Result<_, _>>()?;
-    let uv = face.uv.as_ref().map(|uv| src.iter().map(|&i| uv[i]).collect());
-    let colors = face.colors.as_ref().map(|c| src.iter().map(|&i| c[i]).collect());
-    Ok((uv, colors))
+    mesh.uv = face.uv.as_ref().map(|uv| src.iter().map(|&i| uv[i]).collect());
+    mesh.colors = face.colors.as_ref().map(|c| src.iter().map(|&i| c[i]).collect());
+    Ok(())
 }
 
 fn check_superpose(p: &crate::param::Params) -> Vec<(&'static str, String)> {
@@ -398,7 +399,7 @@ fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let mut mesh = TriMesh::new(positions.clone(), basis.triangles.clone());
     mesh.attributes.insert("displacement_mm".into(), mag.collect());
     if let Some(face) = ctx.input_opt::<TriMesh>("face")? {
-        (mesh.uv, mesh.colors) = appearance_of(face, basis)?;
+        take_appearance(&mut mesh, face, basis)?;
     }
     let mut t = Table::new(&["field", "weight"]);
     for (name, w) in basis.names.iter().zip(&weights).filter(|(_, w)| **w != 0.0) {

@@ -7,10 +7,10 @@ mod fn_node;
 mod imaging;
 mod mesh;
 mod model_mesh;
-mod scan_model;
 mod plan_basis;
 mod registration;
 mod render;
+mod scan_model;
 mod surgery;
 mod util;
 

@@ -55,10 +55,7 @@ fn run_orient(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     };
     let score = checked(mesh_ops::outward_score(mesh, axis))?;
     let (out, _) = checked(mesh_ops::orient_outward(mesh, axis))?;
-    Ok(outputs([
-        ("mesh", Data::TriMesh(out)),
-        ("score", Data::Scalar(Scalar { value: score, unit: String::new() })),
-    ]))
+    Ok(outputs([("mesh", Data::TriMesh(out)), ("score", Data::Scalar(Scalar { value: score, unit: String::new() }))]))
 }
 
 fn hold_spec() -> NodeSpec {
@@ -115,8 +112,9 @@ fn run_hold(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     nodes.sort_unstable();
     nodes.dedup();
-    let mut out = Prescribed::default();
-    out.components = nodes.iter().flat_map(|&n| (0..3u8).map(move |c| (n, c, 0.0))).collect();
-    out.sources.push((format!("node `{}` (held {select})", ctx.node), nodes));
+    let out = Prescribed {
+        components: nodes.iter().flat_map(|&n| (0..3u8).map(move |c| (n, c, 0.0))).collect(),
+        sources: vec![(format!("node `{}` (held {select})", ctx.node), nodes)],
+    };
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }

@@ -359,7 +359,8 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
     let (r, _) = run_graph(&load(&g, &Catalog::standard()).unwrap(), &mut engine, 2);
     assert!(r.ok(), "{:?}", r.failures());
     // One factorisation for both: whichever ran second found it in the model cache.
-    let reused = stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
+    let reused =
+        stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
     assert_eq!(reused, 1.0, "solve and basis should share one factorisation");
 
     let b = basis_of(&engine, &r);
@@ -389,7 +390,12 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
     let (bottom, _) = bottom_and_top_nodes(&mesh);
     let pres: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
     let values: Vec<f64> = pres.iter().map(|&(_, c)| [1.0, -2.0, 0.5][c as usize]).collect();
-    let model = ElasticModel::new(&mesh, &pres, &ElasticityParams { formulation: Formulation::Displacement, ..Default::default() }).unwrap();
+    let model = ElasticModel::new(
+        &mesh,
+        &pres,
+        &ElasticityParams { formulation: Formulation::Displacement, ..Default::default() },
+    )
+    .unwrap();
     let skin = SkinSurface::of_prisms(&mesh).unwrap();
     let set = parse_muscles(MUSCLES).unwrap();
     let (fl, fr) = (skin.muscle_forces_n(&set.muscles[0]).unwrap(), skin.muscle_forces_n(&set.muscles[1]).unwrap());

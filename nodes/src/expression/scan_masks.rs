@@ -7,7 +7,8 @@ use crate::{Error, HeightField, Result};
 
 fn check_grid(grid: &HeightField) -> Result<()> {
     let steps_ok = grid.dphi_rad.is_finite() && grid.dphi_rad != 0.0 && grid.dz_mm.is_finite() && grid.dz_mm != 0.0;
-    let origin_ok = grid.phi0_rad.is_finite() && grid.z0_mm.is_finite() && grid.axis_xy_mm.iter().all(|v| v.is_finite());
+    let origin_ok =
+        grid.phi0_rad.is_finite() && grid.z0_mm.is_finite() && grid.axis_xy_mm.iter().all(|v| v.is_finite());
     if grid.n_phi == 0 || grid.n_z == 0 || !steps_ok || !origin_ok {
         return Err(Error::invalid(format!(
             "height-field grid {} × {} with steps ({}, {}) and origin ({}, {}) is not usable: give a RangeScan height field",
@@ -61,7 +62,9 @@ pub fn nodes_in_mask_nearest(nodes: &[[f64; 3]], ids: &[u32], grid: &HeightField
     }
     let mut out = vec![];
     for &n in ids {
-        let p = *nodes.get(n as usize).ok_or_else(|| Error::invalid(format!("node {n} is past the {} nodes", nodes.len())))?;
+        let p = *nodes
+            .get(n as usize)
+            .ok_or_else(|| Error::invalid(format!("node {n} is past the {} nodes", nodes.len())))?;
         if p.iter().any(|v| !v.is_finite()) {
             return Err(Error::invalid(format!("node {n} has a non-finite position {p:?}")));
         }
@@ -114,7 +117,13 @@ mod tests {
 
     #[test]
     fn a_full_circle_grid_wraps_across_minus_pi() {
-        let g = HeightField { n_phi: 36, phi0_rad: -std::f64::consts::PI, dphi_rad: 10f64.to_radians(), r_mm: vec![1.0; 180], ..grid() };
+        let g = HeightField {
+            n_phi: 36,
+            phi0_rad: -std::f64::consts::PI,
+            dphi_rad: 10f64.to_radians(),
+            r_mm: vec![1.0; 180],
+            ..grid()
+        };
         // 178° is 2° from the first sample (−180°), 8° from the last (170°).
         assert_eq!(nearest_sample(&g, at(178.0, 10.0, 50.0)), Some((0, 0)));
         assert_eq!(nearest_sample(&g, at(174.0, 10.0, 50.0)), Some((35, 0)));

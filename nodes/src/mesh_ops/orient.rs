@@ -28,7 +28,7 @@ pub fn outward_score(mesh: &TriMesh, axis_xy_mm: [f64; 2]) -> Result<f64> {
             area += a2;
         }
     }
-    if !(area > 0.0) {
+    if area <= 0.0 || !area.is_finite() {
         return Err(Error::invalid(
             "the mesh has no triangle with area off the axis, so its orientation cannot be judged",
         ));
