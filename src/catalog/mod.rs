@@ -10,6 +10,7 @@ mod model_mesh;
 mod plan_basis;
 mod registration;
 mod render;
+mod scan_model;
 mod surgery;
 mod util;
 
@@ -40,6 +41,7 @@ impl Catalog {
         surgery::register(&mut c);
         evaluation::register(&mut c);
         expressions::register(&mut c);
+        scan_model::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

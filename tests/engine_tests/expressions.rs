@@ -256,3 +256,161 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
     let Data::TriMesh(smile) = &*output(&engine, &r2, "happiness", "mesh") else { panic!("not a mesh") };
     assert_eq!(smile.positions.len(), b.n_vertices());
 }
+
+/// The real data folder (../shared/data beside the repository, else /work/shared/data).
+fn shared_data() -> Option<std::path::PathBuf> {
+    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
+        .iter()
+        .map(std::path::PathBuf::from)
+        .find(|p| p.join("fran_face/fran_cut_mm.obj").is_file() && p.join("cthead/cthead_hu.nii.gz").is_file())
+}
+
+/// The shipped fran graph in `dir`, with its parameter and landmark files, the data folder
+/// made absolute and `../out/` redirected.
+fn fran_graph(dir: &Path, data: &Path) -> std::path::PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    std::fs::create_dir_all(dir.join("data")).unwrap();
+    std::fs::copy(src.join("muscles_fran.ron"), dir.join("muscles_fran.ron")).unwrap();
+    for f in ["fran_axes_scan", "fran_axes_lps", "fran_face", "cthead", "cthead_bone"] {
+        let name = format!("{f}.landmarks.ron");
+        std::fs::copy(src.join("data").join(&name), dir.join("data").join(&name)).unwrap();
+    }
+    let text = std::fs::read_to_string(src.join("expressions_fran.ron"))
+        .unwrap()
+        .replace("../../shared/data", &data.display().to_string())
+        .replace("../out/", "out/");
+    let g = dir.join("expressions_fran.ron");
+    std::fs::write(&g, text).unwrap();
+    g
+}
+
+#[test]
+fn the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
+    let Some(data) = shared_data() else {
+        eprintln!("skipping: ../shared/data (fran_face, cthead) is not here");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let g = fran_graph(dir.path(), &data);
+    let catalog = Catalog::standard();
+    let mut engine = Engine::new(None);
+    let t0 = std::time::Instant::now();
+    let (r, _) = run_graph(&load(&g, &catalog).unwrap(), &mut engine, 2);
+    assert!(r.ok(), "{:?}", r.failures());
+    eprintln!("fran expressions graph: {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(dir.path().join("out/expressions_fran.png").exists());
+    let b = basis_of(&engine, &r);
+    let Data::Landmarks(lm) = &*output(&engine, &r, "lm_face", "landmarks") else { panic!("not landmarks") };
+    let near = |p: [f64; 3], what: &str| {
+        let (i, d) = nearest(&b.rest_mm, p);
+        assert!(d < 5.0, "no skin vertex near {what} ({d:.1} mm)");
+        i
+    };
+    // The smile's zygomaticus major (AU12) lifts both mouth corners.
+    for side in ["l", "r"] {
+        let u = field_at(&b, "lip_corner_puller", near(lm.get(&format!("cheilion_{side}")).unwrap(), "cheilion"));
+        eprintln!("AU12 at cheilion_{side}: {u:?} mm");
+        assert!(u[2] > 0.3, "cheilion_{side}: {u:?}");
+    }
+    // Frontalis (AU1 medial, AU2 lateral) raises the brows: at each belly's skin end, the brow.
+    let set = parse_muscles(&std::fs::read_to_string(dir.path().join("muscles_fran.ron")).unwrap()).unwrap();
+    for (au, muscle) in [("inner_brow_raiser", "frontalis_medial"), ("outer_brow_raiser", "frontalis_lateral")] {
+        for side in ["l", "r"] {
+            let skin = set.get(&format!("{muscle}_{side}")).unwrap().skin_mm;
+            let u = field_at(&b, au, near(skin, muscle));
+            eprintln!("{au} at {muscle}_{side}'s skin end: {u:?} mm");
+            assert!(u[2] > 0.3, "{au} {side}: {u:?}");
+        }
+    }
+    // The textured tiles: the expressions carry the scan's uv.
+    let Data::TriMesh(smile) = &*output(&engine, &r, "happiness", "mesh") else { panic!("not a mesh") };
+    assert_eq!(smile.uv.as_ref().map(Vec::len), Some(b.n_vertices()));
+}
+
+fn stat(engine: &Engine, r: &RunReport, node: &str, row: &str) -> f64 {
+    let Data::Table(t) = &*output(engine, r, node, "stats") else { panic!("not a table") };
+    let text = t.to_markdown();
+    let line = text.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap_or_else(|| panic!("no row {row}"));
+    line.split('|').nth(2).unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_together() {
+    // A "surgery" (the skull side moved by (1, −2, 0.5) mm) solved by SolveElastic, the
+    // muscles' basis on the same mesh and held set (sharing its factorisation), and Superpose
+    // with the solve's skin as base B: B + Σ w_k U_k must equal one solve with both the bone
+    // move and the weighted muscle forces (linearity, eqs. 7.12–7.14).
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("post_op.ron");
+    let graph = format!(
+        r#"Graph(version: 1, nodes: {{
+            "shell": (kind: "CylinderShell", params: {{ height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 140.0 }}),
+            "bone": (kind: "Prescribe", inputs: {{ mesh: "shell" }}, params: {{ select: "bottom", mode: "vector", vector_mm: [1.0, -2.0, 0.5] }}),
+            "solve": (kind: "SolveElastic", inputs: {{ mesh: "shell", prescribed: "bone" }}, params: {{ formulation: "displacement" }}),
+            "basis": (kind: "ActionUnitBasis", inputs: {{ mesh: "shell", prescribed: "bone" }}, params: {{
+                muscles: {MUSCLES},
+                facs: (action_units: [(name: "left", number: 1, muscles: {{ "pull_l": 1.0 }}), (name: "right", number: 2, muscles: {{ "pull_r": 1.0 }})]),
+            }}),
+            "post_op_smile": (kind: "Superpose", inputs: {{ basis: "basis", skin: "solve.skin" }}, params: {{ weights: {{ "left": 0.6, "right": 0.3 }} }}),
+        }})"#
+    );
+    std::fs::write(&g, &graph).unwrap();
+    let mut engine = Engine::new(None);
+    let (r, _) = run_graph(&load(&g, &Catalog::standard()).unwrap(), &mut engine, 2);
+    assert!(r.ok(), "{:?}", r.failures());
+    // One factorisation for both: whichever ran second found it in the model cache.
+    let reused =
+        stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
+    assert_eq!(reused, 1.0, "solve and basis should share one factorisation");
+
+    let b = basis_of(&engine, &r);
+    let Data::TriMesh(base) = &*output(&engine, &r, "solve", "skin") else { panic!("not a mesh") };
+    let Data::TriMesh(out) = &*output(&engine, &r, "post_op_smile", "mesh") else { panic!("not a mesh") };
+    // Exactly B + 0.6 U_left + 0.3 U_right, vertex by vertex.
+    let (ul, ur) = (b.field(0), b.field(1));
+    let mut sum_err = 0.0f64;
+    for (k, p) in out.positions.iter().enumerate() {
+        for c in 0..3 {
+            let want = base.positions[k][c] + 0.6 * ul[3 * k + c] + 0.3 * ur[3 * k + c];
+            sum_err = sum_err.max((p[c] - want).abs());
+        }
+    }
+    assert!(sum_err <= 1e-12, "B + Σ w U differs by {sum_err} mm");
+
+    // The direct solve of the bone move and the summed forces together.
+    let mesh = cylinder_shell(&CylinderShellParams {
+        height_mm: 60.0,
+        n_phi: 64,
+        n_layers: 2,
+        n_z: 6,
+        youngs_modulus_pa: 140.0,
+        ..Default::default()
+    })
+    .unwrap();
+    let (bottom, _) = bottom_and_top_nodes(&mesh);
+    let pres: Vec<(u32, u8)> = bottom.iter().flat_map(|&n| (0..3).map(move |c| (n, c))).collect();
+    let values: Vec<f64> = pres.iter().map(|&(_, c)| [1.0, -2.0, 0.5][c as usize]).collect();
+    let model = ElasticModel::new(
+        &mesh,
+        &pres,
+        &ElasticityParams { formulation: Formulation::Displacement, ..Default::default() },
+    )
+    .unwrap();
+    let skin = SkinSurface::of_prisms(&mesh).unwrap();
+    let set = parse_muscles(MUSCLES).unwrap();
+    let (fl, fr) = (skin.muscle_forces_n(&set.muscles[0]).unwrap(), skin.muscle_forces_n(&set.muscles[1]).unwrap());
+    let f: Vec<[f64; 3]> = fl.iter().zip(&fr).map(|(a, b)| [0, 1, 2].map(|c| 0.6 * a[c] + 0.3 * b[c])).collect();
+    let direct = model.solve_with_forces(&values, &skin.scatter(&f, mesh.nodes.len()).unwrap()).unwrap();
+    let (mut err, mut smile) = (0.0f64, 0.0f64);
+    for (k, &n) in b.nodes.iter().enumerate() {
+        let x = mesh.nodes[n as usize];
+        let u = direct.displacement_mm[n as usize];
+        for c in 0..3 {
+            err = err.max((out.positions[k][c] - x[c] - u[c]).abs());
+            smile = smile.max((out.positions[k][c] - base.positions[k][c]).abs());
+        }
+    }
+    assert!(smile > 1e-2, "the muscles barely move the skin ({smile} mm)");
+    assert!(err <= 1e-9 * (2.0 + smile), "superposed post-op smile vs direct solve: {err} mm");
+    eprintln!("post-op smile: max |B + Σ w U − direct| = {err:e} mm (smile up to {smile:.3} mm, bone move 2.3 mm)");
+}
