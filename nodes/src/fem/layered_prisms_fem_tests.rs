@@ -7,7 +7,7 @@ use crate::fem::elasticity::{
     displacement_element_matrix, prescribe_nodes, solve_elasticity, ElasticityParams, Formulation, Moduli,
     PrescribedComponent,
 };
-use crate::fem::scan_prisms::average_materials;
+use crate::fem::voxel_materials::scan_convert_materials;
 use crate::{Volume, VoxelData};
 
 #[test]
@@ -211,10 +211,12 @@ fn materials_are_averaged_inside_collapsed_prisms() {
     let p = LayeredPrismParams { mode: LayerMode::Adaptive, ..Default::default() };
     let mut lp = layered_prisms(&skin, &skull, &tris, &p).unwrap();
     assert!(lp.n_pyramids > 0);
-    // E linear in position (trilinear sampling reproduces it): the seven-point average is E at
-    // the mean of the six local node positions, repeated ones included.
+    // E linear in position, read at the voxel centres.
     let f = |q: [f64; 3]| 2000.0 + 10.0 * q[0] + 5.0 * q[1] + 20.0 * q[2];
-    let (dims, h, o) = ([95, 70, 18], 1.0, [-30.0, -5.0, -2.0]);
+    // The mesh's 10 mm z slices hold five 2 mm voxel layers; the z origin centres them in each
+    // slice (1.001, 3.001, …, 9.001), so that the voxel mean is not shifted in z by up to ½ voxel
+    // — the scan conversion's own resolution limit, which would hide the shift looked for below.
+    let (dims, h, o) = ([95, 70, 18], 1.0, [-30.0, -5.0, -0.999]);
     let mut e = vec![0f32; dims[0] * dims[1] * dims[2]];
     for k in 0..dims[2] {
         for j in 0..dims[1] {
@@ -226,11 +228,33 @@ fn materials_are_averaged_inside_collapsed_prisms() {
     }
     let ev = Volume { dims, spacing_mm: [h, h, 2.0], origin_mm: o, data: VoxelData::F32(e) };
     let nu = Volume { data: VoxelData::F32(vec![0.4; dims[0] * dims[1] * dims[2]]), ..ev.clone() };
-    let measured = average_materials(&mut lp.mesh, &ev, &nu).unwrap();
-    assert_eq!(measured, lp.mesh.n_prisms());
+    let s = scan_convert_materials(&mut lp.mesh, &ev, &nu).unwrap();
+    // Every prism, pyramids and tetrahedra included, holds voxel centres (they are ≈ 9 × 10 × 4 mm).
+    assert_eq!(s.prisms_by_voxels, lp.mesh.n_prisms(), "{s:?}");
+    let rule = PrismRule::new(2, 2).unwrap();
+    let mut offset = 0.0;
     for (k, pr) in lp.mesh.prisms.iter().enumerate() {
-        let c = (0..3).map(|d| pr.iter().map(|&n| lp.mesh.nodes[n as usize][d]).sum::<f64>() / 6.0).collect::<Vec<_>>();
-        let expect = f([c[0], c[1], c[2]]);
-        assert!((lp.mesh.youngs_modulus_pa[k] - expect).abs() < 1e-5 * expect, "prism {k}");
+        let x = pr.map(|n| lp.mesh.nodes[n as usize]);
+        let got = lp.mesh.youngs_modulus_pa[k];
+        // A P6 prism lies in the convex hull of its nodes, where the linear E is bracketed by
+        // its node values: a centre claimed from outside the hull could break this.
+        let fs = x.map(f);
+        let (lo, hi) = fs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(got > lo && got < hi, "prism {k}: E = {got} outside the node range {lo}..{hi}");
+        // E at the volume centroid (exact P6 quadrature): the continuous average of a linear E.
+        let pv = PrismValues::new(&x, &rule).unwrap();
+        let mut c = [0.0; 3];
+        for (n, w) in pv.values.iter().zip(&pv.jxw) {
+            for a in 0..6 {
+                for d in 0..3 {
+                    c[d] += w * n[a] * x[a][d] / pv.volume();
+                }
+            }
+        }
+        offset += (got - f(c)) / lp.mesh.n_prisms() as f64;
     }
+    // Boundary voxels fall in or out with either sign, so the mean offset stays small; taking
+    // voxel corners for centres (a half-voxel shift) would add 10·½ + 5·½ + 20·1 = 27.5 Pa.
+    eprintln!("mean E offset from the centroid value: {offset:.3} Pa");
+    assert!(offset.abs() < 3.0, "{offset}");
 }

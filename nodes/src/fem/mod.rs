@@ -18,7 +18,8 @@
 //!   element-constant pressure) — the robust workhorse for surgery;
 //! * [`c1_elasticity`]: P12 skin layer over P6 layers, displacement or mixed u–p;
 //! * [`c1_surface`]: the (displaced) skin as the N9* C¹ surface, subsampled to a dense mesh;
-//! * [`quality`]: inverted and degenerate prisms (exact det J minimum; collapsed prisms allowed).
+//! * [`quality`]: inverted and degenerate prisms (exact det J minimum; collapsed prisms allowed);
+//! * [`voxel_materials`]: per-prism E and ν averaged over the voxel centres inside (3D scan conversion).
 //!
 //! Units: mm, N, MPa (Young's moduli enter in Pa and are divided by 10⁶).
 
@@ -46,3 +47,4 @@ pub mod scan_prisms;
 pub mod shell;
 pub mod sparse;
 pub mod triangle_shape;
+pub mod voxel_materials;

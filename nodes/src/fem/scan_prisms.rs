@@ -1,10 +1,11 @@
 //! Prism meshes from a range scan: the face and skull height fields share one (φ, z) grid
 //! (§5.3.4), so every grid cell gives a skin triangle pair above a skull triangle pair, and the
 //! tissue between them is split into prism layers (§5.3.4.2). Materials are averaged from the
-//! segmentation's E and ν volumes (§5.3.5.2).
+//! segmentation's E and ν volumes by scan conversion (§5.3.5.2, [`super::voxel_materials`]).
 
 use super::prism_mesh::PrismMesh;
-use crate::{Error, HeightField, Result, Volume};
+pub use super::voxel_materials::{average_materials, scan_convert_materials, MaterialStats};
+use crate::{Error, HeightField, Result};
 use serde::{Deserialize, Serialize};
 
 /// How to build prisms between two height fields.
@@ -119,61 +120,10 @@ pub fn prisms_from_heightfields(face: &HeightField, skull: &HeightField, p: &Sca
     Ok(mesh)
 }
 
-/// Averages E and ν over sample points inside each prism (centroid plus six points at
-/// barycentric (2/3, 1/6, 1/6)-type positions at ¼ and ¾ height), skipping rigid or ignored
-/// samples (E = 0 in the segmentation's convention). Prisms without a soft sample keep their
-/// value. Returns how many prisms got a measured average. Collapsed prisms (the pyramids and
-/// tetrahedra of [`super::layered_prisms`]) need nothing special: the points come from the P6 map,
-/// so they lie inside the degenerate prism too.
-pub fn average_materials(mesh: &mut PrismMesh, youngs_modulus_pa: &Volume, poisson_ratio: &Volume) -> Result<usize> {
-    if youngs_modulus_pa.dims != poisson_ratio.dims {
-        return Err(Error::invalid("E and ν volumes must share one grid"));
-    }
-    let mut measured = 0;
-    for (e, pr) in mesh.prisms.iter().enumerate() {
-        let x = |i: usize| mesh.nodes[pr[i] as usize];
-        let at = |w: [f64; 3], h: f64| {
-            let mut p = [0.0; 3];
-            for (i, wi) in w.iter().enumerate() {
-                for c in 0..3 {
-                    p[c] += wi * ((1.0 - h) * x(i)[c] + h * x(i + 3)[c]);
-                }
-            }
-            p
-        };
-        let mut pts = vec![at([1.0 / 3.0; 3], 0.5)];
-        for h in [0.25, 0.75] {
-            for w in [
-                [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
-                [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
-                [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
-            ] {
-                pts.push(at(w, h));
-            }
-        }
-        let (mut se, mut snu, mut n) = (0.0, 0.0, 0usize);
-        for q in pts {
-            if let (Some(ev), Some(nv)) = (youngs_modulus_pa.sample_mm(q), poisson_ratio.sample_mm(q)) {
-                if ev > 0.0 && ev.is_finite() && nv.is_finite() {
-                    se += ev;
-                    snu += nv.clamp(0.0, 0.5);
-                    n += 1;
-                }
-            }
-        }
-        if n > 0 {
-            mesh.youngs_modulus_pa[e] = se / n as f64;
-            mesh.poisson_ratio[e] = snu / n as f64;
-            measured += 1;
-        }
-    }
-    Ok(measured)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::VoxelData;
+    use crate::{Volume, VoxelData};
 
     fn rings(r_skull: f64, r_face: f64) -> (HeightField, HeightField) {
         let hf = |r: f64| HeightField {
@@ -220,7 +170,7 @@ mod tests {
         let (face, skull) = rings(60.0, 72.0);
         let mut m =
             prisms_from_heightfields(&face, &skull, &ScanPrismParams { n_layers: 1, ..Default::default() }).unwrap();
-        // E = 100 Pa where y < −20 (in front), 0 (rigid) elsewhere; ν = 0.4 everywhere.
+        // E = 100 Pa where y < −50 (in front), 0 (rigid) elsewhere; ν = 0.4 everywhere.
         let dims = [80, 80, 20];
         let vol = |f: &dyn Fn([f64; 3]) -> f32| {
             let mut d = vec![0f32; dims[0] * dims[1] * dims[2]];
@@ -234,13 +184,31 @@ mod tests {
             }
             Volume { dims, spacing_mm: [2.0; 3], origin_mm: [-80.0, -80.0, -20.0], data: VoxelData::F32(d) }
         };
-        let e = vol(&|p| if p[1] < -20.0 { 100.0 } else { 0.0 });
+        let e = vol(&|p| if p[1] < -50.0 { 100.0 } else { 0.0 });
         let nu = vol(&|_| 0.4);
-        let n = average_materials(&mut m, &e, &nu).unwrap();
-        assert!(n > 0 && n <= m.prisms.len());
-        for (k, ey) in m.youngs_modulus_pa.iter().enumerate() {
-            assert!((*ey - 100.0).abs() < 1e-3 || *ey == 3000.0, "prism {k}: E = {ey}");
+        let stats = scan_convert_materials(&mut m, &e, &nu).unwrap();
+        // Prisms are ≈ 6 × 4 × 12 mm, every one holds 2 mm voxel centres.
+        assert_eq!((stats.prisms_by_samples, stats.measured() + stats.prisms_unchanged), (0, m.prisms.len()));
+        assert!(stats.voxels_soft > 0 && stats.voxels_soft < stats.voxels_inside);
+        let (mut front, mut back) = (0, 0);
+        for (k, pr) in m.prisms.iter().enumerate() {
+            let ys: Vec<f64> = pr.iter().map(|&n| m.nodes[n as usize][1]).collect();
+            let (ey, nuy) = (m.youngs_modulus_pa[k], m.poisson_ratio[k]);
+            // Soft voxels all hold exactly E = 100, ν = 0.4; rigid ones are skipped, not averaged in.
+            assert!(
+                (ey == 100.0 && (nuy - 0.4).abs() < 1e-7) || (ey == 3000.0 && nuy == 0.45),
+                "prism {k}: {ey} {nuy}"
+            );
+            if ys.iter().all(|&y| y < -52.0) {
+                assert_eq!(ey, 100.0, "prism {k} lies in the soft region");
+                front += 1;
+            }
+            if ys.iter().all(|&y| y > -50.0) {
+                assert_eq!(ey, 3000.0, "prism {k} lies in the rigid region and keeps its value");
+                back += 1;
+            }
         }
-        assert!(m.poisson_ratio.iter().all(|v| (*v - 0.4).abs() < 1e-6 || *v == 0.45));
+        assert!(front > 0 && back > 0);
+        assert_eq!(average_materials(&mut m.clone(), &e, &nu).unwrap(), stats.measured());
     }
 }
