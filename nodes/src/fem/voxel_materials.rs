@@ -218,6 +218,9 @@ struct Shape {
     tetrahedron: bool,
     /// `|det J|` below which Newton gives up: 1e-6 of its value at the centroid.
     singular_det: f64,
+    /// Quick rejection: `(n, lo, hi)` with `lo ≤ n·x ≤ hi` over the nodes, so over the whole
+    /// prism (every point is a convex combination of the nodes), widened by a hair.
+    slabs: Vec<([f64; 3], f64, f64)>,
 }
 
 impl Shape {
@@ -233,7 +236,28 @@ impl Shape {
             }
         }
         let collapsed = (0..3).filter(|&i| x[i] == x[i + 3]).count();
-        let mut shape = Self { c, tets, tetrahedron: collapsed == 2, singular_det: 0.0 };
+        // Bottom and top normals and rough side normals: thin or slanted prisms have large
+        // bounding boxes, and these slabs spare Newton most of their centres.
+        let mut slabs = vec![];
+        let mid = |a: usize, b: usize| sub(x[b], x[a]);
+        let mut normals = vec![cross(mid(0, 1), mid(0, 2)), cross(mid(3, 4), mid(3, 5))];
+        for i in 0..3 {
+            let j = (i + 1) % 3;
+            let along = [0, 1, 2].map(|a| x[j][a] - x[i][a] + x[j + 3][a] - x[i + 3][a]);
+            let up = [0, 1, 2].map(|a| x[i + 3][a] - x[i][a] + x[j + 3][a] - x[j][a]);
+            normals.push(cross(along, up));
+        }
+        for n in normals {
+            let len = norm(n);
+            if len > 1e-12 * scale * scale {
+                let n = n.map(|v| v / len);
+                let (lo, hi) = x
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(dot(n, *p)), h.max(dot(n, *p))));
+                slabs.push((n, lo - 1e-7 * scale, hi + 1e-7 * scale));
+            }
+        }
+        let mut shape = Self { c, tets, tetrahedron: collapsed == 2, singular_det: 0.0, slabs };
         let [c0, c1, c2] = shape.columns([1.0 / 3.0, 1.0 / 3.0, 0.5]);
         shape.singular_det = 1e-6 * dot(c0, cross(c1, c2)).abs();
         shape
@@ -241,6 +265,9 @@ impl Shape {
 
     /// Whether `p` is inside (tie rule applied), and whether the tetrahedra decided it.
     fn contains(&self, p: [f64; 3]) -> (bool, bool) {
+        if self.slabs.iter().any(|&(n, lo, hi)| !(lo..=hi).contains(&dot(n, p))) {
+            return (false, false);
+        }
         if !self.tetrahedron {
             if let Some(inside) = self.contains_p6(p) {
                 return (inside, false);
@@ -356,6 +383,9 @@ fn mul(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
 }
 
+#[cfg(test)]
+#[path = "voxel_materials_measure_tests.rs"]
+mod measure_tests;
 #[cfg(test)]
 #[path = "voxel_materials_tests.rs"]
 mod tests;

@@ -14,9 +14,8 @@ use crate::fem::p6::PrismValues;
 use crate::fem::quadrature::PrismRule;
 use crate::VoxelData;
 use std::f64::consts::PI;
-use std::time::Instant;
 
-fn grid(dims: [usize; 3], spacing_mm: [f64; 3], origin_mm: [f64; 3], f: impl Fn([f64; 3]) -> f32) -> Volume {
+pub(super) fn grid(dims: [usize; 3], spacing_mm: [f64; 3], origin_mm: [f64; 3], f: impl Fn([f64; 3]) -> f32) -> Volume {
     let mut v = Volume { dims, spacing_mm, origin_mm, data: VoxelData::F32(vec![]) };
     let mut d = Vec::with_capacity(v.n_voxels());
     for k in 0..dims[2] {
@@ -53,7 +52,7 @@ fn mesh_of(prisms: &[[[f64; 3]; 6]]) -> PrismMesh {
 
 /// Volume and centroid of the P6 map (the rule is exact for both: det J is of degree 1 in the
 /// triangle, 2 in ζ).
-fn volume_centroid(x: &[[f64; 3]; 6]) -> (f64, [f64; 3]) {
+pub(super) fn volume_centroid(x: &[[f64; 3]; 6]) -> (f64, [f64; 3]) {
     let pv = PrismValues::new(x, &PrismRule::new(2, 2).unwrap()).unwrap();
     let mut c = [0.0; 3];
     for (n, w) in pv.values.iter().zip(&pv.jxw) {
@@ -403,56 +402,4 @@ fn mismatched_grids_and_bad_meshes_are_refused() {
     }
     m.prisms[0][5] = 99;
     assert!(average_materials(&mut m, &g, &g).is_err());
-}
-
-#[test]
-#[ignore = "timing on ~60k prisms and a 1.2 mm volume (~10 s); run with --ignored --nocapture"]
-fn scan_conversion_timing_on_a_realistic_mesh() {
-    use crate::fem::scan_prisms::{prisms_from_heightfields, ScanPrismParams};
-    use crate::HeightField;
-    // Cylindrical shell r ∈ [60, 76] mm, 2 layers of 8 mm, cells ≈ 3 × 3 mm (two prisms each).
-    let (n_phi, n_z) = (126, 121);
-    let hf = |r: f64| HeightField {
-        n_phi,
-        n_z,
-        phi0_rad: -2.75,
-        dphi_rad: 3.0 / 68.0,
-        z0_mm: -180.0,
-        dz_mm: 3.0,
-        axis_xy_mm: [0.0, 0.0],
-        r_mm: vec![r; n_phi * n_z],
-    };
-    let p = ScanPrismParams { n_layers: 2, ..Default::default() };
-    let mut m = prisms_from_heightfields(&hf(76.0), &hf(60.0), &p).unwrap();
-    let h = 1.2;
-    let dims = [136, 136, 304];
-    let o = [-81.0, -81.0, -182.0];
-    let e = grid(dims, [h; 3], o, |p| if (p[0] + p[1] + p[2]).rem_euclid(20.0) < 10.0 { 140.0 } else { 0.0 });
-    let nu = grid(dims, [h; 3], o, |_| 0.45);
-    let mut sampled = m.clone();
-    let t = Instant::now();
-    let s = scan_convert_materials(&mut m, &e, &nu).unwrap();
-    let dt = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let samples: usize = sampled
-        .prisms
-        .iter()
-        .enumerate()
-        .filter_map(|(k, pr)| {
-            let (ev, nv) = sample_average(&pr.map(|n| sampled.nodes[n as usize]), &e, &nu)?;
-            sampled.youngs_modulus_pa[k] = ev;
-            sampled.poisson_ratio[k] = nv;
-            Some(())
-        })
-        .count();
-    eprintln!(
-        "{} prisms, {:?} voxels: scan conversion {dt:.2} s on {} threads, sample rule {:.2} s ({samples} measured); {s:?}",
-        m.n_prisms(),
-        dims,
-        rayon::current_num_threads(),
-        t.elapsed().as_secs_f64()
-    );
-    let v: f64 = m.prisms.iter().map(|pr| volume_centroid(&pr.map(|n| m.nodes[n as usize])).0).sum::<f64>()
-        / m.n_prisms() as f64;
-    assert!((s.mean_voxels_per_prism - v / h.powi(3)).abs() < 0.02 * v / h.powi(3));
 }
