@@ -6,7 +6,8 @@
 //! **Inside test.** The voxel-index box of the prism's bounding box is visited, and each centre `p`
 //! is mapped back through the P6 isoparametric map `x(ξ, η, ζ) = (1 − ζ) B(ξ, η) + ζ T(ξ, η)` (B, T
 //! the bottom and top triangles) by Newton from the centroid; `p` is inside iff `ξ, η ≥ 0`,
-//! `ξ + η ≤ 1` and `0 ≤ ζ ≤ 1`. The thesis splits the prism into three tetrahedra instead; we invert
+//! `ξ + η ≤ 1` and `0 ≤ ζ ≤ 1` (centres outside slabs that bound the nodes' convex hull, which
+//! holds the prism, are rejected before Newton). The thesis splits the prism into three tetrahedra instead; we invert
 //! the P6 map because the side faces of a P6 prism are bilinear patches that depend only on their
 //! four nodes, so two neighbours see the *same* curved face, whereas two tetrahedral splits of
 //! neighbouring prisms pick their own diagonals and overlap or leave gaps where a face is not flat.
@@ -294,7 +295,7 @@ impl Shape {
             let inv = self.jacobian_inverse(r)?;
             let step = mul(&inv, sub(x, p));
             r = [r[0] - step[0], r[1] - step[1], r[2] - step[2]];
-            if step.iter().all(|s| s.abs() < 1e-13) {
+            if step.iter().zip(&r).all(|(s, r)| s.abs() < 1e-13 * r.abs().max(1.0)) {
                 let dr = mul(&self.jacobian_inverse(r)?, TIE_DIRECTION);
                 let g = [r[0], r[1], 1.0 - r[0] - r[1], r[2], 1.0 - r[2]];
                 let dg = [dr[0], dr[1], -dr[0] - dr[1], dr[2], -dr[2]];

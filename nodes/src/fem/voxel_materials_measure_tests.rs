@@ -23,7 +23,7 @@ fn both_rules(m: &PrismMesh, e: &Volume, nu: &Volume) -> (Vec<f64>, Vec<Option<f
 }
 
 #[test]
-#[ignore = "timing on ~60k prisms and a 1.2 mm volume (~10 s); run with --ignored --nocapture"]
+#[ignore = "timing on ~60k prisms and a 1.2 mm volume (~5 s); run with --ignored --nocapture"]
 fn scan_conversion_timing_on_a_realistic_mesh() {
     // Cylindrical shell r ∈ [60, 76] mm, 2 layers of 8 mm, cells ≈ 3 × 3 mm (two prisms each).
     let (n_phi, n_z) = (126, 121);
@@ -57,7 +57,7 @@ fn scan_conversion_timing_on_a_realistic_mesh() {
 }
 
 #[test]
-#[ignore = "builds the 1.2 mm head phantom, segments it and scans it (~1 min in debug); prints the E change"]
+#[ignore = "builds the 1.2 mm head phantom, segments it and scans it (~15 s); prints the E change"]
 fn scan_conversion_against_the_sample_rule_on_the_phantom() {
     let t = Instant::now();
     let ph = head_phantom(&PhantomParams::default()).unwrap();
@@ -111,5 +111,15 @@ fn scan_conversion_against_the_sample_rule_on_the_phantom() {
         mean(&mut e_scan.iter().copied().filter(|&e| e != default)),
         mean(&mut e_samples.iter().flatten().copied()),
     );
+    // Double counts on real data: how many centres more than one prism claims.
+    let mut claims = vec![0u8; seg.youngs_modulus_pa.n_voxels()];
+    for pr in &m.prisms {
+        for i in voxels_in_prism(&pr.map(|n| m.nodes[n as usize]), &seg.youngs_modulus_pa) {
+            claims[i] = claims[i].saturating_add(1);
+        }
+    }
+    let twice = claims.iter().filter(|&&c| c > 1).count();
+    eprintln!("{} centres claimed, {twice} of them by more than one prism", claims.iter().filter(|&&c| c > 0).count());
+    assert_eq!(twice, 0);
     assert!(s.measured() > m.n_prisms() / 2, "{s:?}");
 }
