@@ -224,28 +224,8 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
     eprintln!("zygomaticus major L on M vs R on M': mirror error {err:e} mm of max {scale:.3} mm");
     assert!(scale > 0.5 && err <= 1e-9 * scale, "mirror error {err} mm of {scale} mm");
 
-    // On the one phantom mesh the bilateral units are only approximately symmetric: the grid's
-    // vertices are mirror images (φ ↔ −φ) but every cell's diagonal runs the same way, so the
-    // triangulation (loads, stiffness) is not; measured 2–19 % of each field's maximum.
-    let mut worst = 0.0f64;
-    for au in ["lip_corner_puller", "inner_brow_raiser", "jaw_drop"] {
-        let f = b.field(b.index_of(au).unwrap());
-        let max = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let (mut err, mut pairs) = (0.0f64, 0);
-        for (i, p) in b.rest_mm.iter().enumerate() {
-            let (j, d) = nearest(&b.rest_mm, [-p[0], p[1], p[2]]);
-            if d > 1e-6 {
-                continue;
-            }
-            pairs += 1;
-            let (a, m) = (&f[3 * i..3 * i + 3], &f[3 * j..3 * j + 3]);
-            err = err.max((a[0] + m[0]).abs()).max((a[1] - m[1]).abs()).max((a[2] - m[2]).abs());
-        }
-        eprintln!("{au}: mirror error {err:.4} mm of max {max:.3} mm over {pairs} of {} vertices", b.n_vertices());
-        assert!(pairs > b.n_vertices() / 2, "only {pairs} vertices have a mirror vertex");
-        worst = worst.max(err / max);
-    }
-    assert!(worst < 0.25, "mirror asymmetry {worst:.3} of the field maximum");
+    // On the shipped graph's own mesh (mirror_diagonals), every action unit is symmetric to
+    // round-off: tests/engine_tests/symmetry.rs.
 
     // Changing an emotion's weight re-runs that Superpose and the picture only.
     let text = std::fs::read_to_string(&g).unwrap().replace("\"lip_corner_puller\": 0.3", "\"lip_corner_puller\": 0.5");
@@ -344,7 +324,7 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
     let g = dir.path().join("post_op.ron");
     let graph = format!(
         r#"Graph(version: 1, nodes: {{
-            "shell": (kind: "CylinderShell", params: {{ height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 140.0 }}),
+            "shell": (kind: "CylinderShell", params: {{ height_mm: 60.0, n_phi: 64, n_layers: 2, n_z: 6, youngs_modulus_pa: 151.5 }}),
             "bone": (kind: "Prescribe", inputs: {{ mesh: "shell" }}, params: {{ select: "bottom", mode: "vector", vector_mm: [1.0, -2.0, 0.5] }}),
             "solve": (kind: "SolveElastic", inputs: {{ mesh: "shell", prescribed: "bone" }}, params: {{ formulation: "displacement" }}),
             "basis": (kind: "ActionUnitBasis", inputs: {{ mesh: "shell", prescribed: "bone" }}, params: {{
@@ -358,7 +338,8 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
     let mut engine = Engine::new(None);
     let (r, _) = run_graph(&load(&g, &Catalog::standard()).unwrap(), &mut engine, 2);
     assert!(r.ok(), "{:?}", r.failures());
-    // One factorisation for both: whichever ran second found it in the model cache.
+    // One factorisation for both: whichever ran second found it in the model cache. (E = 151.5 Pa
+    // keeps this model's key apart from the other tests' shells in this process.)
     let reused =
         stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
     assert_eq!(reused, 1.0, "solve and basis should share one factorisation");
@@ -383,7 +364,7 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
         n_phi: 64,
         n_layers: 2,
         n_z: 6,
-        youngs_modulus_pa: 140.0,
+        youngs_modulus_pa: 151.5,
         ..Default::default()
     })
     .unwrap();
