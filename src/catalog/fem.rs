@@ -451,9 +451,9 @@ pub(super) fn deformed_top(mesh: &PrismMesh, u: &[[f64; 3]]) -> TriMesh {
 
 fn scan_prisms_spec() -> NodeSpec {
     let d = ScanPrismParams::default();
-    spec(
+    let mut s = spec(
         "PrismsFromScan",
-        "The trivariate model's mesh (§5.3.4.2): the face and skull height fields of one RangeScan share their (φ, z) grid, so each grid cell gives two skin triangles above two skull triangles; the tissue between is split into `n_layers` prism layers. With E and ν volumes from Segment, each prism gets the average of its soft-tissue samples (rigid voxels skipped).",
+        "The trivariate model's mesh (§5.3.4.2): the face and skull height fields of one RangeScan share their (φ, z) grid, so each grid cell gives two skin triangles above two skull triangles; the tissue between is split into `n_layers` prism layers. With E and ν volumes from Segment, each prism gets the mean E and ν of the soft voxels whose centres lie inside it (3D scan conversion, §9.3; rigid voxels skipped; a prism smaller than a voxel falls back to 7 sample points).",
         vec![
             PortSpec::new("face", T::HeightField, "skin radius r(φ, z)"),
             PortSpec::new("skull", T::HeightField, "skull radius on the same grid"),
@@ -468,7 +468,10 @@ fn scan_prisms_spec() -> NodeSpec {
             ParamSpec::float("poisson_ratio", d.poisson_ratio, 0.0, 0.5, "", "ν likewise"),
             ParamSpec::bool("mirror_diagonals", d.mirror_diagonals, "split cells left and right of the middle φ column along mirrored diagonals, so a symmetric head gives a mirror-symmetric mesh (needs an odd n_angles)"),
         ],
-    )
+    );
+    // 3: materials by voxel scan conversion instead of 7 sample points.
+    s.version = 3;
+    s
 }
 
 fn run_scan_prisms(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {

@@ -64,6 +64,8 @@ fn phantom_spec() -> NodeSpec {
         ],
     );
     s.weight = 2;
+    // 2: cheilion and zygion landmarks (the default muscle set needs them).
+    s.version = 2;
     s
 }
 

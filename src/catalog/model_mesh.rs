@@ -9,7 +9,7 @@ use crate::param::ParamSpec;
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::c1_surface::{subsample_c1, C1SubsampleParams};
 use faceflow_nodes::fem::layered_prisms::{layered_prisms_from_meshes, LayerMode, LayeredPrismParams};
-use faceflow_nodes::fem::scan_prisms::average_materials;
+use faceflow_nodes::fem::scan_prisms::{scan_convert_materials, MaterialStats};
 use faceflow_nodes::surgery::project::{project_to_skull, ProjectParams};
 use faceflow_nodes::{Cell, HeightField, Table, TriMesh, Volume};
 
@@ -83,9 +83,9 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 
 fn layers_spec() -> NodeSpec {
     let d = LayeredPrismParams::default();
-    spec(
+    let mut s = spec(
         "PrismsFromMeshes",
-        "The trivariate model's prisms (§5.3.4.2) between a face mesh and its projected skull (ProjectToSkull): each vertical edge skull → skin is split into `n_layers` equal parts (`uniform`), or adaptively into about thickness / `h_target_mm` parts within [thickness / `h_max_mm`, thickness / `h_min_mm`] (`adaptive`, after Motsch), with neighbouring counts raised until they differ by at most one. Where a column's edges have different counts the transition is made crack-free by collapsed prisms (pyramids and tetrahedra, one layer per column, chosen from the column's layer count only), so neighbouring columns share every side face exactly. With E and ν volumes from Segment each prism gets the average of its soft-tissue samples (rigid voxels skipped).",
+        "The trivariate model's prisms (§5.3.4.2) between a face mesh and its projected skull (ProjectToSkull): each vertical edge skull → skin is split into `n_layers` equal parts (`uniform`), or adaptively into about thickness / `h_target_mm` parts within [thickness / `h_max_mm`, thickness / `h_min_mm`] (`adaptive`, after Motsch), with neighbouring counts raised until they differ by at most one. Where a column's edges have different counts the transition is made crack-free by collapsed prisms (pyramids and tetrahedra, one layer per column, chosen from the column's layer count only), so neighbouring columns share every side face exactly. With E and ν volumes from Segment each prism gets the mean E and ν of the soft voxels whose centres lie inside it (3D scan conversion, §9.3; rigid voxels skipped; a prism smaller than a voxel falls back to 7 sample points).",
         vec![
             PortSpec::new("face", T::TriMesh, "skin surface (top)"),
             PortSpec::new("skull", T::TriMesh, "skull surface (bottom), same triangles"),
@@ -107,7 +107,10 @@ fn layers_spec() -> NodeSpec {
             ParamSpec::float("youngs_modulus_pa", d.youngs_modulus_pa, 1e-6, 1e12, "Pa", "E where no volume is given"),
             ParamSpec::float("poisson_ratio", d.poisson_ratio, 0.0, 0.5, "", "ν where no volume is given"),
         ],
-    )
+    );
+    // 2: materials by voxel scan conversion instead of 7 sample points.
+    s.version = 2;
+    s
 }
 
 fn check_layers(p: &crate::param::Params) -> Vec<(&'static str, String)> {
@@ -141,8 +144,8 @@ fn run_layers(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     };
     let mut built = checked(layered_prisms_from_meshes(face, skull, &lp))?;
     let samples = match (ctx.input_opt::<Volume>("youngs_modulus")?, ctx.input_opt::<Volume>("poisson_ratio")?) {
-        (Some(e), Some(nu)) => checked(average_materials(&mut built.mesh, e, nu))? as f64,
-        (None, None) => 0.0,
+        (Some(e), Some(nu)) => checked(scan_convert_materials(&mut built.mesh, e, nu))?,
+        (None, None) => MaterialStats::default(),
         _ => return Err(NodeError::Other("connect both youngs_modulus and poisson_ratio, or neither".into())),
     };
     let (lo, hi) = built.layers.iter().fold((u32::MAX, 0), |(a, b), &n| (a.min(n), b.max(n)));
@@ -156,7 +159,9 @@ fn run_layers(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("raised_vertices", built.n_raised as f64),
         ("pyramids", built.n_pyramids as f64),
         ("tetrahedra", built.n_tetrahedra as f64),
-        ("material_samples", samples),
+        ("prisms_material_by_voxels", samples.prisms_by_voxels as f64),
+        ("prisms_material_by_samples", samples.prisms_by_samples as f64),
+        ("mean_voxels_per_prism", samples.mean_voxels_per_prism),
     ] {
         t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
     }
