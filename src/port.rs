@@ -5,6 +5,7 @@
 //! bit-identical outputs hash alike however they were produced — that is what gives the
 //! scheduler its early cutoff.
 
+use faceflow_nodes::bivariate::SpringMesh;
 use faceflow_nodes::expression::superpose::FieldBasis;
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::{HeightField, LabelVolume, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField, Volume};
@@ -38,11 +39,13 @@ pub enum PortType {
     VectorField,
     /// Named displacement fields (mm) over one skin mesh: precomputed action units (§19.8).
     FieldBasis,
+    /// The bivariate model's springs between skin and skull vertices (rest lengths, stiffnesses).
+    SpringMesh,
 }
 
 impl PortType {
     /// All port types, for listings.
-    pub const ALL: [PortType; 12] = [
+    pub const ALL: [PortType; 13] = [
         PortType::Volume,
         PortType::LabelVolume,
         PortType::TriMesh,
@@ -55,6 +58,7 @@ impl PortType {
         PortType::Prescribed,
         PortType::VectorField,
         PortType::FieldBasis,
+        PortType::SpringMesh,
     ];
     /// The type's name as written in docs and error messages.
     pub fn name(self) -> &'static str {
@@ -71,6 +75,7 @@ impl PortType {
             PortType::Prescribed => "Prescribed",
             PortType::VectorField => "VectorField",
             PortType::FieldBasis => "FieldBasis",
+            PortType::SpringMesh => "SpringMesh",
         }
     }
     /// How the viewer shows values of this type.
@@ -88,6 +93,7 @@ impl PortType {
             PortType::Prescribed => "TextDocument summary (count per component)",
             PortType::VectorField => "Arrows3D at the points",
             PortType::FieldBasis => "Mesh3D of the rest skin plus Arrows3D per field",
+            PortType::SpringMesh => "LineStrips3D of the springs coloured by log stiffness",
         }
     }
 }
@@ -134,6 +140,8 @@ pub enum Data {
     VectorField(VectorField),
     /// See [`PortType::FieldBasis`].
     FieldBasis(FieldBasis),
+    /// See [`PortType::SpringMesh`].
+    SpringMesh(SpringMesh),
 }
 
 /// A blake3 content hash.
@@ -172,6 +180,7 @@ impl Data {
             Data::Prescribed(_) => PortType::Prescribed,
             Data::VectorField(_) => PortType::VectorField,
             Data::FieldBasis(_) => PortType::FieldBasis,
+            Data::SpringMesh(_) => PortType::SpringMesh,
         }
     }
     /// The cache encoding (bincode, little endian, fixed-width integers).
@@ -213,6 +222,10 @@ impl Data {
             }
             Data::FieldBasis(b) => {
                 format!("FieldBasis {} fields × {} vertices: {}", b.n_fields(), b.n_vertices(), b.names.join(", "))
+            }
+            Data::SpringMesh(m) => {
+                let (main, strut) = m.counts();
+                format!("SpringMesh {} skin vertices, {main} main and {strut} strut springs", m.skin_mm.len())
             }
         }
     }
@@ -256,6 +269,7 @@ from_data!(PrismMesh, PrismMesh);
 from_data!(Prescribed, Prescribed);
 from_data!(VectorField, VectorField);
 from_data!(FieldBasis, FieldBasis);
+from_data!(SpringMesh, SpringMesh);
 
 #[cfg(test)]
 mod tests {

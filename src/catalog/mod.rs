@@ -1,5 +1,6 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
+mod bivariate;
 mod evaluation;
 mod expressions;
 mod fem;
@@ -40,6 +41,7 @@ impl Catalog {
         surgery::register(&mut c);
         evaluation::register(&mut c);
         expressions::register(&mut c);
+        bivariate::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

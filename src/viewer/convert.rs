@@ -121,6 +121,7 @@ pub(super) fn log_data(rec: &RecordingStream, path: &str, d: &Data) -> Result<()
             rec.log(path, &rerun::Arrows3D::from_vectors(vectors).with_origins(origins)).map_err(e)
         }
         Data::FieldBasis(b) => log_field_basis(rec, path, b).map_err(e),
+        Data::SpringMesh(m) => log_springs(rec, path, m).map_err(e),
     }
 }
 
@@ -142,6 +143,20 @@ fn log_field_basis(
         rec.log(format!("{path}/{name}"), &rerun::Arrows3D::from_vectors(vectors).with_origins(pos.clone()))?;
     }
     Ok(())
+}
+
+/// Every spring with stiffness > 0 as a two-point line strip, coloured by log10 of its stiffness.
+fn log_springs(
+    rec: &RecordingStream,
+    path: &str,
+    m: &faceflow_nodes::bivariate::SpringMesh,
+) -> Result<(), rerun::RecordingStreamError> {
+    let live: Vec<_> = m.springs.iter().filter(|s| s.stiffness_n_per_mm3 > 0.0).collect();
+    let strips = live.iter().map(|s| {
+        [m.skin_mm[s.skin as usize].map(|x| x as f32), m.skull_mm[s.skull as usize].map(|x| x as f32)]
+    });
+    let log_c: Vec<f64> = live.iter().map(|s| s.stiffness_n_per_mm3.log10()).collect();
+    rec.log(path, &rerun::LineStrips3D::new(strips).with_colors(log_c.iter().map(ramp(&log_c))).with_radii([0.1]))
 }
 
 fn log_volume(rec: &RecordingStream, path: &str, v: &Volume) -> Result<(), rerun::RecordingStreamError> {

@@ -146,6 +146,19 @@ pub fn spring_tangents(
     bone_u: &[[f64; 3]],
     force_scale: f64,
 ) -> Result<Vec<[[f64; 3]; 3]>> {
+    spring_tangents_with(springs, skin_u, bone_u, force_scale, false)
+}
+
+/// [`spring_tangents`], optionally keeping the negative lateral term of compressed springs
+/// (`full = true`: the exact `−∂f_i/∂u_i`, indefinite where springs are compressed by more than
+/// the plate and the other springs hold; a spring shorter than 1e-6 ℓ counts as `c I`).
+pub fn spring_tangents_with(
+    springs: &SpringMesh,
+    skin_u: &[[f64; 3]],
+    bone_u: &[[f64; 3]],
+    force_scale: f64,
+    full: bool,
+) -> Result<Vec<[[f64; 3]; 3]>> {
     check_len("skin displacement", skin_u.len(), springs.skin_mm.len())?;
     check_len("bone displacement", bone_u.len(), springs.skull_mm.len())?;
     let mut t = vec![[[0.0; 3]; 3]; springs.skin_mm.len()];
@@ -155,11 +168,17 @@ pub fn spring_tangents(
             continue;
         }
         let l = norm3(*d);
-        let lateral = if l > 0.0 { (1.0 - s.rest_length_mm / l).max(0.0) } else { 1.0 };
+        // A spring of (nearly) zero current length has no axis: c I.
+        let along = l > 0.0 && l > 1e-6 * s.rest_length_mm;
+        let lateral = match (along, full) {
+            (false, _) => 1.0,
+            (true, false) => (1.0 - s.rest_length_mm / l).max(0.0),
+            (true, true) => 1.0 - s.rest_length_mm / l,
+        };
         let ti = &mut t[s.skin as usize];
         for a in 0..3 {
             for b in 0..3 {
-                let nn = if l > 0.0 { d[a] * d[b] / (l * l) } else { 0.0 };
+                let nn = if along { d[a] * d[b] / (l * l) } else { 0.0 };
                 let id = if a == b { 1.0 } else { 0.0 };
                 ti[a][b] += k * (nn + lateral * (id - nn));
             }

@@ -32,8 +32,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::loads::{
-    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, surface_loads,
-    turned_over_springs,
+    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, spring_tangents_with,
+    surface_loads, turned_over_springs,
 };
 use super::springs::SpringMesh;
 use super::surface::{arc_length_chart, AlphaBeta};
@@ -65,6 +65,9 @@ pub struct BivariateParams {
     pub linearised_springs: bool,
     /// Step halvings allowed when a step does not lower the residual (0 = none). Default 12, range 0..=40.
     pub max_halvings: usize,
+    /// Continuation: the bone move is applied in this many equal increments, each iterated to
+    /// `tolerance` from the previous solution (`max_iterations` per step). Default 1, range 1..=1000.
+    pub load_steps: usize,
 }
 
 /// The spring tangent in the iteration matrix.
@@ -76,6 +79,9 @@ pub enum Tangent {
     /// destabilising lateral term of compressed springs): robust for moves comparable to the
     /// tissue thickness.
     Current,
+    /// The exact tangent at the current state, negative lateral term of compressed springs
+    /// included (full Newton, quadratic convergence near the solution); refactorised every iteration.
+    Full,
 }
 
 impl Default for BivariateParams {
@@ -89,6 +95,7 @@ impl Default for BivariateParams {
             tangent: Tangent::Current,
             linearised_springs: false,
             max_halvings: 12,
+            load_steps: 1,
         }
     }
 }
@@ -108,6 +115,9 @@ impl BivariateParams {
         }
         if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
             return Err(Error::invalid(format!("relaxation {} must be in (0, 1]", self.relaxation)));
+        }
+        if !(1..=1000).contains(&self.load_steps) {
+            return Err(Error::invalid(format!("load_steps {} must be in 1..=1000", self.load_steps)));
         }
         if self.max_halvings > 40 {
             return Err(Error::invalid(format!("max_halvings {} must be in 0..=40", self.max_halvings)));
@@ -134,8 +144,11 @@ pub struct SpringForceStats {
 pub struct BivariateSolution {
     /// Skin displacement per vertex, mm.
     pub displacement_mm: Vec<[f64; 3]>,
-    /// `‖R(U_n)‖ / ‖R(0)‖` for n = 0, 1, …, (first entry 1; empty residual → `[0]`).
+    /// `‖R(U_n)‖ / ‖R(U_0)‖` per load step, for n = 0, 1, … (each step starts with 1; a zero
+    /// residual gives 0), all steps in order.
     pub residual_history: Vec<f64>,
+    /// The load step (1-based) of each `residual_history` entry.
+    pub history_step: Vec<usize>,
     /// Linear solves done.
     pub iterations: usize,
     /// Remaining spring traction per skin vertex at the solution, N/mm².
@@ -214,22 +227,24 @@ pub fn solve_bivariate(
     let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
     let zeros = vec![0.0; constrained.len()];
     let nodal = |u: &[f64]| -> Vec<[f64; 3]> { (0..nv).map(|v| std::array::from_fn(|c| u[c * n + 3 * v])).collect() };
-    let factorise = |u: &[f64]| -> Result<(DirichletSystem, Factorization)> {
-        let zero = vec![[0.0; 3]; nv];
-        let t = if p.linearised_springs {
-            spring_tangents(springs, &zero, &vec![[0.0; 3]; springs.skull_mm.len()], p.force_scale)?
-        } else {
-            spring_tangents(springs, &nodal(u), bone_displacement_mm, p.force_scale)?
+    let zero_bone = vec![[0.0; 3]; springs.skull_mm.len()];
+    let factorise = |u: &[f64], bone: &[[f64; 3]]| -> Result<(DirichletSystem, Factorization)> {
+        let t = match (p.linearised_springs, p.tangent) {
+            (true, _) | (false, Tangent::Rest) => {
+                spring_tangents(springs, &vec![[0.0; 3]; nv], &zero_bone, p.force_scale)?
+            }
+            (false, Tangent::Current) => spring_tangents(springs, &nodal(u), bone, p.force_scale)?,
+            (false, Tangent::Full) => spring_tangents_with(springs, &nodal(u), bone, p.force_scale, true)?,
         };
         let system = DirichletSystem::new(&system_matrix(&k, &l, &t)?, &constrained)?;
         let lu = Factorization::new(system.k_ff(), FactorizationKind::Lu)?;
         Ok((system, lu))
     };
-    let (mut system, mut lu) = factorise(&vec![0.0; 3 * n])?;
+    let (mut system, mut lu) = factorise(&vec![0.0; 3 * n], &zero_bone)?;
     // R(U) on the free DOFs (the constrained ones stay 0).
-    let residual = |u: &[f64], system: &DirichletSystem| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+    let residual = |u: &[f64], bone: &[[f64; 3]], system: &DirichletSystem| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
         let law = if p.linearised_springs { spring_forces_linearised } else { spring_forces };
-        let f = law(springs, &nodal(u), bone_displacement_mm, p.force_scale)?;
+        let f = law(springs, &nodal(u), bone, p.force_scale)?;
         let loads = surface_loads(&l, &f);
         let mut r = Vec::with_capacity(3 * n);
         for (c, load) in loads.iter().enumerate() {
@@ -238,57 +253,79 @@ pub fn solve_bivariate(
         }
         Ok((system.reduced_rhs(&r, &zeros)?, f))
     };
+    let refactorise = p.tangent != Tangent::Rest && !p.linearised_springs;
     let mut u = vec![0.0; 3 * n];
-    let (mut r, mut f) = residual(&u, &system)?;
-    let r0 = norm(&r);
-    let mut history = vec![if r0 > 0.0 { 1.0 } else { 0.0 }];
+    let (mut history, mut history_step) = (vec![], vec![]);
     let mut iterations = 0;
-    while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
-        if iterations == p.max_iterations {
-            return Err(Error::Numerical(format!(
-                "the bivariate iteration did not converge in {} iterations (relative residuals {:?}; {} springs \
-                 turned over, their bone end moved past the skin end); raise max_iterations, soften the springs \
-                 (force_scale), or use linearised_springs",
-                p.max_iterations,
-                history,
-                turned_over_springs(springs, &nodal(&u), bone_displacement_mm)
-            )));
+    let mut f = vec![[0.0; 3]; nv];
+    let mut bone = zero_bone.clone();
+    // Continuation: the bone move in `load_steps` equal increments, each solved from the last.
+    for step in 1..=p.load_steps {
+        let frac = step as f64 / p.load_steps as f64;
+        bone = bone_displacement_mm.iter().map(|t| t.map(|x| frac * x)).collect();
+        if refactorise && step > 1 {
+            (system, lu) = factorise(&u, &bone)?;
         }
-        if iterations > 0 && p.tangent == Tangent::Current && !p.linearised_springs {
-            (system, lu) = factorise(&u)?;
-        }
-        let du = lu.solve(&r)?;
-        let check = norm(&mat_vec(system.k_ff(), &du).iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>());
-        if !(check <= 1e-6 * norm(&r)) {
-            return Err(Error::Numerical(format!(
-                "the bivariate system is singular (linear-solve residual {check:.3e}): the springs and rigid \
-                 vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
-            )));
-        }
-        // Backtracking: halve the step until the residual drops.
-        let (r_now, mut omega, mut halvings) = (norm(&r), p.relaxation, 0);
-        loop {
-            let mut trial = u.clone();
-            for (g, d) in system.free_dofs().iter().zip(&du) {
-                trial[*g] += omega * d;
+        let mut r;
+        (r, f) = residual(&u, &bone, &system)?;
+        let r0 = norm(&r);
+        history.push(if r0 > 0.0 { 1.0 } else { 0.0 });
+        history_step.push(step);
+        let mut step_iterations = 0;
+        while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
+            if step_iterations == p.max_iterations {
+                let this: Vec<f64> = history.iter().zip(&history_step).filter(|(_, &s)| s == step).map(|(h, _)| *h).collect();
+                return Err(Error::Numerical(format!(
+                    "the bivariate iteration did not converge in {} iterations at load step {step} of {} (relative \
+                     residuals {:?}; {} springs turned over, their bone end moved past the skin end); raise \
+                     max_iterations or load_steps, use tangent Full, soften the springs (force_scale), or use \
+                     linearised_springs",
+                    p.max_iterations,
+                    p.load_steps,
+                    this,
+                    turned_over_springs(springs, &nodal(&u), &bone)
+                )));
             }
-            let (rt, ft) = residual(&trial, &system)?;
-            if norm(&rt) < r_now || halvings >= p.max_halvings {
-                (u, r, f) = (trial, rt, ft);
-                break;
+            if step_iterations > 0 && refactorise {
+                (system, lu) = factorise(&u, &bone)?;
             }
-            omega *= 0.5;
-            halvings += 1;
-        }
-        iterations += 1;
-        let rel = norm(&r) / r0;
-        history.push(rel);
-        if !(rel < 1e6) {
-            return Err(Error::Numerical(format!(
-                "the bivariate iteration diverged (relative residuals {history:?}); lower relaxation or force_scale"
-            )));
+            let du = lu.solve(&r)?;
+            let check = norm(&mat_vec(system.k_ff(), &du).iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>());
+            if !(check <= 1e-6 * norm(&r)) {
+                return Err(Error::Numerical(format!(
+                    "the bivariate system is singular (linear-solve residual {check:.3e}): the springs and rigid \
+                     vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
+                )));
+            }
+            // Backtracking: halve the step until the residual drops.
+            let (r_now, mut omega, mut halvings) = (norm(&r), p.relaxation, 0);
+            loop {
+                let mut trial = u.clone();
+                for (g, d) in system.free_dofs().iter().zip(&du) {
+                    trial[*g] += omega * d;
+                }
+                let (rt, ft) = residual(&trial, &bone, &system)?;
+                if norm(&rt) < r_now || halvings >= p.max_halvings {
+                    (u, r, f) = (trial, rt, ft);
+                    break;
+                }
+                omega *= 0.5;
+                halvings += 1;
+            }
+            iterations += 1;
+            step_iterations += 1;
+            let rel = norm(&r) / r0;
+            history.push(rel);
+            history_step.push(step);
+            if !(rel < 1e6) {
+                return Err(Error::Numerical(format!(
+                    "the bivariate iteration diverged at load step {step} (relative residuals {history:?}); raise \
+                     load_steps, lower relaxation or force_scale"
+                )));
+            }
         }
     }
+    let bone_displacement_mm = &bone;
     let displacement_mm = nodal(&u);
     let stretch = spring_stretch_mm(springs, &displacement_mm, bone_displacement_mm)?;
     let live = || stretch.iter().zip(&springs.springs).filter(|(_, s)| s.stiffness_n_per_mm3 > 0.0).map(|(x, _)| *x);
@@ -299,5 +336,12 @@ pub fn solve_bivariate(
         max_stretch_mm: live().fold(f64::NEG_INFINITY, f64::max).max(0.0),
         min_stretch_mm: live().fold(f64::INFINITY, f64::min).min(0.0),
     };
-    Ok(BivariateSolution { displacement_mm, residual_history: history, iterations, traction_n_per_mm2: f, forces })
+    Ok(BivariateSolution {
+        displacement_mm,
+        residual_history: history,
+        history_step,
+        iterations,
+        traction_n_per_mm2: f,
+        forces,
+    })
 }

@@ -78,7 +78,7 @@ pub struct Spring {
 }
 
 /// Springs between a skin mesh and its topologically identical skull mesh.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpringMesh {
     /// Rest skin positions, mm.
     pub skin_mm: Vec<[f64; 3]>,

@@ -86,14 +86,28 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     );
     let bone: Vec<[f64; 3]> = moved.iter().map(|&m| if m { advance } else { [0.0; 3] }).collect();
     let mut bivariate = vec![];
-    for (alpha, beta, linearised) in [(0.01, 0.02, false), (0.01, 0.02, true), (1.0, 2.0, false), (1.0, 2.0, true)] {
+    let configs: Vec<(f64, f64, bool, Tangent, usize)> = match std::env::var("BIV_CONFIGS").as_deref() {
+        Ok("diag") => vec![
+            (0.01, 0.02, false, Tangent::Current, 1),
+            (0.01, 0.02, false, Tangent::Full, 1),
+            (0.01, 0.02, false, Tangent::Current, 6),
+            (0.01, 0.02, false, Tangent::Full, 6),
+        ],
+        _ => vec![
+            (0.01, 0.02, false, Tangent::Current, 1),
+            (0.01, 0.02, true, Tangent::Current, 1),
+            (1.0, 2.0, false, Tangent::Current, 1),
+            (1.0, 2.0, true, Tangent::Current, 1),
+        ],
+    };
+    for (alpha, beta, linearised, tangent, load_steps) in configs {
         let t2 = Instant::now();
         let ab = AlphaBeta::uniform(face.n_triangles(), alpha, beta);
-        let p = BivariateParams { linearised_springs: linearised, max_iterations: 30, ..Default::default() };
+        let p = BivariateParams { linearised_springs: linearised, max_iterations: 30, tangent, load_steps, ..Default::default() };
         match solve_bivariate(&face, &springs, &bone, &ab, &[], &p) {
             Ok(s) => {
                 eprintln!(
-                    "bivariate α = {alpha}, β = {beta}, linearised {linearised}: {} iterations in {:.1} s, residuals {:?}, forces {:?}",
+                    "bivariate α = {alpha}, β = {beta}, linearised {linearised}, {tangent:?}, {load_steps} steps: {} iterations in {:.1} s, residuals {:?}, forces {:?}",
                     s.iterations,
                     t2.elapsed().as_secs_f64(),
                     s.residual_history.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>(),
@@ -101,7 +115,7 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
                 );
                 bivariate.push(((alpha, beta, linearised), s));
             }
-            Err(e) => eprintln!("bivariate α = {alpha}, β = {beta}, linearised {linearised}: {e}"),
+            Err(e) => eprintln!("bivariate α = {alpha}, β = {beta}, linearised {linearised}, {tangent:?}, {load_steps} steps ({:.1} s): {e}", t2.elapsed().as_secs_f64()),
         }
     }
 

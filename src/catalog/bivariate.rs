@@ -1,0 +1,454 @@
+//! The bivariate model as nodes (thesis §5.3.4.1, §5.3.5.3, §6.4.2): spring stiffness from the
+//! CT (Table 5.5), the spring mesh between skin and skull (eqs. 5.13–5.14), and the iterative
+//! plate–membrane solve under the bone moves of a plan (eq. 6.1), plus a side-by-side table of
+//! two predictions at landmarks.
+
+use super::fn_node::{checked, finite_transform, FnNode};
+use super::Catalog;
+use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::param::{canon_ron, PValue, ParamKind, ParamSpec, Params};
+use crate::port::{Data, PortType as T};
+use faceflow_nodes::bivariate::{
+    alpha_beta_from_masks, build_spring_mesh, build_spring_mesh_uniform, solve_bivariate, stiffness_knots,
+    stiffness_volume_from_ct, AlphaBetaMaskParams, BivariateParams, SpringKind, SpringMesh, SpringParams, Tangent,
+};
+use faceflow_nodes::fem::plate::{PlateMembraneParams, SurfaceElement};
+use faceflow_nodes::segmentation::{TissueRole, TissueTable, DEFAULT_TISSUE_TABLE_RON};
+use faceflow_nodes::surgery::{mask_of_heightfield, nodes_in_mask};
+use faceflow_nodes::{Cell, HeightField, Landmarks, Table, Transform, TriMesh, VectorField, Volume};
+use std::time::Instant;
+
+pub(super) fn register(c: &mut Catalog) {
+    c.register(FnNode::new(stiffness_spec(), run_stiffness));
+    c.register(FnNode::new(springs_spec(), run_springs));
+    c.register(FnNode::new(solve_spec(), run_solve).with_check(check_solve));
+    c.register(FnNode::new(compare_spec(), run_compare).with_check(check_compare));
+}
+
+fn spec(
+    kind: &'static str,
+    doc: &'static str,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    params: Vec<ParamSpec>,
+) -> NodeSpec {
+    NodeSpec {
+        kind,
+        category: "bivariate",
+        doc,
+        version: 1,
+        inputs,
+        outputs,
+        params,
+        weight: 1,
+        cache: CachePolicy::Default,
+    }
+}
+
+fn stiffness_spec() -> NodeSpec {
+    spec(
+        "SpringStiffness",
+        "The spring-stiffness volume c(x) of the bivariate model (Table 5.5, §5.3.5.3): each CT voxel goes to the tissue class of the nearest centroid; rigid classes (bone, metal) get +∞ (no compliance), ignored ones (air) 0, soft voxels the piecewise-linear interpolation in HU of the deformable classes' `spring_stiffness`, times `mpa_per_unit`. Output in MPa (N/mm²) as an F32 volume.",
+        vec![PortSpec::new("ct", T::Volume, "the CT (HU)")],
+        vec![
+            PortSpec::new("stiffness", T::Volume, "c per voxel, MPa (+∞ bone, 0 air)"),
+            PortSpec::new("knots", T::Table, "per tissue class: centroid, role, stiffness"),
+        ],
+        vec![
+            ParamSpec {
+                name: "tissues",
+                kind: ParamKind::Record { type_name: "TissueTable", canon: canon_ron::<TissueTable> },
+                default: Some(PValue::Record(
+                    canon_ron::<TissueTable>(DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses"),
+                )),
+                unit: "",
+                doc: "tissue table with a spring_stiffness column (Table 5.5 by default); usually include(\"tissues.ron\")",
+            },
+            ParamSpec::float("mpa_per_unit", 1e-3, 1e-12, 1e6, "MPa", "MPa per unit of the table's spring_stiffness (the thesis prints 124 and 120 without a unit; 1e-3 reads them as kPa)"),
+        ],
+    )
+}
+
+fn run_stiffness(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let table: TissueTable = ctx.params.record("tissues")?;
+    let knots = checked(stiffness_knots(&table, None, ctx.params.f64("mpa_per_unit")?))?;
+    let vol = checked(stiffness_volume_from_ct(ctx.input::<Volume>("ct")?, &knots))?;
+    let mut t = Table::new(&["centroid_hu", "role", "stiffness_mpa"]);
+    for k in &knots {
+        let role = match k.role {
+            TissueRole::Deformable => "deformable",
+            TissueRole::Rigid => "rigid",
+            TissueRole::Ignored => "ignored",
+        };
+        t.push(vec![Cell::Num(k.centroid_hu), Cell::Text(role.into()), Cell::Num(k.stiffness_mpa)]);
+    }
+    Ok(outputs([("stiffness", Data::Volume(vol)), ("knots", Data::Table(t))]))
+}
+
+fn springs_spec() -> NodeSpec {
+    let d = SpringParams::default();
+    spec(
+        "SpringMesh",
+        "The bivariate model's springs (§5.3.4.1, §9.4): a main spring from each skin vertex to its skull vertex and strut springs to the skull vertices of its one-ring neighbours (skin and skull meshes must share their triangles, as ProjectToSkull makes them). Each spring's stiffness is the series line integral 1/c_k = ∫ dx / c(x) through the `stiffness` volume (eqs. 5.13–5.14, N/mm³; bone adds no compliance, a path without soft tissue gets `rigid_stiffness_n_per_mm3`), or c/ℓ in a uniform medium of `modulus_mpa` when no volume is connected. Springs to skull vertices flagged no_bone, or inside the `detach` mask (tissue not attached to bone: lips over the teeth, §10.4), get stiffness 0.",
+        vec![
+            PortSpec::new("skin", T::TriMesh, "skin surface (e.g. CropMesh of the decimated face)"),
+            PortSpec::new("skull", T::TriMesh, "skull surface under it, same triangles (ProjectToSkull.skull)"),
+            PortSpec::optional("stiffness", T::Volume, "c per voxel, MPa (SpringStiffness.stiffness)"),
+            PortSpec::optional("detach", T::HeightField, "mask on the skull's (φ, z) grid (r > 0.5 inside) whose springs carry no force, e.g. PhantomMasks.not_attached"),
+        ],
+        vec![
+            PortSpec::new("springs", T::SpringMesh, "the springs"),
+            PortSpec::new("stats", T::Table, "spring counts, detached, stiffness and rest-length ranges"),
+        ],
+        vec![
+            ParamSpec::float("modulus_mpa", 0.12, 1e-9, 1e9, "MPa", "uniform tissue modulus when no stiffness volume is connected"),
+            ParamSpec::float("max_step_voxels", d.max_step_voxels, 1e-3, 0.5, "voxels", "line-integral step, in voxels of the smallest spacing"),
+            ParamSpec::bool("strut_springs", d.strut_springs, "add strut springs to the one-ring skull vertices (without them the skin can slide along the skull)"),
+            ParamSpec::float("strut_weight", d.strut_weight, 0.0, 1e6, "", "factor on every strut spring's stiffness"),
+            ParamSpec::float("rigid_stiffness_n_per_mm3", d.rigid_stiffness_n_per_mm3, 1e-9, 1e11, "N/mm³", "stiffness of a spring with no soft tissue on its path (the thesis's c = ∞)"),
+        ],
+    )
+}
+
+fn run_springs(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let skin: &TriMesh = ctx.input("skin")?;
+    let skull: &TriMesh = ctx.input("skull")?;
+    let p = &ctx.params;
+    let sp = SpringParams {
+        max_step_voxels: p.f64("max_step_voxels")?,
+        strut_springs: p.bool("strut_springs")?,
+        strut_weight: p.f64("strut_weight")?,
+        rigid_stiffness_n_per_mm3: p.f64("rigid_stiffness_n_per_mm3")?,
+    };
+    let mut springs = match ctx.input_opt::<Volume>("stiffness")? {
+        Some(v) => checked(build_spring_mesh(skin, skull, v, &sp))?,
+        None => checked(build_spring_mesh_uniform(skin, skull, p.f64("modulus_mpa")?, &sp))?,
+    };
+    let detached = match ctx.input_opt::<HeightField>("detach")? {
+        None => 0,
+        Some(mask) => {
+            let inside: Vec<bool> = mask.r_mm.iter().map(|&r| r > 0.5).collect();
+            let ids: Vec<u32> = (0..skull.n_vertices() as u32).collect();
+            let mut flags = vec![false; skull.n_vertices()];
+            for v in checked(nodes_in_mask(&skull.positions, &ids, mask, &inside))? {
+                flags[v as usize] = true;
+            }
+            checked(springs.detach(&flags))?
+        }
+    };
+    let (main, strut) = springs.counts();
+    let live: Vec<f64> = springs.springs.iter().map(|s| s.stiffness_n_per_mm3).filter(|&c| c > 0.0).collect();
+    let rigid = springs
+        .springs
+        .iter()
+        .filter(|s| s.stiffness_n_per_mm3 > 0.0 && s.series.soft_length_mm == 0.0 && s.kind == SpringKind::Main)
+        .count();
+    let lengths: Vec<f64> =
+        springs.springs.iter().filter(|s| s.kind == SpringKind::Main).map(|s| s.rest_length_mm).collect();
+    let (c_lo, c_hi) = range(&live);
+    let (l_lo, l_hi) = range(&lengths);
+    let mut t = Table::new(&["measure", "value"]);
+    for (k, v) in [
+        ("main_springs", main as f64),
+        ("strut_springs", strut as f64),
+        ("springs_with_force", live.len() as f64),
+        ("detached_springs", detached as f64),
+        ("rigid_main_springs", rigid as f64),
+        ("min_stiffness_n_per_mm3", c_lo),
+        ("max_stiffness_n_per_mm3", c_hi),
+        ("min_main_rest_length_mm", l_lo),
+        ("max_main_rest_length_mm", l_hi),
+    ] {
+        t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
+    }
+    Ok(outputs([("springs", Data::SpringMesh(springs)), ("stats", Data::Table(t))]))
+}
+
+fn range(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
+}
+
+const REGIONS: [(&str, &str); 3] = [("mask_a", "transform_a"), ("mask_b", "transform_b"), ("mask_c", "transform_c")];
+
+fn solve_spec() -> NodeSpec {
+    let d = BivariateParams::default();
+    let ab = AlphaBetaMaskParams::default();
+    let mut inputs = vec![
+        PortSpec::new("springs", T::SpringMesh, "the springs (SpringMesh.springs)"),
+        PortSpec::new("skin", T::TriMesh, "the skin mesh the springs were built on, with its (φ, z) chart"),
+        PortSpec::optional("grid", T::HeightField, "the skull height field the bone masks are on (RangeScan.skull); needed with any mask"),
+    ];
+    let docs = [
+        ("first bone region on `grid` (r > 0.5 inside), e.g. PhantomMasks.le_fort_i", "its rigid move, e.g. SurgicalPlan.le_fort_i"),
+        ("second region (wins over the first), e.g. PhantomMasks.bsso", "its move, e.g. SurgicalPlan.bsso"),
+        ("third region (wins over both), e.g. PhantomMasks.genioplasty", "its move, e.g. SurgicalPlan.genioplasty"),
+    ];
+    for ((m, t), (dm, dt)) in REGIONS.iter().zip(docs) {
+        inputs.push(PortSpec::optional(m, T::HeightField, dm));
+        inputs.push(PortSpec::optional(t, T::Transform, dt));
+    }
+    inputs.push(PortSpec::optional("alpha_mask", T::HeightField, "grey mask in [0, 1] on the skin's (φ, z) grid: α blends from `alpha` (0) to `alpha_in_mask` (1)"));
+    inputs.push(PortSpec::optional("beta_mask", T::HeightField, "likewise for β, on the same grid as alpha_mask"));
+    spec(
+        "SolveBivariate",
+        "The bivariate model's prediction (§3.3.3, §6.4.2): the skin as a plate–membrane surface (stretching α, bending β per triangle; N9* or N12 over the arc-length (φ, z) chart) held on the skull by the springs. Each skull vertex moves by T·x − x of the last region (a, b, c: later wins) whose mask holds it — a transform without its mask moves every skull vertex — and by 0 elsewhere. The spring forces of eq. 6.1, linearly interpolated into surface loads (eqs. 6.2–6.3), are iterated with the plate until they settle: Newton steps A ΔU = R(U) with A = K ⊗ I₃ + L T (T the spring tangent: `rest` once, `current` without the destabilising lateral term of compressed springs, `full` exact), backtracking on ‖R‖, and the bone move applied in `load_steps` increments (continuation) so the skin is pushed ahead of the bone instead of the bone passing through it. Fails with the residual history when it does not converge. Outputs the displaced skin, its displacement as a field (for SampleField / CompareFields), the bone moves, the residual history and spring-force statistics.",
+        inputs,
+        vec![
+            PortSpec::new("skin", T::TriMesh, "displaced skin, chart kept, attribute displacement_mm"),
+            PortSpec::new("displacement", T::VectorField, "skin displacement at the rest skin vertices (mm)"),
+            PortSpec::new("bone", T::VectorField, "bone displacement at the skull vertices (mm)"),
+            PortSpec::new("residuals", T::Table, "per iteration: load step, iteration, ‖R‖/‖R₀‖ of the step"),
+            PortSpec::new("stats", T::Table, "iterations, times, moved skull vertices, spring tractions and stretches"),
+        ],
+        vec![
+            ParamSpec::float("alpha", ab.alpha, 0.0, 1e6, "N/mm", "stretching α outside the α mask (thesis typical 0.01)"),
+            ParamSpec::float("alpha_in_mask", ab.alpha_in_mask, 0.0, 1e6, "N/mm", "α where alpha_mask is 1 (cartilage: nose, ears)"),
+            ParamSpec::float("beta", ab.beta, 0.0, 1e6, "N·mm", "bending β outside the β mask (thesis typical 0.02)"),
+            ParamSpec::float("beta_in_mask", ab.beta_in_mask, 0.0, 1e6, "N·mm", "β where beta_mask is 1"),
+            ParamSpec::choice("element", "n9star", &["n9star", "n12"], "surface element: reduced cubic N9* (the thesis's) or N12 with edge DOFs"),
+            ParamSpec::int("quadrature_order", d.plate.quadrature_order as i64, 2, 16, "", "Gauss points per direction of the collapsed triangle rule"),
+            ParamSpec::float("force_scale", d.force_scale, 1e-9, 1e9, "", "the thesis's k_c on every spring force (eq. 6.1)"),
+            ParamSpec::float("tolerance", d.tolerance, 1e-15, 0.5, "", "stop a load step when ‖R‖ ≤ tolerance · ‖R₀‖"),
+            ParamSpec::int("max_iterations", d.max_iterations as i64, 1, 10_000, "", "Newton iterations allowed per load step"),
+            ParamSpec::float("relaxation", d.relaxation, 1e-6, 1.0, "", "under-relaxation ω of each update"),
+            ParamSpec::choice("tangent", "full", &["full", "current", "rest"], "spring tangent in the matrix: exact (full), without the negative lateral term (current), or the rest tangent factorised once (rest)"),
+            ParamSpec::bool("linearised_springs", d.linearised_springs, "eq. 6.1 linearised about the rest axes: one linear solve, comparable with the linear trivariate model"),
+            ParamSpec::int("max_halvings", d.max_halvings as i64, 0, 40, "", "step halvings of the backtracking line search"),
+            ParamSpec::int("load_steps", 4, 1, 1000, "", "increments of the bone move (continuation)"),
+        ],
+    )
+}
+
+fn check_solve(p: &Params) -> Vec<(&'static str, String)> {
+    let mut out = vec![];
+    if let (Ok("rest"), Ok(false)) = (p.str("tangent"), p.bool("linearised_springs")) {
+        if let Ok(n) = p.i64("max_iterations") {
+            if n < 5 {
+                out.push(("max_iterations", format!("{n} is too few for the rest tangent's linear convergence; give ≥ 5")));
+            }
+        }
+    }
+    out
+}
+
+/// The bone displacement per skull vertex from the masked regions (later wins).
+fn bone_moves(ctx: &Ctx<'_>, skull_mm: &[[f64; 3]]) -> Result<(Vec<[f64; 3]>, usize), NodeError> {
+    let grid = ctx.input_opt::<HeightField>("grid")?;
+    let mut u = vec![[0.0; 3]; skull_mm.len()];
+    let mut moved = vec![false; skull_mm.len()];
+    let ids: Vec<u32> = (0..skull_mm.len() as u32).collect();
+    for (mask_port, tr_port) in REGIONS {
+        let mask = ctx.input_opt::<HeightField>(mask_port)?;
+        let Some(tr) = ctx.input_opt::<Transform>(tr_port)? else {
+            if mask.is_some() {
+                return Err(NodeError::Other(format!(
+                    "`{mask_port}` is connected but `{tr_port}` is not: connect the region's move (e.g. a SurgicalPlan output)"
+                )));
+            }
+            continue;
+        };
+        let tr = finite_transform(tr, tr_port)?;
+        let selected: Vec<u32> = match mask {
+            None => ids.clone(),
+            Some(m) => {
+                let grid = grid.ok_or_else(|| {
+                    NodeError::Other(format!(
+                        "`{mask_port}` needs the `grid` input: connect the skull height field the mask was made on (RangeScan.skull)"
+                    ))
+                })?;
+                let inside = mask_of_heightfield(m, grid)
+                    .map_err(|e| NodeError::Other(format!("input `{mask_port}`: {e}")))?;
+                checked(nodes_in_mask(skull_mm, &ids, grid, &inside))?
+            }
+        };
+        for v in selected {
+            let x = skull_mm[v as usize];
+            let y = tr.apply(x);
+            u[v as usize] = [y[0] - x[0], y[1] - x[1], y[2] - x[2]];
+            moved[v as usize] = true;
+        }
+    }
+    Ok((u, moved.iter().filter(|&&m| m).count()))
+}
+
+/// Grey values of a mask height field (NaN = 0).
+fn grey(m: &HeightField) -> Vec<f64> {
+    m.r_mm.iter().map(|&r| if r.is_finite() { r } else { 0.0 }).collect()
+}
+
+fn same_grid(a: &HeightField, b: &HeightField) -> bool {
+    (a.n_phi, a.n_z, a.phi0_rad, a.dphi_rad, a.z0_mm, a.dz_mm) == (b.n_phi, b.n_z, b.phi0_rad, b.dphi_rad, b.z0_mm, b.dz_mm)
+}
+
+fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let springs: &SpringMesh = ctx.input("springs")?;
+    let skin: &TriMesh = ctx.input("skin")?;
+    let p = &ctx.params;
+    if skin.positions != springs.skin_mm {
+        return Err(NodeError::Other(format!(
+            "the skin mesh ({} vertices) is not the one the springs were built on ({} skin vertices): connect the same mesh to SpringMesh.skin and here",
+            skin.n_vertices(),
+            springs.skin_mm.len()
+        )));
+    }
+    let chart = skin.chart.as_ref().ok_or_else(|| {
+        NodeError::Other("the skin mesh has no (φ, z) chart: take it from RangeScan.face_mesh, Decimate or CropMesh".into())
+    })?;
+    let abp = AlphaBetaMaskParams {
+        alpha: p.f64("alpha")?,
+        alpha_in_mask: p.f64("alpha_in_mask")?,
+        beta: p.f64("beta")?,
+        beta_in_mask: p.f64("beta_in_mask")?,
+    };
+    let (am, bm) = (ctx.input_opt::<HeightField>("alpha_mask")?, ctx.input_opt::<HeightField>("beta_mask")?);
+    if let (Some(a), Some(b)) = (am, bm) {
+        if !same_grid(a, b) {
+            return Err(NodeError::Other(
+                "alpha_mask and beta_mask are on different (φ, z) grids: paint both on the same scan's grid".into(),
+            ));
+        }
+    }
+    let alpha_beta = match am.or(bm) {
+        Some(grid) => {
+            let (ga, gb) = (am.map(grey), bm.map(grey));
+            checked(alpha_beta_from_masks(chart, &skin.triangles, grid, ga.as_deref(), gb.as_deref(), &abp))?
+        }
+        None => {
+            checked(abp.validate())?;
+            faceflow_nodes::bivariate::AlphaBeta::uniform(skin.n_triangles(), abp.alpha, abp.beta)
+        }
+    };
+    let (bone, n_moved) = bone_moves(ctx, &springs.skull_mm)?;
+    let bp = BivariateParams {
+        plate: PlateMembraneParams {
+            element: if p.str("element")? == "n12" { SurfaceElement::N12 } else { SurfaceElement::N9Star },
+            quadrature_order: p.usize("quadrature_order")?,
+        },
+        force_scale: p.f64("force_scale")?,
+        tolerance: p.f64("tolerance")?,
+        max_iterations: p.usize("max_iterations")?,
+        relaxation: p.f64("relaxation")?,
+        tangent: match p.str("tangent")? {
+            "rest" => Tangent::Rest,
+            "current" => Tangent::Current,
+            _ => Tangent::Full,
+        },
+        linearised_springs: p.bool("linearised_springs")?,
+        max_halvings: p.usize("max_halvings")?,
+        load_steps: p.usize("load_steps")?,
+    };
+    (ctx.progress)(0.05, "assembling and iterating");
+    let t0 = Instant::now();
+    let sol = checked(solve_bivariate(skin, springs, &bone, &alpha_beta, &[], &bp))?;
+    let solve_s = t0.elapsed().as_secs_f64();
+
+    let mut moved = skin.clone();
+    for (x, d) in moved.positions.iter_mut().zip(&sol.displacement_mm) {
+        *x = [x[0] + d[0], x[1] + d[1], x[2] + d[2]];
+    }
+    moved.normals = None;
+    let mag = |d: &[f64; 3]| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    moved.attributes.insert("displacement_mm".into(), sol.displacement_mm.iter().map(mag).collect());
+    let mut residuals = Table::new(&["load_step", "iteration", "relative_residual"]);
+    let mut it = 0;
+    for (k, (&r, &s)) in sol.residual_history.iter().zip(&sol.history_step).enumerate() {
+        it = if k > 0 && sol.history_step[k - 1] == s { it + 1 } else { 0 };
+        residuals.push(vec![Cell::Num(s as f64), Cell::Num(it as f64), Cell::Num(r)]);
+    }
+    let mut stats = Table::new(&["measure", "value"]);
+    for (k, v) in [
+        ("skin_vertices", skin.n_vertices() as f64),
+        ("moved_skull_vertices", n_moved as f64),
+        ("load_steps", bp.load_steps as f64),
+        ("iterations", sol.iterations as f64),
+        ("final_relative_residual", *sol.residual_history.last().unwrap_or(&0.0)),
+        ("solve_s", solve_s),
+        ("max_displacement_mm", sol.displacement_mm.iter().map(mag).fold(0.0, f64::max)),
+        ("max_traction_n_per_mm2", sol.forces.max_traction_n_per_mm2),
+        ("mean_traction_n_per_mm2", sol.forces.mean_traction_n_per_mm2),
+        ("max_stretch_mm", sol.forces.max_stretch_mm),
+        ("min_stretch_mm", sol.forces.min_stretch_mm),
+    ] {
+        stats.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
+    }
+    let field = VectorField { positions_mm: springs.skin_mm.clone(), vectors_mm: sol.displacement_mm };
+    let bone_field = VectorField { positions_mm: springs.skull_mm.clone(), vectors_mm: bone };
+    Ok(outputs([
+        ("skin", Data::TriMesh(moved)),
+        ("displacement", Data::VectorField(field)),
+        ("bone", Data::VectorField(bone_field)),
+        ("residuals", Data::Table(residuals)),
+        ("stats", Data::Table(stats)),
+    ]))
+}
+
+fn compare_spec() -> NodeSpec {
+    spec(
+        "CompareFields",
+        "Two displacement fields side by side at landmarks (nearest field point of each, as SampleField): e.g. the bivariate and the trivariate prediction of one surgery. Per landmark: both displacements, their anterior components (−y, LPS), and the magnitude of their difference.",
+        vec![
+            PortSpec::new("a", T::VectorField, "first field, e.g. SolveBivariate.displacement"),
+            PortSpec::new("b", T::VectorField, "second field, e.g. SolveElastic.displacement"),
+            PortSpec::new("landmarks", T::Landmarks, "where to read them"),
+        ],
+        vec![PortSpec::new("table", T::Table, "per landmark: a and b displacement, anterior components, |a − b|")],
+        vec![
+            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
+            ParamSpec { name: "labels", kind: ParamKind::Strs, default: Some(PValue::Strs(vec!["a".into(), "b".into()])), unit: "", doc: "column prefixes for the two fields, e.g. [\"bivariate\", \"trivariate\"]" },
+        ],
+    )
+}
+
+fn check_compare(p: &Params) -> Vec<(&'static str, String)> {
+    match p.strs("labels") {
+        Ok(l) if l.len() != 2 || l[0] == l[1] || l.iter().any(String::is_empty) => {
+            vec![("labels", format!("{l:?}: give two different, non-empty labels"))]
+        }
+        _ => vec![],
+    }
+}
+
+/// The vector of `f` at its point nearest `q`, and that distance.
+fn nearest(f: &VectorField, q: [f64; 3], port: &str) -> Result<([f64; 3], f64), NodeError> {
+    f.positions_mm
+        .iter()
+        .zip(&f.vectors_mm)
+        .map(|(p, u)| (*u, (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>()))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(u, d2)| (u, d2.sqrt()))
+        .ok_or_else(|| NodeError::Other(format!("field `{port}` has no points")))
+}
+
+fn run_compare(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let (a, b): (&VectorField, &VectorField) = (ctx.input("a")?, ctx.input("b")?);
+    let l: &Landmarks = ctx.input("landmarks")?;
+    let names = ctx.params.strs("names")?;
+    let labels = ctx.params.strs("labels")?;
+    let (la, lb) = (&labels[0], &labels[1]);
+    let cols: Vec<String> = ["ux_mm", "uy_mm", "uz_mm", "anterior_mm", "distance_mm"]
+        .iter()
+        .flat_map(|c| [format!("{la}_{c}"), format!("{lb}_{c}")])
+        .collect();
+    let mut header = vec!["landmark"];
+    header.extend(cols.iter().map(String::as_str));
+    header.push("difference_mm");
+    let mut t = Table::new(&header);
+    let wanted: Vec<&str> = if names.is_empty() { l.names() } else { names.iter().map(String::as_str).collect() };
+    for name in wanted {
+        let q = l.get(name).ok_or_else(|| {
+            NodeError::Other(format!("landmark `{name}` is not in the input (it has: {})", l.names().join(", ")))
+        })?;
+        let ((ua, da), (ub, db)) = (nearest(a, q, "a")?, nearest(b, q, "b")?);
+        let mut row = vec![Cell::Text(name.into())];
+        for (x, y) in [(ua[0], ub[0]), (ua[1], ub[1]), (ua[2], ub[2]), (-ua[1], -ub[1]), (da, db)] {
+            row.push(Cell::Num(x));
+            row.push(Cell::Num(y));
+        }
+        row.push(Cell::Num((0..3).map(|c| (ua[c] - ub[c]).powi(2)).sum::<f64>().sqrt()));
+        t.push(row);
+    }
+    Ok(outputs([("table", Data::Table(t))]))
+}
