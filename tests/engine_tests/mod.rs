@@ -1,5 +1,6 @@
 //! The engine's acceptance tests, one module per concern.
 
+mod bivariate;
 mod cache;
 mod common;
 mod corruption;

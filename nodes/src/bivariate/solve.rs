@@ -144,8 +144,10 @@ pub struct SpringForceStats {
 pub struct BivariateSolution {
     /// Skin displacement per vertex, mm.
     pub displacement_mm: Vec<[f64; 3]>,
-    /// `‖R(U_n)‖ / ‖R(U_0)‖` per load step, for n = 0, 1, … (each step starts with 1; a zero
-    /// residual gives 0), all steps in order.
+    /// `‖R(U_n)‖ / ‖R(U_prev)‖` per load step, for n = 0, 1, …, where `U_prev` is the previous
+    /// step's solution under this step's bone move (a step starts at 1, or below 1 when the
+    /// secant predictor `2 U_prev − U_prevprev` starts it closer; a zero residual gives 0), all
+    /// steps in order.
     pub residual_history: Vec<f64>,
     /// The load step (1-based) of each `residual_history` entry.
     pub history_step: Vec<usize>,
@@ -259,17 +261,32 @@ pub fn solve_bivariate(
     let mut iterations = 0;
     let mut f = vec![[0.0; 3]; nv];
     let mut bone = zero_bone.clone();
+    let mut u_before = u.clone();
     // Continuation: the bone move in `load_steps` equal increments, each solved from the last.
     for step in 1..=p.load_steps {
         let frac = step as f64 / p.load_steps as f64;
         bone = bone_displacement_mm.iter().map(|t| t.map(|x| frac * x)).collect();
+        let mut r;
+        (r, f) = residual(&u, &bone, &system)?;
+        // The step's reference residual: the new increment at the last solution. The tolerance
+        // is relative to it, not to the predictor's (possibly round-off sized) residual.
+        let r0 = norm(&r);
+        // Secant predictor: extrapolate the last increment's response when that lowers ‖R‖.
+        if step > 1 {
+            let guess: Vec<f64> = u.iter().zip(&u_before).map(|(a, b)| 2.0 * a - b).collect();
+            let (rg, fg) = residual(&guess, &bone, &system)?;
+            if norm(&rg) < r0 {
+                (u_before, u, r, f) = (u.clone(), guess, rg, fg);
+            } else {
+                u_before = u.clone();
+            }
+        } else {
+            u_before = u.clone();
+        }
         if refactorise && step > 1 {
             (system, lu) = factorise(&u, &bone)?;
         }
-        let mut r;
-        (r, f) = residual(&u, &bone, &system)?;
-        let r0 = norm(&r);
-        history.push(if r0 > 0.0 { 1.0 } else { 0.0 });
+        history.push(if r0 > 0.0 { norm(&r) / r0 } else { 0.0 });
         history_step.push(step);
         let mut step_iterations = 0;
         while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
