@@ -179,10 +179,17 @@ fn solve_spec() -> NodeSpec {
     let mut inputs = vec![
         PortSpec::new("springs", T::SpringMesh, "the springs (SpringMesh.springs)"),
         PortSpec::new("skin", T::TriMesh, "the skin mesh the springs were built on, with its (φ, z) chart"),
-        PortSpec::optional("grid", T::HeightField, "the skull height field the bone masks are on (RangeScan.skull); needed with any mask"),
+        PortSpec::optional(
+            "grid",
+            T::HeightField,
+            "the skull height field the bone masks are on (RangeScan.skull); needed with any mask",
+        ),
     ];
     let docs = [
-        ("first bone region on `grid` (r > 0.5 inside), e.g. PhantomMasks.le_fort_i", "its rigid move, e.g. SurgicalPlan.le_fort_i"),
+        (
+            "first bone region on `grid` (r > 0.5 inside), e.g. PhantomMasks.le_fort_i",
+            "its rigid move, e.g. SurgicalPlan.le_fort_i",
+        ),
         ("second region (wins over the first), e.g. PhantomMasks.bsso", "its move, e.g. SurgicalPlan.bsso"),
         ("third region (wins over both), e.g. PhantomMasks.genioplasty", "its move, e.g. SurgicalPlan.genioplasty"),
     ];
@@ -190,7 +197,11 @@ fn solve_spec() -> NodeSpec {
         inputs.push(PortSpec::optional(m, T::HeightField, dm));
         inputs.push(PortSpec::optional(t, T::Transform, dt));
     }
-    inputs.push(PortSpec::optional("alpha_mask", T::HeightField, "grey mask in [0, 1] on the skin's (φ, z) grid: α blends from `alpha` (0) to `alpha_in_mask` (1)"));
+    inputs.push(PortSpec::optional(
+        "alpha_mask",
+        T::HeightField,
+        "grey mask in [0, 1] on the skin's (φ, z) grid: α blends from `alpha` (0) to `alpha_in_mask` (1)",
+    ));
     inputs.push(PortSpec::optional("beta_mask", T::HeightField, "likewise for β, on the same grid as alpha_mask"));
     spec(
         "SolveBivariate",
@@ -227,7 +238,10 @@ fn check_solve(p: &Params) -> Vec<(&'static str, String)> {
     if let (Ok("rest"), Ok(false)) = (p.str("tangent"), p.bool("linearised_springs")) {
         if let Ok(n) = p.i64("max_iterations") {
             if n < 5 {
-                out.push(("max_iterations", format!("{n} is too few for the rest tangent's linear convergence; give ≥ 5")));
+                out.push((
+                    "max_iterations",
+                    format!("{n} is too few for the rest tangent's linear convergence; give ≥ 5"),
+                ));
             }
         }
     }
@@ -259,8 +273,8 @@ fn bone_moves(ctx: &Ctx<'_>, skull_mm: &[[f64; 3]]) -> Result<(Vec<[f64; 3]>, us
                         "`{mask_port}` needs the `grid` input: connect the skull height field the mask was made on (RangeScan.skull)"
                     ))
                 })?;
-                let inside = mask_of_heightfield(m, grid)
-                    .map_err(|e| NodeError::Other(format!("input `{mask_port}`: {e}")))?;
+                let inside =
+                    mask_of_heightfield(m, grid).map_err(|e| NodeError::Other(format!("input `{mask_port}`: {e}")))?;
                 checked(nodes_in_mask(skull_mm, &ids, grid, &inside))?
             }
         };
@@ -280,7 +294,8 @@ fn grey(m: &HeightField) -> Vec<f64> {
 }
 
 fn same_grid(a: &HeightField, b: &HeightField) -> bool {
-    (a.n_phi, a.n_z, a.phi0_rad, a.dphi_rad, a.z0_mm, a.dz_mm) == (b.n_phi, b.n_z, b.phi0_rad, b.dphi_rad, b.z0_mm, b.dz_mm)
+    (a.n_phi, a.n_z, a.phi0_rad, a.dphi_rad, a.z0_mm, a.dz_mm)
+        == (b.n_phi, b.n_z, b.phi0_rad, b.dphi_rad, b.z0_mm, b.dz_mm)
 }
 
 fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
@@ -295,7 +310,9 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         )));
     }
     let chart = skin.chart.as_ref().ok_or_else(|| {
-        NodeError::Other("the skin mesh has no (φ, z) chart: take it from RangeScan.face_mesh, Decimate or CropMesh".into())
+        NodeError::Other(
+            "the skin mesh has no (φ, z) chart: take it from RangeScan.face_mesh, Decimate or CropMesh".into(),
+        )
     })?;
     let abp = AlphaBetaMaskParams {
         alpha: p.f64("alpha")?,

@@ -120,7 +120,8 @@ fn bivariate_graph_converges_follows_a_uniform_translation_matches_trivariate_an
     // A pure translation t of all bone: u = t on every skin vertex and no spring force. Spring
     // axes and the plate energy are translation invariant, so the only error is round-off.
     let u = field(&engine, &r, "translated");
-    let err = u.vectors_mm.iter().flat_map(|v| (0..3).map(move |c| (v[c] - TRANSLATION_MM[c]).abs())).fold(0.0, f64::max);
+    let err =
+        u.vectors_mm.iter().flat_map(|v| (0..3).map(move |c| (v[c] - TRANSLATION_MM[c]).abs())).fold(0.0, f64::max);
     let tstats = table(&engine, &r, "translated", "stats");
     let traction = stat(&tstats, "max_traction_n_per_mm2");
     eprintln!("uniform translation: max |u − t| = {err:.2e} mm, max traction {traction:.2e} N/mm²");

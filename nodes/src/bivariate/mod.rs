@@ -29,8 +29,8 @@ mod tests;
 mod tests_compare;
 
 pub use self::loads::{
-    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, spring_tangents_with,
-    surface_loads, turned_over_springs,
+    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents,
+    spring_tangents_with, surface_loads, turned_over_springs,
 };
 pub use self::solve::{solve_bivariate, BivariateParams, BivariateSolution, SpringForceStats, Tangent};
 pub use self::springs::{

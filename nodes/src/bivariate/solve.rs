@@ -23,17 +23,33 @@
 //!
 //! Each step is the thesis's loop with `L T U` moved to both sides; its fixed point is the same.
 //! [`Tangent::Rest`] factorises once (`T₀ = k_c Σ c n₀n₀ᵀ`, modified Newton, linear convergence);
-//! [`Tangent::Current`] (default) refactorises at every iterate (Newton), which the phantom needs:
-//! where the bone moves by more than the tissue is thick, the springs turn far from their rest
-//! axes and the rest tangent diverges. `h` halvings (backtracking) keep ‖R‖ decreasing.
+//! [`Tangent::Current`] (default) refactorises at every iterate without the negative lateral
+//! term of compressed springs (linear convergence); [`Tangent::Full`] is the exact Jacobian
+//! (Newton, quadratic convergence near the solution). `h` halvings (backtracking) keep ‖R‖
+//! decreasing.
+//!
+//! **Continuation.** Eq. 6.1 has more than one equilibrium once the bone moves by about the
+//! tissue thickness: a spring whose bone end passes its skin end turns over, and its force then
+//! pulls the skin the wrong way. Applied at once, such a move lets the iteration start with the
+//! bone already past the skin of the shortest springs. It then either lands on the unphysical
+//! equilibrium (on a 10 mm patch, a 12 mm move leaves the skin 7.4 mm *behind* its rest position,
+//! 17 springs turned over) or stalls where a spring's length passes through zero and its force
+//! flips (a cusp of the spring energy, where ‖R‖ has no descent direction): on the phantom with
+//! the thesis's α = 0.01 N/mm, β = 0.02 N·mm and the mandible +6 mm, ‖R‖/‖R₀‖ stays at 2e-3
+//! (current tangent) or 4e-3 (full) after 30 iterations; a stiff skin (α = 1) carries those
+//! vertices along and hides it. `load_steps` applies the move in increments, so the skin is
+//! pushed ahead of the bone (the patch's skin then moves 11 mm forward); from the second step
+//! on, a secant predictor `2 U_k − U_{k−1}` starts each step closer. There, the full tangent
+//! converges quadratically (4 steps: 20 Newton iterations on the 2,350-vertex phantom, each step
+//! to 1e-11), the current one linearly (6 steps: 104 iterations), to the same solution.
 //!
 //! [`spring_tangents`]: super::spring_tangents
 
 use serde::{Deserialize, Serialize};
 
 use super::loads::{
-    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, spring_tangents_with,
-    surface_loads, turned_over_springs,
+    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents,
+    spring_tangents_with, surface_loads, turned_over_springs,
 };
 use super::springs::SpringMesh;
 use super::surface::{arc_length_chart, AlphaBeta};
@@ -291,7 +307,8 @@ pub fn solve_bivariate(
         let mut step_iterations = 0;
         while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
             if step_iterations == p.max_iterations {
-                let this: Vec<f64> = history.iter().zip(&history_step).filter(|(_, &s)| s == step).map(|(h, _)| *h).collect();
+                let this: Vec<f64> =
+                    history.iter().zip(&history_step).filter(|(_, &s)| s == step).map(|(h, _)| *h).collect();
                 return Err(Error::Numerical(format!(
                     "the bivariate iteration did not converge in {} iterations at load step {step} of {} (relative \
                      residuals {:?}; {} springs turned over, their bone end moved past the skin end); raise \

@@ -314,3 +314,43 @@ fn parameters_are_validated() {
     assert!(AlphaBetaMaskParams { alpha: -1.0, ..Default::default() }.validate().is_err());
     assert!(SpringParams::default().validate().is_ok() && BivariateParams::default().validate().is_ok());
 }
+
+#[test]
+fn load_steps_with_the_full_tangent_reach_the_one_shot_equilibrium_in_few_newton_steps() {
+    // Thesis α, β; 10 mm of tissue, the centre bone moved 12 mm towards the skin, past the skin
+    // end of its springs if the skin stayed put.
+    let (skin, skull) = patch(60.0, 50.0);
+    let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
+    let ab = AlphaBeta::uniform(skin.n_triangles(), 0.01, 0.02);
+    let bone = local_move(&skull, 12.0);
+    let once =
+        solve_bivariate(&skin, &m, &bone, &ab, &[], &BivariateParams { max_iterations: 60, ..Default::default() })
+            .unwrap();
+    let p = BivariateParams { tangent: Tangent::Full, load_steps: 6, ..Default::default() };
+    let s = solve_bivariate(&skin, &m, &bone, &ab, &[], &p).unwrap();
+    eprintln!(
+        "at once, current tangent: {} iterations; 6 load steps, full tangent: {} iterations, residuals {:?}",
+        once.iterations, s.iterations, s.residual_history
+    );
+    for step in 1..=6 {
+        let h: Vec<f64> =
+            s.residual_history.iter().zip(&s.history_step).filter(|(_, &k)| k == step).map(|(r, _)| *r).collect();
+        assert!(h.windows(2).all(|w| w[1] < w[0]) && *h.last().unwrap() <= p.tolerance, "step {step}: {h:?}");
+        // Quadratic convergence: the tolerance within a few Newton steps of each increment.
+        assert!(h.len() <= 7, "step {step}: {h:?}");
+    }
+    assert!(s.iterations < once.iterations);
+    let centre = vertex_at(&skin, 0.0, 30.0);
+    let (fwd_once, fwd_steps) = (-once.displacement_mm[centre][1], -s.displacement_mm[centre][1]);
+    let (turned_once, turned_steps) =
+        (turned_over_springs(&m, &once.displacement_mm, &bone), turned_over_springs(&m, &s.displacement_mm, &bone));
+    eprintln!(
+        "centre skin forward: at once {fwd_once:.3} mm ({turned_once} springs turned over), in steps {fwd_steps:.3} mm ({turned_steps})"
+    );
+    // In steps the skin is pushed ahead of the bone: forward by the move less the compression of
+    // its (now shorter) main spring.
+    assert!(fwd_steps > 10.0 && fwd_steps < 12.0, "{fwd_steps}");
+    // At once the iteration settles on the other equilibrium of eq. 6.1: the bone has passed
+    // through the skin, whose turned-over springs hold it behind its rest position.
+    assert!(fwd_once < 0.0 && turned_once > turned_steps, "{fwd_once} {turned_once}");
+}

@@ -99,6 +99,7 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
             (0.01, 0.02, false, Tangent::Full, 6),
         ],
         _ => vec![
+            (0.01, 0.02, false, Tangent::Full, 4),
             (0.01, 0.02, false, Tangent::Current, 1),
             (0.01, 0.02, true, Tangent::Current, 1),
             (1.0, 2.0, false, Tangent::Current, 1),
@@ -108,7 +109,13 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     for (alpha, beta, linearised, tangent, load_steps) in configs {
         let t2 = Instant::now();
         let ab = AlphaBeta::uniform(face.n_triangles(), alpha, beta);
-        let p = BivariateParams { linearised_springs: linearised, max_iterations: 30, tangent, load_steps, ..Default::default() };
+        let p = BivariateParams {
+            linearised_springs: linearised,
+            max_iterations: 30,
+            tangent,
+            load_steps,
+            ..Default::default()
+        };
         match solve_bivariate(&face, &springs, &bone, &ab, &[], &p) {
             Ok(s) => {
                 eprintln!(
@@ -118,6 +125,9 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
                     s.residual_history.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>(),
                     s.forces
                 );
+                let turned = turned_over_springs(&springs, &s.displacement_mm, &bone);
+                let at_rest = turned_over_springs(&springs, &vec![[0.0; 3]; face.n_vertices()], &bone);
+                eprintln!("  springs turned over: {turned} at the solution, {at_rest} with the skin at rest");
                 bivariate.push(((alpha, beta, linearised), s));
             }
             Err(e) => eprintln!("bivariate α = {alpha}, β = {beta}, linearised {linearised}, {tangent:?}, {load_steps} steps ({:.1} s): {e}", t2.elapsed().as_secs_f64()),
