@@ -152,9 +152,9 @@ fn log_springs(
     m: &faceflow_nodes::bivariate::SpringMesh,
 ) -> Result<(), rerun::RecordingStreamError> {
     let live: Vec<_> = m.springs.iter().filter(|s| s.stiffness_n_per_mm3 > 0.0).collect();
-    let strips = live.iter().map(|s| {
-        [m.skin_mm[s.skin as usize].map(|x| x as f32), m.skull_mm[s.skull as usize].map(|x| x as f32)]
-    });
+    let strips = live
+        .iter()
+        .map(|s| [m.skin_mm[s.skin as usize].map(|x| x as f32), m.skull_mm[s.skull as usize].map(|x| x as f32)]);
     let log_c: Vec<f64> = live.iter().map(|s| s.stiffness_n_per_mm3.log10()).collect();
     rec.log(path, &rerun::LineStrips3D::new(strips).with_colors(log_c.iter().map(ramp(&log_c))).with_radii([0.1]))
 }
