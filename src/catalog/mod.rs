@@ -1,6 +1,7 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
 mod bivariate;
+mod bivariate_expressions;
 mod evaluation;
 mod expressions;
 mod fem;
@@ -42,6 +43,7 @@ impl Catalog {
         evaluation::register(&mut c);
         expressions::register(&mut c);
         bivariate::register(&mut c);
+        bivariate_expressions::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

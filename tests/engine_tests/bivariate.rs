@@ -1,7 +1,8 @@
 //! The bivariate nodes through the engine on a coarse phantom: the residual history of the
 //! non-linear solve at the thesis's α, β; a uniform bone translation carried exactly by the
 //! skin; bivariate against trivariate at pogonion for a mandible advance; and a mask on another
-//! grid refused by the node that received it.
+//! grid refused by the node that received it; and action units on the bivariate model,
+//! superposed on its prediction.
 
 use super::common::run_graph;
 use faceflow::catalog::Catalog;
@@ -79,6 +80,10 @@ fn graph() -> String {
             params: {{ names: ["pogonion", "subnasale"], labels: ["bivariate", "trivariate"] }}),
         "shift": (kind: "RigidMove", params: {{ translation_mm: {TRANSLATION_MM:?} }}),
         "translated": (kind: "SolveBivariate", inputs: {{ springs: "springs.springs", skin: "face", transform_a: "shift" }}),
+        "expressions": (kind: "BivariateActionUnitBasis",
+            inputs: {{ springs: "springs.springs", skin: "face", landmarks: "phantom.landmarks", grid: "scan.skull", jaw: "masks.bsso" }}),
+        "smile": (kind: "Superpose", inputs: {{ basis: "expressions.basis", skin: "bivariate.skin" }},
+            params: {{ weights: {{ "lip_corner_puller": 0.7, "jaw_drop": 0.5 }} }}),
         "other_scan": (kind: "RangeScan", inputs: {{ volume: "phantom.ct" }}, params: {{ n_angles: 20, phi_min_deg: -100.0, phi_max_deg: 100.0, slice_step: 4, min_radius_mm: 30.0 }}),
         "other_masks": (kind: "PhantomMasks", inputs: {{ skull: "other_scan.skull" }}, params: {{ out_dir: "other_masks", mandibular_retrusion_mm: 6.0 }}),
         "wrong_grid": (kind: "SolveBivariate",
@@ -144,4 +149,35 @@ fn bivariate_graph_converges_follows_a_uniform_translation_matches_trivariate_an
     eprintln!("{}", table(&engine, &r, "compare", "table").to_markdown());
     assert!((ub[1] - ut[1]).abs() < 0.3, "bivariate {ub:?} vs trivariate {ut:?}");
     assert!(-ub[1] > 5.0 && -ub[1] < 6.0 + 1e-6, "{ub:?}");
+
+    // Expressions on the bivariate model: the post-operative face smiles by superposition.
+    let Data::FieldBasis(basis) = &*output(&engine, &r, "expressions", "basis") else { panic!("not a basis") };
+    let Data::TriMesh(post) = &*output(&engine, &r, "bivariate", "skin") else { panic!("not a mesh") };
+    let Data::TriMesh(smile) = &*output(&engine, &r, "smile", "mesh") else { panic!("not a mesh") };
+    let (k12, k26) = (basis.index_of("lip_corner_puller").unwrap(), basis.index_of("jaw_drop").unwrap());
+    let mut worst = 0.0f64;
+    for (v, (p, q)) in post.positions.iter().zip(&smile.positions).enumerate() {
+        for c in 0..3 {
+            let want = p[c] + 0.7 * basis.field(k12)[3 * v + c] + 0.5 * basis.field(k26)[3 * v + c];
+            worst = worst.max((q[c] - want).abs());
+        }
+    }
+    assert!(worst < 1e-12, "{worst}");
+    let field_at = |k: usize, q: [f64; 3]| {
+        let f = VectorField {
+            positions_mm: basis.rest_mm.clone(),
+            vectors_mm: basis.field(k).chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        };
+        at(&f, q)
+    };
+    // Zygomaticus major pulls the lip corner up, toward its attachment on the zygoma; the jaw
+    // drop moves the chin down.
+    let muscles = faceflow_nodes::expression::default_set::phantom_muscles(&lm).unwrap();
+    let zm = muscles.get("zygomaticus_major_l").unwrap();
+    let corner = field_at(k12, lm.get("cheilion_l").unwrap());
+    let toward: f64 = (0..3).map(|c| corner[c] * (zm.skull_mm[c] - zm.skin_mm[c])).sum();
+    let chin = field_at(k26, pog);
+    eprintln!("lip corner puller at cheilion_l {corner:?} mm; jaw drop at pogonion {chin:?} mm");
+    assert!(corner[2] > 0.0 && toward > 0.0, "{corner:?}");
+    assert!(chin[2] < -1.0, "{chin:?}");
 }

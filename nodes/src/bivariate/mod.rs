@@ -9,6 +9,7 @@
 //! | [`spring_forces`], [`load_interpolation`], [`surface_loads`] | eq. 6.1 tractions, N3-interpolated loads (6.2–6.3) |
 //! | [`alpha_beta_from_masks`], [`arc_length_chart`] | α, β per triangle from (φ, z) masks; surface parameters |
 //! | [`solve_bivariate`] | (modified) Newton iteration until the spring forces settle |
+//! | [`LinearBivariate`] | the linearised model factorised once: one solve per traction / bone-move case |
 //!
 //! Units: lengths mm; c(x) N/mm² (a 1D tissue modulus); spring stiffness `c_k` N/mm³ (traction
 //! per mm of stretch, = c/ℓ for a uniform column); tractions N/mm²; α N/mm; β N·mm (with the
@@ -17,6 +18,7 @@
 // Negated comparisons deliberately reject NaN; index loops mirror the 3×3 tensor notation.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+mod linear;
 mod loads;
 mod solve;
 mod springs;
@@ -28,6 +30,7 @@ mod tests;
 #[cfg(test)]
 mod tests_compare;
 
+pub use self::linear::LinearBivariate;
 pub use self::loads::{
     load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents,
     spring_tangents_with, surface_loads, turned_over_springs,

@@ -176,7 +176,7 @@ pub struct BivariateSolution {
 }
 
 /// `A = K ⊗ I₃ + L T₀` on the component-major layout `c·n + dof`.
-fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Result<SparseMatrix> {
+pub(super) fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Result<SparseMatrix> {
     let n = k.nrows();
     let mut trip = Vec::new();
     for (m, off) in [(k, None), (l, Some(()))] {
@@ -201,6 +201,40 @@ fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Re
     }
     SparseColMat::try_new_from_triplets(3 * n, 3 * n, &trip)
         .map_err(|e| Error::Numerical(format!("bivariate system assembly failed: {e:?}")))
+}
+
+/// The plate–membrane stiffness `K` (per component), the load interpolation `L`, the DOFs per
+/// component `n`, and the constrained rows of the component-major layout `c·n + dof`.
+pub(super) struct PlateSystem {
+    pub k: SparseMatrix,
+    pub l: SparseMatrix,
+    pub n: usize,
+    pub constrained: Vec<usize>,
+}
+
+/// Assembles the skin's [`PlateSystem`] with all DOFs of the `rigid_vertices` (and of edges
+/// between two of them) constrained.
+pub(super) fn plate_system(
+    skin: &TriMesh,
+    alpha_beta: &AlphaBeta,
+    rigid_vertices: &[bool],
+    plate: &PlateMembraneParams,
+) -> Result<PlateSystem> {
+    let nv = skin.n_vertices();
+    let chart = arc_length_chart(skin)?;
+    let surface = alpha_beta.surface_mesh(chart.uv, &skin.triangles)?;
+    let (k, dofs) = assemble_plate_membrane(&surface, plate)?;
+    let n = dofs.n_dofs();
+    let l = load_interpolation(&surface, &dofs, plate)?;
+    let rigid = |v: u32| rigid_vertices.get(v as usize).copied().unwrap_or(false);
+    let mut fixed: Vec<usize> =
+        (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
+    let edges = dofs.edges.boundary_edges().map(|(_, e)| e).chain(dofs.edges.interior_edges().map(|(e, _)| e));
+    fixed.extend(edges.filter_map(|e| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten()));
+    fixed.sort_unstable();
+    fixed.dedup();
+    let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
+    Ok(PlateSystem { k, l, n, constrained })
 }
 
 /// Solves the bivariate model for a bone displacement per skull vertex (mm). `rigid_vertices`
@@ -230,19 +264,7 @@ pub fn solve_bivariate(
     if bone_displacement_mm.iter().flatten().any(|x| !x.is_finite()) {
         return Err(Error::invalid("bone displacement has a non-finite component"));
     }
-    let chart = arc_length_chart(skin)?;
-    let surface = alpha_beta.surface_mesh(chart.uv, &skin.triangles)?;
-    let (k, dofs) = assemble_plate_membrane(&surface, &p.plate)?;
-    let n = dofs.n_dofs();
-    let l = load_interpolation(&surface, &dofs, &p.plate)?;
-    let rigid = |v: u32| rigid_vertices.get(v as usize).copied().unwrap_or(false);
-    let mut fixed: Vec<usize> =
-        (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
-    let edges = dofs.edges.boundary_edges().map(|(_, e)| e).chain(dofs.edges.interior_edges().map(|(e, _)| e));
-    fixed.extend(edges.filter_map(|e| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten()));
-    fixed.sort_unstable();
-    fixed.dedup();
-    let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
+    let PlateSystem { k, l, n, constrained } = plate_system(skin, alpha_beta, rigid_vertices, &p.plate)?;
     let zeros = vec![0.0; constrained.len()];
     let nodal = |u: &[f64]| -> Vec<[f64; 3]> { (0..nv).map(|v| std::array::from_fn(|c| u[c * n + 3 * v])).collect() };
     let zero_bone = vec![[0.0; 3]; springs.skull_mm.len()];

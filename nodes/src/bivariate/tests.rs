@@ -354,3 +354,42 @@ fn load_steps_with_the_full_tangent_reach_the_one_shot_equilibrium_in_few_newton
     // through the skin, whose turned-over springs hold it behind its rest position.
     assert!(fwd_once < 0.0 && turned_once > turned_steps, "{fwd_once} {turned_once}");
 }
+
+#[test]
+fn the_linearised_model_superposes_exactly_and_matches_the_linearised_solve() {
+    let (skin, skull) = patch(60.0, 50.0);
+    let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
+    let (ab, p) = soft_patch_params();
+    let lin = LinearBivariate::new(&skin, &m, &ab, &[], &p).unwrap();
+    let nv = skin.n_vertices();
+    // Two traction fields (N/mm²): a smooth forward pull and an upward one on the left half.
+    let t1: Vec<[f64; 3]> =
+        skin.positions.iter().map(|x| [0.0, -1e-3 * (-(x[2] - 30.0).powi(2) / 200.0).exp(), 0.0]).collect();
+    let t2: Vec<[f64; 3]> = skin.positions.iter().map(|x| [0.0, 0.0, if x[0] > 0.0 { 5e-4 } else { 0.0 }]).collect();
+    let sum: Vec<[f64; 3]> = t1
+        .iter()
+        .zip(&t2)
+        .map(|(a, b)| [0.6 * a[0] + 0.3 * b[0], 0.6 * a[1] + 0.3 * b[1], 0.6 * a[2] + 0.3 * b[2]])
+        .collect();
+    let (u1, u2, us) =
+        (lin.response(&t1, &[]).unwrap(), lin.response(&t2, &[]).unwrap(), lin.response(&sum, &[]).unwrap());
+    let scale = us.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    let err = (0..nv)
+        .flat_map(|v| (0..3).map(move |c| (v, c)))
+        .map(|(v, c)| (0.6 * u1[v][c] + 0.3 * u2[v][c] - us[v][c]).abs())
+        .fold(0.0, f64::max);
+    eprintln!("superposition error {err:.2e} of max |u| {scale:.3e} mm");
+    assert!(scale > 1e-3 && err <= 1e-9 * scale, "{err} vs {scale}");
+    // A uniform bone move: the linearised springs carry the skin along exactly.
+    let delta = [0.3, -0.5, 0.2];
+    let ut = lin.response(&[], &vec![delta; skull.n_vertices()]).unwrap();
+    assert!(ut.iter().flat_map(|u| (0..3).map(move |k| (u[k] - delta[k]).abs())).fold(0.0, f64::max) < 1e-9);
+    // A local bone move: the same as solve_bivariate with linearised springs.
+    let bone = local_move(&skull, 2.0);
+    let direct =
+        solve_bivariate(&skin, &m, &bone, &ab, &[], &BivariateParams { linearised_springs: true, ..p }).unwrap();
+    let ub = lin.response(&[], &bone).unwrap();
+    let d = ub.iter().zip(&direct.displacement_mm).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()));
+    assert!(d.fold(0.0, f64::max) < 1e-9);
+    assert!(lin.response(&t1[1..], &[]).is_err());
+}
