@@ -35,13 +35,14 @@
 //! equilibrium (on a 10 mm patch, a 12 mm move leaves the skin 7.4 mm *behind* its rest position,
 //! 17 springs turned over) or stalls where a spring's length passes through zero and its force
 //! flips (a cusp of the spring energy, where ‖R‖ has no descent direction): on the phantom with
-//! the thesis's α = 0.01 N/mm, β = 0.02 N·mm and the mandible +6 mm, ‖R‖/‖R₀‖ stays at 2e-3
-//! (current tangent) or 4e-3 (full) after 30 iterations; a stiff skin (α = 1) carries those
-//! vertices along and hides it. `load_steps` applies the move in increments, so the skin is
+//! the thesis's α = 0.01 N/mm, β = 0.02 N·mm and the mandible +6 mm, 2 springs start turned
+//! over and ‖R‖/‖R₀‖ stays at 2e-3 (current tangent) or 4e-3 (full) after 30 iterations; a
+//! stiff skin (α = 1) carries those vertices along and hides it. `load_steps` applies the move in increments, so the skin is
 //! pushed ahead of the bone (the patch's skin then moves 11 mm forward); from the second step
-//! on, a secant predictor `2 U_k − U_{k−1}` starts each step closer. There, the full tangent
-//! converges quadratically (4 steps: 20 Newton iterations on the 2,350-vertex phantom, each step
-//! to 1e-11), the current one linearly (6 steps: 104 iterations), to the same solution.
+//! on, a secant predictor `2 U_k − U_{k−1}` starts each step closer. On the phantom no spring
+//! is turned over at the solution; the full tangent converges quadratically (4 steps: 18 Newton
+//! iterations for 2,350 vertices, each step to 1e-10), the current one linearly (6 steps
+//! without the predictor: 104 iterations), to the same solution.
 //!
 //! [`spring_tangents`]: super::spring_tangents
 

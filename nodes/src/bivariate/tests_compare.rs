@@ -21,7 +21,7 @@ fn nearest(points: &[[f64; 3]], ids: impl Iterator<Item = usize>, q: [f64; 3]) -
 }
 
 #[test]
-#[ignore = "builds the phantom, a range scan and both models (about 3 min in debug, mostly the non-linear Newton solves); prints the comparison"]
+#[ignore = "builds the phantom, a range scan and both models (about 4 min in debug, mostly the non-linear Newton solves, one of which stalls by design: the whole move at once); prints the comparison; BIV_CONFIGS=diag or steps for the convergence study"]
 fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     let advance = [0.0, -6.0, 0.0];
     let pp =
