@@ -229,6 +229,7 @@ fn solve_spec() -> NodeSpec {
             ParamSpec::bool("linearised_springs", d.linearised_springs, "eq. 6.1 linearised about the rest axes: one linear solve, comparable with the linear trivariate model"),
             ParamSpec::int("max_halvings", d.max_halvings as i64, 0, 40, "", "step halvings of the backtracking line search"),
             ParamSpec::int("load_steps", 4, 1, 1000, "", "increments of the bone move (continuation)"),
+            ParamSpec::float("step_tolerance_mm", 1e-9, 0.0, 1e-3, "mm", "also end a load step when the largest Newton update is this small (the round-off floor; counted in stats)"),
         ],
     )
 }
@@ -356,6 +357,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         linearised_springs: p.bool("linearised_springs")?,
         max_halvings: p.usize("max_halvings")?,
         load_steps: p.usize("load_steps")?,
+        step_tolerance_mm: p.f64("step_tolerance_mm")?,
     };
     (ctx.progress)(0.05, "assembling and iterating");
     let t0 = Instant::now();
@@ -382,6 +384,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("load_steps", bp.load_steps as f64),
         ("iterations", sol.iterations as f64),
         ("final_relative_residual", *sol.residual_history.last().unwrap_or(&0.0)),
+        ("steps_stopped_on_update", sol.stopped_on_update.len() as f64),
         ("solve_s", solve_s),
         ("max_displacement_mm", sol.displacement_mm.iter().map(mag).fold(0.0, f64::max)),
         ("max_traction_n_per_mm2", sol.forces.max_traction_n_per_mm2),

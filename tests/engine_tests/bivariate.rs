@@ -70,7 +70,7 @@ fn graph() -> String {
         "springs": (kind: "SpringMesh", inputs: {{ skin: "face", skull: "project.skull", stiffness: "stiffness.stiffness", detach: "masks.not_attached" }}),
         "bivariate": (kind: "SolveBivariate",
             inputs: {{ springs: "springs.springs", skin: "face", grid: "scan.skull", mask_b: "masks.bsso", transform_b: "plan.bsso" }},
-            params: {{ alpha: 0.01, beta: 0.02, tolerance: 1e-10 }}),
+            params: {{ alpha: 0.01, beta: 0.02, tolerance: 1e-10, step_tolerance_mm: 0.0 }}),
         "prisms": (kind: "PrismsFromMeshes", inputs: {{ face: "face", skull: "project.skull" }}, params: {{ n_layers: 2, min_thickness_mm: 0.5, youngs_modulus_pa: 3000.0, poisson_ratio: 0.45 }}),
         "fixed": (kind: "PrescribeMasked", inputs: {{ mesh: "prisms", skull: "scan.skull", mask: "masks.rigid" }}, params: {{ free_within_radius_mm: 30.5 }}),
         "mandible": (kind: "PrescribeMasked", inputs: {{ mesh: "prisms", skull: "scan.skull", mask: "masks.bsso", transform: "plan.bsso" }}, params: {{ mode: "transform" }}),

@@ -85,6 +85,10 @@ pub struct BivariateParams {
     /// Continuation: the bone move is applied in this many equal increments, each iterated to
     /// `tolerance` from the previous solution (`max_iterations` per step). Default 1, range 1..=1000.
     pub load_steps: usize,
+    /// A load step also ends when the largest Newton update is at most this (mm): the
+    /// displacement has converged, even where the round-off floor of ‖R‖ lies above `tolerance`
+    /// (penalty-stiff springs beside soft ones). Default 0 (residual criterion only), range [0, 1e-3].
+    pub step_tolerance_mm: f64,
 }
 
 /// The spring tangent in the iteration matrix.
@@ -113,6 +117,7 @@ impl Default for BivariateParams {
             linearised_springs: false,
             max_halvings: 12,
             load_steps: 1,
+            step_tolerance_mm: 0.0,
         }
     }
 }
@@ -132,6 +137,9 @@ impl BivariateParams {
         }
         if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
             return Err(Error::invalid(format!("relaxation {} must be in (0, 1]", self.relaxation)));
+        }
+        if !(0.0..=1e-3).contains(&self.step_tolerance_mm) {
+            return Err(Error::invalid(format!("step_tolerance_mm {} must be in [0, 1e-3]", self.step_tolerance_mm)));
         }
         if !(1..=1000).contains(&self.load_steps) {
             return Err(Error::invalid(format!("load_steps {} must be in 1..=1000", self.load_steps)));
@@ -168,6 +176,9 @@ pub struct BivariateSolution {
     pub residual_history: Vec<f64>,
     /// The load step (1-based) of each `residual_history` entry.
     pub history_step: Vec<usize>,
+    /// Load steps that ended because the Newton update fell below `step_tolerance_mm` (the
+    /// round-off floor) before the residual reached `tolerance`.
+    pub stopped_on_update: Vec<usize>,
     /// Linear solves done.
     pub iterations: usize,
     /// Remaining spring traction per skin vertex at the solution, N/mm².
@@ -298,6 +309,7 @@ pub fn solve_bivariate(
     let mut u = vec![0.0; 3 * n];
     let (mut history, mut history_step) = (vec![], vec![]);
     let mut iterations = 0;
+    let mut stopped_on_update = vec![];
     let mut f = vec![[0.0; 3]; nv];
     let mut bone = zero_bone.clone();
     let mut u_before = u.clone();
@@ -354,6 +366,12 @@ pub fn solve_bivariate(
                      vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
                 )));
             }
+            // Round-off floor: an update this small cannot lower ‖R‖ any further (stiff rigid
+            // springs beside soft ones put the floor above a strict `tolerance`).
+            if du.iter().fold(0.0f64, |a, d| a.max(d.abs())) <= p.step_tolerance_mm {
+                stopped_on_update.push(step);
+                break;
+            }
             // Backtracking: halve the step until the residual drops.
             let (r_now, mut omega, mut halvings) = (norm(&r), p.relaxation, 0);
             loop {
@@ -397,6 +415,7 @@ pub fn solve_bivariate(
         displacement_mm,
         residual_history: history,
         history_step,
+        stopped_on_update,
         iterations,
         traction_n_per_mm2: f,
         forces,

@@ -393,3 +393,27 @@ fn the_linearised_model_superposes_exactly_and_matches_the_linearised_solve() {
     assert!(d.fold(0.0, f64::max) < 1e-9);
     assert!(lin.response(&t1[1..], &[]).is_err());
 }
+
+#[test]
+fn an_unreachable_tolerance_stops_on_the_update_size_when_asked_and_fails_otherwise() {
+    let (skin, skull) = patch(60.0, 50.0);
+    let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
+    let (ab, p) = soft_patch_params();
+    let bone = local_move(&skull, 3.0);
+    // 1e-18 of the first residual is below double round-off: only the update criterion ends it.
+    let strict = BivariateParams { tolerance: 1e-18, max_iterations: 25, ..p.clone() };
+    let e = solve_bivariate(&skin, &m, &bone, &ab, &[], &strict).unwrap_err().to_string();
+    assert!(e.contains("did not converge"), "{e}");
+    let floor = BivariateParams { step_tolerance_mm: 1e-9, ..strict };
+    let s = solve_bivariate(&skin, &m, &bone, &ab, &[], &floor).unwrap();
+    let reference = solve_bivariate(&skin, &m, &bone, &ab, &[], &p).unwrap();
+    assert_eq!(s.stopped_on_update, vec![1]);
+    // Linear convergence (current tangent): an update of 1e-9 mm leaves an error of that order.
+    assert!(*s.residual_history.last().unwrap() < 1e-8, "{:?}", s.residual_history);
+    let d = s
+        .displacement_mm
+        .iter()
+        .zip(&reference.displacement_mm)
+        .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()));
+    assert!(d.fold(0.0, f64::max) < 1e-8);
+}
