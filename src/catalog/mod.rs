@@ -1,5 +1,7 @@
 //! The catalog: every node kind the engine knows, each wrapping a `faceflow-nodes` algorithm.
 
+mod bivariate;
+mod bivariate_expressions;
 mod evaluation;
 mod expressions;
 mod fem;
@@ -42,6 +44,8 @@ impl Catalog {
         evaluation::register(&mut c);
         expressions::register(&mut c);
         scan_model::register(&mut c);
+        bivariate::register(&mut c);
+        bivariate_expressions::register(&mut c);
         c
     }
     /// Adds a kind (tests add their own).

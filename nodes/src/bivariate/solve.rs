@@ -23,17 +23,34 @@
 //!
 //! Each step is the thesis's loop with `L T U` moved to both sides; its fixed point is the same.
 //! [`Tangent::Rest`] factorises once (`T₀ = k_c Σ c n₀n₀ᵀ`, modified Newton, linear convergence);
-//! [`Tangent::Current`] (default) refactorises at every iterate (Newton), which the phantom needs:
-//! where the bone moves by more than the tissue is thick, the springs turn far from their rest
-//! axes and the rest tangent diverges. `h` halvings (backtracking) keep ‖R‖ decreasing.
+//! [`Tangent::Current`] (default) refactorises at every iterate without the negative lateral
+//! term of compressed springs (linear convergence); [`Tangent::Full`] is the exact Jacobian
+//! (Newton, quadratic convergence near the solution). `h` halvings (backtracking) keep ‖R‖
+//! decreasing.
+//!
+//! **Continuation.** Eq. 6.1 has more than one equilibrium once the bone moves by about the
+//! tissue thickness: a spring whose bone end passes its skin end turns over, and its force then
+//! pulls the skin the wrong way. Applied at once, such a move lets the iteration start with the
+//! bone already past the skin of the shortest springs. It then either lands on the unphysical
+//! equilibrium (on a 10 mm patch, a 12 mm move leaves the skin 7.4 mm *behind* its rest position,
+//! 17 springs turned over) or stalls where a spring's length passes through zero and its force
+//! flips (a cusp of the spring energy, where ‖R‖ has no descent direction): on the phantom with
+//! the thesis's α = 0.01 N/mm, β = 0.02 N·mm and the mandible +6 mm, 2 springs start turned
+//! over and ‖R‖/‖R₀‖ stays at 2e-3 (current tangent) or 4e-3 (full) after 30 iterations; a
+//! stiff skin (α = 1) carries those vertices along and hides it. `load_steps` applies the move in increments, so the skin is
+//! pushed ahead of the bone (the patch's skin then moves 11 mm forward); from the second step
+//! on, a secant predictor `2 U_k − U_{k−1}` starts each step closer. On the phantom no spring
+//! is turned over at the solution; the full tangent converges quadratically (4 steps: 18 Newton
+//! iterations for 2,350 vertices, each step to 1e-10), the current one linearly (6 steps
+//! without the predictor: 104 iterations), to the same solution.
 //!
 //! [`spring_tangents`]: super::spring_tangents
 
 use serde::{Deserialize, Serialize};
 
 use super::loads::{
-    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents, surface_loads,
-    turned_over_springs,
+    load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents,
+    spring_tangents_with, surface_loads, turned_over_springs,
 };
 use super::springs::SpringMesh;
 use super::surface::{arc_length_chart, AlphaBeta};
@@ -65,6 +82,13 @@ pub struct BivariateParams {
     pub linearised_springs: bool,
     /// Step halvings allowed when a step does not lower the residual (0 = none). Default 12, range 0..=40.
     pub max_halvings: usize,
+    /// Continuation: the bone move is applied in this many equal increments, each iterated to
+    /// `tolerance` from the previous solution (`max_iterations` per step). Default 1, range 1..=1000.
+    pub load_steps: usize,
+    /// A load step also ends when the largest Newton update is at most this (mm): the
+    /// displacement has converged, even where the round-off floor of ‖R‖ lies above `tolerance`
+    /// (penalty-stiff springs beside soft ones). Default 0 (residual criterion only), range [0, 1e-3].
+    pub step_tolerance_mm: f64,
 }
 
 /// The spring tangent in the iteration matrix.
@@ -76,6 +100,9 @@ pub enum Tangent {
     /// destabilising lateral term of compressed springs): robust for moves comparable to the
     /// tissue thickness.
     Current,
+    /// The exact tangent at the current state, negative lateral term of compressed springs
+    /// included (full Newton, quadratic convergence near the solution); refactorised every iteration.
+    Full,
 }
 
 impl Default for BivariateParams {
@@ -89,6 +116,8 @@ impl Default for BivariateParams {
             tangent: Tangent::Current,
             linearised_springs: false,
             max_halvings: 12,
+            load_steps: 1,
+            step_tolerance_mm: 0.0,
         }
     }
 }
@@ -108,6 +137,12 @@ impl BivariateParams {
         }
         if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
             return Err(Error::invalid(format!("relaxation {} must be in (0, 1]", self.relaxation)));
+        }
+        if !(0.0..=1e-3).contains(&self.step_tolerance_mm) {
+            return Err(Error::invalid(format!("step_tolerance_mm {} must be in [0, 1e-3]", self.step_tolerance_mm)));
+        }
+        if !(1..=1000).contains(&self.load_steps) {
+            return Err(Error::invalid(format!("load_steps {} must be in 1..=1000", self.load_steps)));
         }
         if self.max_halvings > 40 {
             return Err(Error::invalid(format!("max_halvings {} must be in 0..=40", self.max_halvings)));
@@ -134,8 +169,16 @@ pub struct SpringForceStats {
 pub struct BivariateSolution {
     /// Skin displacement per vertex, mm.
     pub displacement_mm: Vec<[f64; 3]>,
-    /// `‖R(U_n)‖ / ‖R(0)‖` for n = 0, 1, …, (first entry 1; empty residual → `[0]`).
+    /// `‖R(U_n)‖ / ‖R(U_prev)‖` per load step, for n = 0, 1, …, where `U_prev` is the previous
+    /// step's solution under this step's bone move (a step starts at 1, or below 1 when the
+    /// secant predictor `2 U_prev − U_prevprev` starts it closer; a zero residual gives 0), all
+    /// steps in order.
     pub residual_history: Vec<f64>,
+    /// The load step (1-based) of each `residual_history` entry.
+    pub history_step: Vec<usize>,
+    /// Load steps that ended because the Newton update fell below `step_tolerance_mm` (the
+    /// round-off floor) before the residual reached `tolerance`.
+    pub stopped_on_update: Vec<usize>,
     /// Linear solves done.
     pub iterations: usize,
     /// Remaining spring traction per skin vertex at the solution, N/mm².
@@ -145,7 +188,7 @@ pub struct BivariateSolution {
 }
 
 /// `A = K ⊗ I₃ + L T₀` on the component-major layout `c·n + dof`.
-fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Result<SparseMatrix> {
+pub(super) fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Result<SparseMatrix> {
     let n = k.nrows();
     let mut trip = Vec::new();
     for (m, off) in [(k, None), (l, Some(()))] {
@@ -170,6 +213,40 @@ fn system_matrix(k: &SparseMatrix, l: &SparseMatrix, t0: &[[[f64; 3]; 3]]) -> Re
     }
     SparseColMat::try_new_from_triplets(3 * n, 3 * n, &trip)
         .map_err(|e| Error::Numerical(format!("bivariate system assembly failed: {e:?}")))
+}
+
+/// The plate–membrane stiffness `K` (per component), the load interpolation `L`, the DOFs per
+/// component `n`, and the constrained rows of the component-major layout `c·n + dof`.
+pub(super) struct PlateSystem {
+    pub k: SparseMatrix,
+    pub l: SparseMatrix,
+    pub n: usize,
+    pub constrained: Vec<usize>,
+}
+
+/// Assembles the skin's [`PlateSystem`] with all DOFs of the `rigid_vertices` (and of edges
+/// between two of them) constrained.
+pub(super) fn plate_system(
+    skin: &TriMesh,
+    alpha_beta: &AlphaBeta,
+    rigid_vertices: &[bool],
+    plate: &PlateMembraneParams,
+) -> Result<PlateSystem> {
+    let nv = skin.n_vertices();
+    let chart = arc_length_chart(skin)?;
+    let surface = alpha_beta.surface_mesh(chart.uv, &skin.triangles)?;
+    let (k, dofs) = assemble_plate_membrane(&surface, plate)?;
+    let n = dofs.n_dofs();
+    let l = load_interpolation(&surface, &dofs, plate)?;
+    let rigid = |v: u32| rigid_vertices.get(v as usize).copied().unwrap_or(false);
+    let mut fixed: Vec<usize> =
+        (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
+    let edges = dofs.edges.boundary_edges().map(|(_, e)| e).chain(dofs.edges.interior_edges().map(|(e, _)| e));
+    fixed.extend(edges.filter_map(|e| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten()));
+    fixed.sort_unstable();
+    fixed.dedup();
+    let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
+    Ok(PlateSystem { k, l, n, constrained })
 }
 
 /// Solves the bivariate model for a bone displacement per skull vertex (mm). `rigid_vertices`
@@ -199,37 +276,27 @@ pub fn solve_bivariate(
     if bone_displacement_mm.iter().flatten().any(|x| !x.is_finite()) {
         return Err(Error::invalid("bone displacement has a non-finite component"));
     }
-    let chart = arc_length_chart(skin)?;
-    let surface = alpha_beta.surface_mesh(chart.uv, &skin.triangles)?;
-    let (k, dofs) = assemble_plate_membrane(&surface, &p.plate)?;
-    let n = dofs.n_dofs();
-    let l = load_interpolation(&surface, &dofs, &p.plate)?;
-    let rigid = |v: u32| rigid_vertices.get(v as usize).copied().unwrap_or(false);
-    let mut fixed: Vec<usize> =
-        (0..nv as u32).filter(|&v| rigid(v)).flat_map(|v| (0..3).map(move |d| 3 * v as usize + d)).collect();
-    let edges = dofs.edges.boundary_edges().map(|(_, e)| e).chain(dofs.edges.interior_edges().map(|(e, _)| e));
-    fixed.extend(edges.filter_map(|e| (rigid(e[0]) && rigid(e[1])).then(|| dofs.edge_dof(e[0], e[1])).flatten()));
-    fixed.sort_unstable();
-    fixed.dedup();
-    let constrained: Vec<usize> = (0..3).flat_map(|c| fixed.iter().map(move |&d| c * n + d)).collect();
+    let PlateSystem { k, l, n, constrained } = plate_system(skin, alpha_beta, rigid_vertices, &p.plate)?;
     let zeros = vec![0.0; constrained.len()];
     let nodal = |u: &[f64]| -> Vec<[f64; 3]> { (0..nv).map(|v| std::array::from_fn(|c| u[c * n + 3 * v])).collect() };
-    let factorise = |u: &[f64]| -> Result<(DirichletSystem, Factorization)> {
-        let zero = vec![[0.0; 3]; nv];
-        let t = if p.linearised_springs {
-            spring_tangents(springs, &zero, &vec![[0.0; 3]; springs.skull_mm.len()], p.force_scale)?
-        } else {
-            spring_tangents(springs, &nodal(u), bone_displacement_mm, p.force_scale)?
+    let zero_bone = vec![[0.0; 3]; springs.skull_mm.len()];
+    let factorise = |u: &[f64], bone: &[[f64; 3]]| -> Result<(DirichletSystem, Factorization)> {
+        let t = match (p.linearised_springs, p.tangent) {
+            (true, _) | (false, Tangent::Rest) => {
+                spring_tangents(springs, &vec![[0.0; 3]; nv], &zero_bone, p.force_scale)?
+            }
+            (false, Tangent::Current) => spring_tangents(springs, &nodal(u), bone, p.force_scale)?,
+            (false, Tangent::Full) => spring_tangents_with(springs, &nodal(u), bone, p.force_scale, true)?,
         };
         let system = DirichletSystem::new(&system_matrix(&k, &l, &t)?, &constrained)?;
         let lu = Factorization::new(system.k_ff(), FactorizationKind::Lu)?;
         Ok((system, lu))
     };
-    let (mut system, mut lu) = factorise(&vec![0.0; 3 * n])?;
+    let (mut system, mut lu) = factorise(&vec![0.0; 3 * n], &zero_bone)?;
     // R(U) on the free DOFs (the constrained ones stay 0).
-    let residual = |u: &[f64], system: &DirichletSystem| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+    let residual = |u: &[f64], bone: &[[f64; 3]], system: &DirichletSystem| -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
         let law = if p.linearised_springs { spring_forces_linearised } else { spring_forces };
-        let f = law(springs, &nodal(u), bone_displacement_mm, p.force_scale)?;
+        let f = law(springs, &nodal(u), bone, p.force_scale)?;
         let loads = surface_loads(&l, &f);
         let mut r = Vec::with_capacity(3 * n);
         for (c, load) in loads.iter().enumerate() {
@@ -238,57 +305,102 @@ pub fn solve_bivariate(
         }
         Ok((system.reduced_rhs(&r, &zeros)?, f))
     };
+    let refactorise = p.tangent != Tangent::Rest && !p.linearised_springs;
     let mut u = vec![0.0; 3 * n];
-    let (mut r, mut f) = residual(&u, &system)?;
-    let r0 = norm(&r);
-    let mut history = vec![if r0 > 0.0 { 1.0 } else { 0.0 }];
+    let (mut history, mut history_step) = (vec![], vec![]);
     let mut iterations = 0;
-    while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
-        if iterations == p.max_iterations {
-            return Err(Error::Numerical(format!(
-                "the bivariate iteration did not converge in {} iterations (relative residuals {:?}; {} springs \
-                 turned over, their bone end moved past the skin end); raise max_iterations, soften the springs \
-                 (force_scale), or use linearised_springs",
-                p.max_iterations,
-                history,
-                turned_over_springs(springs, &nodal(&u), bone_displacement_mm)
-            )));
-        }
-        if iterations > 0 && p.tangent == Tangent::Current && !p.linearised_springs {
-            (system, lu) = factorise(&u)?;
-        }
-        let du = lu.solve(&r)?;
-        let check = norm(&mat_vec(system.k_ff(), &du).iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>());
-        if !(check <= 1e-6 * norm(&r)) {
-            return Err(Error::Numerical(format!(
-                "the bivariate system is singular (linear-solve residual {check:.3e}): the springs and rigid \
-                 vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
-            )));
-        }
-        // Backtracking: halve the step until the residual drops.
-        let (r_now, mut omega, mut halvings) = (norm(&r), p.relaxation, 0);
-        loop {
-            let mut trial = u.clone();
-            for (g, d) in system.free_dofs().iter().zip(&du) {
-                trial[*g] += omega * d;
+    let mut stopped_on_update = vec![];
+    let mut f = vec![[0.0; 3]; nv];
+    let mut bone = zero_bone.clone();
+    let mut u_before = u.clone();
+    // Continuation: the bone move in `load_steps` equal increments, each solved from the last.
+    for step in 1..=p.load_steps {
+        let frac = step as f64 / p.load_steps as f64;
+        bone = bone_displacement_mm.iter().map(|t| t.map(|x| frac * x)).collect();
+        let mut r;
+        (r, f) = residual(&u, &bone, &system)?;
+        // The step's reference residual: the new increment at the last solution. The tolerance
+        // is relative to it, not to the predictor's (possibly round-off sized) residual.
+        let r0 = norm(&r);
+        // Secant predictor: extrapolate the last increment's response when that lowers ‖R‖.
+        if step > 1 {
+            let guess: Vec<f64> = u.iter().zip(&u_before).map(|(a, b)| 2.0 * a - b).collect();
+            let (rg, fg) = residual(&guess, &bone, &system)?;
+            if norm(&rg) < r0 {
+                (u_before, u, r, f) = (u.clone(), guess, rg, fg);
+            } else {
+                u_before = u.clone();
             }
-            let (rt, ft) = residual(&trial, &system)?;
-            if norm(&rt) < r_now || halvings >= p.max_halvings {
-                (u, r, f) = (trial, rt, ft);
+        } else {
+            u_before = u.clone();
+        }
+        if refactorise && step > 1 {
+            (system, lu) = factorise(&u, &bone)?;
+        }
+        history.push(if r0 > 0.0 { norm(&r) / r0 } else { 0.0 });
+        history_step.push(step);
+        let mut step_iterations = 0;
+        while r0 > 0.0 && *history.last().unwrap_or(&0.0) > p.tolerance {
+            if step_iterations == p.max_iterations {
+                let this: Vec<f64> =
+                    history.iter().zip(&history_step).filter(|(_, &s)| s == step).map(|(h, _)| *h).collect();
+                return Err(Error::Numerical(format!(
+                    "the bivariate iteration did not converge in {} iterations at load step {step} of {} (relative \
+                     residuals {:?}; {} springs turned over, their bone end moved past the skin end); raise \
+                     max_iterations or load_steps, use tangent Full, soften the springs (force_scale), or use \
+                     linearised_springs",
+                    p.max_iterations,
+                    p.load_steps,
+                    this,
+                    turned_over_springs(springs, &nodal(&u), &bone)
+                )));
+            }
+            if step_iterations > 0 && refactorise {
+                (system, lu) = factorise(&u, &bone)?;
+            }
+            let du = lu.solve(&r)?;
+            let check = norm(&mat_vec(system.k_ff(), &du).iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>());
+            if !(check <= 1e-6 * norm(&r)) {
+                return Err(Error::Numerical(format!(
+                    "the bivariate system is singular (linear-solve residual {check:.3e}): the springs and rigid \
+                     vertices do not hold the skin; enable strut springs, or mark rigid skin vertices"
+                )));
+            }
+            // Round-off floor: an update this small cannot lower ‖R‖ any further (stiff rigid
+            // springs beside soft ones put the floor above a strict `tolerance`).
+            if du.iter().fold(0.0f64, |a, d| a.max(d.abs())) <= p.step_tolerance_mm {
+                stopped_on_update.push(step);
                 break;
             }
-            omega *= 0.5;
-            halvings += 1;
-        }
-        iterations += 1;
-        let rel = norm(&r) / r0;
-        history.push(rel);
-        if !(rel < 1e6) {
-            return Err(Error::Numerical(format!(
-                "the bivariate iteration diverged (relative residuals {history:?}); lower relaxation or force_scale"
-            )));
+            // Backtracking: halve the step until the residual drops.
+            let (r_now, mut omega, mut halvings) = (norm(&r), p.relaxation, 0);
+            loop {
+                let mut trial = u.clone();
+                for (g, d) in system.free_dofs().iter().zip(&du) {
+                    trial[*g] += omega * d;
+                }
+                let (rt, ft) = residual(&trial, &bone, &system)?;
+                if norm(&rt) < r_now || halvings >= p.max_halvings {
+                    (u, r, f) = (trial, rt, ft);
+                    break;
+                }
+                omega *= 0.5;
+                halvings += 1;
+            }
+            iterations += 1;
+            step_iterations += 1;
+            let rel = norm(&r) / r0;
+            history.push(rel);
+            history_step.push(step);
+            if !(rel < 1e6) {
+                return Err(Error::Numerical(format!(
+                    "the bivariate iteration diverged at load step {step} (relative residuals {history:?}); raise \
+                     load_steps, lower relaxation or force_scale"
+                )));
+            }
         }
     }
+    let bone_displacement_mm = &bone;
     let displacement_mm = nodal(&u);
     let stretch = spring_stretch_mm(springs, &displacement_mm, bone_displacement_mm)?;
     let live = || stretch.iter().zip(&springs.springs).filter(|(_, s)| s.stiffness_n_per_mm3 > 0.0).map(|(x, _)| *x);
@@ -299,5 +411,13 @@ pub fn solve_bivariate(
         max_stretch_mm: live().fold(f64::NEG_INFINITY, f64::max).max(0.0),
         min_stretch_mm: live().fold(f64::INFINITY, f64::min).min(0.0),
     };
-    Ok(BivariateSolution { displacement_mm, residual_history: history, iterations, traction_n_per_mm2: f, forces })
+    Ok(BivariateSolution {
+        displacement_mm,
+        residual_history: history,
+        history_step,
+        stopped_on_update,
+        iterations,
+        traction_n_per_mm2: f,
+        forces,
+    })
 }

@@ -314,3 +314,106 @@ fn parameters_are_validated() {
     assert!(AlphaBetaMaskParams { alpha: -1.0, ..Default::default() }.validate().is_err());
     assert!(SpringParams::default().validate().is_ok() && BivariateParams::default().validate().is_ok());
 }
+
+#[test]
+fn load_steps_with_the_full_tangent_reach_the_one_shot_equilibrium_in_few_newton_steps() {
+    // Thesis α, β; 10 mm of tissue, the centre bone moved 12 mm towards the skin, past the skin
+    // end of its springs if the skin stayed put.
+    let (skin, skull) = patch(60.0, 50.0);
+    let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
+    let ab = AlphaBeta::uniform(skin.n_triangles(), 0.01, 0.02);
+    let bone = local_move(&skull, 12.0);
+    let once =
+        solve_bivariate(&skin, &m, &bone, &ab, &[], &BivariateParams { max_iterations: 60, ..Default::default() })
+            .unwrap();
+    let p = BivariateParams { tangent: Tangent::Full, load_steps: 6, ..Default::default() };
+    let s = solve_bivariate(&skin, &m, &bone, &ab, &[], &p).unwrap();
+    eprintln!(
+        "at once, current tangent: {} iterations; 6 load steps, full tangent: {} iterations, residuals {:?}",
+        once.iterations, s.iterations, s.residual_history
+    );
+    for step in 1..=6 {
+        let h: Vec<f64> =
+            s.residual_history.iter().zip(&s.history_step).filter(|(_, &k)| k == step).map(|(r, _)| *r).collect();
+        assert!(h.windows(2).all(|w| w[1] < w[0]) && *h.last().unwrap() <= p.tolerance, "step {step}: {h:?}");
+        // Quadratic convergence: the tolerance within a few Newton steps of each increment.
+        assert!(h.len() <= 7, "step {step}: {h:?}");
+    }
+    assert!(s.iterations < once.iterations);
+    let centre = vertex_at(&skin, 0.0, 30.0);
+    let (fwd_once, fwd_steps) = (-once.displacement_mm[centre][1], -s.displacement_mm[centre][1]);
+    let (turned_once, turned_steps) =
+        (turned_over_springs(&m, &once.displacement_mm, &bone), turned_over_springs(&m, &s.displacement_mm, &bone));
+    eprintln!(
+        "centre skin forward: at once {fwd_once:.3} mm ({turned_once} springs turned over), in steps {fwd_steps:.3} mm ({turned_steps})"
+    );
+    // In steps the skin is pushed ahead of the bone: forward by the move less the compression of
+    // its (now shorter) main spring.
+    assert!(fwd_steps > 10.0 && fwd_steps < 12.0, "{fwd_steps}");
+    // At once the iteration settles on the other equilibrium of eq. 6.1: the bone has passed
+    // through the skin, whose turned-over springs hold it behind its rest position.
+    assert!(fwd_once < 0.0 && turned_once > turned_steps, "{fwd_once} {turned_once}");
+}
+
+#[test]
+fn the_linearised_model_superposes_exactly_and_matches_the_linearised_solve() {
+    let (skin, skull) = patch(60.0, 50.0);
+    let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
+    let (ab, p) = soft_patch_params();
+    let lin = LinearBivariate::new(&skin, &m, &ab, &[], &p).unwrap();
+    let nv = skin.n_vertices();
+    // Two traction fields (N/mm²): a smooth forward pull and an upward one on the left half.
+    let t1: Vec<[f64; 3]> =
+        skin.positions.iter().map(|x| [0.0, -1e-3 * (-(x[2] - 30.0).powi(2) / 200.0).exp(), 0.0]).collect();
+    let t2: Vec<[f64; 3]> = skin.positions.iter().map(|x| [0.0, 0.0, if x[0] > 0.0 { 5e-4 } else { 0.0 }]).collect();
+    let sum: Vec<[f64; 3]> = t1
+        .iter()
+        .zip(&t2)
+        .map(|(a, b)| [0.6 * a[0] + 0.3 * b[0], 0.6 * a[1] + 0.3 * b[1], 0.6 * a[2] + 0.3 * b[2]])
+        .collect();
+    let (u1, u2, us) =
+        (lin.response(&t1, &[]).unwrap(), lin.response(&t2, &[]).unwrap(), lin.response(&sum, &[]).unwrap());
+    let scale = us.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    let err = (0..nv)
+        .flat_map(|v| (0..3).map(move |c| (v, c)))
+        .map(|(v, c)| (0.6 * u1[v][c] + 0.3 * u2[v][c] - us[v][c]).abs())
+        .fold(0.0, f64::max);
+    eprintln!("superposition error {err:.2e} of max |u| {scale:.3e} mm");
+    assert!(scale > 1e-3 && err <= 1e-9 * scale, "{err} vs {scale}");
+    // A uniform bone move: the linearised springs carry the skin along exactly.
+    let delta = [0.3, -0.5, 0.2];
+    let ut = lin.response(&[], &vec![delta; skull.n_vertices()]).unwrap();
+    assert!(ut.iter().flat_map(|u| (0..3).map(move |k| (u[k] - delta[k]).abs())).fold(0.0, f64::max) < 1e-9);
+    // A local bone move: the same as solve_bivariate with linearised springs.
+    let bone = local_move(&skull, 2.0);
+    let direct =
+        solve_bivariate(&skin, &m, &bone, &ab, &[], &BivariateParams { linearised_springs: true, ..p }).unwrap();
+    let ub = lin.response(&[], &bone).unwrap();
+    let d = ub.iter().zip(&direct.displacement_mm).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()));
+    assert!(d.fold(0.0, f64::max) < 1e-9);
+    assert!(lin.response(&t1[1..], &[]).is_err());
+}
+
+#[test]
+fn an_unreachable_tolerance_stops_on_the_update_size_when_asked_and_fails_otherwise() {
+    let (skin, skull) = patch(60.0, 50.0);
+    let m = build_spring_mesh_uniform(&skin, &skull, 0.1, &SpringParams::default()).unwrap();
+    let (ab, p) = soft_patch_params();
+    let bone = local_move(&skull, 3.0);
+    // 1e-18 of the first residual is below double round-off: only the update criterion ends it.
+    let strict = BivariateParams { tolerance: 1e-18, max_iterations: 25, ..p.clone() };
+    let e = solve_bivariate(&skin, &m, &bone, &ab, &[], &strict).unwrap_err().to_string();
+    assert!(e.contains("did not converge"), "{e}");
+    let floor = BivariateParams { step_tolerance_mm: 1e-9, ..strict };
+    let s = solve_bivariate(&skin, &m, &bone, &ab, &[], &floor).unwrap();
+    let reference = solve_bivariate(&skin, &m, &bone, &ab, &[], &p).unwrap();
+    assert_eq!(s.stopped_on_update, vec![1]);
+    // Linear convergence (current tangent): an update of 1e-9 mm leaves an error of that order.
+    assert!(*s.residual_history.last().unwrap() < 1e-8, "{:?}", s.residual_history);
+    let d = s
+        .displacement_mm
+        .iter()
+        .zip(&reference.displacement_mm)
+        .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()));
+    assert!(d.fold(0.0, f64::max) < 1e-8);
+}

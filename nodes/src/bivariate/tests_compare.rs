@@ -21,7 +21,7 @@ fn nearest(points: &[[f64; 3]], ids: impl Iterator<Item = usize>, q: [f64; 3]) -
 }
 
 #[test]
-#[ignore = "builds the phantom, a range scan and both models (about 3 min in debug, mostly the non-linear Newton solves); prints the comparison"]
+#[ignore = "builds the phantom, a range scan and both models (about 4 min in debug, mostly the non-linear Newton solves, one of which stalls by design: the whole move at once); prints the comparison; BIV_CONFIGS=diag or steps for the convergence study"]
 fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     let advance = [0.0, -6.0, 0.0];
     let pp =
@@ -86,22 +86,51 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
     );
     let bone: Vec<[f64; 3]> = moved.iter().map(|&m| if m { advance } else { [0.0; 3] }).collect();
     let mut bivariate = vec![];
-    for (alpha, beta, linearised) in [(0.01, 0.02, false), (0.01, 0.02, true), (1.0, 2.0, false), (1.0, 2.0, true)] {
+    let configs: Vec<(f64, f64, bool, Tangent, usize)> = match std::env::var("BIV_CONFIGS").as_deref() {
+        Ok("steps") => vec![
+            (0.01, 0.02, false, Tangent::Full, 2),
+            (0.01, 0.02, false, Tangent::Full, 3),
+            (0.01, 0.02, false, Tangent::Full, 4),
+        ],
+        Ok("diag") => vec![
+            (0.01, 0.02, false, Tangent::Current, 1),
+            (0.01, 0.02, false, Tangent::Full, 1),
+            (0.01, 0.02, false, Tangent::Current, 6),
+            (0.01, 0.02, false, Tangent::Full, 6),
+        ],
+        _ => vec![
+            (0.01, 0.02, false, Tangent::Full, 4),
+            (0.01, 0.02, false, Tangent::Current, 1),
+            (0.01, 0.02, true, Tangent::Current, 1),
+            (1.0, 2.0, false, Tangent::Current, 1),
+            (1.0, 2.0, true, Tangent::Current, 1),
+        ],
+    };
+    for (alpha, beta, linearised, tangent, load_steps) in configs {
         let t2 = Instant::now();
         let ab = AlphaBeta::uniform(face.n_triangles(), alpha, beta);
-        let p = BivariateParams { linearised_springs: linearised, max_iterations: 30, ..Default::default() };
+        let p = BivariateParams {
+            linearised_springs: linearised,
+            max_iterations: 30,
+            tangent,
+            load_steps,
+            ..Default::default()
+        };
         match solve_bivariate(&face, &springs, &bone, &ab, &[], &p) {
             Ok(s) => {
                 eprintln!(
-                    "bivariate α = {alpha}, β = {beta}, linearised {linearised}: {} iterations in {:.1} s, residuals {:?}, forces {:?}",
+                    "bivariate α = {alpha}, β = {beta}, linearised {linearised}, {tangent:?}, {load_steps} steps: {} iterations in {:.1} s, residuals {:?}, forces {:?}",
                     s.iterations,
                     t2.elapsed().as_secs_f64(),
                     s.residual_history.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>(),
                     s.forces
                 );
+                let turned = turned_over_springs(&springs, &s.displacement_mm, &bone);
+                let at_rest = turned_over_springs(&springs, &vec![[0.0; 3]; face.n_vertices()], &bone);
+                eprintln!("  springs turned over: {turned} at the solution, {at_rest} with the skin at rest");
                 bivariate.push(((alpha, beta, linearised), s));
             }
-            Err(e) => eprintln!("bivariate α = {alpha}, β = {beta}, linearised {linearised}: {e}"),
+            Err(e) => eprintln!("bivariate α = {alpha}, β = {beta}, linearised {linearised}, {tangent:?}, {load_steps} steps ({:.1} s): {e}", t2.elapsed().as_secs_f64()),
         }
     }
 
@@ -139,5 +168,5 @@ fn bivariate_and_trivariate_predictions_of_a_mandible_advance() {
             );
         }
     }
-    assert!(bivariate.iter().any(|((_, _, lin), _)| *lin), "the linearised solve must converge");
+    assert!(!bivariate.is_empty(), "no bivariate configuration converged");
 }
