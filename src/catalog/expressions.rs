@@ -57,7 +57,7 @@ fn muscles_param() -> ParamSpec {
         kind: ParamKind::Record { type_name: "MuscleSet", canon: canon_ron::<MuscleSet> },
         default: Some(PValue::Record(NO_MUSCLES.into())),
         unit: "",
-        doc: "muscle file MuscleSet(muscles: [(name, kind, skull_mm, skin_mm, width_mm, shape_k, stress_pa)]) (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default 27 muscles placed from the `landmarks` input",
+        doc: "muscle file MuscleSet(muscles: [(name, kind, skull_mm, skin_mm, width_mm, shape_k, stress_pa)]) (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default 33 muscles placed from the `landmarks` input",
     }
 }
 
@@ -79,7 +79,7 @@ fn muscle_set(ctx: &Ctx<'_>) -> Result<MuscleSet, NodeError> {
 fn muscles_spec() -> NodeSpec {
     spec(
         "Muscles",
-        "The muscle set (§19.1–19.2): from a muscle file, or the phantom's default 27 muscles placed from its landmarks (mirror symmetric about the mid-sagittal plane). Outputs the fibre ends as landmarks (<muscle>_skull, <muscle>_skin) for viewing and a table; `path` also writes the set as an editable RON muscle file.",
+        "The muscle set (§19.1–19.2): from a muscle file, or the phantom's default 33 muscles placed from its landmarks (mirror symmetric about the mid-sagittal plane). Outputs the fibre ends as landmarks (<muscle>_skull, <muscle>_skin) for viewing and a table; `path` also writes the set as an editable RON muscle file.",
         vec![PortSpec::optional("landmarks", T::Landmarks, "phantom landmarks (for the default set)")],
         vec![
             PortSpec::new("fibres", T::Landmarks, "skull and skin attachment of every muscle (mm)"),

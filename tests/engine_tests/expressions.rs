@@ -163,6 +163,22 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
         assert!(u[2] > 0.3, "{au}: {u:?}");
     }
 
+    // The eye region (AU5–7): the orbital ring of orbicularis oculi lifts the cheek below the
+    // eye, levator palpebrae lifts the skin over the upper lid, and the palpebral ring draws the
+    // skin around the fissure toward the eye's centre.
+    for side in ["l", "r"] {
+        let ex = lm.get(&format!("exocanthion_{side}")).unwrap();
+        let eye = [ex[0] - 9.8 * ex[0].signum(), ex[1] - 5.0, ex[2]];
+        let (cheek, _) = nearest(&b.rest_mm, [eye[0], eye[1], eye[2] - 16.0]);
+        let u = field_at(&b, "cheek_raiser", cheek);
+        eprintln!("cheek_raiser below eye {side}: {u:?} mm");
+        assert!(u[2] > 0.1, "cheek_raiser {side}: {u:?}");
+        let (lid, _) = nearest(&b.rest_mm, [eye[0], eye[1], eye[2] + 7.0]);
+        let u = field_at(&b, "upper_lid_raiser", lid);
+        eprintln!("upper_lid_raiser over eye {side}: {u:?} mm");
+        assert!(u[2] > 0.05, "upper_lid_raiser {side}: {u:?}");
+    }
+
     // Jaw drop (AU26, 5°): the chin follows the mandible's rotation about the condylar axis,
     // |u| ≈ θ · lever arm (first order), pointing down and back.
     let (cl, cr) = (lm.get("condyle_l").unwrap(), lm.get("condyle_r").unwrap());

@@ -1,9 +1,10 @@
 //! The default muscle set of the phantom, placed from its landmarks (§19.2 done procedurally).
 //!
-//! 27 muscles: 12 bilateral pairs (frontalis pars medialis and lateralis, corrugator, levator
+//! 33 muscles: 15 bilateral pairs (frontalis pars medialis and lateralis, corrugator, levator
 //! labii superioris alaeque nasi, levator labii superioris, zygomaticus minor and major, levator
-//! anguli oris, risorius, buccinator, depressor anguli oris, depressor labii inferioris) and the
-//! midline procerus, mentalis and orbicularis oris. Each attachment is a landmark plus an offset
+//! anguli oris, risorius, buccinator, depressor anguli oris, depressor labii inferioris, levator
+//! palpebrae superioris, and orbicularis oculi's orbital and palpebral rings as sphincters about
+//! the eye) and the midline procerus, mentalis and orbicularis oris. Each attachment is a landmark plus an offset
 //! (mm) read off the phantom's anatomy; the left muscles are built from the left landmarks and the
 //! right ones are their exact mirror images about the mid-sagittal plane `x = x₀` (the mean x of
 //! glabella, nasion, subnasale and labrale superius), so the set is mirror symmetric by
@@ -107,7 +108,28 @@ pub fn phantom_muscles(lm: &Landmarks) -> Result<MuscleSet> {
             8.0,
         ),
     ];
-    let mut muscles = Vec::with_capacity(27);
+    // The eye (§19.5, AU5–7): its centre lies 12 mm behind the exocanthion, toward the midline
+    // (the phantom places the exocanthion on the skin along (0.82, −0.57, 0) from it).
+    let eye = at(ex, [-9.8 * (ex[0] - x0).signum(), 6.8, 0.0]);
+    let sphincter = |name: &str, centre: V, semi_axes_mm: [f64; 2], width_mm: f64| Muscle {
+        name: name.into(),
+        kind: MuscleKind::Sphincter { semi_axes_mm },
+        skull_mm: at(centre, [0.0, 30.0, 0.0]),
+        skin_mm: centre,
+        width_mm,
+        shape_k: 1.0,
+        stress_pa: DEFAULT_STRESS_PA,
+    };
+    let mut left = left;
+    left.extend([
+        // Levator palpebrae superioris: from the orbit roof behind the eye to the upper lid (its
+        // skin end lies beyond the lid, so the lid is inside the longitudinal weight).
+        linear("levator_palpebrae_l", at(eye, [0.0, 12.0, 28.0]), at(eye, [0.0, -20.0, 4.0]), 8.0),
+        // Orbicularis oculi: the orbital ring (cheek raiser) and the lids (lid tightener).
+        sphincter("orbicularis_oculi_orbital_l", at(eye, [0.0, -10.0, 0.0]), [24.0, 20.0], 14.0),
+        sphincter("orbicularis_oculi_palpebral_l", at(eye, [0.0, -12.0, 0.0]), [14.0, 9.0], 9.0),
+    ]);
+    let mut muscles = Vec::with_capacity(33);
     for m in &left {
         muscles.push(m.clone());
         muscles.push(mirror_muscle(m, x0, &format!("{}_r", m.name.trim_end_matches("_l"))));

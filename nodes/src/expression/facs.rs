@@ -2,10 +2,10 @@
 //!
 //! Action units are keyed by **name** (the thesis's Table 7.1 numbers are shifted by one from
 //! AU19 on); `number` is the standard FACS number. The default table holds the units whose
-//! muscles the default set models ([`super::default_set`]); eye-region units (AU5 upper lid
-//! raiser, AU6 cheek raiser = orbicularis oculi, AU7 lid tightener) need eyelid muscles the
-//! phantom's skin has no nodes for and are left out. AU26/27 are jaw rotations (§19.4), not
-//! muscles. Files: `FacsTable(action_units: [(name, number, muscles: {"m": a}, jaw_deg)])`.
+//! muscles the default set models ([`super::default_set`]), the eye region included: AU5 upper
+//! lid raiser (levator palpebrae), AU6 cheek raiser and AU7 lid tightener (orbicularis oculi,
+//! orbital and palpebral rings). The skin over the eye stands in for the lids: the model has no
+//! separate lid or fissure. AU26/27 are jaw rotations (§19.4), not muscles. Files: `FacsTable(action_units: [(name, number, muscles: {"m": a}, jaw_deg)])`.
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -116,6 +116,9 @@ pub fn default_facs() -> FacsTable {
     let mut lowerer = bilateral("corrugator");
     lowerer.push(("procerus".into(), 1.0)); // depressor glabellae
     add("brow_lowerer", 4, lowerer, 0.0);
+    add("upper_lid_raiser", 5, bilateral("levator_palpebrae"), 0.0);
+    add("cheek_raiser", 6, bilateral("orbicularis_oculi_orbital"), 0.0);
+    add("lid_tightener", 7, bilateral("orbicularis_oculi_palpebral"), 0.0);
     add("nose_wrinkler", 9, bilateral("levator_labii_alaeque_nasi"), 0.0);
     add("upper_lip_raiser", 10, bilateral("levator_labii_superioris"), 0.0);
     add("nasolabial_deepener", 11, bilateral("zygomaticus_minor"), 0.0);

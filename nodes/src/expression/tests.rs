@@ -160,7 +160,7 @@ fn default_set_is_mirror_symmetric_and_round_trips_through_ron() {
         assert!(s * zy[0] > 55.0 && s * zy[0] < 70.0, "{zy:?}");
     }
     let set = phantom_muscles(&lm).unwrap();
-    assert_eq!(set.muscles.len(), 27);
+    assert_eq!(set.muscles.len(), 33);
     for m in set.muscles.iter().filter(|m| m.name.ends_with("_l")) {
         let r = set.get(&format!("{}_r", m.name.trim_end_matches("_l"))).unwrap();
         assert_eq!(mirror_muscle(m, 0.0, &r.name), *r);
@@ -217,6 +217,11 @@ fn facs_and_emotion_tables_hold_the_thesis_content() {
     assert!(has(15, "depressor_anguli_oris_l") && has(16, "depressor_labii_inferioris_r") && has(17, "mentalis"));
     assert!(has(20, "risorius_l") && has(14, "buccinator_r") && has(23, "orbicularis_oris"));
     assert!(au(26).jaw_deg > 0.0 && au(26).muscles.is_empty());
+    assert!(
+        has(5, "levator_palpebrae_l")
+            && has(6, "orbicularis_oculi_orbital_r")
+            && has(7, "orbicularis_oculi_palpebral_l")
+    );
     facs.check_muscles(&phantom_muscles(&phantom_landmarks()).unwrap()).unwrap();
 
     let emo = default_emotions();
@@ -239,8 +244,14 @@ fn facs_and_emotion_tables_hold_the_thesis_content() {
     }
     let names: Vec<String> = facs.action_units.iter().map(|a| a.name.clone()).collect();
     let w = emo.get("fear").unwrap().weights(&names, 2.0);
-    assert_eq!(w.missing, ["upper_lid_raiser"]);
-    assert!(w.weights.contains(&("brow_lowerer".into(), 1.6)));
+    // Every unit of Table 7.2 is in the default table now (AU5–7 included).
+    assert!(w.missing.is_empty(), "{:?}", w.missing);
+    assert!(w.weights.contains(&("brow_lowerer".into(), 1.6)) && w.weights.contains(&("upper_lid_raiser".into(), 1.2)));
+    for e in emo.names() {
+        assert!(emo.get(e).unwrap().weights(&names, 1.0).missing.is_empty(), "{e} lacks units");
+    }
+    let without_eyes: Vec<String> = names.iter().filter(|n| !n.contains("lid")).cloned().collect();
+    assert_eq!(emo.get("fear").unwrap().weights(&without_eyes, 1.0).missing, ["upper_lid_raiser"]);
 }
 
 #[test]
