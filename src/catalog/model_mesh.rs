@@ -10,7 +10,7 @@ use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::c1_surface::{subsample_c1, C1SubsampleParams};
 use faceflow_nodes::fem::layered_prisms::{layered_prisms_from_meshes, LayerMode, LayeredPrismParams};
 use faceflow_nodes::fem::scan_prisms::average_materials;
-use faceflow_nodes::surgery::project::{project_to_skull, ProjectParams};
+use faceflow_nodes::surgery::project::{project_to_skull, Fallback, ProjectParams};
 use faceflow_nodes::{Cell, HeightField, Table, TriMesh, Volume};
 
 pub(super) fn register(c: &mut Catalog) {
@@ -33,7 +33,7 @@ fn project_spec() -> NodeSpec {
     let d = ProjectParams::default();
     spec(
         "ProjectToSkull",
-        "Radial projection of the (decimated) face onto the skull (§5.3.4): from each face vertex the ray toward the cylinder axis is walked through the CT in steps of `step_voxels` with trilinear sampling, and the first crossing of `bone_threshold_hu` is refined by bisection. Where no bone is met before `min_radius_mm` (the orbits) the skull point sits at that radius and the vertex is flagged `no_bone`; bone nearer the skin than `min_thickness_mm` is pushed inward to that depth. The skull mesh has the face's triangles (topologically identical), chart and the attributes tissue_thickness_mm and no_bone.",
+        "Radial projection of the (decimated) face onto the skull (§5.3.4): from each face vertex the ray toward the cylinder axis is walked through the CT in steps of `step_voxels` with trilinear sampling, and the first crossing of `bone_threshold_hu` is refined by bisection. Where no bone is met before `min_radius_mm` (orbits, nasal cavity, under the mandible) the vertex is flagged `no_bone` and, with `fallback` = `interpolate` (default), gets the harmonic interpolant of the bone-hit skull radii around it over the mesh (mean-value weights, one sparse LU solve; a smooth skull surface across the hole instead of a cliff down to `min_radius_mm`, whose sliver prisms fold), kept within [`min_radius_mm`, skin − `min_thickness_mm`]; `min_radius` puts it at `min_radius_mm`. Bone nearer the skin than `min_thickness_mm` is pushed inward to that depth. The skull mesh has the face's triangles (topologically identical), chart and the attributes tissue_thickness_mm and no_bone.",
         vec![
             PortSpec::new("mesh", T::TriMesh, "the face mesh (e.g. Decimate.mesh)"),
             PortSpec::new("volume", T::Volume, "the CT (HU)"),
@@ -41,7 +41,7 @@ fn project_spec() -> NodeSpec {
         ],
         vec![
             PortSpec::new("skull", T::TriMesh, "the skull surface under the face, same triangles"),
-            PortSpec::new("stats", T::Table, "vertices, no-bone and thickened counts, thickness range"),
+            PortSpec::new("stats", T::Table, "vertices, no-bone, thickened, filled and fill-clamped counts, thickness range"),
         ],
         vec![
             ParamSpec::float("bone_threshold_hu", d.bone_threshold_hu, -1000.0, 4000.0, "HU", "CT value where bone starts"),
@@ -49,6 +49,7 @@ fn project_spec() -> NodeSpec {
             ParamSpec::float("min_thickness_mm", d.min_thickness_mm, 0.0, 100.0, "mm", "thinnest tissue kept between skin and skull"),
             ParamSpec::float("step_voxels", d.step_voxels, 1e-3, 0.5, "voxels", "walk step"),
             ParamSpec::float("tolerance_voxels", d.tolerance_voxels, 1e-4, 0.5, "voxels", "bisection tolerance"),
+            ParamSpec::choice("fallback", "interpolate", &["interpolate", "min_radius"], "skull radius of no-bone vertices: harmonic fill from the surrounding bone, or min_radius_mm"),
         ],
     )
 }
@@ -64,6 +65,7 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         min_thickness_mm: p.f64("min_thickness_mm")?,
         step_voxels: p.f64("step_voxels")?,
         tolerance_voxels: p.f64("tolerance_voxels")?,
+        fallback: if p.str("fallback")? == "min_radius" { Fallback::MinRadius } else { Fallback::Interpolate },
     };
     let out = checked(project_to_skull(face, ct, grid.axis_xy_mm, &pp))?;
     let thick = out.mesh.attributes.get("tissue_thickness_mm").cloned().unwrap_or_default();
@@ -73,6 +75,8 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("vertices", out.mesh.n_vertices() as f64),
         ("no_bone", out.n_no_bone as f64),
         ("thickened", out.n_thickened as f64),
+        ("filled", out.n_filled as f64),
+        ("fill_clamped", out.n_fill_clamped as f64),
         ("min_thickness_mm", lo),
         ("max_thickness_mm", hi),
     ] {

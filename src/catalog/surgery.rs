@@ -11,8 +11,9 @@ use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::fem::shell::bottom_and_top_nodes;
 use faceflow_nodes::phantom::PhantomParams;
 use faceflow_nodes::rangescan::write_shaded_heightfield_png;
+use faceflow_nodes::surgery::project::NO_BONE_ATTRIBUTE;
 use faceflow_nodes::surgery::{self as sg, SurgicalPlan, STANDARD_REGIONS};
-use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform};
+use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform, TriMesh};
 use std::path::{Path, PathBuf};
 
 pub(super) fn register(c: &mut Catalog) {
@@ -279,12 +280,13 @@ fn run_landmark_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 fn masked_spec() -> NodeSpec {
     spec(
         "PrescribeMasked",
-        "Prescribed displacements on the prism-mesh nodes inside a skull mask (§18.3, §18.6): each bottom (or top) node is mapped to the (φ, z) grid sample whose ray it lies on (§10.1) and kept when the mask is set there. The mask is a painted PNG (`mask`, the HeightFieldPng layout; white = inside) or a mask on the grid from the `mask` input (e.g. PhantomMasks.bsso). `mode` fixed gives u = 0, transform u = T·x − x from the `transform` input (a SurgicalPlan region). Combine regions with MergePrescribed (later wins); nodes in no mask (e.g. not_attached) stay free.",
+        "Prescribed displacements on the prism-mesh nodes inside a skull mask (§18.3, §18.6): each bottom (or top) node is mapped to the (φ, z) grid sample whose ray it lies on (§10.1) and kept when the mask is set there. The mask is a painted PNG (`mask`, the HeightFieldPng layout; white = inside) or a mask on the grid from the `mask` input (e.g. PhantomMasks.bsso). `mode` fixed gives u = 0, transform u = T·x − x from the `transform` input (a SurgicalPlan region). Combine regions with MergePrescribed (later wins); nodes in no mask (e.g. not_attached) stay free, and so do the no-bone points of a ProjectToSkull skull connected as `projected_skull`.",
         vec![
             PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
             PortSpec::new("skull", T::HeightField, "the height field whose grid the mesh and mask share"),
             PortSpec::optional("mask", T::HeightField, "mask on the grid (r > 0.5 inside), e.g. from PhantomMasks"),
             PortSpec::optional("transform", T::Transform, "rigid bone move (mode transform)"),
+            PortSpec::optional("projected_skull", T::TriMesh, "the skull the mesh was built on (ProjectToSkull.skull): nodes at its vertices flagged no_bone are tissue, not bone, and stay free"),
         ],
         vec![PortSpec::new("prescribed", T::Prescribed, "all three components of each selected node")],
         vec![
@@ -298,7 +300,7 @@ fn masked_spec() -> NodeSpec {
             ParamSpec::choice("mode", "fixed", &["fixed", "transform"], "zero displacement, or the transform's"),
             ParamSpec::choice("select", "bottom", &["bottom", "top"], "skull-side or skin-side nodes"),
             ParamSpec::int("erode_samples", 0, 0, 32, "samples", "shrink the mask by this many grid samples (4-neighbourhood) first: a free band along the cut, where bone segments part and the tissue over the osteotomy is not held"),
-            ParamSpec::float("free_within_radius_mm", 0.0, 0.0, 500.0, "mm", "leave nodes this close to the axis free: set it just above ProjectToSkull's min_radius_mm so no-bone fallback points (orbits, under the mandible) are tissue, not bone"),
+            ParamSpec::float("free_within_radius_mm", 0.0, 0.0, 500.0, "mm", "leave nodes this close to the axis free (e.g. just above PrismsFromScan's no-bone fallback radius); on a ProjectToSkull mesh connect `projected_skull` instead"),
         ],
     )
 }
@@ -334,6 +336,10 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             (x[0] - ax).hypot(x[1] - ay) > free_r
         });
     }
+    if let Some(skull) = ctx.input_opt::<TriMesh>("projected_skull")? {
+        let no_bone = no_bone_nodes(mesh, skull)?;
+        nodes.retain(|n| !no_bone.contains(n));
+    }
     if nodes.is_empty() {
         return Err(NodeError::Other(format!(
             "no {select} node of the mesh lies in the mask ({} of {} grid samples set): check the mask against the mesh",
@@ -366,6 +372,29 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     ids.dedup();
     out.sources.push((format!("node `{}` ({} {})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?), ids));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
+}
+
+/// Nodes of `mesh` at a vertex of `skull` flagged `no_bone` (matched by exact position: the prism
+/// mesh's skull nodes are the projected skull's vertices).
+fn no_bone_nodes(mesh: &PrismMesh, skull: &TriMesh) -> Result<std::collections::HashSet<u32>, NodeError> {
+    let flag = skull.attributes.get(NO_BONE_ATTRIBUTE).ok_or_else(|| {
+        NodeError::Other(format!(
+            "`projected_skull` has no `{NO_BONE_ATTRIBUTE}` attribute: connect ProjectToSkull.skull"
+        ))
+    })?;
+    let key = |p: &[f64; 3]| p.map(f64::to_bits);
+    let index: std::collections::HashMap<[u64; 3], u32> =
+        mesh.nodes.iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+    let mut out = std::collections::HashSet::new();
+    for (v, p) in skull.positions.iter().enumerate().filter(|&(v, _)| flag.get(v).is_some_and(|&f| f > 0.5)) {
+        let n = index.get(&key(p)).ok_or_else(|| {
+            NodeError::Other(format!(
+                "no-bone skull vertex {v} at {p:?} mm is not a node of the mesh: connect the skull the prism mesh was built from"
+            ))
+        })?;
+        out.insert(*n);
+    }
+    Ok(out)
 }
 
 /// The mask shrunk by `n` samples: a sample stays set only if every sample within `n`

@@ -20,6 +20,7 @@ mod masks;
 mod plan;
 pub mod plan_basis;
 pub mod project;
+pub mod project_fill;
 #[cfg(test)]
 mod tests;
 

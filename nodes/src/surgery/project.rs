@@ -4,20 +4,35 @@
 //! Each face vertex walks in the xy plane toward the cylinder axis at its own z, with steps of at
 //! most half a voxel and trilinear CT sampling. The walk stops at the first sample at or above
 //! `bone_threshold_hu`, and bisection then refines the crossing. Without bone before
-//! `min_radius_mm` (orbits, nasal cavity, or a ray that leaves the CT), the skull point goes to
-//! `min_radius_mm` and the vertex is flagged `no_bone`; a skin point already inside that radius
-//! (the top of the head) walks down to `min_thickness_mm` below the skin at most. The skull mesh keeps the face's triangles
+//! `min_radius_mm` (orbits, nasal cavity, under the mandible, or a ray that leaves the CT) the
+//! vertex is flagged `no_bone` and its skull radius comes from the [`Fallback`]: by default the
+//! harmonic interpolant of the bone-hit radii around it ([`super::project_fill`]), kept at least
+//! `min_thickness_mm` below the skin and at least `min_radius_mm` from the axis; or, as before,
+//! `min_radius_mm` itself. A skin point already inside that radius (the top of the head) walks
+//! down to `min_thickness_mm` below the skin at most. The skull mesh keeps the face's triangles
 //! and chart, so skin vertex `i` sits above skull vertex `i` ([`crate::fem::layered_prisms`]).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::project_fill::harmonic_fill;
 use crate::{Error, Result, TriMesh, Volume};
 
 /// Per-vertex attribute: skin-to-skull distance (mm).
 pub const TISSUE_THICKNESS_ATTRIBUTE: &str = "tissue_thickness_mm";
 /// Per-vertex attribute: 1 where no bone was hit before `min_radius_mm`, else 0.
 pub const NO_BONE_ATTRIBUTE: &str = "no_bone";
+
+/// Where a no-bone vertex's skull point goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fallback {
+    /// Harmonic interpolation of the bone-hit radii over the mesh, clamped to
+    /// [`min_radius_mm`, skin − `min_thickness_mm`]: a smooth skull surface across the hole.
+    Interpolate,
+    /// At `min_radius_mm` from the axis (steep steps beside bone; sliver prisms).
+    MinRadius,
+}
 
 /// Parameters of [`project_to_skull`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -26,7 +41,8 @@ pub struct ProjectParams {
     /// CT value at which bone starts, HU (finite). Default 300: above soft tissue and blood (< 100 HU),
     /// below cortical bone (> 1000 HU), a usual cancellous-bone cut-off.
     pub bone_threshold_hu: f64,
-    /// Radius (distance from the axis) where the walk gives up, mm (> 0). Default 30.
+    /// Radius (distance from the axis) where the walk gives up, mm (> 0). Default 30. Also the
+    /// smallest radius an interpolated no-bone point gets.
     pub min_radius_mm: f64,
     /// Bone nearer the skin than this is pushed inward to this depth, mm, in [0, `min_radius_mm`). Default 1.
     pub min_thickness_mm: f64,
@@ -34,6 +50,8 @@ pub struct ProjectParams {
     pub step_voxels: f64,
     /// Bisection tolerance in voxels, in (0, `step_voxels`]. Default 0.01.
     pub tolerance_voxels: f64,
+    /// Skull point of a no-bone vertex. Default [`Fallback::Interpolate`].
+    pub fallback: Fallback,
 }
 
 impl Default for ProjectParams {
@@ -44,6 +62,7 @@ impl Default for ProjectParams {
             min_thickness_mm: 1.0,
             step_voxels: 0.5,
             tolerance_voxels: 0.01,
+            fallback: Fallback::Interpolate,
         }
     }
 }
@@ -51,7 +70,8 @@ impl Default for ProjectParams {
 impl ProjectParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
-        let Self { bone_threshold_hu, min_radius_mm, min_thickness_mm, step_voxels, tolerance_voxels } = *self;
+        let Self { bone_threshold_hu, min_radius_mm, min_thickness_mm, step_voxels, tolerance_voxels, fallback: _ } =
+            *self;
         if !bone_threshold_hu.is_finite() {
             return Err(Error::invalid(format!("bone_threshold_hu must be finite, got {bone_threshold_hu}")));
         }
@@ -83,8 +103,12 @@ pub struct ProjectedSkull {
     pub mesh: TriMesh,
     /// Vertices without bone before `min_radius_mm`.
     pub n_no_bone: usize,
-    /// Vertices pushed inward to `min_thickness_mm`.
+    /// Vertices with bone nearer the skin than `min_thickness_mm`, pushed inward to it.
     pub n_thickened: usize,
+    /// No-bone vertices whose radius was interpolated ([`Fallback::Interpolate`]).
+    pub n_filled: usize,
+    /// Filled vertices clamped to `min_radius_mm` or to `min_thickness_mm` below the skin.
+    pub n_fill_clamped: usize,
 }
 
 /// One vertex: (skull point, thickness mm, no bone, thickened).
@@ -173,14 +197,38 @@ pub fn project_to_skull(
         .enumerate()
         .map(|(v, &x)| project_vertex(v, x, ct, axis_xy_mm, p))
         .collect::<Result<_>>()?;
-    let mut mesh = TriMesh::new(per.iter().map(|q| q.0).collect(), face.triangles.clone());
+    let (mut points, mut thickness): (Vec<[f64; 3]>, Vec<f64>) = per.iter().map(|q| (q.0, q.1)).unzip();
+    let no_bone: Vec<bool> = per.iter().map(|q| q.2).collect();
+    let (mut n_filled, mut n_fill_clamped) = (0, 0);
+    if p.fallback == Fallback::Interpolate && no_bone.contains(&true) {
+        let radius = |x: [f64; 3]| (x[0] - axis_xy_mm[0]).hypot(x[1] - axis_xy_mm[1]);
+        let skull_r: Vec<f64> = points.iter().map(|&x| radius(x)).collect();
+        let known: Vec<bool> = no_bone.iter().map(|b| !b).collect();
+        let fill = harmonic_fill(face, &skull_r, &known)?;
+        for v in (0..points.len()).filter(|&v| fill.filled[v]) {
+            let x = face.positions[v];
+            let r = radius(x);
+            // Same bounds as the walk: not below min_radius (the walk found no bone above it),
+            // and at least min_thickness of tissue (the skin inside min_radius keeps that).
+            let (lo, hi) = (p.min_radius_mm.min(r - p.min_thickness_mm), r - p.min_thickness_mm);
+            let rf = fill.values[v].clamp(lo, hi);
+            n_filled += 1;
+            n_fill_clamped += usize::from(rf != fill.values[v]);
+            let t = r - rf;
+            points[v] = [x[0] - t * (x[0] - axis_xy_mm[0]) / r, x[1] - t * (x[1] - axis_xy_mm[1]) / r, x[2]];
+            thickness[v] = t;
+        }
+    }
+    let mut mesh = TriMesh::new(points, face.triangles.clone());
     mesh.chart = face.chart.clone();
-    mesh.attributes.insert(TISSUE_THICKNESS_ATTRIBUTE.into(), per.iter().map(|q| q.1).collect());
-    mesh.attributes.insert(NO_BONE_ATTRIBUTE.into(), per.iter().map(|q| f64::from(u8::from(q.2))).collect());
+    mesh.attributes.insert(TISSUE_THICKNESS_ATTRIBUTE.into(), thickness);
+    mesh.attributes.insert(NO_BONE_ATTRIBUTE.into(), no_bone.iter().map(|&b| f64::from(u8::from(b))).collect());
     Ok(ProjectedSkull {
         mesh,
-        n_no_bone: per.iter().filter(|q| q.2).count(),
+        n_no_bone: no_bone.iter().filter(|&&b| b).count(),
         n_thickened: per.iter().filter(|q| q.3).count(),
+        n_filled,
+        n_fill_clamped,
     })
 }
 
@@ -251,7 +299,8 @@ mod tests {
     #[test]
     fn skull_points_lie_on_the_bone_threshold_or_at_the_minimum_radius() {
         let (ct, face) = (ct(), face());
-        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        let p = ProjectParams { fallback: Fallback::MinRadius, ..Default::default() };
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
         let m = &out.mesh;
         assert_eq!(m.triangles, face.triangles);
         assert_eq!(m.chart, face.chart);
@@ -269,7 +318,53 @@ mod tests {
             holes += usize::from(in_hole(*s));
         }
         assert_eq!(holes, 9);
-        assert_eq!((out.n_no_bone, out.n_thickened), (9, 0));
+        assert_eq!((out.n_no_bone, out.n_thickened, out.n_filled), (9, 0, 0));
+    }
+
+    #[test]
+    fn the_bone_hole_is_filled_at_the_surrounding_bone_radius() {
+        let (ct, face) = (ct(), face());
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        let m = &out.mesh;
+        let (thick, flag) = (&m.attributes[TISSUE_THICKNESS_ATTRIBUTE], &m.attributes[NO_BONE_ATTRIBUTE]);
+        for (v, (s, b)) in face.positions.iter().zip(&m.positions).enumerate() {
+            let (rs, rb) = (s[0].hypot(s[1]), b[0].hypot(b[1]));
+            assert!(b[2] == s[2] && (s[0] * b[1] - s[1] * b[0]).abs() < 1e-9 * rs * rb, "vertex {v}");
+            // Bone all round the hole at r = 50 (bisected to 0.01 voxel): the harmonic fill of a
+            // constant is that constant, within the spread of the data (maximum principle).
+            assert!((rb - R_BONE).abs() < 0.05 * 0.8, "vertex {v}: r = {rb}");
+            assert!((thick[v] - (rs - rb)).abs() < 1e-9);
+            assert_eq!(flag[v], f64::from(u8::from(in_hole(*s))), "the flag stays on filled vertices");
+        }
+        assert_eq!((out.n_no_bone, out.n_filled, out.n_fill_clamped), (9, 9, 0));
+    }
+
+    #[test]
+    fn a_filled_point_keeps_the_minimum_thickness_and_radius() {
+        let (ct, mut face) = (ct(), face());
+        // Skin of a hole vertex pulled in to 50.5 mm: the fill (≈ 50) leaves 0.5 mm, so the point
+        // is pushed to min_thickness = 1 mm below the skin.
+        let v = (0..36).find(|&v| in_hole(face.positions[v])).unwrap();
+        let x = face.positions[v];
+        let s = 50.5 / x[0].hypot(x[1]);
+        face.positions[v] = [x[0] * s, x[1] * s, x[2]];
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        assert_eq!(out.n_fill_clamped, 1);
+        assert!((out.mesh.attributes[TISSUE_THICKNESS_ATTRIBUTE][v] - 1.0).abs() < 1e-12);
+        // Bone at 50 lies inside min_radius = 52: no ray hits it, there is nothing to interpolate
+        // from, and every point stays at the floor.
+        let p = ProjectParams { min_radius_mm: 52.0, ..Default::default() };
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
+        assert_eq!(out.n_no_bone, 36 * 3);
+        let r = |b: &[f64; 3]| b[0].hypot(b[1]);
+        // (Vertex v, skin at 50.5 mm, stops min_thickness below it.)
+        assert!(out
+            .mesh
+            .positions
+            .iter()
+            .enumerate()
+            .all(|(w, b)| (r(b) - if w == v { 49.5 } else { 52.0 }).abs() < 1e-9));
+        assert_eq!(out.n_filled, 0);
     }
 
     #[test]
@@ -294,7 +389,7 @@ mod tests {
         let skull = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap().mesh;
         let p = LayeredPrismParams { mode: LayerMode::Adaptive, ..Default::default() };
         let lp = layered_prisms_from_meshes(&face, &skull, &p).unwrap();
-        // Thickness 5..15 mm on bone and 25..35 mm in the gap: 1..9 layers before smoothing.
+        // Thickness 5..15 mm: 1..4 layers before smoothing.
         assert!(lp.n_pyramids + lp.n_tetrahedra > 0);
         assert!(lp.layers.iter().max() > lp.layers.iter().min());
     }
