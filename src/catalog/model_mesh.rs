@@ -49,6 +49,7 @@ fn project_spec() -> NodeSpec {
             ParamSpec::float("min_thickness_mm", d.min_thickness_mm, 0.0, 100.0, "mm", "thinnest tissue kept between skin and skull"),
             ParamSpec::float("step_voxels", d.step_voxels, 1e-3, 0.5, "voxels", "walk step"),
             ParamSpec::float("tolerance_voxels", d.tolerance_voxels, 1e-4, 0.5, "voxels", "bisection tolerance"),
+            ParamSpec::float("max_slope", d.max_slope, 0.0, 100.0, "mm/mm", "steepest radial climb of the skull surface; deeper pits (rays grazing a bone crest) are raised (0: off)"),
             ParamSpec::choice("fallback", "interpolate", &["interpolate", "min_radius"], "skull radius of no-bone vertices: harmonic fill from the surrounding bone, or min_radius_mm"),
         ],
     )
@@ -65,6 +66,7 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         min_thickness_mm: p.f64("min_thickness_mm")?,
         step_voxels: p.f64("step_voxels")?,
         tolerance_voxels: p.f64("tolerance_voxels")?,
+        max_slope: p.f64("max_slope")?,
         fallback: if p.str("fallback")? == "min_radius" { Fallback::MinRadius } else { Fallback::Interpolate },
     };
     let out = checked(project_to_skull(face, ct, grid.axis_xy_mm, &pp))?;
@@ -77,6 +79,7 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("thickened", out.n_thickened as f64),
         ("filled", out.n_filled as f64),
         ("fill_clamped", out.n_fill_clamped as f64),
+        ("lifted", out.n_lifted as f64),
         ("min_thickness_mm", lo),
         ("max_thickness_mm", hi),
     ] {

@@ -240,28 +240,31 @@ pub fn parse_variants(specs: &[String]) -> Vec<Variant> {
         .collect()
 }
 
-/// The shipped study of graphs/surgery.ron: the formulation and ν, and the prism layers. Every
-/// variant lets up to 1,000 prisms fold (the sliver prisms where the bone surface jumps, see the
-/// README) so the comparison runs; each reports its count.
+/// The shipped study of graphs/surgery.ron: the formulation and ν, and the prism layers. The
+/// variants that fold prisms under the study's 9 mm chin move (near incompressibility and thin
+/// layers, in the free band over the sagittal splits, see the README) let up to 1,000 fold so the
+/// comparison runs; the others allow none, as the shipped graph. Each reports its count.
 pub fn default_study() -> Vec<Variant> {
-    const SOLVE: &str = r#"params: { formulation: "mixed", max_inverted_prisms: 300 }"#;
-    let solve = |extra: &str| (SOLVE.to_string(), format!(r#"params: {{ max_inverted_prisms: 1000, {extra} }}"#));
+    const SOLVE: &str = r#"params: { formulation: "mixed", max_inverted_prisms: 0 }"#;
+    const ALLOW: &str = "max_inverted_prisms: 1000, ";
+    let solve = |extra: &str| (SOLVE.to_string(), format!("params: {{ {extra} }}"));
     let v = |name: &str, extra: &str, more: &[(&str, &str)]| Variant {
         name: name.into(),
         edits: std::iter::once(solve(extra)).chain(more.iter().map(|(a, b)| (a.to_string(), b.to_string()))).collect(),
     };
+    let allow = |extra: &str| format!("{ALLOW}{extra}");
     const LAYERS: &str = r#"mode: "uniform", n_layers: 2"#;
     vec![
         v("mixed, ν = 0.45 (segmentation), 2 layers", r#"formulation: "mixed""#, &[]),
-        v("mixed, ν = 0.5", r#"formulation: "mixed", poisson_ratio: 0.5"#, &[]),
-        v("displacement, ν = 0.49", r#"formulation: "displacement", poisson_ratio: 0.49"#, &[]),
+        v("mixed, ν = 0.5", &allow(r#"formulation: "mixed", poisson_ratio: 0.5"#), &[]),
+        v("displacement, ν = 0.49", &allow(r#"formulation: "displacement", poisson_ratio: 0.49"#), &[]),
         v("displacement, ν = 0.45 (segmentation)", r#"formulation: "displacement""#, &[]),
         v("mixed, 1 layer", r#"formulation: "mixed""#, &[(LAYERS, r#"mode: "uniform", n_layers: 1"#)]),
-        v("mixed, 4 layers", r#"formulation: "mixed""#, &[(LAYERS, r#"mode: "uniform", n_layers: 4"#)]),
+        v("mixed, 4 layers", &allow(r#"formulation: "mixed""#), &[(LAYERS, r#"mode: "uniform", n_layers: 4"#)]),
         v(
-            "mixed, adaptive layers (h 2–6 mm, target 4, at most 6)",
-            r#"formulation: "mixed""#,
-            &[(LAYERS, r#"mode: "adaptive", n_layers: 2, max_layers: 6"#)],
+            "mixed, adaptive layers (h 2–6 mm, target 4, at most 8)",
+            &allow(r#"formulation: "mixed""#),
+            &[(LAYERS, r#"mode: "adaptive", n_layers: 2, max_layers: 8"#)],
         ),
     ]
 }

@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::project_fill::harmonic_fill;
+use super::project_fill::{harmonic_fill, limit_pits};
 use crate::{Error, Result, TriMesh, Volume};
 
 /// Per-vertex attribute: skin-to-skull distance (mm).
@@ -52,6 +52,11 @@ pub struct ProjectParams {
     pub tolerance_voxels: f64,
     /// Skull point of a no-bone vertex. Default [`Fallback::Interpolate`].
     pub fallback: Fallback,
+    /// Steepest radial climb of the skull surface, mm of radius per mm along it, in [0, 100]
+    /// (0: off). Deeper pits (rays grazing a bone crest) are raised to it, never above
+    /// `min_thickness_mm` below the skin ([`super::project_fill::limit_pits`]). Default 2
+    /// (63° from the surface; the prisms on a steeper step are slivers that fold under a bone move).
+    pub max_slope: f64,
 }
 
 impl Default for ProjectParams {
@@ -63,6 +68,7 @@ impl Default for ProjectParams {
             step_voxels: 0.5,
             tolerance_voxels: 0.01,
             fallback: Fallback::Interpolate,
+            max_slope: 2.0,
         }
     }
 }
@@ -70,8 +76,15 @@ impl Default for ProjectParams {
 impl ProjectParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
-        let Self { bone_threshold_hu, min_radius_mm, min_thickness_mm, step_voxels, tolerance_voxels, fallback: _ } =
-            *self;
+        let Self {
+            bone_threshold_hu,
+            min_radius_mm,
+            min_thickness_mm,
+            step_voxels,
+            tolerance_voxels,
+            fallback: _,
+            max_slope,
+        } = *self;
         if !bone_threshold_hu.is_finite() {
             return Err(Error::invalid(format!("bone_threshold_hu must be finite, got {bone_threshold_hu}")));
         }
@@ -91,6 +104,9 @@ impl ProjectParams {
                 "tolerance_voxels must lie in (0, step_voxels = {step_voxels}], got {tolerance_voxels}"
             )));
         }
+        if !(0.0..=100.0).contains(&max_slope) {
+            return Err(Error::invalid(format!("max_slope must lie in [0, 100] (0: off), got {max_slope}")));
+        }
         Ok(())
     }
 }
@@ -109,6 +125,8 @@ pub struct ProjectedSkull {
     pub n_filled: usize,
     /// Filled vertices clamped to `min_radius_mm` or to `min_thickness_mm` below the skin.
     pub n_fill_clamped: usize,
+    /// Vertices raised by the slope limit (`max_slope`).
+    pub n_lifted: usize,
 }
 
 /// One vertex: (skull point, thickness mm, no bone, thickened).
@@ -219,6 +237,23 @@ pub fn project_to_skull(
             thickness[v] = t;
         }
     }
+    let mut n_lifted = 0;
+    if p.max_slope > 0.0 {
+        let radius = |x: [f64; 3]| (x[0] - axis_xy_mm[0]).hypot(x[1] - axis_xy_mm[1]);
+        let skull_r: Vec<f64> = points.iter().map(|&x| radius(x)).collect();
+        // Never above min_thickness below the skin, nor above where the skull already is.
+        let cap: Vec<f64> =
+            face.positions.iter().zip(&skull_r).map(|(&x, &rb)| (radius(x) - p.min_thickness_mm).max(rb)).collect();
+        let (lifted, n) = limit_pits(&face.positions, &face.triangles, &skull_r, &cap, axis_xy_mm, p.max_slope);
+        n_lifted = n;
+        for v in (0..points.len()).filter(|&v| lifted[v] > skull_r[v]) {
+            let x = face.positions[v];
+            let r = radius(x);
+            let t = r - lifted[v];
+            points[v] = [x[0] - t * (x[0] - axis_xy_mm[0]) / r, x[1] - t * (x[1] - axis_xy_mm[1]) / r, x[2]];
+            thickness[v] = t;
+        }
+    }
     let mut mesh = TriMesh::new(points, face.triangles.clone());
     mesh.chart = face.chart.clone();
     mesh.attributes.insert(TISSUE_THICKNESS_ATTRIBUTE.into(), thickness);
@@ -229,6 +264,7 @@ pub fn project_to_skull(
         n_thickened: per.iter().filter(|q| q.3).count(),
         n_filled,
         n_fill_clamped,
+        n_lifted,
     })
 }
 
@@ -336,7 +372,7 @@ mod tests {
             assert!((thick[v] - (rs - rb)).abs() < 1e-9);
             assert_eq!(flag[v], f64::from(u8::from(in_hole(*s))), "the flag stays on filled vertices");
         }
-        assert_eq!((out.n_no_bone, out.n_filled, out.n_fill_clamped), (9, 9, 0));
+        assert_eq!((out.n_no_bone, out.n_filled, out.n_fill_clamped, out.n_lifted), (9, 9, 0, 0));
     }
 
     #[test]
@@ -417,6 +453,7 @@ mod tests {
             ProjectParams { min_thickness_mm: 30.0, ..p.clone() },
             ProjectParams { step_voxels: 0.6, ..p.clone() },
             ProjectParams { tolerance_voxels: 0.0, ..p.clone() },
+            ProjectParams { max_slope: -1.0, ..p.clone() },
         ] {
             assert!(bad.validate().is_err(), "{bad:?}");
         }

@@ -145,6 +145,79 @@ pub fn harmonic_fill(mesh: &TriMesh, values: &[f64], known: &[bool]) -> Result<F
     Ok(Fill { values: out, filled: reached, n_filled: m, n_unreached })
 }
 
+/// Max-heap entry: a radius and its vertex.
+struct Peak(f64, usize);
+impl PartialEq for Peak {
+    fn eq(&self, o: &Self) -> bool {
+        self.0.total_cmp(&o.0).is_eq()
+    }
+}
+impl Eq for Peak {}
+impl PartialOrd for Peak {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Peak {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+
+/// Raises pits of the skull surface so it climbs at most `max_slope` mm of radius per mm along the
+/// surface: `r'_i = min(cap_i, max(r_i, max_j (r'_j − max_slope · d_ij)))` over mesh edges, `d_ij`
+/// the distance between rays `i` and `j` at their mean radius (`√((r̄ Δφ)² + Δz²)`, angles about
+/// `axis_xy_mm`). Returns the new radii and how many rose.
+///
+/// A ray that grazes the crest of a bone (the alveolar rim, the lower border of the mandible)
+/// meets it centimetres deeper than its neighbour, and the prism between them stands almost
+/// tangent to its own base, a sliver that folds under a bone move. The upper envelope of cones
+/// of slope `max_slope` from every skull point removes such pits and only them: a surface already
+/// flatter than that is unchanged. It is found exactly by one Dijkstra sweep from the highest
+/// radius down (each vertex is settled by its highest cone), so there is no iteration to tune.
+pub fn limit_pits(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    radii: &[f64],
+    cap: &[f64],
+    axis_xy_mm: [f64; 2],
+    max_slope: f64,
+) -> (Vec<f64>, usize) {
+    let n = radii.len();
+    let phi: Vec<f64> = positions.iter().map(|x| (x[1] - axis_xy_mm[1]).atan2(x[0] - axis_xy_mm[0])).collect();
+    let mut adj: Vec<Vec<(usize, f64)>> = vec![vec![]; n];
+    for tri in triangles {
+        for c in 0..3 {
+            let (i, j) = (tri[c] as usize, tri[(c + 1) % 3] as usize);
+            let mut dphi = (phi[i] - phi[j]).abs();
+            if dphi > std::f64::consts::PI {
+                dphi = 2.0 * std::f64::consts::PI - dphi;
+            }
+            let d = (0.5 * (radii[i] + radii[j]) * dphi).hypot(positions[i][2] - positions[j][2]);
+            adj[i].push((j, d));
+            adj[j].push((i, d));
+        }
+    }
+    let mut r = radii.to_vec();
+    let mut heap: std::collections::BinaryHeap<Peak> = (0..n).map(|v| Peak(r[v], v)).collect();
+    let mut settled = vec![false; n];
+    while let Some(Peak(rv, v)) = heap.pop() {
+        if settled[v] || rv < r[v] {
+            continue;
+        }
+        settled[v] = true;
+        for &(k, d) in &adj[v] {
+            let cand = (rv - max_slope * d).min(cap[k]);
+            if !settled[k] && cand > r[k] {
+                r[k] = cand;
+                heap.push(Peak(cand, k));
+            }
+        }
+    }
+    let lifted = r.iter().zip(radii).filter(|(a, b)| a > b).count();
+    (r, lifted)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,6 +287,46 @@ mod tests {
         let fill = harmonic_fill(&mesh, &vals, &vec![false; vals.len()]).unwrap();
         assert_eq!((fill.n_filled, fill.n_unreached), (0, 100));
         assert_eq!(fill.values, vals);
+    }
+
+    #[test]
+    fn a_pit_rises_to_the_steepest_allowed_cone_and_a_flat_surface_stays() {
+        // Cylinder grid about the z axis: 36 angles (10°) × 5 rows (2 mm), skull radius 50 with one
+        // 10 mm pit in the middle row.
+        let (na, nz) = (36usize, 5usize);
+        let mut pos = vec![];
+        for l in 0..nz {
+            for j in 0..na {
+                let phi = (10.0 * j as f64).to_radians();
+                pos.push([60.0 * phi.cos(), 60.0 * phi.sin(), 2.0 * l as f64]);
+            }
+        }
+        let id = |j: usize, l: usize| (j % na + na * l) as u32;
+        let mut tris = vec![];
+        for l in 0..nz - 1 {
+            for j in 0..na {
+                tris.push([id(j, l), id(j + 1, l), id(j + 1, l + 1)]);
+                tris.push([id(j, l), id(j + 1, l + 1), id(j, l + 1)]);
+            }
+        }
+        let pit = id(5, 2) as usize;
+        let mut r = vec![50.0; pos.len()];
+        r[pit] = 40.0;
+        let cap = vec![59.0; pos.len()];
+        // Slope 1: the rows above and below (2 mm away, radius 50) lift it to 48; the ring
+        // neighbours (45 mm · 10° = 7.9 mm away) only to 42.1.
+        let (out, n) = limit_pits(&pos, &tris, &r, &cap, [0.0, 0.0], 1.0);
+        assert_eq!(n, 1);
+        assert!((out[pit] - 48.0).abs() < 1e-12, "{}", out[pit]);
+        assert!(out.iter().enumerate().all(|(v, &x)| v == pit || x == 50.0));
+        // Slope 10 allows the 10 mm step over 2 mm: nothing changes.
+        let (out, n) = limit_pits(&pos, &tris, &r, &cap, [0.0, 0.0], 10.0);
+        assert_eq!((n, out), (0, r.clone()));
+        // The cap (skin − min thickness) wins over the cone.
+        let mut low_cap = cap.clone();
+        low_cap[pit] = 45.0;
+        let (out, _) = limit_pits(&pos, &tris, &r, &low_cap, [0.0, 0.0], 1.0);
+        assert_eq!(out[pit], 45.0);
     }
 
     #[test]
