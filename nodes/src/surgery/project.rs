@@ -335,7 +335,7 @@ mod tests {
     #[test]
     fn skull_points_lie_on_the_bone_threshold_or_at_the_minimum_radius() {
         let (ct, face) = (ct(), face());
-        let p = ProjectParams { fallback: Fallback::MinRadius, ..Default::default() };
+        let p = ProjectParams { fallback: Fallback::MinRadius, max_slope: 0.0, ..Default::default() };
         let out = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
         let m = &out.mesh;
         assert_eq!(m.triangles, face.triangles);
