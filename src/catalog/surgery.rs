@@ -486,3 +486,37 @@ fn run_plan(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     out.insert("table".into(), Data::Table(t));
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One prism over a skull triangle whose vertex 1 is flagged no_bone.
+    fn prism_and_skull() -> (PrismMesh, TriMesh) {
+        let bottom = [[40.0, 0.0, 0.0], [0.0, 40.0, 0.0], [0.0, 0.0, 40.0]];
+        let mut nodes = bottom.to_vec();
+        nodes.extend(bottom.iter().map(|p| p.map(|c| c * 1.25)));
+        let mesh = PrismMesh {
+            nodes,
+            prisms: vec![[0, 1, 2, 3, 4, 5]],
+            youngs_modulus_pa: vec![3000.0],
+            poisson_ratio: vec![0.45],
+        };
+        let mut skull = TriMesh::new(bottom.to_vec(), vec![[0, 1, 2]]);
+        skull.attributes.insert(NO_BONE_ATTRIBUTE.into(), vec![0.0, 1.0, 0.0]);
+        (mesh, skull)
+    }
+
+    #[test]
+    fn no_bone_vertices_of_the_projected_skull_are_found_by_position() {
+        let (mesh, skull) = prism_and_skull();
+        assert_eq!(no_bone_nodes(&mesh, &skull).unwrap(), [1u32].into_iter().collect());
+        let mut other = skull.clone();
+        other.positions[1][0] += 1e-9;
+        let msg = no_bone_nodes(&mesh, &other).unwrap_err().to_string();
+        assert!(msg.contains("vertex 1") && msg.contains("not a node"), "{msg}");
+        let mut bare = skull;
+        bare.attributes.clear();
+        assert!(no_bone_nodes(&mesh, &bare).unwrap_err().to_string().contains("no_bone"));
+    }
+}
