@@ -50,6 +50,7 @@ fn project_spec() -> NodeSpec {
             ParamSpec::float("step_voxels", d.step_voxels, 1e-3, 0.5, "voxels", "walk step"),
             ParamSpec::float("tolerance_voxels", d.tolerance_voxels, 1e-4, 0.5, "voxels", "bisection tolerance"),
             ParamSpec::float("max_slope", d.max_slope, 0.0, 100.0, "mm/mm", "steepest radial climb of the skull surface; deeper pits (rays grazing a bone crest) are raised (0: off)"),
+            ParamSpec::float("max_lift_mm", d.max_lift_mm, 1e-3, 100.0, "mm", "most a pit is raised by the slope limit"),
             ParamSpec::choice("fallback", "interpolate", &["interpolate", "min_radius"], "skull radius of no-bone vertices: harmonic fill from the surrounding bone, or min_radius_mm"),
         ],
     )
@@ -67,6 +68,7 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         step_voxels: p.f64("step_voxels")?,
         tolerance_voxels: p.f64("tolerance_voxels")?,
         max_slope: p.f64("max_slope")?,
+        max_lift_mm: p.f64("max_lift_mm")?,
         fallback: if p.str("fallback")? == "min_radius" { Fallback::MinRadius } else { Fallback::Interpolate },
     };
     let out = checked(project_to_skull(face, ct, grid.axis_xy_mm, &pp))?;

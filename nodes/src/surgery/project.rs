@@ -57,6 +57,9 @@ pub struct ProjectParams {
     /// `min_thickness_mm` below the skin ([`super::project_fill::limit_pits`]). Default 2
     /// (63° from the surface; the prisms on a steeper step are slivers that fold under a bone move).
     pub max_slope: f64,
+    /// Most a pit is raised by the slope limit, mm, in (0, 100]. Default 3: enough for a ray that
+    /// grazes a crest, while deep pits (the back of the orbits) stay on their bone.
+    pub max_lift_mm: f64,
 }
 
 impl Default for ProjectParams {
@@ -69,6 +72,7 @@ impl Default for ProjectParams {
             tolerance_voxels: 0.01,
             fallback: Fallback::Interpolate,
             max_slope: 2.0,
+            max_lift_mm: 3.0,
         }
     }
 }
@@ -84,6 +88,7 @@ impl ProjectParams {
             tolerance_voxels,
             fallback: _,
             max_slope,
+            max_lift_mm,
         } = *self;
         if !bone_threshold_hu.is_finite() {
             return Err(Error::invalid(format!("bone_threshold_hu must be finite, got {bone_threshold_hu}")));
@@ -107,6 +112,9 @@ impl ProjectParams {
         if !(0.0..=100.0).contains(&max_slope) {
             return Err(Error::invalid(format!("max_slope must lie in [0, 100] (0: off), got {max_slope}")));
         }
+        if !(max_lift_mm > 0.0 && max_lift_mm <= 100.0) {
+            return Err(Error::invalid(format!("max_lift_mm must lie in (0, 100], got {max_lift_mm}")));
+        }
         Ok(())
     }
 }
@@ -125,7 +133,7 @@ pub struct ProjectedSkull {
     pub n_filled: usize,
     /// Filled vertices clamped to `min_radius_mm` or to `min_thickness_mm` below the skin.
     pub n_fill_clamped: usize,
-    /// Vertices raised by the slope limit (`max_slope`).
+    /// Vertices raised by the slope limit (`max_slope`, `max_lift_mm`).
     pub n_lifted: usize,
 }
 
@@ -241,9 +249,13 @@ pub fn project_to_skull(
     if p.max_slope > 0.0 {
         let radius = |x: [f64; 3]| (x[0] - axis_xy_mm[0]).hypot(x[1] - axis_xy_mm[1]);
         let skull_r: Vec<f64> = points.iter().map(|&x| radius(x)).collect();
-        // Never above min_thickness below the skin, nor above where the skull already is.
-        let cap: Vec<f64> =
-            face.positions.iter().zip(&skull_r).map(|(&x, &rb)| (radius(x) - p.min_thickness_mm).max(rb)).collect();
+        // Never above min_thickness below the skin nor more than max_lift, and never down.
+        let cap: Vec<f64> = face
+            .positions
+            .iter()
+            .zip(&skull_r)
+            .map(|(&x, &rb)| (radius(x) - p.min_thickness_mm).min(rb + p.max_lift_mm).max(rb))
+            .collect();
         let (lifted, n) = limit_pits(&face.positions, &face.triangles, &skull_r, &cap, axis_xy_mm, p.max_slope);
         n_lifted = n;
         for v in (0..points.len()).filter(|&v| lifted[v] > skull_r[v]) {
@@ -355,6 +367,20 @@ mod tests {
         }
         assert_eq!(holes, 9);
         assert_eq!((out.n_no_bone, out.n_thickened, out.n_filled), (9, 0, 0));
+        // With the slope limit, the 20 mm step into the hole (about 7 mm from the bone at 10°)
+        // is steeper than 2: the hole's edge columns rise by max_lift_mm = 3 exactly. Its middle
+        // column, two steps (14 mm) from the bone, lies within the cones (50 − 2 · 14 < 30) and
+        // stays, as does the bone.
+        let p = ProjectParams { max_slope: 2.0, max_lift_mm: 3.0, ..p };
+        let lifted = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
+        assert_eq!(lifted.n_lifted, 6);
+        for (v, (a, b)) in out.mesh.positions.iter().zip(&lifted.mesh.positions).enumerate() {
+            let (ra, rb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+            let x = face.positions[v];
+            let middle = (x[1].atan2(x[0]).to_degrees() + 80.0).abs() < 5.0;
+            let want = if in_hole(x) && !middle { ra + 3.0 } else { ra };
+            assert!((rb - want).abs() < 1e-9, "vertex {v}: {rb} vs {want}");
+        }
     }
 
     #[test]
@@ -454,6 +480,7 @@ mod tests {
             ProjectParams { step_voxels: 0.6, ..p.clone() },
             ProjectParams { tolerance_voxels: 0.0, ..p.clone() },
             ProjectParams { max_slope: -1.0, ..p.clone() },
+            ProjectParams { max_lift_mm: 0.0, ..p.clone() },
         ] {
             assert!(bad.validate().is_err(), "{bad:?}");
         }
