@@ -262,9 +262,9 @@ pub fn default_study() -> Vec<Variant> {
         v("mixed, 1 layer", r#"formulation: "mixed""#, &[(LAYERS, r#"mode: "uniform", n_layers: 1"#)]),
         v("mixed, 4 layers", &allow(r#"formulation: "mixed""#), &[(LAYERS, r#"mode: "uniform", n_layers: 4"#)]),
         v(
-            "mixed, adaptive layers (h 2–6 mm, target 4, at most 8)",
+            "mixed, adaptive layers (h 2–6 mm, target 4, at most 12)",
             &allow(r#"formulation: "mixed""#),
-            &[(LAYERS, r#"mode: "adaptive", n_layers: 2, max_layers: 8"#)],
+            &[(LAYERS, r#"mode: "adaptive", n_layers: 2, max_layers: 12"#)],
         ),
     ]
 }
