@@ -4,20 +4,35 @@
 //! Each face vertex walks in the xy plane toward the cylinder axis at its own z, with steps of at
 //! most half a voxel and trilinear CT sampling. The walk stops at the first sample at or above
 //! `bone_threshold_hu`, and bisection then refines the crossing. Without bone before
-//! `min_radius_mm` (orbits, nasal cavity, or a ray that leaves the CT), the skull point goes to
-//! `min_radius_mm` and the vertex is flagged `no_bone`; a skin point already inside that radius
-//! (the top of the head) walks down to `min_thickness_mm` below the skin at most. The skull mesh keeps the face's triangles
+//! `min_radius_mm` (orbits, nasal cavity, under the mandible, or a ray that leaves the CT) the
+//! vertex is flagged `no_bone` and its skull radius comes from the [`Fallback`]: by default the
+//! harmonic interpolant of the bone-hit radii around it ([`super::project_fill`]), kept at least
+//! `min_thickness_mm` below the skin and at least `min_radius_mm` from the axis; or, as before,
+//! `min_radius_mm` itself. A skin point already inside that radius (the top of the head) walks
+//! down to `min_thickness_mm` below the skin at most. The skull mesh keeps the face's triangles
 //! and chart, so skin vertex `i` sits above skull vertex `i` ([`crate::fem::layered_prisms`]).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::project_fill::{harmonic_fill, limit_pits};
 use crate::{Error, Result, TriMesh, Volume};
 
 /// Per-vertex attribute: skin-to-skull distance (mm).
 pub const TISSUE_THICKNESS_ATTRIBUTE: &str = "tissue_thickness_mm";
 /// Per-vertex attribute: 1 where no bone was hit before `min_radius_mm`, else 0.
 pub const NO_BONE_ATTRIBUTE: &str = "no_bone";
+
+/// Where a no-bone vertex's skull point goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fallback {
+    /// Harmonic interpolation of the bone-hit radii over the mesh, clamped to
+    /// [`min_radius_mm`, skin − `min_thickness_mm`]: a smooth skull surface across the hole.
+    Interpolate,
+    /// At `min_radius_mm` from the axis (steep steps beside bone; sliver prisms).
+    MinRadius,
+}
 
 /// Parameters of [`project_to_skull`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -26,7 +41,8 @@ pub struct ProjectParams {
     /// CT value at which bone starts, HU (finite). Default 300: above soft tissue and blood (< 100 HU),
     /// below cortical bone (> 1000 HU), a usual cancellous-bone cut-off.
     pub bone_threshold_hu: f64,
-    /// Radius (distance from the axis) where the walk gives up, mm (> 0). Default 30.
+    /// Radius (distance from the axis) where the walk gives up, mm (> 0). Default 30. Also the
+    /// smallest radius an interpolated no-bone point gets.
     pub min_radius_mm: f64,
     /// Bone nearer the skin than this is pushed inward to this depth, mm, in [0, `min_radius_mm`). Default 1.
     pub min_thickness_mm: f64,
@@ -34,6 +50,16 @@ pub struct ProjectParams {
     pub step_voxels: f64,
     /// Bisection tolerance in voxels, in (0, `step_voxels`]. Default 0.01.
     pub tolerance_voxels: f64,
+    /// Skull point of a no-bone vertex. Default [`Fallback::Interpolate`].
+    pub fallback: Fallback,
+    /// Steepest radial climb of the skull surface, mm of radius per mm along it, in [0, 100]
+    /// (0: off). Deeper pits (rays grazing a bone crest) are raised to it, never above
+    /// `min_thickness_mm` below the skin ([`super::project_fill::limit_pits`]). Default 2
+    /// (63° from the surface; the prisms on a steeper step are slivers that fold under a bone move).
+    pub max_slope: f64,
+    /// Most a pit is raised by the slope limit, mm, in (0, 100]. Default 3: enough for a ray that
+    /// grazes a crest, while deep pits (the back of the orbits) stay on their bone.
+    pub max_lift_mm: f64,
 }
 
 impl Default for ProjectParams {
@@ -44,6 +70,9 @@ impl Default for ProjectParams {
             min_thickness_mm: 1.0,
             step_voxels: 0.5,
             tolerance_voxels: 0.01,
+            fallback: Fallback::Interpolate,
+            max_slope: 2.0,
+            max_lift_mm: 3.0,
         }
     }
 }
@@ -51,7 +80,16 @@ impl Default for ProjectParams {
 impl ProjectParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
-        let Self { bone_threshold_hu, min_radius_mm, min_thickness_mm, step_voxels, tolerance_voxels } = *self;
+        let Self {
+            bone_threshold_hu,
+            min_radius_mm,
+            min_thickness_mm,
+            step_voxels,
+            tolerance_voxels,
+            fallback: _,
+            max_slope,
+            max_lift_mm,
+        } = *self;
         if !bone_threshold_hu.is_finite() {
             return Err(Error::invalid(format!("bone_threshold_hu must be finite, got {bone_threshold_hu}")));
         }
@@ -71,6 +109,12 @@ impl ProjectParams {
                 "tolerance_voxels must lie in (0, step_voxels = {step_voxels}], got {tolerance_voxels}"
             )));
         }
+        if !(0.0..=100.0).contains(&max_slope) {
+            return Err(Error::invalid(format!("max_slope must lie in [0, 100] (0: off), got {max_slope}")));
+        }
+        if !(max_lift_mm > 0.0 && max_lift_mm <= 100.0) {
+            return Err(Error::invalid(format!("max_lift_mm must lie in (0, 100], got {max_lift_mm}")));
+        }
         Ok(())
     }
 }
@@ -83,8 +127,14 @@ pub struct ProjectedSkull {
     pub mesh: TriMesh,
     /// Vertices without bone before `min_radius_mm`.
     pub n_no_bone: usize,
-    /// Vertices pushed inward to `min_thickness_mm`.
+    /// Vertices with bone nearer the skin than `min_thickness_mm`, pushed inward to it.
     pub n_thickened: usize,
+    /// No-bone vertices whose radius was interpolated ([`Fallback::Interpolate`]).
+    pub n_filled: usize,
+    /// Filled vertices clamped to `min_radius_mm` or to `min_thickness_mm` below the skin.
+    pub n_fill_clamped: usize,
+    /// Vertices raised by the slope limit (`max_slope`, `max_lift_mm`).
+    pub n_lifted: usize,
 }
 
 /// One vertex: (skull point, thickness mm, no bone, thickened).
@@ -173,14 +223,60 @@ pub fn project_to_skull(
         .enumerate()
         .map(|(v, &x)| project_vertex(v, x, ct, axis_xy_mm, p))
         .collect::<Result<_>>()?;
-    let mut mesh = TriMesh::new(per.iter().map(|q| q.0).collect(), face.triangles.clone());
+    let (mut points, mut thickness): (Vec<[f64; 3]>, Vec<f64>) = per.iter().map(|q| (q.0, q.1)).unzip();
+    let no_bone: Vec<bool> = per.iter().map(|q| q.2).collect();
+    let (mut n_filled, mut n_fill_clamped) = (0, 0);
+    if p.fallback == Fallback::Interpolate && no_bone.contains(&true) {
+        let radius = |x: [f64; 3]| (x[0] - axis_xy_mm[0]).hypot(x[1] - axis_xy_mm[1]);
+        let skull_r: Vec<f64> = points.iter().map(|&x| radius(x)).collect();
+        let known: Vec<bool> = no_bone.iter().map(|b| !b).collect();
+        let fill = harmonic_fill(face, &skull_r, &known)?;
+        for v in (0..points.len()).filter(|&v| fill.filled[v]) {
+            let x = face.positions[v];
+            let r = radius(x);
+            // Same bounds as the walk: not below min_radius (the walk found no bone above it),
+            // and at least min_thickness of tissue (the skin inside min_radius keeps that).
+            let (lo, hi) = (p.min_radius_mm.min(r - p.min_thickness_mm), r - p.min_thickness_mm);
+            let rf = fill.values[v].clamp(lo, hi);
+            n_filled += 1;
+            n_fill_clamped += usize::from(rf != fill.values[v]);
+            let t = r - rf;
+            points[v] = [x[0] - t * (x[0] - axis_xy_mm[0]) / r, x[1] - t * (x[1] - axis_xy_mm[1]) / r, x[2]];
+            thickness[v] = t;
+        }
+    }
+    let mut n_lifted = 0;
+    if p.max_slope > 0.0 {
+        let radius = |x: [f64; 3]| (x[0] - axis_xy_mm[0]).hypot(x[1] - axis_xy_mm[1]);
+        let skull_r: Vec<f64> = points.iter().map(|&x| radius(x)).collect();
+        // Never above min_thickness below the skin nor more than max_lift, and never down.
+        let cap: Vec<f64> = face
+            .positions
+            .iter()
+            .zip(&skull_r)
+            .map(|(&x, &rb)| (radius(x) - p.min_thickness_mm).min(rb + p.max_lift_mm).max(rb))
+            .collect();
+        let (lifted, n) = limit_pits(&face.positions, &face.triangles, &skull_r, &cap, axis_xy_mm, p.max_slope);
+        n_lifted = n;
+        for v in (0..points.len()).filter(|&v| lifted[v] > skull_r[v]) {
+            let x = face.positions[v];
+            let r = radius(x);
+            let t = r - lifted[v];
+            points[v] = [x[0] - t * (x[0] - axis_xy_mm[0]) / r, x[1] - t * (x[1] - axis_xy_mm[1]) / r, x[2]];
+            thickness[v] = t;
+        }
+    }
+    let mut mesh = TriMesh::new(points, face.triangles.clone());
     mesh.chart = face.chart.clone();
-    mesh.attributes.insert(TISSUE_THICKNESS_ATTRIBUTE.into(), per.iter().map(|q| q.1).collect());
-    mesh.attributes.insert(NO_BONE_ATTRIBUTE.into(), per.iter().map(|q| f64::from(u8::from(q.2))).collect());
+    mesh.attributes.insert(TISSUE_THICKNESS_ATTRIBUTE.into(), thickness);
+    mesh.attributes.insert(NO_BONE_ATTRIBUTE.into(), no_bone.iter().map(|&b| f64::from(u8::from(b))).collect());
     Ok(ProjectedSkull {
         mesh,
-        n_no_bone: per.iter().filter(|q| q.2).count(),
+        n_no_bone: no_bone.iter().filter(|&&b| b).count(),
         n_thickened: per.iter().filter(|q| q.3).count(),
+        n_filled,
+        n_fill_clamped,
+        n_lifted,
     })
 }
 
@@ -251,7 +347,8 @@ mod tests {
     #[test]
     fn skull_points_lie_on_the_bone_threshold_or_at_the_minimum_radius() {
         let (ct, face) = (ct(), face());
-        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        let p = ProjectParams { fallback: Fallback::MinRadius, max_slope: 0.0, ..Default::default() };
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
         let m = &out.mesh;
         assert_eq!(m.triangles, face.triangles);
         assert_eq!(m.chart, face.chart);
@@ -269,7 +366,67 @@ mod tests {
             holes += usize::from(in_hole(*s));
         }
         assert_eq!(holes, 9);
-        assert_eq!((out.n_no_bone, out.n_thickened), (9, 0));
+        assert_eq!((out.n_no_bone, out.n_thickened, out.n_filled), (9, 0, 0));
+        // With the slope limit, the 20 mm step into the hole (about 7 mm from the bone at 10°)
+        // is steeper than 2: the hole's edge columns rise by max_lift_mm = 3 exactly. Its middle
+        // column, two steps (14 mm) from the bone, lies within the cones (50 − 2 · 14 < 30) and
+        // stays, as does the bone.
+        let p = ProjectParams { max_slope: 2.0, max_lift_mm: 3.0, ..p };
+        let lifted = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
+        assert_eq!(lifted.n_lifted, 6);
+        for (v, (a, b)) in out.mesh.positions.iter().zip(&lifted.mesh.positions).enumerate() {
+            let (ra, rb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+            let x = face.positions[v];
+            let middle = (x[1].atan2(x[0]).to_degrees() + 80.0).abs() < 5.0;
+            let want = if in_hole(x) && !middle { ra + 3.0 } else { ra };
+            assert!((rb - want).abs() < 1e-9, "vertex {v}: {rb} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_bone_hole_is_filled_at_the_surrounding_bone_radius() {
+        let (ct, face) = (ct(), face());
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        let m = &out.mesh;
+        let (thick, flag) = (&m.attributes[TISSUE_THICKNESS_ATTRIBUTE], &m.attributes[NO_BONE_ATTRIBUTE]);
+        for (v, (s, b)) in face.positions.iter().zip(&m.positions).enumerate() {
+            let (rs, rb) = (s[0].hypot(s[1]), b[0].hypot(b[1]));
+            assert!(b[2] == s[2] && (s[0] * b[1] - s[1] * b[0]).abs() < 1e-9 * rs * rb, "vertex {v}");
+            // Bone all round the hole at r = 50 (bisected to 0.01 voxel): the harmonic fill of a
+            // constant is that constant, within the spread of the data (maximum principle).
+            assert!((rb - R_BONE).abs() < 0.05 * 0.8, "vertex {v}: r = {rb}");
+            assert!((thick[v] - (rs - rb)).abs() < 1e-9);
+            assert_eq!(flag[v], f64::from(u8::from(in_hole(*s))), "the flag stays on filled vertices");
+        }
+        assert_eq!((out.n_no_bone, out.n_filled, out.n_fill_clamped, out.n_lifted), (9, 9, 0, 0));
+    }
+
+    #[test]
+    fn a_filled_point_keeps_the_minimum_thickness_and_radius() {
+        let (ct, mut face) = (ct(), face());
+        // Skin of a hole vertex pulled in to 50.5 mm: the fill (≈ 50) leaves 0.5 mm, so the point
+        // is pushed to min_thickness = 1 mm below the skin.
+        let v = (0..36).find(|&v| in_hole(face.positions[v])).unwrap();
+        let x = face.positions[v];
+        let s = 50.5 / x[0].hypot(x[1]);
+        face.positions[v] = [x[0] * s, x[1] * s, x[2]];
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap();
+        assert_eq!(out.n_fill_clamped, 1);
+        assert!((out.mesh.attributes[TISSUE_THICKNESS_ATTRIBUTE][v] - 1.0).abs() < 1e-12);
+        // Bone at 50 lies inside min_radius = 52: no ray hits it, there is nothing to interpolate
+        // from, and every point stays at the floor.
+        let p = ProjectParams { min_radius_mm: 52.0, ..Default::default() };
+        let out = project_to_skull(&face, &ct, [0.0, 0.0], &p).unwrap();
+        assert_eq!(out.n_no_bone, 36 * 3);
+        let r = |b: &[f64; 3]| b[0].hypot(b[1]);
+        // (Vertex v, skin at 50.5 mm, stops min_thickness below it.)
+        assert!(out
+            .mesh
+            .positions
+            .iter()
+            .enumerate()
+            .all(|(w, b)| (r(b) - if w == v { 49.5 } else { 52.0 }).abs() < 1e-9));
+        assert_eq!(out.n_filled, 0);
     }
 
     #[test]
@@ -294,7 +451,7 @@ mod tests {
         let skull = project_to_skull(&face, &ct, [0.0, 0.0], &ProjectParams::default()).unwrap().mesh;
         let p = LayeredPrismParams { mode: LayerMode::Adaptive, ..Default::default() };
         let lp = layered_prisms_from_meshes(&face, &skull, &p).unwrap();
-        // Thickness 5..15 mm on bone and 25..35 mm in the gap: 1..9 layers before smoothing.
+        // Thickness 5..15 mm: 1..4 layers before smoothing.
         assert!(lp.n_pyramids + lp.n_tetrahedra > 0);
         assert!(lp.layers.iter().max() > lp.layers.iter().min());
     }
@@ -322,6 +479,8 @@ mod tests {
             ProjectParams { min_thickness_mm: 30.0, ..p.clone() },
             ProjectParams { step_voxels: 0.6, ..p.clone() },
             ProjectParams { tolerance_voxels: 0.0, ..p.clone() },
+            ProjectParams { max_slope: -1.0, ..p.clone() },
+            ProjectParams { max_lift_mm: 0.0, ..p.clone() },
         ] {
             assert!(bad.validate().is_err(), "{bad:?}");
         }
