@@ -21,6 +21,7 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(FnNode::new(masks_spec(), run_masks));
     c.register(FnNode::new(landmark_masks_spec(), run_landmark_masks));
     c.register(FnNode::new(masked_spec(), run_masked));
+    c.register(FnNode::new(mask_png_spec(), run_mask_png));
     c.register(FnNode::new(plan_spec(), run_plan).with_check(check_plan));
 }
 
@@ -303,6 +304,28 @@ fn masked_spec() -> NodeSpec {
             ParamSpec::float("free_within_radius_mm", 0.0, 0.0, 500.0, "mm", "leave nodes this close to the axis free (e.g. just above PrismsFromScan's no-bone fallback radius); on a ProjectToSkull mesh connect `projected_skull` instead"),
         ],
     )
+}
+
+fn mask_png_spec() -> NodeSpec {
+    spec(
+        "MaskFromPng",
+        "A painted mask PNG (§10.1; n_phi wide × n_z high, highest z on top, as HeightFieldPng writes the grid: white = inside, luminance × alpha > 0.5) read onto the (φ, z) grid of a height field, as a mask on the height-field port (r = 1 inside, 0 outside) for any node taking a grid mask (PrescribeMasked, SolveBivariate's α/β masks, SpringMesh's detach). The PNG's size must match the grid.",
+        vec![PortSpec::new("grid", T::HeightField, "the height field whose (φ, z) grid the PNG was painted on")],
+        vec![PortSpec::new("mask", T::HeightField, "the mask on that grid: r = 1 inside, 0 outside")],
+        vec![ParamSpec {
+            name: "path",
+            kind: ParamKind::Path,
+            default: None,
+            unit: "",
+            doc: "the painted PNG, n_phi × n_z pixels (grey, RGB or RGBA)",
+        }],
+    )
+}
+
+fn run_mask_png(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+    let grid: &HeightField = ctx.input("grid")?;
+    let mask = checked(sg::read_mask_png(ctx.params.path("path")?, grid.n_phi, grid.n_z))?;
+    Ok(outputs([("mask", Data::HeightField(checked(sg::mask_heightfield(grid, &mask))?))]))
 }
 
 fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {

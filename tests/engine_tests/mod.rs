@@ -10,6 +10,7 @@ mod fem;
 mod kill;
 mod kill_loop;
 mod layering;
+mod masks;
 mod numerical;
 mod parallel;
 mod plan_errors;
