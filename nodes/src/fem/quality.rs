@@ -264,10 +264,19 @@ pub fn ensure_no_inverted_prisms(mesh: &PrismMesh, displacement_mm: Option<&[[f6
     if bad.is_empty() {
         return Ok(());
     }
+    let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j)).expect("non-empty");
+    let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {
+        let x = mesh.nodes[n as usize];
+        [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
+    });
     Err(Error::invalid(format!(
-        "{}; check that top (skin) nodes lie above their bottom (skull) nodes and that bottom triangles are \
-         counter-clockwise seen from the skin",
-        describe(&bad, 5)
+        "{}; the worst, prism {}, sits at ({:.1}, {:.1}, {:.1}) mm; check that top (skin) nodes lie above their \
+         bottom (skull) nodes and that bottom triangles are counter-clockwise seen from the skin",
+        describe(&bad, 5),
+        worst.prism,
+        c[0],
+        c[1],
+        c[2]
     )))
 }
 
