@@ -67,6 +67,21 @@ pub struct NodeSpec {
     pub cache: CachePolicy,
 }
 
+impl NodeSpec {
+    /// A kind at implementation version 1, weight 1 and the default cache policy; adjust those
+    /// fields with struct update syntax (`NodeSpec { version: 2, ..NodeSpec::new(…) }`).
+    pub fn new(
+        kind: &'static str,
+        category: &'static str,
+        doc: &'static str,
+        inputs: Vec<PortSpec>,
+        outputs: Vec<PortSpec>,
+        params: Vec<ParamSpec>,
+    ) -> Self {
+        Self { kind, category, doc, version: 1, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+    }
+}
+
 /// A failure inside a node's computation.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {

@@ -5,7 +5,7 @@
 
 use super::fn_node::{checked, finite_transform, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{canon_ron, PValue, ParamKind, ParamSpec, Params};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::bivariate::{
@@ -32,17 +32,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "bivariate",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec::new(kind, "bivariate", doc, inputs, outputs, params)
 }
 
 fn stiffness_spec() -> NodeSpec {

@@ -2,7 +2,7 @@
 
 use super::fn_node::{checked, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec, Params};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::evaluation::{self as ev, Plane, ProfilePlotParams, ProfileSet};
@@ -40,17 +40,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "evaluation",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec::new(kind, "evaluation", doc, inputs, outputs, params)
 }
 
 fn measure_table(rows: &[(&str, f64)]) -> Table {

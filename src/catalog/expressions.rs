@@ -5,7 +5,7 @@
 use super::fem::{elastic_params, factorised_model};
 use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{canon_ron, PValue, ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T, Scalar};
 use faceflow_nodes::expression::default_set::phantom_muscles;
@@ -35,17 +35,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "expression",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec::new(kind, "expression", doc, inputs, outputs, params)
 }
 
 /// An empty muscle set: "use the phantom's default set from the landmarks".
@@ -232,7 +222,7 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     // The same parameters as a SolveElastic on this mesh and prescribed set (direct solver), so
     // both find one factorisation in the in-memory model cache.
     let params = elastic_params(ctx)?;
-    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &[])?;
     (ctx.progress)(0.7, "solving all action units");
     let t1 = Instant::now();
     let refs: Vec<(&[f64], &[[f64; 3]])> = cases.iter().map(|(v, f)| (v.as_slice(), f.as_slice())).collect();

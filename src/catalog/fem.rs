@@ -4,12 +4,12 @@
 
 use super::fn_node::{checked, finite_transform, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::elasticity::{ElasticModel, ElasticSolver, ElasticityParams, Formulation};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
-use faceflow_nodes::fem::quality::{describe, ensure_no_inverted_prisms, inverted_prisms};
+use faceflow_nodes::fem::quality::{describe, ensure_no_inverted_prisms, inverted_prisms, worst_prism};
 use faceflow_nodes::fem::scan_prisms::{average_materials, prisms_from_heightfields, ScanPrismParams};
 use faceflow_nodes::fem::shell::{bottom_and_top_nodes, cylinder_shell, CylinderShellParams};
 use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField, Volume};
@@ -32,7 +32,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec { kind, category: "fem", doc, version: 2, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+    NodeSpec { version: 2, ..NodeSpec::new(kind, "fem", doc, inputs, outputs, params) }
 }
 
 fn shell_spec() -> NodeSpec {
@@ -308,14 +308,16 @@ pub(super) fn mesh_with_poisson<'m>(
 
 /// The factorised model for (mesh, prescribed DOF set, parameters), from the in-memory cache
 /// when an earlier SolveElastic or PlanBasis built it; returns it, whether it was reused, and
-/// the seconds spent.
+/// the seconds spent. `sources` (the prescribed sets, if the caller has them) are listed when
+/// the set leaves a rigid-body motion free.
 pub(super) fn factorised_model(
     ctx: &Ctx<'_>,
     mesh: &PrismMesh,
     dofs: &[(u32, u8)],
     params: &ElasticityParams,
+    sources: &[(String, Vec<u32>)],
 ) -> Result<(Arc<ElasticModel>, bool, f64), NodeError> {
-    check_rigid_modes_fixed(mesh, dofs)?;
+    check_rigid_modes_fixed(mesh, dofs, sources)?;
     let key = {
         let mut h = blake3::Hasher::new();
         h.update(&bincode::serialize(mesh).expect("mesh serialises"));
@@ -368,7 +370,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     check_prescribed_finite(pres)?;
     let dofs: Vec<(u32, u8)> = pres.components.iter().map(|&(n, c, _)| (n, c)).collect();
     let values: Vec<f64> = pres.components.iter().map(|c| c.2).collect();
-    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params).map_err(|e| with_sources(e, pres))?;
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &pres.sources)?;
     (ctx.progress)(0.8, "solving");
     let t1 = Instant::now();
     let sol = checked(model.solve(&values))?;
@@ -408,15 +410,10 @@ fn check_not_inverted(mesh: &PrismMesh, pres: &Prescribed, u: &[[f64; 3]], allow
     let blame: Vec<String> =
         pres.sources_of(&nodes).into_iter().map(|(s, k)| format!("{s} prescribes {k} of their nodes")).collect();
     let behind = if blame.is_empty() { "no named prescribed set touches them".to_string() } else { blame.join("; ") };
-    let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j)).expect("non-empty");
-    let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {
-        let x = mesh.nodes[n as usize];
-        [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
-    });
+    let (worst, c) = worst_prism(mesh, &bad).expect("non-empty");
     Err(NodeError::Other(format!(
-        "{} ({allowed} allowed by max_inverted_prisms). The worst, prism {}, sits at ({:.1}, {:.1}, {:.1}) mm. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
+        "{} ({allowed} allowed by max_inverted_prisms). The worst, prism {worst}, sits at ({:.1}, {:.1}, {:.1}) mm. Prescribed moves behind them: {behind}. Reduce that move in the plan (or split it), or check its mask",
         describe(&bad, 5),
-        worst.prism,
         c[0],
         c[1],
         c[2]
@@ -547,23 +544,16 @@ fn run_sample(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     Ok(outputs([("table", Data::Table(t))]))
 }
 
-/// An under-constrained system's error with the prescribed sets that were given (graph nodes and
-/// the plan rows behind them), so the user sees which mask holds too little.
-fn with_sources(e: NodeError, pres: &Prescribed) -> NodeError {
-    let msg = e.to_string();
-    if !msg.contains("under-constrained") || pres.sources.is_empty() {
-        return e;
-    }
-    let sets: Vec<String> = pres.sources.iter().map(|(s, n)| format!("{s} holds {} nodes", n.len())).collect();
-    NodeError::Other(format!("{msg}. The prescribed sets: {}", sets.join("; ")))
-}
-
 /// Refuses prescribed sets that leave a rigid-body motion free: the LU of the mixed system does
 /// not always notice the singularity and would return a displacement plus an arbitrary rigid motion.
 ///
 /// Row (node n, component c) of C holds the c-component, at node n, of the six rigid modes
 /// (three translations, three rotations about the mesh centroid); all six are fixed iff rank C = 6.
-fn check_rigid_modes_fixed(mesh: &PrismMesh, dofs: &[(u32, u8)]) -> Result<(), NodeError> {
+fn check_rigid_modes_fixed(
+    mesh: &PrismMesh,
+    dofs: &[(u32, u8)],
+    sources: &[(String, Vec<u32>)],
+) -> Result<(), NodeError> {
     use faceflow_nodes::external::nalgebra::{Matrix6, SymmetricEigen};
     let n = mesh.nodes.len().max(1) as f64;
     let centroid = mesh.nodes.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);
@@ -602,8 +592,16 @@ fn check_rigid_modes_fixed(mesh: &PrismMesh, dofs: &[(u32, u8)]) -> Result<(), N
         ];
         let (dominant, _) =
             mode.iter().enumerate().fold((0, 0.0), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+        // The prescribed sets given (graph nodes and the plan rows behind them), so the user sees
+        // which mask holds too little.
+        let sets = if sources.is_empty() {
+            String::new()
+        } else {
+            let sets: Vec<String> = sources.iter().map(|(s, n)| format!("{s} holds {} nodes", n.len())).collect();
+            format!(". The prescribed sets: {}", sets.join("; "))
+        };
         return Err(NodeError::Other(format!(
-            "the prescribed displacements leave a rigid-body motion free (mostly {}): the system is under-constrained; fix more nodes or components (e.g. a rigid region)",
+            "the prescribed displacements leave a rigid-body motion free (mostly {}): the system is under-constrained; fix more nodes or components (e.g. a rigid region){sets}",
             names[dominant]
         )));
     }

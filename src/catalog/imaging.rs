@@ -3,7 +3,7 @@
 
 use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T, Scalar};
 use faceflow_nodes::segmentation::{self as seg, TissueTable, TrainingBox};
@@ -27,17 +27,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "imaging",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec::new(kind, "imaging", doc, inputs, outputs, params)
 }
 
 fn phantom_spec() -> NodeSpec {

@@ -2,7 +2,7 @@
 
 use super::fn_node::{checked, create_parent_dir, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::ParamSpec;
 use crate::port::{Data, PortType as T, Scalar};
 use faceflow_nodes::{decimate, mesh_io, mesh_ops, Cell, Table, TriMesh};
@@ -50,17 +50,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "mesh",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec::new(kind, "mesh", doc, inputs, outputs, params)
 }
 
 fn read_spec() -> NodeSpec {

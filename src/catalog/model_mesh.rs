@@ -4,7 +4,7 @@
 
 use super::fn_node::{checked, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::ParamSpec;
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::c1_surface::{subsample_c1, C1SubsampleParams};
@@ -26,7 +26,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec { kind, category: "fem", doc, version: 1, inputs, outputs, params, weight: 1, cache: CachePolicy::Default }
+    NodeSpec::new(kind, "fem", doc, inputs, outputs, params)
 }
 
 fn project_spec() -> NodeSpec {

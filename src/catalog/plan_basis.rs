@@ -10,7 +10,7 @@
 use super::fem::{deformed_top, elastic_params, factorised_model, mesh_with_poisson};
 use super::fn_node::{checked, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::expression::superpose::FieldBasis;
@@ -34,17 +34,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "surgery",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 2,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec { weight: 2, ..NodeSpec::new(kind, "surgery", doc, inputs, outputs, params) }
 }
 
 fn strs_param(name: &'static str, doc: &'static str) -> ParamSpec {
@@ -132,7 +122,7 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     let dofs: Vec<(u32, u8)> = owner.keys().flat_map(|&n| (0..3u8).map(move |c| (n, c))).collect();
     let params = elastic_params(ctx)?;
-    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params)?;
+    let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &[])?;
     let (_, top) = bottom_and_top_nodes(mesh);
     let skin = deformed_top(mesh, &vec![[0.0; 3]; mesh.nodes.len()]);
     let total = regions.len() * N_AFFINE;

@@ -3,7 +3,7 @@
 
 use super::fn_node::{checked, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec, Params};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::registration::{self as reg, ChartMask, FitMethod, FitParams, IcpParams};
@@ -25,17 +25,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "registration",
-        doc,
-        version: 1,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec::new(kind, "registration", doc, inputs, outputs, params)
 }
 
 fn read_spec() -> NodeSpec {

@@ -4,7 +4,7 @@
 
 use super::fn_node::{checked, create_parent_dir, finite_transform, FnNode};
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
+use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
 use crate::param::{PValue, ParamKind, ParamSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
@@ -32,17 +32,7 @@ fn spec(
     outputs: Vec<PortSpec>,
     params: Vec<ParamSpec>,
 ) -> NodeSpec {
-    NodeSpec {
-        kind,
-        category: "surgery",
-        doc,
-        version: 2,
-        inputs,
-        outputs,
-        params,
-        weight: 1,
-        cache: CachePolicy::Default,
-    }
+    NodeSpec { version: 2, ..NodeSpec::new(kind, "surgery", doc, inputs, outputs, params) }
 }
 
 fn png_spec() -> NodeSpec {

@@ -257,6 +257,17 @@ pub fn describe<T: QualityIssue>(list: &[T], max: usize) -> String {
     msg
 }
 
+/// The prism with the smallest det J among `bad` and the centroid of its (undisplaced) nodes, mm:
+/// where to look first.
+pub fn worst_prism(mesh: &PrismMesh, bad: &[InvertedPrism]) -> Option<(usize, [f64; 3])> {
+    let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j))?;
+    let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {
+        let x = mesh.nodes[n as usize];
+        [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
+    });
+    Some((worst.prism, c))
+}
+
 /// Fails with a [`describe`] message (at most 5 prisms named) if any prism is inverted at `x`
 /// or `x + u`; the hook to call before assembly.
 pub fn ensure_no_inverted_prisms(mesh: &PrismMesh, displacement_mm: Option<&[[f64; 3]]>) -> Result<()> {
@@ -264,16 +275,11 @@ pub fn ensure_no_inverted_prisms(mesh: &PrismMesh, displacement_mm: Option<&[[f6
     if bad.is_empty() {
         return Ok(());
     }
-    let worst = bad.iter().min_by(|a, b| a.min_det_j.total_cmp(&b.min_det_j)).expect("non-empty");
-    let c = worst.nodes.iter().fold([0.0; 3], |acc, &n| {
-        let x = mesh.nodes[n as usize];
-        [acc[0] + x[0] / 6.0, acc[1] + x[1] / 6.0, acc[2] + x[2] / 6.0]
-    });
+    let (worst, c) = worst_prism(mesh, &bad).expect("non-empty");
     Err(Error::invalid(format!(
-        "{}; the worst, prism {}, sits at ({:.1}, {:.1}, {:.1}) mm; check that top (skin) nodes lie above their \
-         bottom (skull) nodes and that bottom triangles are counter-clockwise seen from the skin",
+        "{}; the worst, prism {worst}, sits at ({:.1}, {:.1}, {:.1}) mm; check that top (skin) nodes lie above \
+         their bottom (skull) nodes and that bottom triangles are counter-clockwise seen from the skin",
         describe(&bad, 5),
-        worst.prism,
         c[0],
         c[1],
         c[2]
