@@ -20,6 +20,19 @@ pub fn copy_fixture(dir: &Path, name: &str) -> PathBuf {
     dest
 }
 
+/// Copies a shipped graph from `graphs/` and the files it includes into `dir`, with its
+/// `../out/` outputs redirected to `dir/out/`; returns the copy's path.
+pub fn copy_shipped_graph(dir: &Path, name: &str, includes: &[&str]) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    for f in includes {
+        std::fs::copy(src.join(f), dir.join(f)).expect("copy an included file");
+    }
+    let text = std::fs::read_to_string(src.join(name)).expect("read the shipped graph").replace("../out/", "out/");
+    let g = dir.join(name);
+    std::fs::write(&g, text).expect("write the copy");
+    g
+}
+
 /// Replaces the one occurrence of `from` with `to` in a graph file.
 pub fn edit(path: &Path, from: &str, to: &str) {
     let text = std::fs::read_to_string(path).expect("read graph");

@@ -2,7 +2,7 @@
 //! forces, re-runs of only the superposition after a weight edit, and the shipped phantom graph
 //! (directions of zygomaticus major, frontalis and the jaw rotation; mirror symmetry).
 
-use super::common::{executed, names, run_graph};
+use super::common::{copy_shipped_graph, executed, names, run_graph};
 use faceflow::catalog::Catalog;
 use faceflow::exec::{Engine, RunReport};
 use faceflow::graph::load;
@@ -102,14 +102,7 @@ fn superposed_action_units_equal_the_direct_solve_and_a_weight_edit_reruns_only_
 
 /// The shipped phantom graph, copied with its parameter files and `../out/` redirected.
 fn phantom_graph(dir: &Path) -> std::path::PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
-    for f in ["tissues_phantom.ron", "muscles_phantom.ron"] {
-        std::fs::copy(src.join(f), dir.join(f)).unwrap();
-    }
-    let text = std::fs::read_to_string(src.join("expressions.ron")).unwrap().replace("../out/", "out/");
-    let g = dir.join("expressions.ron");
-    std::fs::write(&g, text).unwrap();
-    g
+    copy_shipped_graph(dir, "expressions.ron", &["tissues_phantom.ron", "muscles_phantom.ron"])
 }
 
 /// Index of the vertex nearest `p`, and its distance.

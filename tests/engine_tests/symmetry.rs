@@ -3,23 +3,16 @@
 //! `mirror_diagonals`, and the default muscles are mirror images; so every bilateral action unit
 //! must move mirrored skin vertices by mirrored displacements.
 
-use super::common::run_graph;
+use super::common::{copy_shipped_graph, run_graph};
 use faceflow::catalog::Catalog;
 use faceflow::exec::Engine;
 use faceflow::graph::load;
 use faceflow::port::{hex, Data};
-use std::path::Path;
 
 #[test]
 fn bilateral_action_units_on_the_symmetric_phantom_are_mirror_symmetric() {
     let dir = tempfile::tempdir().unwrap();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
-    for f in ["tissues_phantom.ron", "muscles_phantom.ron"] {
-        std::fs::copy(src.join(f), dir.path().join(f)).unwrap();
-    }
-    let g = dir.path().join("expressions.ron");
-    let text = std::fs::read_to_string(src.join("expressions.ron")).unwrap();
-    std::fs::write(&g, text.replace("../out/", "out/")).unwrap();
+    let g = copy_shipped_graph(dir.path(), "expressions.ron", &["tissues_phantom.ron", "muscles_phantom.ron"]);
     let mut engine = Engine::new(None);
     let (r, _) = run_graph(&load(&g, &Catalog::standard()).unwrap(), &mut engine, 2);
     assert!(r.ok(), "{:?}", r.failures());
