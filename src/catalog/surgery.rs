@@ -339,7 +339,7 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let (bottom, top) = bottom_and_top_nodes(mesh);
     let select = ctx.params.str("select")?;
     let ids = if select == "top" { top } else { bottom };
-    let mask = erode(mask, grid.n_phi, grid.n_z, ctx.params.usize("erode_samples")?);
+    let mask = sg::erode_mask(mask, grid.n_phi, grid.n_z, ctx.params.usize("erode_samples")?);
     let free_r = ctx.params.f64("free_within_radius_mm")?;
     let mut nodes = checked(sg::nodes_in_mask(&mesh.nodes, &ids, grid, &mask))?;
     if free_r > 0.0 {
@@ -412,31 +412,6 @@ fn no_bone_nodes(mesh: &PrismMesh, skull: &TriMesh) -> Result<std::collections::
         out.insert(*n);
     }
     Ok(out)
-}
-
-/// The mask shrunk by `n` samples: a sample stays set only if every sample within `n`
-/// 4-neighbour steps inside the grid is set.
-fn erode(mut mask: Vec<bool>, n_phi: usize, n_z: usize, n: usize) -> Vec<bool> {
-    for _ in 0..n {
-        let prev = mask.clone();
-        for s in 0..n_z {
-            for a in 0..n_phi {
-                let i = a + n_phi * s;
-                if prev[i] {
-                    let off = |da: i64, ds: i64| {
-                        let (aa, ss) = (a as i64 + da, s as i64 + ds);
-                        aa >= 0
-                            && ss >= 0
-                            && (aa as usize) < n_phi
-                            && (ss as usize) < n_z
-                            && !prev[aa as usize + n_phi * ss as usize]
-                    };
-                    mask[i] = !(off(-1, 0) || off(1, 0) || off(0, -1) || off(0, 1));
-                }
-            }
-        }
-    }
-    mask
 }
 
 fn plan_spec() -> NodeSpec {

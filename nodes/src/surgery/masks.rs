@@ -272,17 +272,9 @@ pub fn phantom_masks(skull: &HeightField, params: &PhantomParams) -> Result<Vec<
     }
     // Widen the teeth by one sample (4-neighbourhood): the lip band.
     let mut not_attached = tooth.clone();
-    for s in 0..nz {
-        for a in 0..na {
-            if tooth[a + na * s] {
-                for (da, ds) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-                    let (aa, ss) = (a as i64 + da, s as i64 + ds);
-                    if aa >= 0 && ss >= 0 && (aa as usize) < na && (ss as usize) < nz {
-                        let j = aa as usize + na * ss as usize;
-                        not_attached[j] |= finite[j];
-                    }
-                }
-            }
+    for i in (0..n).filter(|&i| tooth[i]) {
+        for j in grid_neighbours(i, na, nz) {
+            not_attached[j] |= finite[j];
         }
     }
     for i in 0..n {
@@ -305,4 +297,29 @@ pub fn phantom_masks(skull: &HeightField, params: &PhantomParams) -> Result<Vec<
         ("bsso".into(), bsso),
         ("genioplasty".into(), genioplasty),
     ])
+}
+
+/// The 4-neighbours inside an `n_phi × n_z` grid of sample `i = a + n_phi·s` (no wrap-around).
+pub fn grid_neighbours(i: usize, n_phi: usize, n_z: usize) -> impl Iterator<Item = usize> {
+    let (a, s) = (i % n_phi, i / n_phi);
+    [
+        (a > 0).then(|| i - 1),
+        (a + 1 < n_phi).then(|| i + 1),
+        (s > 0).then(|| i - n_phi),
+        (s + 1 < n_z).then(|| i + n_phi),
+    ]
+    .into_iter()
+    .flatten()
+}
+
+/// The mask shrunk by `n` samples: a sample stays set only if every sample within `n`
+/// 4-neighbour steps inside the grid is set (the grid's border does not erode it).
+pub fn erode_mask(mut mask: Vec<bool>, n_phi: usize, n_z: usize, n: usize) -> Vec<bool> {
+    for _ in 0..n {
+        let prev = mask.clone();
+        for i in (0..mask.len()).filter(|&i| prev[i]) {
+            mask[i] = grid_neighbours(i, n_phi, n_z).all(|j| prev[j]);
+        }
+    }
+    mask
 }

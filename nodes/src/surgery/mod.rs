@@ -26,8 +26,8 @@ mod tests;
 
 pub use self::landmark_masks::{landmark_masks, LandmarkMaskParams};
 pub use self::masks::{
-    grid_sample_of, mask_heightfield, mask_of_heightfield, nodes_in_mask, phantom_masks, read_mask_png,
-    write_heightfield_png8, write_mask_png, PHANTOM_MASK_NAMES,
+    erode_mask, grid_neighbours, grid_sample_of, mask_heightfield, mask_of_heightfield, nodes_in_mask, phantom_masks,
+    read_mask_png, write_heightfield_png8, write_mask_png, PHANTOM_MASK_NAMES,
 };
 pub use self::plan::{
     describe_move, plan_transforms, plan_transforms_located, Direction, ExplicitMove, PlanLocator, PlanMove,

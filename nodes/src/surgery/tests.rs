@@ -419,3 +419,22 @@ fn landmark_masks_name_the_missing_landmark_and_bad_cuts() {
     let p = LandmarkMaskParams { bsso_half_angle_deg: 0.0, ..Default::default() };
     assert!(p.validate().unwrap_err().to_string().contains("bsso_half_angle_deg"));
 }
+
+#[test]
+fn grid_neighbours_stay_inside_and_erosion_peels_one_sample_per_pass() {
+    let (na, nz) = (7, 5);
+    let mut n: Vec<usize> = grid_neighbours(0, na, nz).collect();
+    n.sort_unstable();
+    assert_eq!(n, [1, 7], "a corner has two neighbours, no wrap-around");
+    assert_eq!(grid_neighbours(6, na, nz).count(), 2);
+    assert_eq!(grid_neighbours(3 + 7 * 2, na, nz).count(), 4);
+    // A 5 × 3 block in the middle erodes to its 3 × 1 core, then to nothing.
+    let block: Vec<bool> = (0..na * nz).map(|i| (1..6).contains(&(i % na)) && (1..4).contains(&(i / na))).collect();
+    let once = erode_mask(block.clone(), na, nz, 1);
+    let core: Vec<usize> = (0..na * nz).filter(|&i| once[i]).collect();
+    assert_eq!(core, [2 + 7 * 2, 3 + 7 * 2, 4 + 7 * 2]);
+    assert!(erode_mask(block.clone(), na, nz, 2).iter().all(|&b| !b));
+    assert_eq!(erode_mask(block.clone(), na, nz, 0), block);
+    // The grid's border does not erode: a full mask stays full.
+    assert!(erode_mask(vec![true; na * nz], na, nz, 3).iter().all(|&b| b));
+}
