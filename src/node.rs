@@ -3,6 +3,7 @@
 
 use crate::param::{ParamAccessError, ParamSpec, Params};
 use crate::port::{Data, FromData, PortType};
+use faceflow_nodes::decl::Declared;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -99,12 +100,17 @@ pub enum NodeError {
     Other(String),
 }
 
+/// A node's typed parameters, built and validated when the graph is loaded.
+pub type TypedParams = Arc<dyn std::any::Any + Send + Sync>;
+
 /// Everything a node sees while it runs.
 pub struct Ctx<'a> {
-    /// The node's name in the graph.
+    /// The node's name in the graph (for messages only: outputs must not depend on it).
     pub node: &'a str,
-    /// Validated parameters (defaults filled in).
+    /// Validated parameters as engine values (defaults filled in).
     pub params: &'a Params,
+    /// The same parameters as the kind's typed struct (what [`Kind`] nodes read).
+    pub typed: &'a (dyn std::any::Any + Send + Sync),
     /// Connected inputs by port name.
     pub inputs: &'a BTreeMap<String, Arc<Data>>,
     /// Folder of the graph file (paths are already resolved; this is for outputs' defaults).
@@ -113,12 +119,34 @@ pub struct Ctx<'a> {
     pub progress: &'a (dyn Fn(f64, &str) + Sync),
     /// Where record-parameter rows are written (`"plan.moves[1]"` → `"plan.ron:14:9"`).
     pub record_items: &'a BTreeMap<String, String>,
+    /// The engine's memo of expensive non-port intermediates (factorisations).
+    pub memo: &'a crate::exec::Memo,
+    /// Run statistics (timings, reuse counters): reported, never hashed, never cached.
+    pub stats: &'a std::sync::Mutex<Vec<RunStat>>,
+}
+
+/// One run statistic of a node: a name, a value and its unit ("s", "").
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RunStat {
+    /// What was measured, e.g. "factorise".
+    pub name: String,
+    /// The value.
+    pub value: f64,
+    /// Its unit.
+    pub unit: String,
 }
 
 impl Ctx<'_> {
     /// The file:line:col of a record parameter's row, e.g. `locate("plan", "moves", 1)`.
     pub fn locate(&self, param: &str, field: &str, index: usize) -> Option<String> {
         self.record_items.get(&format!("{param}.{field}[{index}]")).cloned()
+    }
+    /// Records a run statistic (a timing, a reuse flag): shown and reported, but not part of
+    /// any output, so it never changes a hash or makes descendants re-run.
+    pub fn stat(&self, name: &str, value: f64, unit: &str) {
+        if let Ok(mut s) = self.stats.lock() {
+            s.push(RunStat { name: name.into(), value, unit: unit.into() });
+        }
     }
     /// A required input of type `T`.
     pub fn input<T: FromData>(&self, port: &str) -> Result<&T, NodeError> {
@@ -140,9 +168,15 @@ pub type Outputs = BTreeMap<String, Data>;
 pub trait Node: Send + Sync {
     /// The static description.
     fn spec(&self) -> &NodeSpec;
-    /// Cross-parameter checks beyond each parameter's own range: `(parameter, message)` pairs.
-    fn check(&self, _params: &Params) -> Vec<(&'static str, String)> {
-        vec![]
+    /// Builds the typed parameters from their JSON object (every declared field present) and
+    /// runs the domain's cross-field validation; returns them with their canonical JSON, which
+    /// is the parameter part of the cache key. Hand-written nodes keep the default.
+    fn load_params(
+        &self,
+        _params: &Params,
+        json: serde_json::Value,
+    ) -> Result<(TypedParams, serde_json::Value), String> {
+        Ok((Arc::new(()), json))
     }
     /// Computes the outputs. Must be a pure function of parameters, inputs and referenced files.
     fn run(&self, ctx: &Ctx<'_>) -> Result<Outputs, NodeError>;
@@ -151,4 +185,65 @@ pub trait Node: Send + Sync {
 /// Builds an [`Outputs`] map from `(port, data)` pairs.
 pub fn outputs<const N: usize>(pairs: [(&str, Data); N]) -> Outputs {
     pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+}
+
+/// A node kind written as one typed declaration: the domain params struct `P` (its field
+/// table gives the parameters), the ports, and the function. Most catalog entries are this.
+pub struct Kind<P> {
+    spec: NodeSpec,
+    run: fn(&Ctx<'_>, &P) -> Result<Outputs, NodeError>,
+}
+
+impl<P: Declared> Kind<P> {
+    /// A kind at version 1, weight 1, default cache policy; parameters from `P`'s declaration.
+    pub fn new(
+        kind: &'static str,
+        category: &'static str,
+        doc: &'static str,
+        inputs: Vec<PortSpec>,
+        outputs: Vec<PortSpec>,
+        run: fn(&Ctx<'_>, &P) -> Result<Outputs, NodeError>,
+    ) -> Self {
+        let defaults = faceflow_nodes::decl::defaults::<P>();
+        let params = P::fields().iter().map(|f| ParamSpec::from_field(f, defaults.get(f.name))).collect();
+        Self { spec: NodeSpec::new(kind, category, doc, inputs, outputs, params), run }
+    }
+    /// Sets the implementation version (bump when outputs change for the same inputs).
+    pub fn version(mut self, v: u32) -> Self {
+        self.spec.version = v;
+        self
+    }
+    /// Sets the resource weight in worker slots.
+    pub fn weight(mut self, w: u32) -> Self {
+        self.spec.weight = w;
+        self
+    }
+    /// Sets the default cache policy.
+    pub fn cache(mut self, c: CachePolicy) -> Self {
+        self.spec.cache = c;
+        self
+    }
+}
+
+impl<P: Declared> Node for Kind<P> {
+    fn spec(&self) -> &NodeSpec {
+        &self.spec
+    }
+    fn load_params(&self, _: &Params, json: serde_json::Value) -> Result<(TypedParams, serde_json::Value), String> {
+        let p: P =
+            serde_json::from_value(json).map_err(|e| format!("parameters do not fit {}: {e}", self.spec.kind))?;
+        p.validate().map_err(|e| match e {
+            faceflow_nodes::Error::InvalidInput(m) => m,
+            other => other.to_string(),
+        })?;
+        let canonical = serde_json::to_value(&p).map_err(|e| e.to_string())?;
+        Ok((Arc::new(p), canonical))
+    }
+    fn run(&self, ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+        let p = ctx
+            .typed
+            .downcast_ref::<P>()
+            .ok_or_else(|| NodeError::Other("typed parameters missing (engine bug)".into()))?;
+        (self.run)(ctx, p)
+    }
 }

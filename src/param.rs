@@ -5,63 +5,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// What values a parameter accepts. Ranges are inclusive; values outside are rejected, never clamped.
-#[derive(Clone, Debug)]
-pub enum ParamKind {
-    /// A float in `[min, max]`.
-    Float {
-        /// Smallest accepted value.
-        min: f64,
-        /// Largest accepted value.
-        max: f64,
-    },
-    /// An integer in `[min, max]`.
-    Int {
-        /// Smallest accepted value.
-        min: i64,
-        /// Largest accepted value.
-        max: i64,
-    },
-    /// `true` or `false`.
-    Bool,
-    /// Any string.
-    Str,
-    /// One of a fixed set of strings.
-    Choice(&'static [&'static str]),
-    /// An input file or folder, relative to the graph file; its content is part of the cache key.
-    Path,
-    /// An output file written by the node, relative to the graph file.
-    OutPath,
-    /// Exactly `len` floats, each in `[min, max]`.
-    Floats {
-        /// Required length.
-        len: usize,
-        /// Smallest accepted element.
-        min: f64,
-        /// Largest accepted element.
-        max: f64,
-    },
-    /// Exactly `len` integers, each in `[min, max]`.
-    Ints {
-        /// Required length.
-        len: usize,
-        /// Smallest accepted element.
-        min: i64,
-        /// Largest accepted element.
-        max: i64,
-    },
-    /// A list of strings.
-    Strs,
-    /// A structured record (a tissue table, a surgical plan) written inline in RON or
-    /// `include("file.ron")`d; checked by deserialising into the node's serde type.
-    Record {
-        /// Name of the Rust type, for docs.
-        type_name: &'static str,
-        /// Deserialises the RON text into the node's type and re-serialises it canonically
-        /// (so comments and layout do not change the cache key); ron's error on failure.
-        canon: fn(&str) -> Result<String, ron::error::SpannedError>,
-    },
-}
+/// What values a parameter accepts: the domain crate's field kinds. Ranges are never clamped.
+pub use faceflow_nodes::decl::FieldKind as ParamKind;
+use faceflow_nodes::decl::{Bound, Field};
 
 /// A number for messages: plain when moderate, scientific when huge or tiny.
 fn num(x: f64) -> String {
@@ -72,35 +18,55 @@ fn num(x: f64) -> String {
     }
 }
 
-impl ParamKind {
-    /// Human description of the accepted values.
-    pub fn describe(&self) -> String {
-        match self {
-            ParamKind::Float { min, max } if *min <= -1e300 && *max >= 1e300 => "any finite float".into(),
-            ParamKind::Float { min, max } => format!("float in [{}, {}]", num(*min), num(*max)),
-            ParamKind::Int { min, max } => format!("integer in [{min}, {max}]"),
-            ParamKind::Bool => "bool".into(),
-            ParamKind::Str => "string".into(),
-            ParamKind::Choice(c) => {
-                format!("one of {}", c.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", "))
-            }
-            ParamKind::Path => "input path (relative to the graph file)".into(),
-            ParamKind::OutPath => "output path (relative to the graph file)".into(),
-            ParamKind::Floats { len, min, max } => {
-                format!("[float; {len}], each in [{min}, {max}]")
-            }
-            ParamKind::Ints { len, min, max } => {
-                format!("[integer; {len}], each in [{min}, {max}]")
-            }
-            ParamKind::Strs => "list of strings".into(),
-            ParamKind::Record { type_name, .. } => {
-                format!("{type_name} record (inline RON or include(\"file.ron\"))")
-            }
-        }
+/// `[a, b]`, `(a, b]`, … for a float range.
+fn interval(min: Bound, max: Bound) -> String {
+    let (l, r) = (if min.is_open() { "(" } else { "[" }, if max.is_open() { ")" } else { "]" });
+    format!("{l}{}, {}{r}", num(min.value()), num(max.value()))
+}
+
+fn quoted(c: &[&str]) -> String {
+    c.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")
+}
+
+/// Human description of the accepted values.
+pub fn describe(kind: &ParamKind) -> String {
+    match kind {
+        ParamKind::Float { min, max } if min.value() <= -1e300 && max.value() >= 1e300 => "any finite float".into(),
+        ParamKind::Float { min, max } => format!("float in {}", interval(*min, *max)),
+        ParamKind::Int { min, max } => format!("integer in [{min}, {max}]"),
+        ParamKind::Bool => "bool".into(),
+        ParamKind::Str => "string".into(),
+        ParamKind::Choice(c) => format!("one of {}", quoted(c)),
+        ParamKind::InFile => "input path (relative to the graph file)".into(),
+        ParamKind::OutFile => "output path (relative to the graph file)".into(),
+        ParamKind::Floats { len, min, max } => format!("[float; {len}], each in [{}, {}]", num(*min), num(*max)),
+        ParamKind::Ints { len, min, max } => format!("[integer; {len}], each in [{min}, {max}]"),
+        ParamKind::Strs(None) => "list of strings".into(),
+        ParamKind::Strs(Some(c)) => format!("list of strings, each one of {}", quoted(c)),
+        ParamKind::Record { type_name, .. } => format!("{type_name} record (inline RON or include(\"file.ron\"))"),
     }
 }
 
-/// A declared parameter.
+/// Machine-readable form of what a parameter accepts (for `faceflow nodes --json`).
+pub fn accepts_json(kind: &ParamKind) -> serde_json::Value {
+    use serde_json::json;
+    let bound = |b: Bound| json!({"value": b.value(), "open": b.is_open()});
+    match kind {
+        ParamKind::Float { min, max } => json!({"type": "float", "min": bound(*min), "max": bound(*max)}),
+        ParamKind::Int { min, max } => json!({"type": "integer", "min": min, "max": max}),
+        ParamKind::Bool => json!({"type": "bool"}),
+        ParamKind::Str => json!({"type": "string"}),
+        ParamKind::Choice(c) => json!({"type": "choice", "choices": c}),
+        ParamKind::InFile => json!({"type": "input_path"}),
+        ParamKind::OutFile => json!({"type": "output_path"}),
+        ParamKind::Floats { len, min, max } => json!({"type": "floats", "len": len, "min": min, "max": max}),
+        ParamKind::Ints { len, min, max } => json!({"type": "integers", "len": len, "min": min, "max": max}),
+        ParamKind::Strs(c) => json!({"type": "strings", "choices": c}),
+        ParamKind::Record { type_name, .. } => json!({"type": "record", "record": type_name}),
+    }
+}
+
+/// A declared parameter: a domain field plus its default as an engine value.
 #[derive(Clone, Debug)]
 pub struct ParamSpec {
     /// Name as written in the graph file.
@@ -116,19 +82,31 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
-    /// A float parameter with a default.
-    pub fn float(name: &'static str, default: f64, min: f64, max: f64, unit: &'static str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::Float { min, max }, default: Some(PValue::Float(default)), unit, doc }
+    /// The spec of a domain field, with the default read from the struct's `Default` (as JSON).
+    pub fn from_field(f: &Field, default: Option<&serde_json::Value>) -> Self {
+        let default = if f.required {
+            None
+        } else if f.optional && default.is_none_or(|d| d.is_null()) {
+            Some(PValue::None)
+        } else {
+            default.and_then(|d| PValue::from_json(&f.kind, d))
+        };
+        Self { name: f.name, kind: f.kind.clone(), default, unit: f.unit, doc: f.doc }
     }
-    /// An integer parameter with a default.
+    /// A float parameter with a default (for hand-written test nodes).
+    pub fn float(name: &'static str, default: f64, min: f64, max: f64, unit: &'static str, doc: &'static str) -> Self {
+        Self::from_field(&Field::float(name, min, max, unit, doc), Some(&serde_json::json!(default)))
+    }
+    // TRANSITIONAL constructors, removed once every kind is a typed declaration.
+    #[doc(hidden)]
     pub fn int(name: &'static str, default: i64, min: i64, max: i64, unit: &'static str, doc: &'static str) -> Self {
         Self { name, kind: ParamKind::Int { min, max }, default: Some(PValue::Int(default)), unit, doc }
     }
-    /// A bool parameter with a default.
+    #[doc(hidden)]
     pub fn bool(name: &'static str, default: bool, doc: &'static str) -> Self {
         Self { name, kind: ParamKind::Bool, default: Some(PValue::Bool(default)), unit: "", doc }
     }
-    /// A choice parameter with a default.
+    #[doc(hidden)]
     pub fn choice(
         name: &'static str,
         default: &'static str,
@@ -137,19 +115,19 @@ impl ParamSpec {
     ) -> Self {
         Self { name, kind: ParamKind::Choice(options), default: Some(PValue::Str(default.into())), unit: "", doc }
     }
-    /// A string parameter with a default.
+    #[doc(hidden)]
     pub fn string(name: &'static str, default: &str, doc: &'static str) -> Self {
         Self { name, kind: ParamKind::Str, default: Some(PValue::Str(default.into())), unit: "", doc }
     }
-    /// A required input path.
+    #[doc(hidden)]
     pub fn path(name: &'static str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::Path, default: None, unit: "", doc }
+        Self { name, kind: ParamKind::InFile, default: None, unit: "", doc }
     }
-    /// An output path with a default.
+    #[doc(hidden)]
     pub fn out_path(name: &'static str, default: &str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::OutPath, default: Some(PValue::Str(default.into())), unit: "", doc }
+        Self { name, kind: ParamKind::OutFile, default: Some(PValue::Str(default.into())), unit: "", doc }
     }
-    /// A fixed-length float array with a default.
+    #[doc(hidden)]
     pub fn floats<const N: usize>(
         name: &'static str,
         default: [f64; N],
@@ -166,7 +144,7 @@ impl ParamSpec {
             doc,
         }
     }
-    /// A fixed-length integer array with a default.
+    #[doc(hidden)]
     pub fn ints<const N: usize>(
         name: &'static str,
         default: [i64; N],
@@ -183,11 +161,19 @@ impl ParamSpec {
             doc,
         }
     }
-    /// Makes the parameter required (no default).
+    #[doc(hidden)]
     pub fn required(mut self) -> Self {
         self.default = None;
         self
     }
+}
+
+// TRANSITIONAL: record access for kinds not yet converted.
+#[doc(hidden)]
+pub fn canon_ron<T: serde::de::DeserializeOwned + Serialize>(
+    text: &str,
+) -> Result<serde_json::Value, ron::error::SpannedError> {
+    faceflow_nodes::decl::canon_record::<T>(text)
 }
 
 /// A validated parameter value.
@@ -209,11 +195,51 @@ pub enum PValue {
     Ints(Vec<i64>),
     /// A string list.
     Strs(Vec<String>),
-    /// Canonical RON text of a record (re-serialised, so comments and layout do not matter).
+    /// Canonical JSON text of a record (re-serialised, so comments and layout do not matter).
     Record(String),
+    /// An optional parameter left out.
+    None,
 }
 
 impl PValue {
+    /// The engine value of a JSON default, or `None` where it does not fit the kind (a
+    /// declaration bug, caught by the catalog test).
+    pub fn from_json(kind: &ParamKind, v: &serde_json::Value) -> Option<PValue> {
+        use serde_json::Value as J;
+        Some(match (kind, v) {
+            (_, J::Null) => PValue::None,
+            (ParamKind::Float { .. }, J::Number(n)) => PValue::Float(n.as_f64()?),
+            (ParamKind::Int { .. }, J::Number(n)) => PValue::Int(n.as_i64()?),
+            (ParamKind::Bool, J::Bool(b)) => PValue::Bool(*b),
+            (ParamKind::Str | ParamKind::Choice(_), J::String(s)) => PValue::Str(s.clone()),
+            (ParamKind::InFile | ParamKind::OutFile, J::String(s)) => PValue::Str(s.clone()),
+            (ParamKind::Floats { .. }, J::Array(a)) => {
+                PValue::Floats(a.iter().map(|x| x.as_f64()).collect::<Option<_>>()?)
+            }
+            (ParamKind::Ints { .. }, J::Array(a)) => PValue::Ints(a.iter().map(|x| x.as_i64()).collect::<Option<_>>()?),
+            (ParamKind::Strs(_), J::Array(a)) => {
+                PValue::Strs(a.iter().map(|x| x.as_str().map(String::from)).collect::<Option<_>>()?)
+            }
+            (ParamKind::Record { .. }, v) => PValue::Record(v.to_string()),
+            _ => return None,
+        })
+    }
+    /// The JSON form the typed params struct is deserialised from.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        match self {
+            PValue::Float(v) => json!(v),
+            PValue::Int(v) => json!(v),
+            PValue::Bool(v) => json!(v),
+            PValue::Str(s) => json!(s),
+            PValue::Path(p) => json!(p.to_string_lossy()),
+            PValue::Floats(v) => json!(v),
+            PValue::Ints(v) => json!(v),
+            PValue::Strs(v) => json!(v),
+            PValue::Record(r) => serde_json::from_str(r).unwrap_or(serde_json::Value::Null),
+            PValue::None => serde_json::Value::Null,
+        }
+    }
     /// Compact text for explanations ("parameter x changed: 1 → 2").
     pub fn display(&self) -> String {
         match self {
@@ -225,6 +251,7 @@ impl PValue {
             PValue::Floats(v) => format!("{v:?}"),
             PValue::Ints(v) => format!("{v:?}"),
             PValue::Strs(v) => format!("{v:?}"),
+            PValue::None => "none".into(),
             PValue::Record(r) => {
                 if r.len() > 60 {
                     format!("{}…", &r[..r.char_indices().nth(60).map(|(i, _)| i).unwrap_or(r.len())])
@@ -302,17 +329,17 @@ impl Params {
             _ => Err(ParamAccessError(name.into())),
         }
     }
+    #[doc(hidden)]
+    pub fn record<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T, ParamAccessError> {
+        match self.get(name)? {
+            PValue::Record(text) => serde_json::from_str(text).map_err(|e| ParamAccessError(format!("{name}: {e}"))),
+            _ => Err(ParamAccessError(name.into())),
+        }
+    }
     /// A string list.
     pub fn strs(&self, name: &str) -> Result<&[String], ParamAccessError> {
         match self.get(name)? {
             PValue::Strs(v) => Ok(v),
-            _ => Err(ParamAccessError(name.into())),
-        }
-    }
-    /// A record parameter deserialised into its serde type.
-    pub fn record<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T, ParamAccessError> {
-        match self.get(name)? {
-            PValue::Record(text) => ron::from_str(text).map_err(|e| ParamAccessError(format!("{name}: {e}"))),
             _ => Err(ParamAccessError(name.into())),
         }
     }
@@ -355,17 +382,17 @@ impl From<String> for Inner {
 
 fn convert_inner(spec: &ParamSpec, v: &SValue, record_text: &str, base: &std::path::Path) -> Result<PValue, Inner> {
     if let ParamKind::Record { canon, .. } = &spec.kind {
-        let text = canon(record_text).map_err(|e| {
+        let json = canon(record_text).map_err(|e| {
             let off = crate::graph::ron_span::offset_of(record_text, e.span.start.line, e.span.start.col);
             Inner::At(e.code.to_string(), off)
         })?;
-        return Ok(PValue::Record(text));
+        return Ok(PValue::Record(json.to_string()));
     }
     convert_plain(spec, v, base).map_err(Inner::Msg)
 }
 
 fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result<PValue, String> {
-    let want = || format!("expected {}, found {}", spec.kind.describe(), v.shape());
+    let want = || format!("expected {}, found {}", describe(&spec.kind), v.shape());
     match &spec.kind {
         ParamKind::Float { min, max } => {
             let x = match v.kind {
@@ -376,8 +403,10 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
             if !x.is_finite() {
                 return Err(format!("`{}` must be finite, got {x}", spec.name));
             }
-            if x < *min || x > *max {
-                return Err(format!("`{}` = {x} is outside [{min}, {max}] {}", spec.name, spec.unit));
+            let below = if min.is_open() { x <= min.value() } else { x < min.value() };
+            let above = if max.is_open() { x >= max.value() } else { x > max.value() };
+            if below || above {
+                return Err(format!("`{}` = {x} is outside {} {}", spec.name, interval(*min, *max), spec.unit));
             }
             Ok(PValue::Float(x))
         }
@@ -401,10 +430,10 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
                 Err(format!("`{s}` is not one of {}", options.join(", ")))
             }
         }
-        ParamKind::Path | ParamKind::OutPath => {
+        ParamKind::InFile | ParamKind::OutFile => {
             let s = v.as_str().ok_or_else(want)?;
             let p = base.join(s);
-            if matches!(spec.kind, ParamKind::Path) && !p.exists() {
+            if matches!(spec.kind, ParamKind::InFile) && !p.exists() {
                 return Err(format!("file `{s}` does not exist (looked for {})", p.display()));
             }
             Ok(PValue::Path(p))
@@ -449,28 +478,18 @@ fn convert_plain(spec: &ParamSpec, v: &SValue, base: &std::path::Path) -> Result
             }
             Ok(PValue::Ints(out))
         }
-        ParamKind::Strs => {
+        ParamKind::Strs(choices) => {
             let VKind::List(items) = &v.kind else {
                 return Err(want());
             };
-            items
-                .iter()
-                .map(|i| i.as_str().map(String::from).ok_or_else(want))
-                .collect::<Result<_, _>>()
-                .map(PValue::Strs)
+            let list: Vec<String> =
+                items.iter().map(|i| i.as_str().map(String::from).ok_or_else(want)).collect::<Result<_, _>>()?;
+            if let (Some(c), Some(bad)) = (choices, list.iter().find(|s| !choices.unwrap_or(&[]).contains(&s.as_str())))
+            {
+                return Err(format!("`{bad}` is not one of {}", c.join(", ")));
+            }
+            Ok(PValue::Strs(list))
         }
         ParamKind::Record { .. } => unreachable!("records are converted by convert_inner"),
     }
-}
-
-/// The `canon` function of a [`ParamKind::Record`] for a serde type `T`.
-pub fn canon_ron<T: serde::de::DeserializeOwned + Serialize>(text: &str) -> Result<String, ron::error::SpannedError> {
-    let v: T = ron::from_str(text)?;
-    ron::to_string(&v).map_err(|code| ron::error::SpannedError {
-        code,
-        span: ron::error::Span {
-            start: ron::error::Position { line: 1, col: 1 },
-            end: ron::error::Position { line: 1, col: 1 },
-        },
-    })
 }

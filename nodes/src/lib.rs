@@ -5,6 +5,7 @@
 
 pub mod bivariate;
 pub mod decimate;
+pub mod decl;
 pub mod derivatives;
 pub mod error;
 pub mod evaluation;
@@ -18,6 +19,7 @@ pub mod phantom;
 pub mod rangescan;
 pub mod registration;
 pub mod render;
+pub mod scalar;
 pub mod segmentation;
 pub mod surgery;
 pub mod types;

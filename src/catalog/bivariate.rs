@@ -49,7 +49,7 @@ fn stiffness_spec() -> NodeSpec {
                 name: "tissues",
                 kind: ParamKind::Record { type_name: "TissueTable", canon: canon_ron::<TissueTable> },
                 default: Some(PValue::Record(
-                    canon_ron::<TissueTable>(DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses"),
+                    canon_ron::<TissueTable>(DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses").to_string(),
                 )),
                 unit: "",
                 doc: "tissue table with a spring_stiffness column (Table 5.5 by default); usually include(\"tissues.ron\")",
@@ -406,8 +406,8 @@ fn compare_spec() -> NodeSpec {
         ],
         vec![PortSpec::new("table", T::Table, "per landmark: a and b displacement, anterior components, |a − b|")],
         vec![
-            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
-            ParamSpec { name: "labels", kind: ParamKind::Strs, default: Some(PValue::Strs(vec!["a".into(), "b".into()])), unit: "", doc: "column prefixes for the two fields, e.g. [\"bivariate\", \"trivariate\"]" },
+            ParamSpec { name: "names", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
+            ParamSpec { name: "labels", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec!["a".into(), "b".into()])), unit: "", doc: "column prefixes for the two fields, e.g. [\"bivariate\", \"trivariate\"]" },
         ],
     )
 }

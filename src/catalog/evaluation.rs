@@ -136,7 +136,7 @@ fn profile_spec() -> NodeSpec {
             ParamSpec::out_path("path", "out/profiles.png", "output PNG"),
             ParamSpec {
                 name: "labels",
-                kind: ParamKind::Strs,
+                kind: ParamKind::Strs(None),
                 default: Some(PValue::Strs(["pre-op", "predicted", "post-op"].map(String::from).to_vec())),
                 unit: "",
                 doc: "legend text per input a, b, c",
@@ -262,6 +262,9 @@ mod tests {
             graph_dir: std::path::Path::new("."),
             progress: &|_, _| {},
             record_items: &Default::default(),
+            memo: &Default::default(),
+            stats: &Default::default(),
+            typed: &(),
         };
         run(&ctx)
     }

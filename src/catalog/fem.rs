@@ -88,7 +88,7 @@ fn prescribe_spec() -> NodeSpec {
             ParamSpec::choice("mode", "fixed", &["fixed", "vector", "radial", "transform"], "how the displacement is given"),
             ParamSpec::floats("vector_mm", [0.0; 3], -1e4, 1e4, "mm", "displacement for mode vector"),
             ParamSpec::float("radial_mm", 0.0, -1e4, 1e4, "mm", "radial displacement for mode radial"),
-            ParamSpec { name: "components", kind: ParamKind::Strs, default: Some(PValue::Strs(vec!["x".into(), "y".into(), "z".into()])), unit: "", doc: "components to prescribe: any of \"x\", \"y\", \"z\"" },
+            ParamSpec { name: "components", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec!["x".into(), "y".into(), "z".into()])), unit: "", doc: "components to prescribe: any of \"x\", \"y\", \"z\"" },
             ParamSpec::floats("box_min_mm", [-1e4; 3], -1e4, 1e4, "mm", "only nodes inside this box (lower corner), e.g. an osteotomy region"),
             ParamSpec::floats("box_max_mm", [1e4; 3], -1e4, 1e4, "mm", "upper corner of the region box"),
         ],
@@ -501,7 +501,7 @@ fn sample_spec() -> NodeSpec {
         vec![PortSpec::new("field", T::VectorField, "e.g. SolveElastic.displacement"), PortSpec::new("landmarks", T::Landmarks, "where to read it")],
         vec![PortSpec::new("table", T::Table, "per landmark: displacement, magnitude, ratio, distance to the sampled point")],
         vec![
-            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
+            ParamSpec { name: "names", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
             ParamSpec::float("reference_mm", 0.0, 0.0, 1e4, "mm", "bone move the ratio column divides by (0 = no ratio)"),
         ],
     )

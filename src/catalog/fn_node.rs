@@ -29,8 +29,15 @@ impl Node for FnNode {
     fn spec(&self) -> &NodeSpec {
         &self.spec
     }
-    fn check(&self, params: &Params) -> Vec<(&'static str, String)> {
-        (self.check)(params)
+    fn load_params(
+        &self,
+        params: &Params,
+        json: serde_json::Value,
+    ) -> Result<(crate::node::TypedParams, serde_json::Value), String> {
+        match (self.check)(params).into_iter().next() {
+            Some((p, msg)) => Err(format!("`{p}`: {msg}")),
+            None => Ok((std::sync::Arc::new(()), json)),
+        }
     }
     fn run(&self, ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         (self.run)(ctx)

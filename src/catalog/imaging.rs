@@ -95,7 +95,7 @@ fn read_volume_spec() -> NodeSpec {
             ParamSpec::choice("raw_dtype", "i16le", &["i16le", "i16be", "u16le", "u16be", "u8", "f32le", "f32be"], "raw only: sample type"),
             ParamSpec::float("raw_offset_hu", d.offset_hu, -1e5, 1e5, "HU", "raw only: added to every sample (−1024 for scanner values)"),
             ParamSpec::bool("raw_flip_z", true, "raw only: slice 1 is the top of the head"),
-            ParamSpec { name: "flip", kind: ParamKind::Strs, default: Some(crate::param::PValue::Strs(vec![])), unit: "", doc: "axes to mirror after reading: any of \"x\", \"y\", \"z\"" },
+            ParamSpec { name: "flip", kind: ParamKind::Strs(None), default: Some(crate::param::PValue::Strs(vec![])), unit: "", doc: "axes to mirror after reading: any of \"x\", \"y\", \"z\"" },
         ],
     )
 }
@@ -210,7 +210,7 @@ fn segment_spec() -> NodeSpec {
             ParamSpec {
                 name: "tissues",
                 kind: ParamKind::Record { type_name: "TissueTable", canon: crate::param::canon_ron::<TissueTable> },
-                default: Some(crate::param::PValue::Record(crate::param::canon_ron::<TissueTable>(seg::DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses"))),
+                default: Some(crate::param::PValue::Record(crate::param::canon_ron::<TissueTable>(seg::DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses").to_string())),
                 unit: "",
                 doc: "tissue table (Table 5.5 by default); usually include(\"tissues.ron\")",
             },

@@ -38,7 +38,7 @@ fn spec(
 }
 
 fn strs_param(name: &'static str, doc: &'static str) -> ParamSpec {
-    ParamSpec { name, kind: ParamKind::Strs, default: None, unit: "", doc }
+    ParamSpec { name, kind: ParamKind::Strs(None), default: None, unit: "", doc }
 }
 
 fn basis_spec() -> NodeSpec {

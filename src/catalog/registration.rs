@@ -36,7 +36,7 @@ fn read_spec() -> NodeSpec {
         vec![PortSpec::new("landmarks", T::Landmarks, "the landmarks (mm, LPS)")],
         vec![
             ParamSpec::path("path", "landmark file"),
-            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "keep only these (empty = all)" },
+            ParamSpec { name: "names", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec![])), unit: "", doc: "keep only these (empty = all)" },
         ],
     )
 }
@@ -70,7 +70,7 @@ fn register_spec() -> NodeSpec {
         vec![PortSpec::new("transform", T::Transform, "target_from_source"), PortSpec::new("residuals", T::Table, "per-landmark residual in mm")],
         vec![
             ParamSpec::choice("method", "rigid", &["rigid", "similarity", "affine"], "transform family"),
-            ParamSpec { name: "names", kind: ParamKind::Strs, default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to pair (empty = every name in both)" },
+            ParamSpec { name: "names", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to pair (empty = every name in both)" },
             ParamSpec::float("min_spread_ratio", 1e-3, 0.0, 1.0, "", "reject nearly collinear/coplanar sets below this singular-value ratio"),
         ],
     )

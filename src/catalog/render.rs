@@ -19,7 +19,7 @@ const DEFAULT_COLORS: [&str; 4] = ["#e0b49a", "#f2ecd8", "#7fa8d8", "#d87f7f"];
 fn strs(name: &'static str, default: &[&str], doc: &'static str) -> ParamSpec {
     ParamSpec {
         name,
-        kind: ParamKind::Strs,
+        kind: ParamKind::Strs(None),
         default: Some(PValue::Strs(default.iter().map(|s| s.to_string()).collect())),
         unit: "",
         doc,

@@ -283,7 +283,7 @@ fn masked_spec() -> NodeSpec {
         vec![
             ParamSpec {
                 name: "mask",
-                kind: ParamKind::Path,
+                kind: ParamKind::InFile,
                 default: Some(PValue::Path(PathBuf::new())),
                 unit: "",
                 doc: "painted mask PNG, n_phi × n_z (omit to use the `mask` input)",
@@ -304,7 +304,7 @@ fn mask_png_spec() -> NodeSpec {
         vec![PortSpec::new("mask", T::HeightField, "the mask on that grid: r = 1 inside, 0 outside")],
         vec![ParamSpec {
             name: "path",
-            kind: ParamKind::Path,
+            kind: ParamKind::InFile,
             default: None,
             unit: "",
             doc: "the painted PNG, n_phi × n_z pixels (grey, RGB or RGBA)",

@@ -50,13 +50,17 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
         for &i in &graph.order {
             let gn = &graph.nodes[i];
             let inputs = gn.inputs.iter().map(|e| (e.port.clone(), values[e.from].clone().expect("topo"))).collect();
+            let (memo, stats) = (faceflow::exec::Memo::default(), std::sync::Mutex::new(vec![]));
             let ctx = faceflow::node::Ctx {
                 node: &gn.name,
                 params: &gn.params,
+                typed: gn.typed.as_ref(),
                 inputs: &inputs,
                 graph_dir: &graph.dir,
                 progress: &|_, _| {},
                 record_items: &gn.record_items,
+                memo: &memo,
+                stats: &stats,
             };
             let o = gn.node.run(&ctx).expect("math runs");
             values[i] = o.into_values().next().map(std::sync::Arc::new);

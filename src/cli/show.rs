@@ -2,7 +2,7 @@
 
 use faceflow::cache::DiskCache;
 use faceflow::catalog::Catalog;
-use faceflow::param::{PValue, ParamSpec};
+use faceflow::param::{accepts_json, describe, PValue, ParamSpec};
 
 fn default_text(p: &ParamSpec) -> String {
     match &p.default {
@@ -29,7 +29,10 @@ pub fn nodes(catalog: &Catalog, json: bool, only: Option<&str>) -> i32 {
                     "cache": format!("{:?}", s.cache),
                     "inputs": s.inputs.iter().map(|p| serde_json::json!({"name": p.name, "type": p.ty.name(), "optional": p.optional, "doc": p.doc})).collect::<Vec<_>>(),
                     "outputs": s.outputs.iter().map(|p| serde_json::json!({"name": p.name, "type": p.ty.name(), "view": p.ty.rerun_view(), "doc": p.doc})).collect::<Vec<_>>(),
-                    "params": s.params.iter().map(|p| serde_json::json!({"name": p.name, "accepts": p.kind.describe(), "default": default_text(p), "unit": p.unit, "doc": p.doc})).collect::<Vec<_>>(),
+                    "params": s.params.iter().map(|p| serde_json::json!({
+                        "name": p.name, "accepts": accepts_json(&p.kind), "describe": describe(&p.kind),
+                        "required": p.default.is_none(), "default": p.default.as_ref().map(PValue::to_json),
+                        "unit": p.unit, "doc": p.doc})).collect::<Vec<_>>(),
                 })
             })
             .collect();
@@ -53,7 +56,7 @@ pub fn nodes(catalog: &Catalog, json: bool, only: Option<&str>) -> i32 {
         }
         for p in &s.params {
             let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
-            println!("  param {:<15} {} = {}{unit}: {}", p.name, p.kind.describe(), default_text(p), p.doc);
+            println!("  param {:<15} {} = {}{unit}: {}", p.name, describe(&p.kind), default_text(p), p.doc);
         }
         println!();
     }

@@ -82,6 +82,8 @@ pub struct RunReport {
     pub hashes: BTreeMap<String, BTreeMap<String, Hash>>,
     /// Wall time of the whole run.
     pub secs: f64,
+    /// Run statistics per node that ran (timings, reuse counters; never hashed).
+    pub stats: BTreeMap<String, Vec<crate::node::RunStat>>,
 }
 
 impl RunReport {
@@ -111,6 +113,8 @@ pub struct Engine {
     pub memory: MemoryCache,
     /// Disk tier, if any.
     pub disk: Option<DiskCache>,
+    /// Expensive non-port intermediates (factorisations), shared by the nodes of all runs.
+    pub memo: Arc<super::Memo>,
 }
 
 #[derive(Clone)]
@@ -138,13 +142,14 @@ struct JobResult {
     idx: usize,
     key: Hash,
     secs: f64,
+    stats: Vec<crate::node::RunStat>,
     result: Result<crate::node::Outputs, String>,
 }
 
 impl Engine {
     /// An engine with an optional disk cache.
     pub fn new(disk: Option<DiskCache>) -> Self {
-        Self { memory: MemoryCache::default(), disk }
+        Self { memory: MemoryCache::default(), disk, memo: Arc::default() }
     }
 
     fn lookup(&self, key: &Hash) -> Option<Entry> {
@@ -188,12 +193,15 @@ impl Engine {
         let (res_tx, res_rx) = bounded::<JobResult>(jobs);
         let mut used = 0usize;
         let mut running = 0usize;
+        let mut stats: BTreeMap<String, Vec<crate::node::RunStat>> = BTreeMap::new();
+        let memo = self.memo.clone();
 
         std::thread::scope(|scope| {
             for _ in 0..jobs {
                 let job_rx = job_rx.clone();
                 let res_tx = res_tx.clone();
                 let events = events.clone();
+                let memo = memo.clone();
                 scope.spawn(move || {
                     for job in job_rx.iter() {
                         let gn = &graph.nodes[job.idx];
@@ -205,13 +213,17 @@ impl Engine {
                                 message: message.into(),
                             });
                         };
+                        let node_stats = std::sync::Mutex::new(vec![]);
                         let ctx = Ctx {
                             node: &gn.name,
                             params: &gn.params,
+                            typed: gn.typed.as_ref(),
                             inputs: &job.inputs,
                             graph_dir: &graph.dir,
                             progress: &progress,
                             record_items: &gn.record_items,
+                            memo: &memo,
+                            stats: &node_stats,
                         };
                         let t = Instant::now();
                         // A panicking node must not take the run down: report it as that node's failure.
@@ -231,6 +243,7 @@ impl Engine {
                             idx: job.idx,
                             key: job.key,
                             secs: t.elapsed().as_secs_f64(),
+                            stats: node_stats.into_inner().unwrap_or_default(),
                             result,
                         });
                     }
@@ -382,6 +395,9 @@ impl Engine {
                 running -= 1;
                 let gn = &graph.nodes[r.idx];
                 used -= (gn.node.spec().weight as usize).clamp(1, jobs);
+                if !r.stats.is_empty() {
+                    stats.insert(gn.name.clone(), r.stats);
+                }
                 match r.result {
                     Ok(outs) => match self.finish(graph, r.idx, &r.key, outs, r.secs, &prev, opts, events) {
                         Ok(refs) => {
@@ -404,7 +420,7 @@ impl Engine {
             drop(job_tx);
         });
 
-        let mut report = RunReport { secs: t0.elapsed().as_secs_f64(), ..Default::default() };
+        let mut report = RunReport { secs: t0.elapsed().as_secs_f64(), stats, ..Default::default() };
         // Executed nodes in start order first, so tests can read execution order; others in topo order.
         let mut order: Vec<usize> = started.clone();
         order.extend(graph.order.iter().copied().filter(|i| !started.contains(i)));
@@ -522,6 +538,6 @@ fn written_files_exist(gn: &crate::graph::GraphNode) -> bool {
         .spec()
         .params
         .iter()
-        .filter(|p| matches!(p.kind, crate::param::ParamKind::OutPath))
+        .filter(|p| matches!(p.kind, crate::param::ParamKind::OutFile))
         .all(|p| gn.params.path(p.name).map(|path| path.exists()).unwrap_or(true))
 }

@@ -8,7 +8,7 @@ use super::diag::{suggest, Diag, FileId, SourceMap};
 use super::ron_span::{line_col, parse, SValue, Span, VKind};
 use crate::catalog::Catalog;
 use crate::node::{CachePolicy, Node};
-use crate::param::{convert, PValue, ParamKind, Params};
+use crate::param::{convert, describe, PValue, ParamKind, Params};
 use crate::port::Hash;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -38,12 +38,17 @@ pub struct GraphNode {
     pub inputs: Vec<Edge>,
     /// Cache policy (the file's `cache:` or the kind's default).
     pub cache: CachePolicy,
-    /// Content hashes of the files named by `Path` parameters.
+    /// Content hashes of the files named by input-file parameters (companion files included).
     pub file_hashes: Vec<(String, Hash)>,
     /// Where each list item of a record parameter is written: `"plan.moves[1]"` →
-    /// `"graphs/plan_phantom.ron:14:9"` (for messages naming a plan row; part of the cache key,
-    /// since outputs quote it).
+    /// `"graphs/plan_phantom.ron:14:9"`, for messages naming a plan row. Not in the cache key:
+    /// only error messages, which are never cached, may quote it.
     pub record_items: BTreeMap<String, String>,
+    /// The typed parameters the node runs on.
+    pub typed: crate::node::TypedParams,
+    /// Canonical bytes of the typed parameters with input files replaced by their content
+    /// hashes and output paths made absolute: the parameter part of the cache key.
+    pub key_params: Vec<u8>,
     /// Where the node is declared.
     pub span: (FileId, Span),
 }
@@ -165,6 +170,8 @@ struct Decl {
     cache: CachePolicy,
     file_hashes: Vec<(String, Hash)>,
     record_items: BTreeMap<String, String>,
+    typed: Option<crate::node::TypedParams>,
+    key_params: Vec<u8>,
 }
 
 impl Validator<'_> {
@@ -296,6 +303,8 @@ impl Validator<'_> {
             cache: CachePolicy::Default,
             file_hashes: vec![],
             record_items: BTreeMap::new(),
+            typed: None,
+            key_params: vec![],
         };
         let VKind::Struct(_, fields) = &val.kind else {
             self.err(
@@ -441,7 +450,7 @@ impl Validator<'_> {
             let base = self.sources.path(vfile).parent().map(Path::to_path_buf).unwrap_or_else(|| self.dir.clone());
             match convert(ps, &value, &text, &base) {
                 Ok(pv) => {
-                    if let (ParamKind::Path, PValue::Path(p)) = (&ps.kind, &pv) {
+                    if let (ParamKind::InFile, PValue::Path(p)) = (&ps.kind, &pv) {
                         match hash_path(p) {
                             Ok(h) => decl.file_hashes.push((pname.clone(), h)),
                             Err(e) => {
@@ -463,7 +472,7 @@ impl Validator<'_> {
                         None => value.span.clone(),
                     };
                     self.err(vfile, span, Some(name), format!("parameter `{pname}`: {}", e.message)).help =
-                        Some(format!("`{pname}`: {} — {}", ps.kind.describe(), ps.doc));
+                        Some(format!("`{pname}`: {} — {}", describe(&ps.kind), ps.doc));
                 }
             }
         }
@@ -472,7 +481,7 @@ impl Validator<'_> {
                 continue;
             }
             match &ps.default {
-                Some(PValue::Str(s)) if matches!(ps.kind, ParamKind::OutPath) => {
+                Some(PValue::Str(s)) if matches!(ps.kind, ParamKind::OutFile) => {
                     values.insert(ps.name.into(), PValue::Path(self.dir.join(s)));
                 }
                 Some(d) => {
@@ -483,22 +492,32 @@ impl Validator<'_> {
                         file,
                         name_span.clone(),
                         Some(name),
-                        format!("missing required parameter `{}` ({})", ps.name, ps.kind.describe()),
+                        format!("missing required parameter `{}` ({})", ps.name, describe(&ps.kind)),
                     )
                     .help = Some(ps.doc.to_string());
                 }
             }
         }
         decl.params = Params(values);
-        // Cross-parameter checks only make sense once every parameter is individually valid.
-        if self.diags.len() == errors_before {
-            for (pname, msg) in node.check(&decl.params) {
-                let span = seen.get(pname).cloned().unwrap_or_else(|| name_span.clone());
-                // `@field[i]` in a check message points into a record parameter: the message is
-                // placed at that item and the marker replaced by its file:line:col.
+        // Cross-field validation only makes sense once every parameter is individually valid.
+        if self.diags.len() != errors_before {
+            return;
+        }
+        let json: serde_json::Map<String, serde_json::Value> =
+            decl.params.0.iter().map(|(k, v)| (k.clone(), v.to_json())).collect();
+        match node.load_params(&decl.params, serde_json::Value::Object(json)) {
+            Ok((typed, canonical)) => {
+                decl.key_params = key_bytes(spec, canonical, &decl.file_hashes);
+                decl.typed = Some(typed);
+            }
+            Err(msg) => {
+                // The message goes to the parameter it names (`name`), or into a record row when
+                // it carries an `@field[i]` marker, whose file:line:col then replaces the marker.
+                let pname = spec.params.iter().map(|p| p.name).find(|n| msg.contains(&format!("`{n}`")));
+                let span = pname.and_then(|n| seen.get(n).cloned()).unwrap_or_else(|| name_span.clone());
                 let (mut at, mut placed, mut msg) = ((file, span), false, msg);
-                for (item, loc) in decl.record_items.iter().filter(|(k, _)| k.starts_with(&format!("{pname}."))) {
-                    let marker = format!("@{}", &item[pname.len() + 1..]);
+                for (item, loc) in &decl.record_items {
+                    let marker = format!("@{}", item.split_once('.').map_or(item.as_str(), |(_, rest)| rest));
                     while let Some(pos) = msg.find(&marker) {
                         if !placed {
                             (at, placed) = (item_spans[item].clone(), true);
@@ -506,7 +525,11 @@ impl Validator<'_> {
                         msg.replace_range(pos..pos + marker.len(), loc);
                     }
                 }
-                self.err(at.0, at.1, Some(name), format!("parameter `{pname}`: {msg}"));
+                let text = match pname {
+                    Some(n) if !msg.contains(&format!("parameter `{n}`")) => format!("parameter `{n}`: {msg}"),
+                    _ => msg,
+                };
+                self.err(at.0, at.1, Some(name), text);
             }
         }
     }
@@ -678,6 +701,8 @@ impl Validator<'_> {
                 cache: d.cache,
                 file_hashes: d.file_hashes.clone(),
                 record_items: d.record_items.clone(),
+                typed: d.typed.clone().unwrap_or_else(|| Arc::new(())),
+                key_params: d.key_params.clone(),
                 span: (file, d.name_span.clone()),
             })
             .collect()
@@ -800,6 +825,47 @@ fn record_list_items(v: &SValue) -> Vec<(String, Span)> {
     for (field, value) in fields {
         if let VKind::List(items) = &value.kind {
             out.extend(items.iter().enumerate().map(|(i, it)| (format!("{field}[{i}]"), it.span.clone())));
+        }
+    }
+    out
+}
+
+/// The parameter part of a cache key: the canonical typed parameters, with each input file
+/// replaced by its content hash (its name and folder do not matter) and each output path made
+/// absolute (the same file written from any working directory is the same output).
+fn key_bytes(spec: &crate::node::NodeSpec, canonical: serde_json::Value, files: &[(String, Hash)]) -> Vec<u8> {
+    let mut v = canonical;
+    if let serde_json::Value::Object(m) = &mut v {
+        for ps in &spec.params {
+            let Some(slot) = m.get_mut(ps.name) else { continue };
+            match ps.kind {
+                ParamKind::InFile if !slot.is_null() => {
+                    let h = files.iter().find(|(n, _)| n == ps.name).map(|(_, h)| crate::port::hex(h));
+                    *slot = serde_json::json!({ "blake3": h });
+                }
+                ParamKind::OutFile => {
+                    if let Some(s) = slot.as_str() {
+                        *slot = serde_json::json!(absolute(Path::new(s)).to_string_lossy());
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    serde_json::to_vec(&v).expect("JSON values serialise")
+}
+
+/// `p` made absolute against the working directory, with `.` and `..` removed lexically.
+pub fn absolute(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
         }
     }
     out

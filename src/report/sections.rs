@@ -106,7 +106,7 @@ fn inputs(c: &Ctx<'_>) -> String {
         }
         let mut role = if k == 0 { "graph".to_string() } else { "include".to_string() };
         for gn in &c.graph.nodes {
-            for ps in gn.node.spec().params.iter().filter(|p| matches!(p.kind, ParamKind::Path)) {
+            for ps in gn.node.spec().params.iter().filter(|p| matches!(p.kind, ParamKind::InFile)) {
                 if gn.params.path(ps.name).is_ok_and(|p| p == f.as_path()) {
                     role = format!("{}.{}", gn.name, ps.name);
                 }
@@ -289,7 +289,7 @@ fn images(c: &Ctx<'_>) -> String {
         if !c.run.hashes.contains_key(&gn.name) {
             continue;
         }
-        for ps in gn.node.spec().params.iter().filter(|p| matches!(p.kind, ParamKind::OutPath)) {
+        for ps in gn.node.spec().params.iter().filter(|p| matches!(p.kind, ParamKind::OutFile)) {
             let Ok(p) = gn.params.path(ps.name) else { continue };
             let mut files = vec![];
             if p.is_dir() {
