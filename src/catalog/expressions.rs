@@ -221,7 +221,7 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     // The same parameters as a SolveElastic on this mesh and prescribed set (direct solver), so
     // both find one factorisation in the in-memory model cache.
-    let params = elastic_params(ctx)?;
+    let params = elastic_params(ctx.params.str("formulation")?, ctx.params.str("solver").unwrap_or("direct"));
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &[])?;
     (ctx.progress)(0.7, "solving all action units");
     let t1 = Instant::now();

@@ -276,29 +276,22 @@ fn check_prescribed_finite(pres: &Prescribed) -> Result<(), NodeError> {
     )))
 }
 
-/// The solve's element parameters from the node's `formulation` and `solver` parameters.
-pub(super) fn elastic_params(ctx: &Ctx<'_>) -> Result<ElasticityParams, NodeError> {
-    Ok(ElasticityParams {
-        formulation: if ctx.params.str("formulation")? == "mixed" {
+/// The solve's element parameters from a node's `formulation` ("mixed" or "displacement") and
+/// `solver` ("direct" or "pcg") parameters.
+pub(super) fn elastic_params(formulation: &str, solver: &str) -> ElasticityParams {
+    ElasticityParams {
+        formulation: if formulation == "mixed" {
             Formulation::MixedConstantPressure
         } else {
             Formulation::Displacement
         },
-        solver: if ctx.params.str("solver").unwrap_or("direct") == "pcg" {
-            ElasticSolver::Pcg
-        } else {
-            ElasticSolver::Direct
-        },
+        solver: if solver == "pcg" { ElasticSolver::Pcg } else { ElasticSolver::Direct },
         ..Default::default()
-    })
+    }
 }
 
-/// The mesh with every prism's ν replaced when the node's `poisson_ratio` is ≥ 0.
-pub(super) fn mesh_with_poisson<'m>(
-    ctx: &Ctx<'_>,
-    mesh: &'m PrismMesh,
-) -> Result<std::borrow::Cow<'m, PrismMesh>, NodeError> {
-    let nu = ctx.params.f64("poisson_ratio")?;
+/// The mesh with every prism's ν replaced when a node's `poisson_ratio` is ≥ 0.
+pub(super) fn mesh_with_poisson(nu: f64, mesh: &PrismMesh) -> Result<std::borrow::Cow<'_, PrismMesh>, NodeError> {
     Ok(if nu >= 0.0 {
         std::borrow::Cow::Owned(PrismMesh { poisson_ratio: vec![nu; mesh.prisms.len()], ..mesh.clone() })
     } else {
@@ -358,10 +351,10 @@ pub(super) fn factorised_model(
 
 fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let input_mesh: &PrismMesh = ctx.input("mesh")?;
-    let mesh = mesh_with_poisson(ctx, input_mesh)?;
+    let mesh = mesh_with_poisson(ctx.params.f64("poisson_ratio")?, input_mesh)?;
     let mesh: &PrismMesh = &mesh;
     let pres: &Prescribed = ctx.input("prescribed")?;
-    let params = elastic_params(ctx)?;
+    let params = elastic_params(ctx.params.str("formulation")?, ctx.params.str("solver").unwrap_or("direct"));
     if pres.components.is_empty() {
         return Err(NodeError::Other(
             "no prescribed displacements: the system is singular (rigid-body motion is free); fix some nodes".into(),

@@ -107,7 +107,7 @@ fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<Region>, NodeErro
 
 fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let input_mesh: &PrismMesh = ctx.input("mesh")?;
-    let mesh = mesh_with_poisson(ctx, input_mesh)?;
+    let mesh = mesh_with_poisson(ctx.params.f64("poisson_ratio")?, input_mesh)?;
     let mesh: &PrismMesh = &mesh;
     let fixed: &Prescribed = ctx.input("fixed")?;
     let landmarks: &Landmarks = ctx.input("landmarks")?;
@@ -121,7 +121,7 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         }
     }
     let dofs: Vec<(u32, u8)> = owner.keys().flat_map(|&n| (0..3u8).map(move |c| (n, c))).collect();
-    let params = elastic_params(ctx)?;
+    let params = elastic_params(ctx.params.str("formulation")?, ctx.params.str("solver").unwrap_or("direct"));
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &[])?;
     let (_, top) = bottom_and_top_nodes(mesh);
     let skin = deformed_top(mesh, &vec![[0.0; 3]; mesh.nodes.len()]);
