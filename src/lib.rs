@@ -8,6 +8,7 @@
 //! | [`param`] | parameter specs (kind, range, unit, default) and validated values |
 //! | [`node`] | the node contract: spec + one `run` function |
 //! | [`catalog`] | every node kind, wrapping `faceflow-nodes` algorithms |
+//! | [`files`] | content hashes of the files a graph reads, path rules (a leaf module) |
 //! | [`cache`] | memory and disk tiers, keys, atomic writes, gc |
 //! | [`exec`] | scheduler, events, manifest and `explain` |
 //! | [`viewer`] | Rerun logging of node outputs |
@@ -16,6 +17,7 @@
 pub mod cache;
 pub mod catalog;
 pub mod exec;
+pub mod files;
 pub mod graph;
 pub mod node;
 pub mod param;

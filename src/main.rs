@@ -15,14 +15,18 @@ struct Cli {
 
 #[derive(clap::Args, Clone)]
 struct Common {
-    /// Worker slots (heavy nodes take several).
-    #[arg(long, short = 'j', default_value_t = default_jobs())]
+    /// Worker slots (heavy nodes take several), 1 to 256.
+    #[arg(long, short = 'j', default_value_t = default_jobs(), value_parser = jobs_in_range)]
     jobs: usize,
+    /// Override a parameter: NODE.PARAM=RON_VALUE (repeatable), validated like the file's own
+    /// value, e.g. --set 'solve.poisson_ratio=0.45' --set 'plan.plan=include("my_plan.ron")'.
+    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+    set: Vec<faceflow::graph::Override>,
     /// Stream outputs to Rerun: spawn | connect[=ADDR] | save=PATH.
     #[arg(long)]
     rerun: Option<faceflow::viewer::Target>,
     /// Cache folder.
-    #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache")]
+    #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache", value_parser = non_empty_path)]
     cache_dir: PathBuf,
     /// Keep results in memory only.
     #[arg(long)]
@@ -43,7 +47,20 @@ struct Common {
 }
 
 fn default_jobs() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2)
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).min(256)
+}
+
+/// `--jobs`: 1 to 256 worker slots (a huge count would start that many threads).
+fn jobs_in_range(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n @ 1..=256) => Ok(n),
+        _ => Err(format!("`{s}` is not a worker count from 1 to 256")),
+    }
+}
+
+/// A cache folder; an empty `FACEFLOW_CACHE=` means the default, not the working directory.
+fn non_empty_path(s: &str) -> Result<PathBuf, String> {
+    Ok(PathBuf::from(if s.trim().is_empty() { ".faceflow/cache" } else { s }))
 }
 
 #[derive(Subcommand)]
@@ -66,8 +83,11 @@ enum Cmd {
         /// The graph file.
         file: PathBuf,
         /// Cache folder.
-        #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache")]
+        #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache", value_parser = non_empty_path)]
         cache_dir: PathBuf,
+        /// Override a parameter as `run --set` does.
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        set: Vec<faceflow::graph::Override>,
     },
     /// List node kinds with ports, parameters, defaults and docs.
     Nodes {
@@ -83,7 +103,7 @@ enum Cmd {
         #[arg(value_parser = ["stats", "gc", "clear"])]
         action: String,
         /// Cache folder.
-        #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache")]
+        #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache", value_parser = non_empty_path)]
         cache_dir: PathBuf,
         /// With gc: keep at most this many MiB of blobs (oldest entries go first).
         #[arg(long)]
@@ -151,6 +171,7 @@ fn run_args(file: PathBuf, c: Common) -> cli::run::RunArgs {
         report_json: c.report_json,
         max_voxels: c.max_voxels,
         report: c.report,
+        set: c.set,
     }
 }
 
@@ -160,7 +181,7 @@ fn main() {
     let code = match cli.cmd {
         Cmd::Run { file, common } => cli::run::run(run_args(file, common), &catalog),
         Cmd::Validate { files } => cli::run::validate(&files, &catalog),
-        Cmd::Explain { file, cache_dir } => match cli::run::load_or_report(&file, &catalog) {
+        Cmd::Explain { file, cache_dir, set } => match cli::run::load_or_report(&file, &catalog, &set) {
             None => 2,
             Some(g) => {
                 let engine = faceflow::exec::Engine::new(cli::run::open_cache(&cache_dir, false));

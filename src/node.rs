@@ -120,7 +120,7 @@ pub struct Ctx<'a> {
     /// Where record-parameter rows are written (`"plan.moves[1]"` → `"plan.ron:14:9"`).
     pub record_items: &'a BTreeMap<String, String>,
     /// The engine's memo of expensive non-port intermediates (factorisations).
-    pub memo: &'a crate::exec::Memo,
+    pub memo: crate::exec::MemoUse<'a>,
     /// Run statistics (timings, reuse counters): reported, never hashed, never cached.
     pub stats: &'a std::sync::Mutex<Vec<RunStat>>,
 }

@@ -4,6 +4,7 @@
 //! (+x patient left, +y posterior, +z superior; the face looks along −y).
 
 pub mod bivariate;
+pub mod companions;
 pub mod decimate;
 pub mod decl;
 pub mod derivatives;

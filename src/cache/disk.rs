@@ -24,6 +24,9 @@ pub struct OutRecord {
     pub hash: String,
     /// Blob size in bytes.
     pub size: u64,
+    /// Voxel count of a volume output (so `--max-voxels` holds for cached values too).
+    #[serde(default)]
+    pub voxels: Option<u64>,
 }
 
 /// What one node run produced.
@@ -41,6 +44,19 @@ pub struct Entry {
     pub run_secs: f64,
     /// Unix time of creation.
     pub created_unix: u64,
+    /// Files the node wrote (absolute path, blake3 hex): the entry is a hit only while each
+    /// still has this content.
+    #[serde(default)]
+    pub written: Vec<WrittenFile>,
+}
+
+/// A file a node wrote, with the content hash it wrote.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WrittenFile {
+    /// Absolute path.
+    pub path: PathBuf,
+    /// blake3 of its content, hex.
+    pub hash: String,
 }
 
 /// Cache I/O failures.

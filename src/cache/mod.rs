@@ -3,7 +3,8 @@
 mod disk;
 mod key;
 
-pub use disk::{CacheError, DiskCache, Entry, OutRecord, Stats};
+pub use disk::{CacheError, DiskCache, Entry, OutRecord, Stats, WrittenFile};
+pub use crate::files::{hash_file, hash_path, open_regular};
 pub use key::{node_key, params_bytes};
 
 use crate::port::{Data, Hash};

@@ -262,7 +262,7 @@ mod tests {
             graph_dir: std::path::Path::new("."),
             progress: &|_, _| {},
             record_items: &Default::default(),
-            memo: &Default::default(),
+            memo: crate::exec::MemoUse { memo: &Default::default(), used: &Default::default() },
             stats: &Default::default(),
             typed: &(),
         };

@@ -50,7 +50,7 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
         for &i in &graph.order {
             let gn = &graph.nodes[i];
             let inputs = gn.inputs.iter().map(|e| (e.port.clone(), values[e.from].clone().expect("topo"))).collect();
-            let (memo, stats) = (faceflow::exec::Memo::default(), std::sync::Mutex::new(vec![]));
+            let (memo, used, stats) = (faceflow::exec::Memo::default(), Default::default(), Default::default());
             let ctx = faceflow::node::Ctx {
                 node: &gn.name,
                 params: &gn.params,
@@ -59,7 +59,7 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
                 graph_dir: &graph.dir,
                 progress: &|_, _| {},
                 record_items: &gn.record_items,
-                memo: &memo,
+                memo: faceflow::exec::MemoUse { memo: &memo, used: &used },
                 stats: &stats,
             };
             let o = gn.node.run(&ctx).expect("math runs");

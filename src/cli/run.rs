@@ -2,27 +2,38 @@
 
 use faceflow::cache::DiskCache;
 use faceflow::catalog::Catalog;
-use faceflow::exec::{explain, graph_id, Engine, NodeOutcome, RunOptions, RunReport};
-use faceflow::graph::{load, Graph, LoadError};
+use faceflow::exec::{explain_with_memo, graph_id, Engine, NodeOutcome, RunOptions, RunReport};
+use faceflow::graph::{load_with, Graph, LoadError, Override};
 use faceflow::viewer::{Target, Viewer};
 use std::path::{Path, PathBuf};
 
 /// Loads a graph, printing every diagnostic with its snippet on failure.
-pub fn load_or_report(path: &Path, catalog: &Catalog) -> Option<Graph> {
-    match load(path, catalog) {
-        Ok(g) => Some(g),
+pub fn load_or_report(path: &Path, catalog: &Catalog, set: &[Override]) -> Option<Graph> {
+    load_or_report_files(path, catalog, set).ok()
+}
+
+/// [`load_or_report`] that, on failure, returns the files the graph reached (for `watch`).
+fn load_or_report_files(path: &Path, catalog: &Catalog, set: &[Override]) -> Result<Graph, Vec<PathBuf>> {
+    match load_with(path, catalog, set) {
+        Ok(g) => Ok(g),
         Err(LoadError::Invalid(diags, sources)) => {
             for d in &diags {
                 eprintln!("{}", d.render(&sources));
             }
-            eprintln!("{}: {} error(s); nothing was run", path.display(), diags.len());
-            None
+            eprintln!("{}: {} error(s); nothing was run", escape(&path.display().to_string()), diags.len());
+            Err(sources.paths().map(Path::to_path_buf).collect())
         }
         Err(e) => {
             eprintln!("error: {e}");
-            None
+            Err(vec![path.to_path_buf()])
         }
     }
+}
+
+/// Text from a graph (node names, paths) made safe for a terminal: control characters such as
+/// ANSI escapes and carriage returns are shown escaped, never interpreted.
+pub fn escape(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
 /// Opens the disk cache, or explains why it runs from memory only.
@@ -60,6 +71,8 @@ pub struct RunArgs {
     pub max_voxels: Option<u64>,
     /// Write the HTML run report here (overrides the graph's `report:`).
     pub report: Option<PathBuf>,
+    /// `--set` overrides.
+    pub set: Vec<Override>,
 }
 
 fn print_report(r: &RunReport) {
@@ -78,24 +91,64 @@ fn print_report(r: &RunReport) {
     }
 }
 
-fn report_json(r: &RunReport) -> serde_json::Value {
-    serde_json::json!({
-        "secs": r.secs,
-        "ok": r.ok(),
-        "nodes": r.outcomes.iter().map(|(n, o)| {
-            let (status, detail) = match o {
-                NodeOutcome::Cached => ("cached", serde_json::Value::Null),
-                NodeOutcome::Ran { secs } => ("ran", serde_json::json!(secs)),
-                NodeOutcome::Failed(e) => ("failed", serde_json::json!(e)),
-                NodeOutcome::Blocked(b) => ("blocked", serde_json::json!(b)),
-            };
-            serde_json::json!({ "node": n, "status": status, "detail": detail })
-        }).collect::<Vec<_>>(),
-    })
+/// The run as JSON: per node its status, run statistics and the values of its Scalar and
+/// Table outputs, so scripts read results without parsing the terminal.
+pub fn report_json(r: &RunReport, engine: &mut Engine) -> serde_json::Value {
+    use faceflow::port::Data;
+    let mut nodes = vec![];
+    for (n, o) in &r.outcomes {
+        let (status, detail) = match o {
+            NodeOutcome::Cached => ("cached", serde_json::Value::Null),
+            NodeOutcome::Ran { secs } => ("ran", serde_json::json!(secs)),
+            NodeOutcome::Failed(e) => ("failed", serde_json::json!(e)),
+            NodeOutcome::Blocked(b) => ("blocked", serde_json::json!(b)),
+        };
+        let mut outputs = serde_json::Map::new();
+        for (port, h) in r.hashes.get(n).into_iter().flatten() {
+            match engine.value(h).as_deref() {
+                Ok(Data::Scalar(s)) => {
+                    outputs.insert(port.clone(), serde_json::json!({"value": s.value, "unit": s.unit}));
+                }
+                Ok(Data::Table(t)) => {
+                    outputs.insert(port.clone(), table_json(t));
+                }
+                _ => {}
+            }
+        }
+        nodes.push(serde_json::json!({
+            "node": n, "status": status, "detail": detail, "outputs": outputs,
+            "stats": r.stats.get(n).cloned().unwrap_or_default(),
+        }));
+    }
+    serde_json::json!({ "secs": r.secs, "ok": r.ok(), "nodes": nodes })
+}
+
+/// A table as `{columns, rows}` with numbers as JSON numbers (NaN as null).
+fn table_json(t: &faceflow_nodes::Table) -> serde_json::Value {
+    let rows: Vec<Vec<serde_json::Value>> = t
+        .rows
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|c| match c {
+                    faceflow_nodes::Cell::Num(x) => serde_json::json!(x),
+                    faceflow_nodes::Cell::Text(s) => serde_json::json!(s),
+                })
+                .collect()
+        })
+        .collect();
+    serde_json::json!({ "columns": t.columns, "rows": rows })
 }
 
 /// Runs a loaded graph once with an engine; returns the report.
-pub fn run_once(engine: &mut Engine, graph: &Graph, args: &RunArgs, viewer: Option<&Viewer>, run_no: i64) -> RunReport {
+/// Returns the report and whether every requested report file was written.
+pub fn run_once(
+    engine: &mut Engine,
+    graph: &Graph,
+    args: &RunArgs,
+    viewer: Option<&Viewer>,
+    run_no: i64,
+) -> (RunReport, bool) {
     if args.explain {
         print_plan(graph, engine);
     }
@@ -109,23 +162,29 @@ pub fn run_once(engine: &mut Engine, graph: &Graph, args: &RunArgs, viewer: Opti
         engine.run(graph, &opts, &tx)
     });
     print_report(&report);
+    let mut reports_ok = true;
     if let Some(p) = args.report.as_ref().or(graph.report.as_ref()) {
         match faceflow::report::write(graph, &report, engine, p) {
             Ok(bytes) => eprintln!("faceflow: report written to {} ({} kB)", p.display(), bytes.div_ceil(1024)),
-            Err(e) => eprintln!("error: the run report was not written: {e}"),
+            Err(e) => {
+                eprintln!("error: the run report was not written: {e}");
+                reports_ok = false;
+            }
         }
     }
     if let Some(p) = &args.report_json {
-        if let Err(e) = std::fs::write(p, serde_json::to_vec_pretty(&report_json(&report)).expect("json")) {
-            eprintln!("warning: cannot write the report: {e} ({})", p.display());
+        let json = serde_json::to_vec_pretty(&report_json(&report, engine)).expect("json");
+        if let Err(e) = std::fs::write(p, json) {
+            eprintln!("error: cannot write the JSON report: {e} ({})", p.display());
+            reports_ok = false;
         }
     }
-    report
+    (report, reports_ok)
 }
 
 /// Prints what the next run will do, per node.
 pub fn print_plan(graph: &Graph, engine: &Engine) {
-    for line in explain(graph, engine.disk.as_ref(), Some(&engine.memory)) {
+    for line in explain_with_memo(graph, engine.disk.as_ref(), Some(&engine.memory), Some(&engine.memo)) {
         if line.cached {
             println!("cached    {}", line.node);
         } else {
@@ -140,7 +199,7 @@ pub fn run(args: RunArgs, catalog: &Catalog) -> i32 {
         eprintln!("error: --report: {e}; nothing was run");
         return 2;
     }
-    let Some(graph) = load_or_report(&args.file, catalog) else { return 2 };
+    let Some(graph) = load_or_report(&args.file, catalog, &args.set) else { return 2 };
     let mut engine = Engine::new(open_cache(&args.cache_dir, args.no_cache));
     let viewer = match &args.rerun {
         None => None,
@@ -152,15 +211,15 @@ pub fn run(args: RunArgs, catalog: &Catalog) -> i32 {
             }
         },
     };
-    let r = run_once(&mut engine, &graph, &args, viewer.as_ref(), 0);
-    i32::from(!r.ok())
+    let (r, reports_ok) = run_once(&mut engine, &graph, &args, viewer.as_ref(), 0);
+    i32::from(!r.ok() || !reports_ok)
 }
 
 /// `faceflow validate`: every error of every file, non-zero exit if any.
 pub fn validate(files: &[PathBuf], catalog: &Catalog) -> i32 {
     let mut bad = 0;
     for f in files {
-        match load_or_report(f, catalog) {
+        match load_or_report(f, catalog, &[]) {
             Some(g) => println!("{}: ok ({} nodes)", f.display(), g.nodes.len()),
             None => bad += 1,
         }
@@ -189,11 +248,22 @@ pub fn watch(args: RunArgs, catalog: &Catalog) -> i32 {
     };
     let mut viewer: Option<Viewer> = None;
     let mut watched: Vec<PathBuf> = vec![];
+    // Every file any load ever reached stays watched: an included plan with a syntax error is
+    // not reached by that load, but saving it fixed must still re-run.
+    let mut ever: Vec<PathBuf> = vec![args.file.clone()];
     for run_no in 0.. {
-        let graph = load_or_report(&args.file, catalog);
-        let mut files = vec![args.file.clone()];
-        if let Some(g) = &graph {
-            files = g.files.clone();
+        let graph = load_or_report_files(&args.file, catalog, &args.set);
+        let reached = match &graph {
+            Ok(g) => g.files.clone(),
+            Err(files) => files.clone(),
+        };
+        for f in reached {
+            if !ever.contains(&f) {
+                ever.push(f);
+            }
+        }
+        let files = ever.clone();
+        if let Ok(g) = &graph {
             if viewer.is_none() {
                 if let Some(t) = &args.rerun {
                     viewer = Viewer::open(t, &graph_id(g)).map_err(|e| eprintln!("warning: {e}")).ok();

@@ -36,31 +36,40 @@ pub fn nodes(catalog: &Catalog, json: bool, only: Option<&str>) -> i32 {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&v).expect("json"));
-        return 0;
+        return print_out(&(serde_json::to_string_pretty(&v).expect("json") + "\n"));
     }
+    let mut out = String::new();
     for n in list {
+        use std::fmt::Write;
         let s = n.spec();
-        println!("{} [{}] v{} (weight {})\n  {}", s.kind, s.category, s.version, s.weight, s.doc);
+        let _ = writeln!(out, "{} [{}] v{} (weight {})\n  {}", s.kind, s.category, s.version, s.weight, s.doc);
         for p in &s.inputs {
-            println!(
-                "  in   {:<16} {:<12}{} {}",
-                p.name,
-                p.ty.name(),
-                if p.optional { " (optional)" } else { "" },
-                p.doc
-            );
+            let opt = if p.optional { " (optional)" } else { "" };
+            let _ = writeln!(out, "  in   {:<16} {:<12}{opt} {}", p.name, p.ty.name(), p.doc);
         }
         for p in &s.outputs {
-            println!("  out  {:<16} {:<12} {}", p.name, p.ty.name(), p.doc);
+            let _ = writeln!(out, "  out  {:<16} {:<12} {}", p.name, p.ty.name(), p.doc);
         }
         for p in &s.params {
             let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
-            println!("  param {:<15} {} = {}{unit}: {}", p.name, describe(&p.kind), default_text(p), p.doc);
+            let _ = writeln!(out, "  param {:<15} {} = {}{unit}: {}", p.name, describe(&p.kind), default_text(p), p.doc);
         }
-        println!();
+        out.push('\n');
     }
-    0
+    print_out(&out)
+}
+
+/// Writes to stdout; a closed pipe (`faceflow nodes | head`) ends quietly instead of panicking.
+fn print_out(text: &str) -> i32 {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Ok(()) => 0,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+        Err(e) => {
+            eprintln!("error: cannot write the listing: {e}");
+            2
+        }
+    }
 }
 
 /// `faceflow cache stats|gc|clear`.

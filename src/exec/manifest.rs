@@ -1,6 +1,7 @@
 //! The last-run manifest and `explain`: what will run and why, without running anything.
 
-use crate::cache::{node_key, params_bytes, DiskCache};
+use super::decide::{decide, Decision};
+use crate::cache::{node_key, DiskCache};
 use crate::graph::{Graph, GraphNode};
 use crate::port::{hex, unhex, Hash};
 use serde::{Deserialize, Serialize};
@@ -23,6 +24,9 @@ pub struct NodeRecord {
     pub files: BTreeMap<String, String>,
     /// Output hashes by port, hex.
     pub outputs: BTreeMap<String, String>,
+    /// Memo keys (factorisations) the node used when it last ran, hex.
+    #[serde(default)]
+    pub memo: Vec<String>,
 }
 
 impl NodeRecord {
@@ -37,6 +41,7 @@ impl NodeRecord {
             inputs: gn.inputs.iter().zip(input_hashes).map(|(e, h)| (e.port.clone(), hex(h))).collect(),
             files: gn.file_hashes.iter().map(|(k, h)| (k.clone(), hex(h))).collect(),
             outputs: BTreeMap::new(),
+            memo: vec![],
         }
     }
 }
@@ -94,14 +99,24 @@ pub struct PlanLine {
 /// The explanation of a whole graph, in topological order.
 pub type Plan = Vec<PlanLine>;
 
-/// Says per node whether the next run takes it from the cache or runs it, and why.
+/// Says per node whether the next run takes it from the cache or runs it, and why: the same
+/// [`decide`] the scheduler uses, on the same keys.
 pub fn explain(graph: &Graph, disk: Option<&DiskCache>, memory: Option<&crate::cache::MemoryCache>) -> Plan {
+    explain_with_memo(graph, disk, memory, None)
+}
+
+/// [`explain`] that also says whether a node that runs finds its factorisation in `memo`.
+pub fn explain_with_memo(
+    graph: &Graph,
+    disk: Option<&DiskCache>,
+    memory: Option<&crate::cache::MemoryCache>,
+    memo: Option<&super::Memo>,
+) -> Plan {
     let prev = disk.map(|d| Manifest::read(d, graph)).unwrap_or_default();
     let mut known: Vec<Option<BTreeMap<String, Hash>>> = vec![None; graph.nodes.len()];
     let mut plan = vec![];
     for &i in &graph.order {
         let gn = &graph.nodes[i];
-        let spec = gn.node.spec();
         let mut reasons = vec![];
         let mut hashes = vec![];
         for e in &gn.inputs {
@@ -115,22 +130,40 @@ pub fn explain(graph: &Graph, disk: Option<&DiskCache>, memory: Option<&crate::c
         if reasons.is_empty() {
             let key = node_key(gn, &hashes);
             let entry = memory.and_then(|m| m.entry(&key).cloned()).or_else(|| disk.and_then(|d| d.entry(&key)));
-            if gn.cache == crate::node::CachePolicy::Always {
-                reasons.push("cache policy Always: recomputed every run".into());
-            } else if let Some(e) = entry {
-                known[i] = Some(e.outputs.iter().filter_map(|o| Some((o.port.clone(), unhex(&o.hash)?))).collect());
-                plan.push(PlanLine { node: gn.name.clone(), cached: true, reasons });
-                continue;
-            }
-            if reasons.is_empty() {
-                reasons = why_changed(gn, &hashes, prev.nodes.get(&gn.name), &key);
+            let had_entry = entry.is_some();
+            match decide(gn, entry, false) {
+                Decision::Cached(e) => {
+                    known[i] =
+                        Some(e.outputs.iter().filter_map(|o| Some((o.port.clone(), unhex(&o.hash)?))).collect());
+                    plan.push(PlanLine { node: gn.name.clone(), cached: true, reasons });
+                    continue;
+                }
+                Decision::Run(r) if r.is_empty() && !had_entry => {
+                    reasons = why_changed(gn, &hashes, prev.nodes.get(&gn.name), &key)
+                }
+                Decision::Run(r) => reasons = r,
             }
         }
-        let _ = params_bytes; // keys cover params; explanations compare displayed values
-        let _ = spec;
+        if let Some(note) = prev.nodes.get(&gn.name).and_then(|r| factorisation_note(r, memo)) {
+            reasons.push(note);
+        }
         plan.push(PlanLine { node: gn.name.clone(), cached: false, reasons });
     }
     plan
+}
+
+/// For a node that used a factorisation last time: whether this run finds it in memory.
+fn factorisation_note(rec: &NodeRecord, memo: Option<&super::Memo>) -> Option<String> {
+    if rec.memo.is_empty() {
+        return None;
+    }
+    let held = memo.is_some_and(|m| rec.memo.iter().filter_map(|k| unhex(k)).all(|k| m.contains(&k)));
+    Some(if held {
+        "re-solves only (its factorisation is held in memory: a fraction of a second)".into()
+    } else {
+        "will factorise again (the factorisation is not in this process's memory: tens of seconds on a surgery model)"
+            .into()
+    })
 }
 
 fn why_changed(gn: &GraphNode, hashes: &[Hash], prev: Option<&NodeRecord>, key: &Hash) -> Vec<String> {

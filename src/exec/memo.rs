@@ -62,6 +62,30 @@ impl Memo {
     }
 }
 
+/// A node's access to the memo: the same calls, with the keys it used recorded (so `explain`
+/// can say whether a re-run finds its factorisation in memory).
+#[derive(Clone, Copy)]
+pub struct MemoUse<'a> {
+    /// The engine's memo.
+    pub memo: &'a Memo,
+    /// Keys this node asked for.
+    pub used: &'a Mutex<Vec<Hash>>,
+}
+
+impl MemoUse<'_> {
+    /// See [`Memo::get_or_try_insert`].
+    pub fn get_or_try_insert<T: Any + Send + Sync, E>(
+        &self,
+        key: Hash,
+        f: impl FnOnce() -> Result<T, E>,
+    ) -> Result<(Arc<T>, bool), E> {
+        if let Ok(mut u) = self.used.lock() {
+            u.push(key);
+        }
+        self.memo.get_or_try_insert(key, f)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

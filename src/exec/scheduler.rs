@@ -1,31 +1,40 @@
 //! The scheduler: a ready queue in topological order feeding a crossbeam worker pool.
 //!
 //! The coordinator (the calling thread) owns all state. A node becomes ready when every
-//! upstream node is done; its key is then computed from the upstream output hashes, so a
+//! upstream node is resolved; its key is then computed from the upstream output hashes, so a
 //! re-run node whose outputs hash as before leaves its descendants' keys unchanged (early
-//! cutoff). Ready nodes are dispatched while the sum of running weights fits in `jobs` slots.
-//! A failed node blocks its descendants; independent branches still finish.
+//! cutoff). [`decide`] says whether it is cached or runs; nodes that run are dispatched while
+//! the sum of running weights fits in `jobs` slots. A failed node blocks its descendants;
+//! independent branches still finish. Each node is resolved once, through counters and heaps,
+//! so scheduling costs O((n + e) log n).
 
+use super::decide::{decide, written_files, Decision};
 use super::events::Event;
 use super::manifest::{Manifest, NodeRecord};
+use super::memo::{Memo, MemoUse};
 use crate::cache::{node_key, DiskCache, Entry, MemoryCache, OutRecord};
 use crate::graph::Graph;
-use crate::node::{CachePolicy, Ctx};
+use crate::node::{CachePolicy, Ctx, RunStat};
 use crate::port::{hex, unhex, Data, Hash};
-use crossbeam::channel::{bounded, Sender};
-use std::collections::BTreeMap;
-use std::sync::Arc;
-use std::time::Instant;
+use crossbeam::channel::{bounded, Receiver, Sender};
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
+use std::sync::{Arc, Mutex};
+use std::time::{Instant, SystemTime};
+
+/// Most worker threads a run starts, whatever `--jobs` asks for.
+pub const MAX_JOBS: usize = 256;
 
 /// How to run.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    /// Worker slots (threads); node weights are counted against it.
+    /// Worker slots (threads, at most [`MAX_JOBS`]); node weights are counted against it.
     pub jobs: usize,
     /// Load cached outputs even when nothing downstream needs them (a viewer wants to show them).
     pub load_cached_outputs: bool,
     /// Largest accepted Volume / LabelVolume output, in voxels (`--max-voxels`); `None`: no limit.
-    /// A node whose output is larger fails with a clear error instead of feeding a huge grid on.
+    /// It bounds what a node hands on, computed or cached: a node whose output is larger fails
+    /// with a clear error instead of feeding a huge grid on.
     pub max_voxels: Option<u64>,
 }
 
@@ -57,6 +66,14 @@ fn sci(n: u64) -> String {
     s.replace(".0e", "e")
 }
 
+fn voxel_limit_error(port: &str, n: u64, limit: u64) -> String {
+    format!(
+        "output `{port}` has {} voxels, above the limit {} (--max-voxels / FACEFLOW_MAX_VOXELS)",
+        sci(n),
+        sci(limit)
+    )
+}
+
 /// What happened to one node.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NodeOutcome {
@@ -76,14 +93,14 @@ pub enum NodeOutcome {
 /// The result of a run.
 #[derive(Clone, Debug, Default)]
 pub struct RunReport {
-    /// Outcome per node name, in topological order.
+    /// Outcome per node name: nodes that ran in start order, then the others in topological order.
     pub outcomes: Vec<(String, NodeOutcome)>,
     /// Output content hashes per node and port.
     pub hashes: BTreeMap<String, BTreeMap<String, Hash>>,
     /// Wall time of the whole run.
     pub secs: f64,
     /// Run statistics per node that ran (timings, reuse counters; never hashed).
-    pub stats: BTreeMap<String, Vec<crate::node::RunStat>>,
+    pub stats: BTreeMap<String, Vec<RunStat>>,
 }
 
 impl RunReport {
@@ -114,7 +131,7 @@ pub struct Engine {
     /// Disk tier, if any.
     pub disk: Option<DiskCache>,
     /// Expensive non-port intermediates (factorisations), shared by the nodes of all runs.
-    pub memo: Arc<super::Memo>,
+    pub memo: Arc<Memo>,
 }
 
 #[derive(Clone)]
@@ -125,7 +142,10 @@ struct OutRef {
 }
 
 enum State {
+    /// Waiting for upstream nodes.
     Waiting,
+    /// Must run; queued for a worker slot.
+    Queued,
     Running,
     Done(Vec<OutRef>),
     Failed,
@@ -142,8 +162,447 @@ struct JobResult {
     idx: usize,
     key: Hash,
     secs: f64,
-    stats: Vec<crate::node::RunStat>,
+    started: SystemTime,
+    stats: Vec<RunStat>,
+    memo_keys: Vec<Hash>,
     result: Result<crate::node::Outputs, String>,
+}
+
+/// Runs one job on a worker thread; a panicking node becomes that node's failure.
+fn work(graph: &Graph, job: Job, events: &Sender<Event>, memo: &Memo) -> JobResult {
+    let gn = &graph.nodes[job.idx];
+    let progress = |fraction: f64, message: &str| {
+        let _ = events.try_send(Event::Progress { node: gn.name.clone(), fraction, message: message.into() });
+    };
+    let (stats, used) = (Mutex::new(vec![]), Mutex::new(vec![]));
+    let ctx = Ctx {
+        node: &gn.name,
+        params: &gn.params,
+        typed: gn.typed.as_ref(),
+        inputs: &job.inputs,
+        graph_dir: &graph.dir,
+        progress: &progress,
+        record_items: &gn.record_items,
+        memo: MemoUse { memo, used: &used },
+        stats: &stats,
+    };
+    let (t, started) = (Instant::now(), SystemTime::now());
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| gn.node.run(&ctx)))
+        .unwrap_or_else(|p| {
+            let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
+            Err(crate::node::NodeError::Other(format!("internal error (panic): {}", msg.unwrap_or_default())))
+        })
+        .map_err(|e| e.to_string());
+    JobResult {
+        idx: job.idx,
+        key: job.key,
+        secs: t.elapsed().as_secs_f64(),
+        started,
+        stats: stats.into_inner().unwrap_or_default(),
+        memo_keys: used.into_inner().unwrap_or_default(),
+        result,
+    }
+}
+
+/// The coordinator's state for one run.
+struct Run<'g> {
+    graph: &'g Graph,
+    opts: &'g RunOptions,
+    events: &'g Sender<Event>,
+    jobs: usize,
+    prev: Manifest,
+    manifest: Manifest,
+    state: Vec<State>,
+    outcome: Vec<Option<NodeOutcome>>,
+    /// Position of each node in the topological order (the queues' priority).
+    rank: Vec<usize>,
+    /// Downstream nodes of each node (deduplicated).
+    children: Vec<Vec<usize>>,
+    /// Upstream nodes not yet resolved, per node.
+    pending: Vec<usize>,
+    ready: BinaryHeap<Reverse<(usize, usize)>>,
+    /// Nodes that must run, by weight, each a heap on rank.
+    queued: BTreeMap<usize, BinaryHeap<Reverse<(usize, usize)>>>,
+    keys: Vec<Option<Hash>>,
+    force: Vec<bool>,
+    /// Whether a node was resolved before (a corrupt value sends it back to run once more).
+    resolved: Vec<bool>,
+    /// Children waiting for a node's recomputation.
+    rewait: Vec<Vec<usize>>,
+    started: Vec<usize>,
+    stats: BTreeMap<String, Vec<RunStat>>,
+    used: usize,
+    running: usize,
+}
+
+impl<'g> Run<'g> {
+    fn new(graph: &'g Graph, opts: &'g RunOptions, events: &'g Sender<Event>, prev: Manifest) -> Self {
+        let n = graph.nodes.len();
+        let mut rank = vec![0; n];
+        for (pos, &i) in graph.order.iter().enumerate() {
+            rank[i] = pos;
+        }
+        let mut children = vec![vec![]; n];
+        let mut pending = vec![0; n];
+        for (i, gn) in graph.nodes.iter().enumerate() {
+            let mut ups: Vec<usize> = gn.inputs.iter().map(|e| e.from).collect();
+            ups.sort_unstable();
+            ups.dedup();
+            pending[i] = ups.len();
+            for u in ups {
+                children[u].push(i);
+            }
+        }
+        let ready = (0..n).filter(|&i| pending[i] == 0).map(|i| Reverse((rank[i], i))).collect();
+        Self {
+            graph,
+            opts,
+            events,
+            jobs: opts.jobs.clamp(1, MAX_JOBS),
+            prev,
+            manifest: Manifest::default(),
+            state: (0..n).map(|_| State::Waiting).collect(),
+            outcome: vec![None; n],
+            rank,
+            children,
+            pending,
+            ready,
+            queued: BTreeMap::new(),
+            keys: vec![None; n],
+            force: vec![false; n],
+            resolved: vec![false; n],
+            rewait: vec![vec![]; n],
+            started: vec![],
+            stats: BTreeMap::new(),
+            used: 0,
+            running: 0,
+        }
+    }
+
+    fn weight(&self, i: usize) -> usize {
+        (self.graph.nodes[i].node.spec().weight as usize).clamp(1, self.jobs)
+    }
+
+    /// Marks `i` resolved (done, failed or blocked) and readies children whose upstreams all are.
+    fn resolve(&mut self, i: usize) {
+        let waiting = if std::mem::replace(&mut self.resolved[i], true) {
+            std::mem::take(&mut self.rewait[i])
+        } else {
+            self.children[i].clone()
+        };
+        for c in waiting {
+            self.pending[c] -= 1;
+            if self.pending[c] == 0 {
+                self.ready.push(Reverse((self.rank[c], c)));
+            }
+        }
+    }
+
+    fn set_outcome(&mut self, i: usize, state: State, outcome: NodeOutcome) {
+        self.state[i] = state;
+        self.outcome[i] = Some(outcome);
+        self.resolve(i);
+    }
+
+    /// The output hashes `i`'s inputs come from, or the failed upstream that blocks it.
+    fn input_hashes(&self, i: usize) -> Result<Vec<Hash>, String> {
+        let gn = &self.graph.nodes[i];
+        let mut hashes = vec![];
+        for e in &gn.inputs {
+            match &self.state[e.from] {
+                State::Done(outs) => {
+                    hashes.push(outs.iter().find(|o| o.port == e.from_port).expect("validated port").hash)
+                }
+                State::Blocked(by) => return Err(by.clone()),
+                _ => return Err(self.graph.nodes[e.from].name.clone()),
+            }
+        }
+        Ok(hashes)
+    }
+
+    /// Decides every ready node: blocked, cached, or queued to run.
+    fn settle_ready(&mut self, engine: &mut Engine) {
+        while let Some(Reverse((_, i))) = self.ready.pop() {
+            let gn = &self.graph.nodes[i];
+            let hashes = match self.input_hashes(i) {
+                Ok(h) => h,
+                Err(by) => {
+                    let _ = self.events.send(Event::Blocked { node: gn.name.clone(), by: by.clone() });
+                    self.set_outcome(i, State::Blocked(by.clone()), NodeOutcome::Blocked(by));
+                    continue;
+                }
+            };
+            let key = node_key(gn, &hashes);
+            let mut rec = NodeRecord::new(gn, &key, &hashes);
+            rec.memo = self.prev.nodes.get(&gn.name).map(|r| r.memo.clone()).unwrap_or_default();
+            self.manifest.nodes.insert(gn.name.clone(), rec);
+            self.keys[i] = Some(key);
+            match decide(gn, engine.lookup(&key), self.force[i]) {
+                Decision::Cached(entry) => self.take_cached(engine, i, key, entry),
+                Decision::Run(_) => {
+                    self.state[i] = State::Queued;
+                    let w = self.weight(i);
+                    self.queued.entry(w).or_default().push(Reverse((self.rank[i], i)));
+                }
+            }
+        }
+    }
+
+    fn take_cached(&mut self, engine: &mut Engine, i: usize, key: Hash, entry: Entry) {
+        let gn = &self.graph.nodes[i];
+        if let Some(limit) = self.opts.max_voxels {
+            if let Some(o) = entry.outputs.iter().find(|o| o.voxels.is_some_and(|n| n > limit)) {
+                let e = voxel_limit_error(&o.port, o.voxels.unwrap_or(0), limit);
+                let _ = self.events.send(Event::Failed { node: gn.name.clone(), error: e.clone() });
+                self.set_outcome(i, State::Failed, NodeOutcome::Failed(e));
+                return;
+            }
+        }
+        let mut outs: Vec<OutRef> = entry
+            .outputs
+            .iter()
+            .map(|o| OutRef { port: o.port.clone(), hash: unhex(&o.hash).unwrap_or([0; 32]), data: None })
+            .collect();
+        let mut loaded = vec![];
+        if self.opts.load_cached_outputs {
+            for o in &mut outs {
+                if let Ok(d) = engine.load(&o.hash) {
+                    loaded.push((o.port.clone(), d.clone()));
+                    o.data = Some(d);
+                }
+            }
+        }
+        engine.memory.put_entry(key, entry);
+        let _ = self.events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
+        self.set_outcome(i, State::Done(outs), NodeOutcome::Cached);
+    }
+
+    /// The next queued node that fits in the free slots: the lowest rank among the heads of the
+    /// weight classes that fit.
+    fn next_fitting(&mut self) -> Option<usize> {
+        let free = self.jobs - self.used;
+        let w = self
+            .queued
+            .range(..=free)
+            .filter_map(|(w, h)| h.peek().map(|Reverse((r, _))| (*r, *w)))
+            .min()
+            .map(|(_, w)| w)?;
+        let heap = self.queued.get_mut(&w)?;
+        let Reverse((_, i)) = heap.pop()?;
+        if heap.is_empty() {
+            self.queued.remove(&w);
+        }
+        Some(i)
+    }
+
+    /// Sends queued nodes to workers while slots allow. A corrupt cached upstream value sends
+    /// that upstream node back to run first.
+    fn dispatch(&mut self, engine: &mut Engine, job_tx: &Sender<Job>) {
+        while let Some(i) = self.next_fitting() {
+            let key = self.keys[i].expect("decided nodes have keys");
+            // An identical node (same key) may have finished while this one waited for a slot.
+            if !self.force[i] {
+                if let Decision::Cached(e) = decide(&self.graph.nodes[i], engine.memory.entry(&key).cloned(), false) {
+                    self.take_cached(engine, i, key, e);
+                    self.settle_ready(engine);
+                    continue;
+                }
+            }
+            match self.gather_inputs(engine, i) {
+                Ok(inputs) => {
+                    let gn = &self.graph.nodes[i];
+                    self.used += self.weight(i);
+                    self.running += 1;
+                    self.started.push(i);
+                    let _ = self.events.send(Event::Start { node: gn.name.clone(), kind: gn.node.spec().kind.into() });
+                    self.state[i] = State::Running;
+                    job_tx.send(Job { idx: i, key, inputs }).expect("workers alive while the scope runs");
+                }
+                Err((up, msg)) => self.recompute_corrupt(engine, i, up, &msg),
+            }
+        }
+    }
+
+    fn gather_inputs(&self, engine: &mut Engine, i: usize) -> Result<BTreeMap<String, Arc<Data>>, (usize, String)> {
+        let mut inputs = BTreeMap::new();
+        for e in &self.graph.nodes[i].inputs {
+            let State::Done(outs) = &self.state[e.from] else { unreachable!("queued nodes have resolved inputs") };
+            let o = outs.iter().find(|o| o.port == e.from_port).expect("validated port");
+            let d = match &o.data {
+                Some(d) => d.clone(),
+                None => engine.load(&o.hash).map_err(|m| (e.from, m))?,
+            };
+            inputs.insert(e.port.clone(), d);
+        }
+        Ok(inputs)
+    }
+
+    fn recompute_corrupt(&mut self, engine: &mut Engine, i: usize, up: usize, msg: &str) {
+        let up_name = self.graph.nodes[up].name.clone();
+        let _ = self.events.send(Event::Warning { message: format!("node `{up_name}`: {msg}; recomputing it") });
+        if let Some(k) = self.keys[up] {
+            engine.memory.remove_entry(&k);
+            if let Some(d) = &engine.disk {
+                d.remove_entry(&k);
+            }
+        }
+        // `i` waits for the recomputed value; its key is computed again once it is there.
+        self.state[i] = State::Waiting;
+        self.pending[i] += 1;
+        self.rewait[up].push(i);
+        if !matches!(self.state[up], State::Queued | State::Running) {
+            self.force[up] = true;
+            self.outcome[up] = None;
+            self.state[up] = State::Queued;
+            let w = self.weight(up);
+            self.queued.entry(w).or_default().push(Reverse((self.rank[up], up)));
+        }
+    }
+
+    /// Takes one finished job: stores its outputs, or records its failure.
+    fn complete(&mut self, engine: &mut Engine, r: JobResult) {
+        self.running -= 1;
+        self.used -= self.weight(r.idx);
+        let name = self.graph.nodes[r.idx].name.clone();
+        if !r.stats.is_empty() {
+            self.stats.insert(name.clone(), r.stats);
+        }
+        if let Some(rec) = self.manifest.nodes.get_mut(&name) {
+            rec.memo = r.memo_keys.iter().map(hex).collect();
+        }
+        let stored = r.result.and_then(|outs| self.store(engine, r.idx, &r.key, outs, r.secs, r.started));
+        match stored {
+            Ok(refs) => self.set_outcome(r.idx, State::Done(refs), NodeOutcome::Ran { secs: r.secs }),
+            Err(e) => {
+                let _ = self.events.send(Event::Failed { node: name, error: e.clone() });
+                self.set_outcome(r.idx, State::Failed, NodeOutcome::Failed(e));
+            }
+        }
+    }
+
+    /// Validates, hashes and stores a node's outputs (and the files it wrote).
+    fn store(
+        &self,
+        engine: &mut Engine,
+        idx: usize,
+        key: &Hash,
+        outs: crate::node::Outputs,
+        secs: f64,
+        started: SystemTime,
+    ) -> Result<Vec<OutRef>, String> {
+        let gn = &self.graph.nodes[idx];
+        let spec = gn.node.spec();
+        for o in &spec.outputs {
+            match outs.get(o.name) {
+                None => return Err(format!("node produced no `{}` output (catalog bug)", o.name)),
+                Some(d) if d.port_type() != o.ty => {
+                    return Err(format!(
+                        "output `{}` is {} but is declared {} (catalog bug)",
+                        o.name,
+                        d.port_type(),
+                        o.ty
+                    ))
+                }
+                _ => {}
+            }
+        }
+        if let Some(limit) = self.opts.max_voxels {
+            for (port, d) in &outs {
+                if let Some(n) = voxel_count(d).filter(|&n| n > limit) {
+                    return Err(voxel_limit_error(port, n, limit));
+                }
+            }
+        }
+        let mut refs = vec![];
+        let mut records = vec![];
+        let mut event_outs = vec![];
+        let mut blobs = vec![];
+        for (port, data) in outs {
+            let bytes = data.encode();
+            let h = *blake3::hash(&bytes).as_bytes();
+            let d = Arc::new(data);
+            engine.memory.put_value(hex(&h), d.clone());
+            records.push(OutRecord {
+                port: port.clone(),
+                ty: d.port_type(),
+                hash: hex(&h),
+                size: bytes.len() as u64,
+                voxels: voxel_count(&d),
+            });
+            event_outs.push((port.clone(), d.clone()));
+            refs.push(OutRef { port, hash: h, data: Some(d) });
+            blobs.push((hex(&h), bytes));
+        }
+        let entry = Entry {
+            kind: spec.kind.into(),
+            version: spec.version,
+            node: gn.name.clone(),
+            outputs: records,
+            run_secs: secs,
+            created_unix: SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0),
+            written: written_files(gn, started),
+        };
+        if gn.cache == CachePolicy::Default {
+            if let Some(disk) = &engine.disk {
+                let stored =
+                    blobs.iter().try_for_each(|(h, b)| disk.put_blob(h, b)).and_then(|_| disk.put_entry(key, &entry));
+                if let Err(e) = stored {
+                    let _ = self
+                        .events
+                        .send(Event::Warning { message: format!("node `{}`: not cached on disk: {e}", gn.name) });
+                }
+            }
+        }
+        if gn.cache != CachePolicy::Always {
+            engine.memory.put_entry(*key, entry);
+        }
+        let unchanged = self
+            .prev
+            .nodes
+            .get(&gn.name)
+            .is_some_and(|r| refs.iter().all(|o| r.outputs.get(&o.port).is_some_and(|h| *h == hex(&o.hash))));
+        let _ = self.events.send(Event::End { node: gn.name.clone(), secs, outputs: event_outs, unchanged });
+        Ok(refs)
+    }
+
+    /// The coordinator loop: settle what needs no computing, dispatch, wait for one result.
+    fn drive(&mut self, engine: &mut Engine, job_tx: &Sender<Job>, res_rx: &Receiver<JobResult>) {
+        loop {
+            self.settle_ready(engine);
+            self.dispatch(engine, job_tx);
+            if self.running == 0 {
+                // Nothing is running and nothing fits: every node is resolved.
+                break;
+            }
+            let r = res_rx.recv().expect("a worker holds a sender while jobs are running");
+            self.complete(engine, r);
+        }
+    }
+
+    fn into_report(mut self, secs: f64) -> (RunReport, Manifest, Manifest) {
+        let mut report = RunReport { secs, stats: std::mem::take(&mut self.stats), ..Default::default() };
+        let mut is_started = vec![false; self.graph.nodes.len()];
+        for &i in &self.started {
+            is_started[i] = true;
+        }
+        // Executed nodes in start order first, so tests can read execution order; others in topo order.
+        let mut order: Vec<usize> = self.started.clone();
+        order.dedup();
+        order.extend(self.graph.order.iter().copied().filter(|&i| !is_started[i]));
+        for i in order {
+            let name = self.graph.nodes[i].name.clone();
+            if let State::Done(outs) = &self.state[i] {
+                report.hashes.insert(name.clone(), outs.iter().map(|o| (o.port.clone(), o.hash)).collect());
+                if let Some(rec) = self.manifest.nodes.get_mut(&name) {
+                    rec.outputs = outs.iter().map(|o| (o.port.clone(), hex(&o.hash))).collect();
+                }
+            }
+            if let Some(o) = self.outcome[i].take() {
+                report.outcomes.push((name, o));
+            }
+        }
+        (report, self.manifest, self.prev)
+    }
 }
 
 impl Engine {
@@ -152,7 +611,7 @@ impl Engine {
         Self { memory: MemoryCache::default(), disk, memo: Arc::default() }
     }
 
-    fn lookup(&self, key: &Hash) -> Option<Entry> {
+    pub(super) fn lookup(&self, key: &Hash) -> Option<Entry> {
         if let Some(e) = self.memory.entry(key) {
             return Some(e.clone());
         }
@@ -179,263 +638,27 @@ impl Engine {
     /// Runs a graph, sending events on `events`.
     pub fn run(&mut self, graph: &Graph, opts: &RunOptions, events: &Sender<Event>) -> RunReport {
         let t0 = Instant::now();
-        let n = graph.nodes.len();
-        let jobs = opts.jobs.max(1);
-        let _ = events.send(Event::RunStart { n_nodes: n });
+        let _ = events.send(Event::RunStart { n_nodes: graph.nodes.len() });
         let prev = self.disk.as_ref().map(|d| Manifest::read(d, graph)).unwrap_or_default();
-        let mut manifest = Manifest::default();
-        let mut state: Vec<State> = (0..n).map(|_| State::Waiting).collect();
-        let mut force = vec![false; n];
-        let mut looked_up: Vec<Option<Hash>> = vec![None; n];
-        let mut outcome: Vec<Option<NodeOutcome>> = vec![None; n];
-        let mut started: Vec<usize> = vec![];
-        let (job_tx, job_rx) = bounded::<Job>(jobs);
-        let (res_tx, res_rx) = bounded::<JobResult>(jobs);
-        let mut used = 0usize;
-        let mut running = 0usize;
-        let mut stats: BTreeMap<String, Vec<crate::node::RunStat>> = BTreeMap::new();
+        let mut run = Run::new(graph, opts, events, prev);
+        let workers = run.jobs.min(graph.nodes.len().max(1));
+        let (job_tx, job_rx) = bounded::<Job>(workers);
+        let (res_tx, res_rx) = bounded::<JobResult>(workers);
         let memo = self.memo.clone();
-
         std::thread::scope(|scope| {
-            for _ in 0..jobs {
-                let job_rx = job_rx.clone();
-                let res_tx = res_tx.clone();
-                let events = events.clone();
-                let memo = memo.clone();
+            for _ in 0..workers {
+                let (job_rx, res_tx, events, memo) = (job_rx.clone(), res_tx.clone(), events.clone(), memo.clone());
                 scope.spawn(move || {
                     for job in job_rx.iter() {
-                        let gn = &graph.nodes[job.idx];
-                        let name = gn.name.clone();
-                        let progress = |fraction: f64, message: &str| {
-                            let _ = events.try_send(Event::Progress {
-                                node: name.clone(),
-                                fraction,
-                                message: message.into(),
-                            });
-                        };
-                        let node_stats = std::sync::Mutex::new(vec![]);
-                        let ctx = Ctx {
-                            node: &gn.name,
-                            params: &gn.params,
-                            typed: gn.typed.as_ref(),
-                            inputs: &job.inputs,
-                            graph_dir: &graph.dir,
-                            progress: &progress,
-                            record_items: &gn.record_items,
-                            memo: &memo,
-                            stats: &node_stats,
-                        };
-                        let t = Instant::now();
-                        // A panicking node must not take the run down: report it as that node's failure.
-                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| gn.node.run(&ctx)))
-                            .unwrap_or_else(|p| {
-                                let msg = p
-                                    .downcast_ref::<String>()
-                                    .cloned()
-                                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
-                                Err(crate::node::NodeError::Other(format!(
-                                    "internal error (panic): {}",
-                                    msg.unwrap_or_default()
-                                )))
-                            })
-                            .map_err(|e| e.to_string());
-                        let _ = res_tx.send(JobResult {
-                            idx: job.idx,
-                            key: job.key,
-                            secs: t.elapsed().as_secs_f64(),
-                            stats: node_stats.into_inner().unwrap_or_default(),
-                            result,
-                        });
+                        let _ = res_tx.send(work(graph, job, &events, &memo));
                     }
                 });
             }
             drop(res_tx);
-
-            loop {
-                // Resolve everything that can be resolved without computing.
-                let mut progressed = true;
-                while progressed {
-                    progressed = false;
-                    for &i in &graph.order {
-                        if !matches!(state[i], State::Waiting) {
-                            continue;
-                        }
-                        let gn = &graph.nodes[i];
-                        let mut hashes = vec![];
-                        let mut ready = true;
-                        for e in &gn.inputs {
-                            match &state[e.from] {
-                                State::Done(outs) => hashes
-                                    .push(outs.iter().find(|o| o.port == e.from_port).expect("validated port").hash),
-                                State::Failed => {
-                                    state[i] = State::Blocked(graph.nodes[e.from].name.clone());
-                                    ready = false;
-                                    break;
-                                }
-                                State::Blocked(by) => {
-                                    state[i] = State::Blocked(by.clone());
-                                    ready = false;
-                                    break;
-                                }
-                                _ => {
-                                    ready = false;
-                                    break;
-                                }
-                            }
-                        }
-                        if let State::Blocked(by) = &state[i] {
-                            let _ = events.send(Event::Blocked { node: gn.name.clone(), by: by.clone() });
-                            outcome[i] = Some(NodeOutcome::Blocked(by.clone()));
-                            progressed = true;
-                            continue;
-                        }
-                        if !ready {
-                            continue;
-                        }
-                        // Key and cache lookup happen once; a node that must run then waits for slots,
-                        // re-checking only the memory tier (an identical node may have just finished).
-                        let key = match looked_up[i] {
-                            Some(k)
-                                if gn.cache == CachePolicy::Always || force[i] || self.memory.entry(&k).is_none() =>
-                            {
-                                k
-                            }
-                            _ => {
-                                let key = node_key(gn, &hashes);
-                                manifest.nodes.insert(gn.name.clone(), NodeRecord::new(gn, &key, &hashes));
-                                if gn.cache != CachePolicy::Always && !force[i] && written_files_exist(gn) {
-                                    if let Some(entry) = self.lookup(&key) {
-                                        let mut outs: Vec<OutRef> = entry
-                                            .outputs
-                                            .iter()
-                                            .map(|o| OutRef {
-                                                port: o.port.clone(),
-                                                hash: unhex(&o.hash).unwrap_or([0; 32]),
-                                                data: None,
-                                            })
-                                            .collect();
-                                        let mut loaded = vec![];
-                                        if opts.load_cached_outputs {
-                                            for o in &mut outs {
-                                                if let Ok(d) = self.load(&o.hash) {
-                                                    loaded.push((o.port.clone(), d.clone()));
-                                                    o.data = Some(d);
-                                                }
-                                            }
-                                        }
-                                        self.memory.put_entry(key, entry);
-                                        let _ = events.send(Event::Cached { node: gn.name.clone(), outputs: loaded });
-                                        outcome[i] = Some(NodeOutcome::Cached);
-                                        state[i] = State::Done(outs);
-                                        progressed = true;
-                                        continue;
-                                    }
-                                }
-                                looked_up[i] = Some(key);
-                                key
-                            }
-                        };
-                        // Must run: fits in the worker slots?
-                        let w = (gn.node.spec().weight as usize).clamp(1, jobs);
-                        if used + w > jobs {
-                            continue;
-                        }
-                        // Gather inputs; a corrupt cached upstream value sends that node back to run.
-                        let mut inputs = BTreeMap::new();
-                        let mut corrupt = None;
-                        for e in &gn.inputs {
-                            let State::Done(outs) = &state[e.from] else { unreachable!("checked ready") };
-                            let o = outs.iter().find(|o| o.port == e.from_port).expect("validated port").clone();
-                            let d = match o.data {
-                                Some(d) => d,
-                                None => match self.load(&o.hash) {
-                                    Ok(d) => d,
-                                    Err(msg) => {
-                                        corrupt = Some((e.from, msg));
-                                        break;
-                                    }
-                                },
-                            };
-                            inputs.insert(e.port.clone(), d);
-                        }
-                        if let Some((up, msg)) = corrupt {
-                            let up_name = graph.nodes[up].name.clone();
-                            let _ = events
-                                .send(Event::Warning { message: format!("node `{up_name}`: {msg}; recomputing it") });
-                            if let Some(rec) = manifest.nodes.get(&up_name) {
-                                if let Some(k) = unhex(&rec.key) {
-                                    self.memory.remove_entry(&k);
-                                    if let Some(d) = &self.disk {
-                                        d.remove_entry(&k);
-                                    }
-                                }
-                            }
-                            force[up] = true;
-                            looked_up[up] = None;
-                            // This node's key depends on the value about to be recomputed.
-                            looked_up[i] = None;
-                            state[up] = State::Waiting;
-                            outcome[up] = None;
-                            progressed = true;
-                            continue;
-                        }
-                        used += w;
-                        running += 1;
-                        started.push(i);
-                        let _ = events.send(Event::Start { node: gn.name.clone(), kind: gn.node.spec().kind.into() });
-                        state[i] = State::Running;
-                        job_tx.send(Job { idx: i, key, inputs }).expect("workers alive while the scope runs");
-                        progressed = true;
-                    }
-                }
-                if running == 0 {
-                    break;
-                }
-                let r = res_rx.recv().expect("a worker holds a sender while jobs are running");
-                running -= 1;
-                let gn = &graph.nodes[r.idx];
-                used -= (gn.node.spec().weight as usize).clamp(1, jobs);
-                if !r.stats.is_empty() {
-                    stats.insert(gn.name.clone(), r.stats);
-                }
-                match r.result {
-                    Ok(outs) => match self.finish(graph, r.idx, &r.key, outs, r.secs, &prev, opts, events) {
-                        Ok(refs) => {
-                            outcome[r.idx] = Some(NodeOutcome::Ran { secs: r.secs });
-                            state[r.idx] = State::Done(refs);
-                        }
-                        Err(e) => {
-                            let _ = events.send(Event::Failed { node: gn.name.clone(), error: e.clone() });
-                            outcome[r.idx] = Some(NodeOutcome::Failed(e));
-                            state[r.idx] = State::Failed;
-                        }
-                    },
-                    Err(e) => {
-                        let _ = events.send(Event::Failed { node: gn.name.clone(), error: e.clone() });
-                        outcome[r.idx] = Some(NodeOutcome::Failed(e));
-                        state[r.idx] = State::Failed;
-                    }
-                }
-            }
+            run.drive(self, &job_tx, &res_rx);
             drop(job_tx);
         });
-
-        let mut report = RunReport { secs: t0.elapsed().as_secs_f64(), stats, ..Default::default() };
-        // Executed nodes in start order first, so tests can read execution order; others in topo order.
-        let mut order: Vec<usize> = started.clone();
-        order.extend(graph.order.iter().copied().filter(|i| !started.contains(i)));
-        for i in order {
-            let name = graph.nodes[i].name.clone();
-            if let State::Done(outs) = &state[i] {
-                report.hashes.insert(name.clone(), outs.iter().map(|o| (o.port.clone(), o.hash)).collect());
-                if let Some(rec) = manifest.nodes.get_mut(&name) {
-                    rec.outputs = outs.iter().map(|o| (o.port.clone(), hex(&o.hash))).collect();
-                }
-            }
-            if let Some(o) = outcome[i].clone() {
-                report.outcomes.push((name, o));
-            }
-        }
+        let (report, manifest, prev) = run.into_report(t0.elapsed().as_secs_f64());
         if let Some(d) = &self.disk {
             if let Err(e) = manifest.merge_into(prev, graph).write(d, graph) {
                 let _ = events.send(Event::Warning { message: format!("could not record the run manifest: {e}") });
@@ -444,100 +667,4 @@ impl Engine {
         let _ = events.send(Event::RunEnd);
         report
     }
-
-    /// Validates, hashes and stores a node's outputs.
-    #[allow(clippy::too_many_arguments)]
-    fn finish(
-        &mut self,
-        graph: &Graph,
-        idx: usize,
-        key: &Hash,
-        outs: crate::node::Outputs,
-        secs: f64,
-        prev: &Manifest,
-        opts: &RunOptions,
-        events: &Sender<Event>,
-    ) -> Result<Vec<OutRef>, String> {
-        let gn = &graph.nodes[idx];
-        let spec = gn.node.spec();
-        for o in &spec.outputs {
-            match outs.get(o.name) {
-                None => return Err(format!("node produced no `{}` output (catalog bug)", o.name)),
-                Some(d) if d.port_type() != o.ty => {
-                    return Err(format!(
-                        "output `{}` is {} but is declared {} (catalog bug)",
-                        o.name,
-                        d.port_type(),
-                        o.ty
-                    ))
-                }
-                _ => {}
-            }
-        }
-        if let Some(limit) = opts.max_voxels {
-            for (port, d) in &outs {
-                if let Some(n) = voxel_count(d).filter(|&n| n > limit) {
-                    return Err(format!(
-                        "output `{port}` has {} voxels, above the limit {} (--max-voxels / FACEFLOW_MAX_VOXELS)",
-                        sci(n),
-                        sci(limit)
-                    ));
-                }
-            }
-        }
-        let mut refs = vec![];
-        let mut records = vec![];
-        let mut event_outs = vec![];
-        let mut blobs = vec![];
-        for (port, data) in outs {
-            let bytes = data.encode();
-            let h = *blake3::hash(&bytes).as_bytes();
-            let d = Arc::new(data);
-            self.memory.put_value(hex(&h), d.clone());
-            records.push(OutRecord { port: port.clone(), ty: d.port_type(), hash: hex(&h), size: bytes.len() as u64 });
-            event_outs.push((port.clone(), d.clone()));
-            refs.push(OutRef { port, hash: h, data: Some(d) });
-            blobs.push((hex(&h), bytes));
-        }
-        let entry = Entry {
-            kind: spec.kind.into(),
-            version: spec.version,
-            node: gn.name.clone(),
-            outputs: records,
-            run_secs: secs,
-            created_unix: std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_secs())
-                .unwrap_or(0),
-        };
-        if gn.cache == CachePolicy::Default {
-            if let Some(disk) = &self.disk {
-                let stored =
-                    blobs.iter().try_for_each(|(h, b)| disk.put_blob(h, b)).and_then(|_| disk.put_entry(key, &entry));
-                if let Err(e) = stored {
-                    let _ =
-                        events.send(Event::Warning { message: format!("node `{}`: not cached on disk: {e}", gn.name) });
-                }
-            }
-        }
-        if gn.cache != CachePolicy::Always {
-            self.memory.put_entry(*key, entry);
-        }
-        let unchanged = prev
-            .nodes
-            .get(&gn.name)
-            .is_some_and(|r| refs.iter().all(|o| r.outputs.get(&o.port).is_some_and(|h| *h == hex(&o.hash))));
-        let _ = events.send(Event::End { node: gn.name.clone(), secs, outputs: event_outs, unchanged });
-        Ok(refs)
-    }
-}
-
-/// A node that writes files is only a cache hit while the files it wrote are still there.
-fn written_files_exist(gn: &crate::graph::GraphNode) -> bool {
-    gn.node
-        .spec()
-        .params
-        .iter()
-        .filter(|p| matches!(p.kind, crate::param::ParamKind::OutFile))
-        .all(|p| gn.params.path(p.name).map(|path| path.exists()).unwrap_or(true))
 }

@@ -8,7 +8,8 @@ use super::diag::{suggest, Diag, FileId, SourceMap};
 use super::ron_span::{line_col, parse, SValue, Span, VKind};
 use crate::catalog::Catalog;
 use crate::node::{CachePolicy, Node};
-use crate::param::{convert, describe, PValue, ParamKind, Params};
+use super::convert::convert;
+use crate::param::{describe, PValue, ParamKind, Params};
 use crate::port::Hash;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -137,12 +138,60 @@ pub fn load(path: &Path, catalog: &Catalog) -> Result<Graph, LoadError> {
 /// it names the file in diagnostics, and `include(...)` and path parameters resolve against its
 /// folder). Used by the fuzz targets and by tools that hold a graph in memory.
 pub fn load_str(path: &Path, text: String, catalog: &Catalog) -> Result<Graph, LoadError> {
+    load_str_with(path, text, catalog, &[])
+}
+
+/// One `--set NODE.PARAM=RON_VALUE` override.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Override {
+    /// Node name.
+    pub node: String,
+    /// Parameter name.
+    pub param: String,
+    /// The value, as RON text (`include("plan.ron")` works, relative to the working directory).
+    pub value: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (target, value) =
+            s.split_once('=').ok_or_else(|| format!("`--set {s}`: expected NODE.PARAM=VALUE, e.g. ct.path=\"scan/\""))?;
+        let (node, param) = target
+            .trim()
+            .split_once('.')
+            .ok_or_else(|| format!("`--set {s}`: expected NODE.PARAM before `=`, e.g. solve.poisson_ratio=0.45"))?;
+        if node.is_empty() || param.is_empty() {
+            return Err(format!("`--set {s}`: the node and the parameter names must not be empty"));
+        }
+        Ok(Override { node: node.into(), param: param.into(), value: value.into() })
+    }
+}
+
+/// Reads a graph file and validates it with `--set` overrides applied, each checked exactly
+/// like a value written in the file (its errors name the `--set`).
+pub fn load_with(path: &Path, catalog: &Catalog, overrides: &[Override]) -> Result<Graph, LoadError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
+    load_str_with(path, text, catalog, overrides)
+}
+
+/// [`load_str`] with `--set` overrides.
+pub fn load_str_with(path: &Path, text: String, catalog: &Catalog, overrides: &[Override]) -> Result<Graph, LoadError> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut sources = SourceMap::default();
     let file = sources.add(path, text);
-    let mut v =
-        Validator { catalog, sources, diags: vec![], dir: dir.clone(), files: vec![path.to_path_buf()], report: None };
+    let mut v = Validator {
+        catalog,
+        sources,
+        diags: vec![],
+        dir: dir.clone(),
+        files: vec![path.to_path_buf()],
+        report: None,
+        overrides: vec![],
+    };
+    v.add_overrides(overrides);
     let nodes = v.graph(file);
+    v.unused_overrides();
     let order = v.order(&nodes);
     if !v.diags.is_empty() {
         v.diags.sort_by_key(|d| (d.file, d.span.start));
@@ -158,6 +207,8 @@ struct Validator<'a> {
     dir: PathBuf,
     files: Vec<PathBuf>,
     report: Option<PathBuf>,
+    /// `--set` values: node, parameter, the value's own source file, its parse, whether used.
+    overrides: Vec<(String, String, FileId, Option<SValue>, bool)>,
 }
 
 /// A node as declared, before its inputs are resolved.
@@ -178,6 +229,42 @@ impl Validator<'_> {
     fn err(&mut self, file: FileId, span: Span, node: Option<&str>, msg: impl Into<String>) -> &mut Diag {
         self.diags.push(Diag::new(file, span, node, msg));
         self.diags.last_mut().expect("just pushed")
+    }
+
+    fn add_overrides(&mut self, overrides: &[Override]) {
+        for o in overrides {
+            // Each value is its own source, named after the option, so errors point into it.
+            let id = self.sources.add(Path::new(&format!("--set {}.{}", o.node, o.param)), o.value.clone());
+            let parsed = match parse(self.sources.text(id)) {
+                Ok(v) => Some(v),
+                Err(e) => {
+                    self.err(id, e.span, Some(&o.node), format!("syntax error in `--set` value: {}", e.message));
+                    None
+                }
+            };
+            self.overrides.push((o.node.clone(), o.param.clone(), id, parsed, false));
+        }
+    }
+
+    fn unused_overrides(&mut self) {
+        let unused: Vec<(String, FileId)> =
+            self.overrides.iter().filter(|o| !o.4).map(|o| (o.0.clone(), o.2)).collect();
+        for (node, id) in unused {
+            let len = self.sources.text(id).len();
+            self.err(id, 0..len, Some(&node), format!("`--set`: the graph has no node `{node}`"));
+        }
+    }
+
+    /// This node's `--set` values as parameter entries (marked used).
+    fn overrides_for(&mut self, node: &str) -> Vec<(FileId, String, Span, SValue)> {
+        let mut out = vec![];
+        for o in self.overrides.iter_mut().filter(|o| o.0 == node) {
+            o.4 = true;
+            if let Some(v) = &o.3 {
+                out.push((o.2, o.1.clone(), v.span.clone(), v.clone()));
+            }
+        }
+        out
     }
 
     fn graph(&mut self, file: FileId) -> Vec<GraphNode> {
@@ -211,7 +298,7 @@ impl Validator<'_> {
                 "nodes" => nodes_v = Some(val),
                 "description" => {}
                 "report" => match val.as_str() {
-                    Some(rel) => match crate::report::check_path(&self.dir.join(rel)) {
+                    Some(rel) => match crate::files::check_report_path(&self.dir.join(rel)) {
                         Ok(()) => self.report = Some(self.dir.join(rel)),
                         Err(msg) => {
                             self.err(file, val.span.clone(), None, format!("`report`: {msg}"));
@@ -400,22 +487,28 @@ impl Validator<'_> {
         let spec = node.spec();
         let errors_before = self.diags.len();
         let mut values: BTreeMap<String, PValue> = BTreeMap::new();
-        let mut seen: HashMap<String, Span> = HashMap::new();
+        let mut seen: HashMap<String, (FileId, Span)> = HashMap::new();
         let mut item_spans: HashMap<String, (FileId, Span)> = HashMap::new();
-        let entries: Vec<(String, Span, SValue)> = match given.map(|g| &g.kind) {
+        let mut entries: Vec<(FileId, String, Span, SValue)> = match given.map(|g| &g.kind) {
             None => vec![],
-            Some(VKind::Map(e)) => {
-                e.iter().filter_map(|(k, v)| Some((k.as_str()?.to_string(), k.span.clone(), v.clone()))).collect()
-            }
-            Some(VKind::Struct(None, f)) => f.clone(),
+            Some(VKind::Map(e)) => e
+                .iter()
+                .filter_map(|(k, v)| Some((file, k.as_str()?.to_string(), k.span.clone(), v.clone())))
+                .collect(),
+            Some(VKind::Struct(None, f)) => f.iter().map(|(n, sp, v)| (file, n.clone(), sp.clone(), v.clone())).collect(),
             Some(_) => {
                 let g = given.expect("matched Some");
                 self.err(file, g.span.clone(), Some(name), format!("`params` must be a map, found {}", g.shape()));
                 vec![]
             }
         };
-        for (pname, pspan, pval) in entries {
-            if seen.insert(pname.clone(), pspan.clone()).is_some() {
+        // A `--set` replaces the file's value of that parameter (or adds it).
+        for o in self.overrides_for(name) {
+            entries.retain(|e| e.1 != o.1);
+            entries.push(o);
+        }
+        for (file, pname, pspan, pval) in entries {
+            if seen.insert(pname.clone(), (file, pspan.clone())).is_some() {
                 self.err(file, pspan, Some(name), format!("parameter `{pname}` is given twice"));
                 continue;
             }
@@ -451,7 +544,7 @@ impl Validator<'_> {
             match convert(ps, &value, &text, &base) {
                 Ok(pv) => {
                     if let (ParamKind::InFile, PValue::Path(p)) = (&ps.kind, &pv) {
-                        match hash_path(p) {
+                        match crate::files::hash_path(p) {
                             Ok(h) => decl.file_hashes.push((pname.clone(), h)),
                             Err(e) => {
                                 self.err(
@@ -514,8 +607,8 @@ impl Validator<'_> {
                 // The message goes to the parameter it names (`name`), or into a record row when
                 // it carries an `@field[i]` marker, whose file:line:col then replaces the marker.
                 let pname = spec.params.iter().map(|p| p.name).find(|n| msg.contains(&format!("`{n}`")));
-                let span = pname.and_then(|n| seen.get(n).cloned()).unwrap_or_else(|| name_span.clone());
-                let (mut at, mut placed, mut msg) = ((file, span), false, msg);
+                let at = pname.and_then(|n| seen.get(n).cloned()).unwrap_or_else(|| (file, name_span.clone()));
+                let (mut at, mut placed, mut msg) = (at, false, msg);
                 for (item, loc) in &decl.record_items {
                     let marker = format!("@{}", item.split_once('.').map_or(item.as_str(), |(_, rest)| rest));
                     while let Some(pos) = msg.find(&marker) {
@@ -785,34 +878,6 @@ fn cycle_path(nodes: &[GraphNode], members: &[usize]) -> Vec<usize> {
     path
 }
 
-/// blake3 of a file, or of a folder's sorted (relative name, content) pairs.
-pub fn hash_path(p: &Path) -> std::io::Result<Hash> {
-    let mut h = blake3::Hasher::new();
-    if p.is_dir() {
-        let mut stack = vec![p.to_path_buf()];
-        let mut files = vec![];
-        while let Some(d) = stack.pop() {
-            for e in std::fs::read_dir(&d)? {
-                let e = e?.path();
-                if e.is_dir() {
-                    stack.push(e);
-                } else {
-                    files.push(e);
-                }
-            }
-        }
-        files.sort();
-        for f in files {
-            h.update(f.strip_prefix(p).unwrap_or(&f).to_string_lossy().as_bytes());
-            h.update(&[0]);
-            h.update_reader(std::fs::File::open(&f)?)?;
-        }
-    } else {
-        h.update_reader(std::fs::File::open(p)?)?;
-    }
-    Ok(*h.finalize().as_bytes())
-}
-
 /// The items of the lists directly inside a record value (`moves[0]`, `explicit[2]`, …) with
 /// their spans: the rows a message may want to point at.
 fn record_list_items(v: &SValue) -> Vec<(String, Span)> {
@@ -845,7 +910,7 @@ fn key_bytes(spec: &crate::node::NodeSpec, canonical: serde_json::Value, files: 
                 }
                 ParamKind::OutFile => {
                     if let Some(s) = slot.as_str() {
-                        *slot = serde_json::json!(absolute(Path::new(s)).to_string_lossy());
+                        *slot = serde_json::json!(crate::files::absolute(Path::new(s)).to_string_lossy());
                     }
                 }
                 _ => {}
@@ -853,20 +918,4 @@ fn key_bytes(spec: &crate::node::NodeSpec, canonical: serde_json::Value, files: 
         }
     }
     serde_json::to_vec(&v).expect("JSON values serialise")
-}
-
-/// `p` made absolute against the working directory, with `.` and `..` removed lexically.
-pub fn absolute(p: &Path) -> PathBuf {
-    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    let mut out = PathBuf::new();
-    for c in abs.components() {
-        match c {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir => {
-                out.pop();
-            }
-            other => out.push(other),
-        }
-    }
-    out
 }

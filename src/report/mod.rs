@@ -23,32 +23,7 @@ use crate::exec::{Engine, RunReport};
 use crate::graph::Graph;
 use std::path::{Path, PathBuf};
 
-/// Checks a report path before anything runs: it must end in `.html` or `.htm`, must not be a
-/// folder, and its nearest existing ancestor must be a folder (missing folders are created).
-pub fn check_path(path: &Path) -> Result<(), String> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if !matches!(ext.as_deref(), Some("html" | "htm")) {
-        return Err(format!("the report is one HTML file: give a path ending in `.html` (got `{}`)", path.display()));
-    }
-    if path.is_dir() {
-        return Err(format!("`{}` is a folder; give a file name such as `report.html` inside it", path.display()));
-    }
-    let mut anc = path.parent();
-    while let Some(a) = anc {
-        if a.as_os_str().is_empty() || a.is_dir() {
-            return Ok(());
-        }
-        if a.exists() {
-            return Err(format!(
-                "`{}` is a file, so the report `{}` cannot be written below it",
-                a.display(),
-                path.display()
-            ));
-        }
-        anc = a.parent();
-    }
-    Ok(())
-}
+pub use crate::files::check_report_path as check_path;
 
 /// Builds the report of `run` (a run of `graph` on `engine`) and writes it atomically to
 /// `path`, creating missing folders. Returns the report's size in bytes.

@@ -112,7 +112,7 @@ fn inputs(c: &Ctx<'_>) -> String {
                 }
             }
         }
-        let hash = crate::graph::validate::hash_path(f).map(|h| hex(&h)).unwrap_or_else(|e| format!("unreadable: {e}"));
+        let hash = crate::cache::hash_path(f).map(|h| hex(&h)).unwrap_or_else(|e| format!("unreadable: {e}"));
         rows.push(vec![role, f.display().to_string(), size_of(f).to_string(), hash]);
     }
     format!(
