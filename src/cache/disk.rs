@@ -71,6 +71,9 @@ pub enum CacheError {
         #[source]
         source: std::io::Error,
     },
+    /// The folder is not a Faceflow cache: nothing in it is touched.
+    #[error("{} is not a Faceflow cache (it has no {MARKER} marker and holds other files); choose an empty or new folder with --cache-dir", .0.display())]
+    NotACache(PathBuf),
     /// A blob's content does not match its hash (deleted; the producer re-runs).
     #[error("cache blob {hash} is corrupt ({why}); it was removed and will be recomputed")]
     Corrupt {
@@ -79,6 +82,23 @@ pub enum CacheError {
         /// What was wrong.
         why: String,
     },
+}
+
+/// The file that marks a folder as a Faceflow cache; maintenance refuses folders without it.
+pub const MARKER: &str = "FACEFLOW-CACHE";
+const MARKER_TEXT: &str = "This folder is a Faceflow cache: `faceflow cache clear` may delete the files it made here.\n";
+const SUBDIRS: [&str; 4] = ["entries", "blobs", "runs", "tmp"];
+
+/// Whether a file name is one the cache writes under `sub` (all else is left alone).
+fn is_cache_name(sub: &str, name: &str) -> bool {
+    let hex64 = |s: &str| s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit());
+    match sub {
+        "blobs" => hex64(name),
+        "entries" => name.strip_suffix(".json").is_some_and(hex64),
+        "runs" => name.ends_with(".json"),
+        // Temp files: `<pid>-<nanos>-<name>` and `probe-<pid>`.
+        _ => name.starts_with("probe-") || name.split('-').next().is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit())),
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CacheError + '_ {
@@ -105,16 +125,46 @@ pub struct Stats {
 }
 
 impl DiskCache {
-    /// Opens (creating if needed) a cache folder; fails clearly if it is not writable.
+    /// Opens (creating if needed) a cache folder for a run; fails clearly if it is not writable
+    /// or is a folder that is not a Faceflow cache.
     pub fn open(root: &Path) -> Result<Self, CacheError> {
-        for sub in ["entries", "blobs", "runs", "tmp"] {
+        std::fs::create_dir_all(root).map_err(io(root))?;
+        Self::claim(root)?;
+        for sub in SUBDIRS {
             let d = root.join(sub);
             std::fs::create_dir_all(&d).map_err(io(&d))?;
         }
         let probe = root.join("tmp").join(format!("probe-{}", std::process::id()));
-        std::fs::write(&probe, b"ok").map_err(io(&probe))?;
+        let probed = std::fs::write(&probe, b"ok").map_err(io(&probe));
         let _ = std::fs::remove_file(&probe);
+        probed?;
         Ok(Self { root: root.to_path_buf() })
+    }
+
+    /// Opens an existing cache for maintenance (`stats`, `gc`, `clear`): writes nothing, so it
+    /// works on a full disk, and refuses a folder without the cache's marker file.
+    pub fn open_existing(root: &Path) -> Result<Self, CacheError> {
+        if !root.join(MARKER).is_file() {
+            return Err(CacheError::NotACache(root.to_path_buf()));
+        }
+        Ok(Self { root: root.to_path_buf() })
+    }
+
+    /// Writes the marker into a new or empty folder, adopts a cache made before markers
+    /// existed (nothing but the cache's own sub-folders), and refuses anything else.
+    fn claim(root: &Path) -> Result<(), CacheError> {
+        let marker = root.join(MARKER);
+        if marker.is_file() {
+            return Ok(());
+        }
+        let foreign = std::fs::read_dir(root)
+            .map_err(io(root))?
+            .flatten()
+            .any(|e| !SUBDIRS.contains(&e.file_name().to_string_lossy().as_ref()));
+        if foreign {
+            return Err(CacheError::NotACache(root.to_path_buf()));
+        }
+        std::fs::write(&marker, MARKER_TEXT).map_err(io(&marker))
     }
 
     /// The cache folder.
@@ -145,10 +195,13 @@ impl DiskCache {
             std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0),
             dest.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
         ));
-        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        f.write_all(bytes).map_err(io(&tmp))?;
-        drop(f);
-        std::fs::rename(&tmp, dest).map_err(io(dest))
+        let written = std::fs::File::create(&tmp).and_then(|mut f| f.write_all(bytes)).map_err(io(&tmp));
+        // A failed write (a full disk) leaves no partial temp file behind.
+        let moved = written.and_then(|_| std::fs::rename(&tmp, dest).map_err(io(dest)));
+        if moved.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        moved
     }
 
     /// The entry for a key, if present and readable (an unreadable one is removed).
@@ -209,19 +262,25 @@ impl DiskCache {
         self.root.join("runs").join(format!("{graph_id}.json"))
     }
 
-    fn walk(dir: &Path) -> Vec<PathBuf> {
+    /// The cache's own files under one of its sub-folders: regular files (never links) with
+    /// the names the cache gives, at most two levels down. Links are not followed, so a linked
+    /// `tmp/` or `blobs/xx` can never lead a deletion outside the cache.
+    fn walk(&self, sub: &str) -> Vec<PathBuf> {
         let mut out = vec![];
-        let mut stack = vec![dir.to_path_buf()];
-        while let Some(d) = stack.pop() {
+        let mut stack = vec![(self.root.join(sub), 0)];
+        while let Some((d, depth)) = stack.pop() {
+            if !std::fs::symlink_metadata(&d).is_ok_and(|m| m.is_dir()) {
+                continue;
+            }
             let Ok(rd) = std::fs::read_dir(&d) else {
                 continue;
             };
             for e in rd.flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else {
-                    out.push(p);
+                let Ok(ft) = e.file_type() else { continue };
+                if ft.is_dir() && depth == 0 && matches!(sub, "entries" | "blobs") {
+                    stack.push((e.path(), depth + 1));
+                } else if ft.is_file() && is_cache_name(sub, &e.file_name().to_string_lossy()) {
+                    out.push(e.path());
                 }
             }
         }
@@ -230,22 +289,23 @@ impl DiskCache {
 
     /// Counts entries, blobs and leftovers.
     pub fn stats(&self) -> Stats {
-        let blobs = Self::walk(&self.root.join("blobs"));
+        let blobs = self.walk("blobs");
         Stats {
-            entries: Self::walk(&self.root.join("entries")).len(),
+            entries: self.walk("entries").len(),
             blob_bytes: blobs.iter().filter_map(|b| std::fs::metadata(b).ok()).map(|m| m.len()).sum(),
             blobs: blobs.len(),
-            tmp_files: Self::walk(&self.root.join("tmp")).len(),
+            tmp_files: self.walk("tmp").len(),
         }
     }
 
     /// Removes temp files, entries with missing blobs, unreferenced blobs, and then the oldest
     /// entries until the blobs fit in `max_bytes`. Returns (entries removed, bytes freed).
     pub fn gc(&self, max_bytes: Option<u64>) -> (usize, u64) {
-        for t in Self::walk(&self.root.join("tmp")) {
+        for t in self.walk("tmp") {
             let _ = std::fs::remove_file(t);
         }
-        let mut entries: Vec<(PathBuf, Entry)> = Self::walk(&self.root.join("entries"))
+        let mut entries: Vec<(PathBuf, Entry)> = self
+            .walk("entries")
             .into_iter()
             .filter_map(|p| {
                 let e = std::fs::read(&p).ok().and_then(|b| serde_json::from_slice::<Entry>(&b).ok());
@@ -279,7 +339,7 @@ impl DiskCache {
         let live: std::collections::HashSet<String> =
             entries.iter().flat_map(|(_, e)| e.outputs.iter().map(|o| o.hash.clone())).collect();
         let mut freed = 0;
-        for b in Self::walk(&self.root.join("blobs")) {
+        for b in self.walk("blobs") {
             let name = b.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
             if !live.contains(&name) {
                 freed += std::fs::metadata(&b).map(|m| m.len()).unwrap_or(0);
@@ -289,14 +349,23 @@ impl DiskCache {
         (removed, freed)
     }
 
-    /// Deletes everything in the cache.
+    /// Deletes every file the cache made (entries, blobs, manifests, temp files) and the
+    /// sub-folders left empty; anything else in the folder stays.
     pub fn clear(&self) -> Result<(), CacheError> {
-        for sub in ["entries", "blobs", "runs", "tmp"] {
-            let d = self.root.join(sub);
-            if d.exists() {
-                std::fs::remove_dir_all(&d).map_err(io(&d))?;
+        for sub in SUBDIRS {
+            for f in self.walk(sub) {
+                std::fs::remove_file(&f).map_err(io(&f))?;
             }
-            std::fs::create_dir_all(&d).map_err(io(&d))?;
+            for d in ["entries", "blobs"].iter().filter(|&&d| d == sub) {
+                let dir = self.root.join(d);
+                if std::fs::symlink_metadata(&dir).is_ok_and(|m| m.is_dir()) {
+                    for e in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+                        if e.file_type().is_ok_and(|t| t.is_dir()) {
+                            let _ = std::fs::remove_dir(e.path());
+                        }
+                    }
+                }
+            }
         }
         Ok(())
     }

@@ -74,7 +74,7 @@ fn print_out(text: &str) -> i32 {
 
 /// `faceflow cache stats|gc|clear`.
 pub fn cache(dir: &std::path::Path, action: &str, max_mb: Option<u64>) -> i32 {
-    let cache = match DiskCache::open(dir) {
+    let cache = match DiskCache::open_existing(dir) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");

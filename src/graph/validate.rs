@@ -86,12 +86,18 @@ impl Graph {
     }
     /// Indices of `i`'s descendants (not including `i`).
     pub fn descendants(&self, i: usize) -> Vec<usize> {
+        let mut children: Vec<Vec<usize>> = vec![vec![]; self.nodes.len()];
+        for (j, m) in self.nodes.iter().enumerate() {
+            for e in &m.inputs {
+                children[e.from].push(j);
+            }
+        }
         let mut out = vec![];
         let mut stack = vec![i];
         let mut seen = vec![false; self.nodes.len()];
         while let Some(n) = stack.pop() {
-            for (j, m) in self.nodes.iter().enumerate() {
-                if !seen[j] && m.inputs.iter().any(|e| e.from == n) {
+            for &j in &children[n] {
+                if !seen[j] {
                     seen[j] = true;
                     out.push(j);
                     stack.push(j);
@@ -835,19 +841,21 @@ impl Validator<'_> {
         }
         // Kahn's algorithm with a min-heap on file index keeps the order deterministic.
         let mut indeg: Vec<usize> = nodes.iter().map(|n| n.inputs.len()).collect();
+        let mut children: Vec<Vec<usize>> = vec![vec![]; nodes.len()];
+        for (j, n) in nodes.iter().enumerate() {
+            for e in &n.inputs {
+                children[e.from].push(j);
+            }
+        }
         let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<usize>> =
             (0..nodes.len()).filter(|&i| indeg[i] == 0).map(std::cmp::Reverse).collect();
         let mut order = vec![];
         while let Some(std::cmp::Reverse(i)) = heap.pop() {
             order.push(i);
-            for (j, n) in nodes.iter().enumerate() {
-                for e in &n.inputs {
-                    if e.from == i {
-                        indeg[j] -= 1;
-                        if indeg[j] == 0 {
-                            heap.push(std::cmp::Reverse(j));
-                        }
-                    }
+            for &j in &children[i] {
+                indeg[j] -= 1;
+                if indeg[j] == 0 {
+                    heap.push(std::cmp::Reverse(j));
                 }
             }
         }

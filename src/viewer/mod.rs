@@ -24,6 +24,13 @@ use std::path::PathBuf;
 #[cfg(feature = "viewer")]
 pub use stream::Viewer;
 
+/// How Faceflow's LPS axes map to the viewer: +x towards the patient's left, +y posterior,
+/// +z superior (right-handed), so the viewer shows the anatomy unmirrored.
+#[cfg(feature = "viewer")]
+pub fn lps_view_coordinates() -> rerun::ViewCoordinates {
+    rerun::ViewCoordinates::LBU()
+}
+
 /// The message for `--rerun` in a build without the `viewer` feature.
 pub const NO_VIEWER: &str = "this build has no Rerun viewer (built without the `viewer` feature)";
 

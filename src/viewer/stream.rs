@@ -26,8 +26,8 @@ impl Viewer {
             Target::Save(p) => b.save(p),
         }
         .map_err(|e| format!("cannot open the Rerun recording: {e}"))?;
-        // LPS: +x left, +y posterior, +z superior — right-handed with z up.
-        let _ = rec.log_static("/", &rerun::ViewCoordinates::LEFT_HAND_Z_UP());
+        // LPS: +x towards the patient's left, +y posterior, +z superior (right-handed).
+        let _ = rec.log_static("/", &super::lps_view_coordinates());
         Ok(Self { rec, step: std::sync::atomic::AtomicI64::new(0) })
     }
 

@@ -38,3 +38,32 @@ fn faceflow_nodes_does_not_depend_on_crossbeam_itself() {
         );
     }
 }
+
+/// Rust source files under `dir`, recursively.
+fn sources(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = vec![];
+    for e in std::fs::read_dir(dir).expect("read src dir").flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(sources(&p));
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn graph_and_param_do_not_name_report_exec_or_cache() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = sources(&root.join("graph"));
+    files.push(root.join("param.rs"));
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for module in ["report", "exec", "cache"] {
+            for form in [format!("crate::{module}"), format!("super::super::{module}")] {
+                assert!(!text.contains(&form), "{} names `{form}`: graph and param sit below it", f.display());
+            }
+        }
+    }
+}
