@@ -18,6 +18,11 @@ pub fn consume(rx: crossbeam::channel::Receiver<Event>, viewer: Option<&Viewer>,
         if quiet {
             return;
         }
+        // Names and messages come from the graph: ANSI escapes and `\r` are shown, not obeyed.
+        let line: String = line
+            .chars()
+            .map(|c| if c.is_control() && c != '\n' { c.escape_default().to_string() } else { c.to_string() })
+            .collect();
         if tty {
             let _ = multi.println(line);
         } else {
@@ -36,7 +41,7 @@ pub fn consume(rx: crossbeam::channel::Receiver<Event>, viewer: Option<&Viewer>,
             }
             Event::Start { node, kind } => {
                 if tty {
-                    let b = multi.add(ProgressBar::new(1000).with_style(style.clone()).with_prefix(node.clone()));
+                    let b = multi.add(ProgressBar::new(1000).with_style(style.clone()).with_prefix(super::run::escape(&node)));
                     b.enable_steady_tick(std::time::Duration::from_millis(120));
                     bars.insert(node.clone(), b);
                 } else {

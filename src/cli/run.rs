@@ -200,6 +200,10 @@ pub fn run(args: RunArgs, catalog: &Catalog) -> i32 {
         return 2;
     }
     let Some(graph) = load_or_report(&args.file, catalog, &args.set) else { return 2 };
+    if let Err(e) = refuse_overwrites(&graph, &args) {
+        eprintln!("error: {e}; nothing was run");
+        return 2;
+    }
     let mut engine = Engine::new(open_cache(&args.cache_dir, args.no_cache));
     let viewer = match &args.rerun {
         None => None,
@@ -213,6 +217,20 @@ pub fn run(args: RunArgs, catalog: &Catalog) -> i32 {
     };
     let (r, reports_ok) = run_once(&mut engine, &graph, &args, viewer.as_ref(), 0);
     i32::from(!r.ok() || !reports_ok)
+}
+
+/// Refuses a recording or report path that would overwrite the graph, an input or an output.
+fn refuse_overwrites(graph: &Graph, args: &RunArgs) -> Result<(), String> {
+    if let Some(Target::Save(p)) = &args.rerun {
+        graph.refuse_overwrite(p, "--rerun save=")?;
+    }
+    if let Some(p) = &args.report_json {
+        graph.refuse_overwrite(p, "--report-json")?;
+    }
+    if let Some(p) = args.report.as_ref().or(graph.report.as_ref()) {
+        graph.refuse_overwrite(p, "the report")?;
+    }
+    Ok(())
 }
 
 /// `faceflow validate`: every error of every file, non-zero exit if any.

@@ -77,7 +77,7 @@ pub struct SyntaxError {
 
 /// Parses one RON value (with surrounding whitespace and comments) from `src`.
 pub fn parse(src: &str) -> Result<SValue, SyntaxError> {
-    let mut p = Parser { src, bytes: src.as_bytes(), pos: 0 };
+    let mut p = Parser { src, bytes: src.as_bytes(), pos: 0, depth: 0 };
     p.skip_ws()?;
     // RON allows a leading `#![enable(...)]` attribute; skip it.
     while p.peek() == Some(b'#') {
@@ -97,10 +97,15 @@ pub fn parse(src: &str) -> Result<SValue, SyntaxError> {
     Ok(v)
 }
 
+/// Deepest nesting of lists, maps and tuples accepted; real graphs nest four or five levels,
+/// and the limit keeps a hostile file from overflowing the stack.
+pub const MAX_DEPTH: usize = 128;
+
 struct Parser<'a> {
     src: &'a str,
     bytes: &'a [u8],
     pos: usize,
+    depth: usize,
 }
 
 impl Parser<'_> {
@@ -165,6 +170,16 @@ impl Parser<'_> {
     }
 
     fn value(&mut self) -> Result<SValue, SyntaxError> {
+        if self.depth >= MAX_DEPTH {
+            return Err(self.err_here(&format!("values nested more than {MAX_DEPTH} levels deep")));
+        }
+        self.depth += 1;
+        let v = self.value_inner();
+        self.depth -= 1;
+        v
+    }
+
+    fn value_inner(&mut self) -> Result<SValue, SyntaxError> {
         self.skip_ws()?;
         let start = self.pos;
         let kind = match self.peek() {

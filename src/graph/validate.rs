@@ -77,6 +77,23 @@ pub struct Graph {
     pub files: Vec<PathBuf>,
     /// The optional top-level `report: "file.html"` (resolved against the graph's folder).
     pub report: Option<PathBuf>,
+    /// Every output path the nodes write (resolved as a write would reach it).
+    pub outputs: Vec<PathBuf>,
+}
+
+impl Graph {
+    /// Why the run may not write a file of its own (a recording, a report) at `p`: it is the
+    /// graph, one of its includes or inputs, or a node's output.
+    pub fn refuse_overwrite(&self, p: &Path, what: &str) -> Result<(), String> {
+        let t = write_target(p);
+        if self.files.iter().any(|f| write_target(f) == t) {
+            return Err(format!("{what} `{}` is a file this graph reads; choose another path", p.display()));
+        }
+        if self.outputs.contains(&t) {
+            return Err(format!("{what} `{}` is also written by a node of this graph; choose another path", p.display()));
+        }
+        Ok(())
+    }
 }
 
 impl Graph {
@@ -136,7 +153,7 @@ impl std::error::Error for LoadError {}
 
 /// Reads, parses and validates a graph file against the catalog.
 pub fn load(path: &Path, catalog: &Catalog) -> Result<Graph, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
+    let text = read_source(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
     load_str(path, text, catalog)
 }
 
@@ -177,13 +194,14 @@ impl std::str::FromStr for Override {
 /// Reads a graph file and validates it with `--set` overrides applied, each checked exactly
 /// like a value written in the file (its errors name the `--set`).
 pub fn load_with(path: &Path, catalog: &Catalog, overrides: &[Override]) -> Result<Graph, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
+    let text = read_source(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
     load_str_with(path, text, catalog, overrides)
 }
 
 /// [`load_str`] with `--set` overrides.
 pub fn load_str_with(path: &Path, text: String, catalog: &Catalog, overrides: &[Override]) -> Result<Graph, LoadError> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let text = text.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(text);
     let mut sources = SourceMap::default();
     let file = sources.add(path, text);
     let mut v = Validator {
@@ -194,16 +212,28 @@ pub fn load_str_with(path: &Path, text: String, catalog: &Catalog, overrides: &[
         files: vec![path.to_path_buf()],
         report: None,
         overrides: vec![],
+        outputs: vec![],
     };
     v.add_overrides(overrides);
     let nodes = v.graph(file);
     v.unused_overrides();
+    v.check_outputs();
     let order = v.order(&nodes);
     if !v.diags.is_empty() {
         v.diags.sort_by_key(|d| (d.file, d.span.start));
         return Err(LoadError::Invalid(v.diags, v.sources));
     }
-    Ok(Graph { path: path.to_path_buf(), dir, nodes, order, sources: v.sources, files: v.files, report: v.report })
+    let outputs = v.outputs.iter().map(|o| write_target(&o.0)).collect();
+    Ok(Graph {
+        path: path.to_path_buf(),
+        dir,
+        nodes,
+        order,
+        sources: v.sources,
+        files: v.files,
+        report: v.report,
+        outputs,
+    })
 }
 
 struct Validator<'a> {
@@ -215,6 +245,49 @@ struct Validator<'a> {
     report: Option<PathBuf>,
     /// `--set` values: node, parameter, the value's own source file, its parse, whether used.
     overrides: Vec<(String, String, FileId, Option<SValue>, bool)>,
+    /// Output paths: path, where it is given, node, parameter.
+    outputs: Vec<(PathBuf, FileId, Span, String, &'static str)>,
+}
+
+/// Largest graph or included file read (a larger one, or `/dev/zero`, is refused).
+pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
+
+/// Reads a graph source: a regular file of at most [`MAX_SOURCE_BYTES`], as UTF-8 (a leading
+/// byte-order mark is dropped).
+pub fn read_source(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let f = crate::files::open_regular(path)?;
+    let mut bytes = vec![];
+    f.take(MAX_SOURCE_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {} MiB; a graph or plan file is text of a few kB", MAX_SOURCE_BYTES >> 20),
+        ));
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text: {e}")))?;
+    Ok(text.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(text))
+}
+
+/// The path a write to `p` would reach: links in its existing folders resolved, `..` removed.
+fn write_target(p: &Path) -> PathBuf {
+    let abs = crate::files::absolute(p);
+    if let Ok(c) = std::fs::canonicalize(&abs) {
+        return c;
+    }
+    match (abs.parent().and_then(|d| std::fs::canonicalize(d).ok()), abs.file_name()) {
+        (Some(d), Some(n)) => d.join(n),
+        _ => abs,
+    }
+}
+
+/// Files a writer creates beside the one it is given (a MetaImage header's data file).
+fn written_companions(p: &Path) -> Vec<PathBuf> {
+    match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("mhd") => vec![p.with_extension("raw"), p.with_extension("zraw")],
+        _ => vec![],
+    }
 }
 
 /// A node as declared, before its inputs are resolved.
@@ -235,6 +308,38 @@ impl Validator<'_> {
     fn err(&mut self, file: FileId, span: Span, node: Option<&str>, msg: impl Into<String>) -> &mut Diag {
         self.diags.push(Diag::new(file, span, node, msg));
         self.diags.last_mut().expect("just pushed")
+    }
+
+    /// Refuses an output that would overwrite an input (the graph, an include, a file a node
+    /// reads, or a companion of one) or that another output also writes.
+    fn check_outputs(&mut self) {
+        let mut inputs: Vec<PathBuf> = vec![];
+        for f in &self.files {
+            inputs.push(write_target(f));
+            inputs.extend(faceflow_nodes::companions::companion_files(f).iter().map(|c| write_target(c)));
+        }
+        let mut seen: Vec<(PathBuf, String)> = vec![];
+        let outputs = std::mem::take(&mut self.outputs);
+        for (p, file, span, node, param) in &outputs {
+            let mut targets = vec![write_target(p)];
+            targets.extend(written_companions(p).iter().map(|c| write_target(c)));
+            for t in targets {
+                if inputs.contains(&t) {
+                    self.err(*file, span.clone(), Some(node), format!(
+                        "parameter `{param}`: the output `{}` is also read by this graph (the graph file, an include or an input); writing it would overwrite it",
+                        t.display()
+                    ));
+                } else if let Some((_, other)) = seen.iter().find(|(q, _)| *q == t) {
+                    self.err(*file, span.clone(), Some(node), format!(
+                        "parameter `{param}`: `{}` is also written by {other}; two writers would overwrite each other",
+                        t.display()
+                    ));
+                } else {
+                    seen.push((t, format!("`{node}.{param}`")));
+                }
+            }
+        }
+        self.outputs = outputs;
     }
 
     fn add_overrides(&mut self, overrides: &[Override]) {
@@ -298,7 +403,13 @@ impl Validator<'_> {
         }
         let mut version = None;
         let mut nodes_v = None;
+        let mut given: Vec<&str> = vec![];
         for (f, fspan, val) in fields {
+            if given.contains(&f.as_str()) {
+                self.err(file, fspan.clone(), None, format!("graph field `{f}` is given twice"));
+                continue;
+            }
+            given.push(f.as_str());
             match f.as_str() {
                 "version" => version = Some(val),
                 "nodes" => nodes_v = Some(val),
@@ -411,7 +522,13 @@ impl Validator<'_> {
         let mut kind = None;
         let mut params = None;
         let mut cache = None;
+        let mut given: Vec<&str> = vec![];
         for (f, fspan, v) in fields {
+            if given.contains(&f.as_str()) {
+                self.err(file, fspan.clone(), Some(name), format!("node field `{f}` is given twice"));
+                continue;
+            }
+            given.push(f.as_str());
             match f.as_str() {
                 "kind" => kind = Some(v),
                 "params" => params = Some(v),
@@ -563,6 +680,9 @@ impl Validator<'_> {
                         }
                         self.files.push(p.clone());
                     }
+                    if let (ParamKind::OutFile, PValue::Path(p)) = (&ps.kind, &pv) {
+                        self.outputs.push((p.clone(), vfile, value.span.clone(), name.to_string(), ps.name));
+                    }
                     values.insert(pname, pv);
                 }
                 Err(e) => {
@@ -581,7 +701,9 @@ impl Validator<'_> {
             }
             match &ps.default {
                 Some(PValue::Str(s)) if matches!(ps.kind, ParamKind::OutFile) => {
-                    values.insert(ps.name.into(), PValue::Path(self.dir.join(s)));
+                    let p = self.dir.join(s);
+                    self.outputs.push((p.clone(), file, name_span.clone(), name.to_string(), ps.name));
+                    values.insert(ps.name.into(), PValue::Path(p));
                 }
                 Some(d) => {
                     values.insert(ps.name.into(), d.clone());
@@ -644,7 +766,7 @@ impl Validator<'_> {
         };
         let base = self.sources.path(file).parent().map(Path::to_path_buf).unwrap_or_default();
         let path = base.join(rel);
-        let text = match std::fs::read_to_string(&path) {
+        let text = match read_source(&path) {
             Ok(t) => t,
             Err(e) => {
                 self.err(
