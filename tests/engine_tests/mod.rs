@@ -7,6 +7,7 @@ mod corruption;
 mod expressions;
 mod failures;
 mod fem;
+mod hostile;
 mod kill;
 mod kill_loop;
 mod layering;
