@@ -8,6 +8,7 @@ mod expressions;
 mod failures;
 mod fem;
 mod hostile;
+mod keys;
 mod kill;
 mod kill_loop;
 mod layering;

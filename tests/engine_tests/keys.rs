@@ -1,0 +1,118 @@
+//! Honest cache keys (issue 14): keys cover what a node reads and nothing else; files a node
+//! wrote are restored when changed; `--set` and `--report-json` for scripts.
+
+use super::common::{copy_fixture, edit, engine, executed, faceflow_in, load_graph, names, run_graph, text};
+use std::path::Path;
+
+fn writer_graph(dir: &Path) -> std::path::PathBuf {
+    let g = dir.join("writer.ron");
+    std::fs::write(
+        &g,
+        r#"Graph(version: 1, nodes: {
+    "ph": (kind: "HeadPhantom", params: (dims: [16, 16, 16], spacing_mm: [10.0, 10.0, 10.0])),
+    "write": (kind: "WriteVolume", params: (path: "out/v.nii"), inputs: { "volume": "ph.ct" }),
+    "count": (kind: "Math", params: (op: "add", b: 1.0), inputs: { "a": "write.voxels" }),
+})"#,
+    )
+    .unwrap();
+    g
+}
+
+#[test]
+fn renaming_a_node_reruns_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = copy_fixture(dir.path(), "diamond.ron");
+    let cache = dir.path().join("cache");
+    let (first, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert!(first.ok());
+    let text = std::fs::read_to_string(&g).unwrap().replace("\"five\"", "\"five_mm\"");
+    std::fs::write(&g, text).unwrap();
+    let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert!(second.ok());
+    assert_eq!(executed(&second), names(&[]), "a renamed node and its descendants keep their keys");
+    assert_eq!(first.hashes["table"], second.hashes["table"]);
+}
+
+#[test]
+fn the_same_graph_from_another_working_directory_reruns_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("sub")).unwrap();
+    writer_graph(dir.path());
+    let out = faceflow_in(dir.path(), &["run", "writer.ron", "--cache-dir", "cache"]);
+    assert!(out.status.success(), "{}", text(&out).1);
+    let out = faceflow_in(&dir.path().join("sub"), &["run", "../writer.ron", "--cache-dir", "../cache"]);
+    let (_, e) = text(&out);
+    assert!(out.status.success(), "{e}");
+    assert!(e.contains("0 ran, 3 cached"), "{e}");
+}
+
+#[test]
+fn an_overwritten_or_deleted_output_file_is_restored_and_explain_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = writer_graph(dir.path());
+    let cache = dir.path().join("cache");
+    let (first, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert!(first.ok());
+    let file = dir.path().join("out/v.nii");
+    let written = std::fs::read(&file).unwrap();
+    std::fs::write(&file, b"edited by hand").unwrap();
+    let (o, _) = text(&faceflow_in(dir.path(), &["explain", "writer.ron", "--cache-dir", "cache"]));
+    assert!(o.contains("will run  write") && o.contains("v.nii changed on disk"), "{o}");
+    let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert_eq!(executed(&second), names(&["write"]), "only the writer runs; its outputs are unchanged");
+    assert_eq!(std::fs::read(&file).unwrap(), written, "the file is restored");
+    std::fs::remove_file(&file).unwrap();
+    let (third, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert_eq!(executed(&third), names(&["write"]));
+    assert_eq!(std::fs::read(&file).unwrap(), written);
+    let (fourth, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert_eq!(executed(&fourth), names(&[]), "an intact file is a cache hit");
+}
+
+#[test]
+fn set_overrides_a_parameter_and_report_json_carries_values() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_fixture(dir.path(), "diamond.ron");
+    let out = faceflow_in(
+        dir.path(),
+        &["run", "diamond.ron", "--no-cache", "--set", "two.value=3", "--set", "side.unit=\"mm\"", "--report-json", "r.json"],
+    );
+    assert!(out.status.success(), "{}", text(&out).1);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    let node = |n: &str| json["nodes"].as_array().unwrap().iter().find(|x| x["node"] == n).unwrap().clone();
+    assert_eq!(node("scaled")["outputs"]["value"]["value"], 15.0, "five × two with two set to 3");
+    assert_eq!(node("side")["outputs"]["value"]["unit"], "mm");
+    let table = &node("table")["outputs"]["table"];
+    assert_eq!(table["columns"], serde_json::json!(["input", "value", "unit"]));
+    assert_eq!(table["rows"][1][1], 49.0);
+}
+
+#[test]
+fn a_bad_set_is_an_error_that_names_the_set() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_fixture(dir.path(), "diamond.ron");
+    for (set, needle) in [
+        ("two.value=\"x\"", "--set two.value"),
+        ("two.valu=1", "unknown parameter `valu`"),
+        ("nosuch.value=1", "no node `nosuch`"),
+        ("two.value=[1,", "--set two.value"),
+        ("novalue", "NODE.PARAM=VALUE"),
+    ] {
+        let out = faceflow_in(dir.path(), &["run", "diamond.ron", "--no-cache", "--set", set]);
+        let (o, e) = text(&out);
+        assert!(!out.status.success(), "{set}: {o}{e}");
+        assert!(e.contains(needle), "{set}: `{needle}` not in {e}");
+    }
+}
+
+#[test]
+fn editing_a_graph_comment_reruns_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = copy_fixture(dir.path(), "diamond.ron");
+    let cache = dir.path().join("cache");
+    let (first, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert!(first.ok());
+    edit(&g, "Graph(", "// a note\nGraph(");
+    let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert_eq!(executed(&second), names(&[]));
+}
