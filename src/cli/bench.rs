@@ -26,6 +26,40 @@ pub fn synthetic_graph(n: usize) -> String {
     s + "})\n"
 }
 
+/// `n` independent `Constant` nodes and a `n`-long chain of `Math` nodes: the shapes whose
+/// scheduling was quadratic before the heap-based scheduler.
+fn wide_and_chain(n: usize) -> (String, String) {
+    let mut wide = String::from("Graph(version: 1, nodes: {\n");
+    let mut chain = String::from("Graph(version: 1, nodes: {\n  \"c0\": (kind: \"Constant\", params: { value: 0.0 }),\n");
+    for i in 0..n {
+        wide += &format!("  \"w{i}\": (kind: \"Constant\", params: {{ value: {i}.0 }}),\n");
+        if i > 0 {
+            chain += &format!(
+                "  \"c{i}\": (kind: \"Math\", inputs: {{ a: \"c{}\" }}, params: {{ op: \"add\", b: 1.0 }}),\n",
+                i - 1
+            );
+        }
+    }
+    (wide + "})\n", chain + "})\n")
+}
+
+/// Load, cold run and cached re-run times of the 10k-node wide graph and chain.
+fn bench_shapes(dir: &Path, catalog: &Catalog, opts: &RunOptions, tx: &crossbeam::channel::Sender<faceflow::exec::Event>) -> serde_json::Value {
+    let (wide, chain) = wide_and_chain(10_000);
+    let mut out = serde_json::Map::new();
+    for (name, text) in [("wide_10k", wide), ("chain_10k", chain)] {
+        let p = dir.join(format!("{name}.ron"));
+        std::fs::write(&p, text).expect("write graph");
+        let (g, load_s) = time(|| load(&p, catalog).expect("valid"));
+        let cache = dir.join(format!("{name}-cache"));
+        let (r1, cold_s) = time(|| Engine::new(Some(DiskCache::open(&cache).expect("cache"))).run(&g, opts, tx));
+        let (r2, cached_s) = time(|| Engine::new(Some(DiskCache::open(&cache).expect("cache"))).run(&g, opts, tx));
+        assert!(r1.ok() && r2.executed().is_empty(), "shape benchmark runs must behave");
+        out.insert(name.into(), serde_json::json!({"load_validate_s": load_s, "cold_disk_run_s": cold_s, "cached_rerun_s": cached_s}));
+    }
+    serde_json::Value::Object(out)
+}
+
 fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let t = Instant::now();
     let r = f();
@@ -76,6 +110,8 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
     let (r4, warm_disk_s) = time(|| fresh.run(&graph, &opts, &tx));
     assert!(r1.ok() && r2.executed().is_empty() && r4.executed().is_empty(), "bench runs must behave");
 
+    let shapes = bench_shapes(&dir, catalog, &opts, &tx);
+
     // The shipped pipeline: warm its cache, then time load + validate + a no-op run.
     let shipped_v = if shipped.exists() {
         let cache_dir = dir.join("shipped-cache");
@@ -108,6 +144,7 @@ pub fn bench(out: &Path, n: usize, shipped: &Path, catalog: &Catalog) -> i32 {
             "cold_disk_run_s": cold_disk_s, "disk_store_us_per_node": per(cold_disk_s - cold_mem_s),
             "noop_disk_run_s": warm_disk_s, "disk_lookup_us_per_node": per(warm_disk_s),
         },
+        "shapes": shapes,
         "shipped": shipped_v,
     });
     let _ = std::fs::remove_dir_all(&dir);
