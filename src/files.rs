@@ -78,6 +78,8 @@ fn walk(dir: &Path, seen: &mut HashSet<PathBuf>, files: &mut Vec<PathBuf>) -> st
 
 /// `p` made absolute against the working directory, with `.` and `..` removed lexically.
 pub fn absolute(p: &Path) -> PathBuf {
+    // An empty path is the working directory (`Path::new("a.ron").parent()` is empty).
+    let p = if p.as_os_str().is_empty() { Path::new(".") } else { p };
     let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     let mut out = PathBuf::new();
     for c in abs.components() {

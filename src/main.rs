@@ -18,10 +18,8 @@ struct Common {
     /// Worker slots (heavy nodes take several), 1 to 256.
     #[arg(long, short = 'j', default_value_t = default_jobs(), value_parser = jobs_in_range)]
     jobs: usize,
-    /// Override a parameter: NODE.PARAM=RON_VALUE (repeatable), validated like the file's own
-    /// value, e.g. --set 'solve.poisson_ratio=0.45' --set 'plan.plan=include("my_plan.ron")'.
-    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
-    set: Vec<faceflow::graph::Override>,
+    #[command(flatten)]
+    load: cli::run::LoadArgs,
     /// Stream outputs to Rerun: spawn | connect[=ADDR] | save=PATH.
     #[arg(long)]
     rerun: Option<faceflow::viewer::Target>,
@@ -77,6 +75,8 @@ enum Cmd {
         /// Graph files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        #[command(flatten)]
+        load: cli::run::LoadArgs,
     },
     /// Say per node whether the next run takes it from the cache or runs it, and why.
     Explain {
@@ -85,9 +85,8 @@ enum Cmd {
         /// Cache folder.
         #[arg(long, env = "FACEFLOW_CACHE", default_value = ".faceflow/cache", value_parser = non_empty_path)]
         cache_dir: PathBuf,
-        /// Override a parameter as `run --set` does.
-        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
-        set: Vec<faceflow::graph::Override>,
+        #[command(flatten)]
+        load: cli::run::LoadArgs,
     },
     /// List node kinds with ports, parameters, defaults and docs.
     Nodes {
@@ -171,7 +170,7 @@ fn run_args(file: PathBuf, c: Common) -> cli::run::RunArgs {
         report_json: c.report_json,
         max_voxels: c.max_voxels,
         report: c.report,
-        set: c.set,
+        load: c.load,
     }
 }
 
@@ -180,8 +179,8 @@ fn main() {
     let catalog = Catalog::standard();
     let code = match cli.cmd {
         Cmd::Run { file, common } => cli::run::run(run_args(file, common), &catalog),
-        Cmd::Validate { files } => cli::run::validate(&files, &catalog),
-        Cmd::Explain { file, cache_dir, set } => match cli::run::load_or_report(&file, &catalog, &set) {
+        Cmd::Validate { files, load } => cli::run::validate(&files, &catalog, &load),
+        Cmd::Explain { file, cache_dir, load } => match cli::run::load_or_report(&file, &catalog, &load) {
             None => 2,
             Some(g) => {
                 let engine = faceflow::exec::Engine::new(cli::run::open_cache(&cache_dir, false));

@@ -3,18 +3,32 @@
 use faceflow::cache::DiskCache;
 use faceflow::catalog::Catalog;
 use faceflow::exec::{explain_with_memo, graph_id, Engine, NodeOutcome, RunOptions, RunReport};
-use faceflow::graph::{load_with, Graph, LoadError, Override};
+use faceflow::graph::{load_with, Graph, LoadError, LoadOptions, Override};
 use faceflow::viewer::{Target, Viewer};
 use std::path::{Path, PathBuf};
 
 /// Loads a graph, printing every diagnostic with its snippet on failure.
-pub fn load_or_report(path: &Path, catalog: &Catalog, set: &[Override]) -> Option<Graph> {
-    load_or_report_files(path, catalog, set).ok()
+pub fn load_or_report(path: &Path, catalog: &Catalog, load: &LoadArgs) -> Option<Graph> {
+    load_or_report_files(path, catalog, load).ok()
+}
+
+/// How the command line loads a graph: `--set` overrides and the path policy's folders.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct LoadArgs {
+    /// Override a parameter: NODE.PARAM=RON_VALUE (repeatable), validated like the file's own
+    /// value, e.g. --set 'solve.poisson_ratio=0.45' --set 'plan.plan=include("my_plan.ron")'.
+    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+    pub set: Vec<Override>,
+    /// Let the graph read and write inside DIR too (repeatable; also FACEFLOW_ALLOW_PATH,
+    /// `:`-separated). Without it, only the graph's folder and the working directory.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
 }
 
 /// [`load_or_report`] that, on failure, returns the files the graph reached (for `watch`).
-fn load_or_report_files(path: &Path, catalog: &Catalog, set: &[Override]) -> Result<Graph, Vec<PathBuf>> {
-    match load_with(path, catalog, set) {
+fn load_or_report_files(path: &Path, catalog: &Catalog, load: &LoadArgs) -> Result<Graph, Vec<PathBuf>> {
+    let opts = LoadOptions { overrides: load.set.clone(), allow: Some(allowed_folders(path, &load.allow_path)) };
+    match load_with(path, catalog, &opts) {
         Ok(g) => Ok(g),
         Err(LoadError::Invalid(diags, sources)) => {
             for d in &diags {
@@ -28,6 +42,18 @@ fn load_or_report_files(path: &Path, catalog: &Catalog, set: &[Override]) -> Res
             Err(vec![path.to_path_buf()])
         }
     }
+}
+
+/// The path policy's folders: the graph's own folder, the working directory, each
+/// `--allow-path`, and each folder in `FACEFLOW_ALLOW_PATH` (`:`-separated).
+fn allowed_folders(graph: &Path, extra_dirs: &[PathBuf]) -> Vec<PathBuf> {
+    let own = graph.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut dirs = vec![own.to_path_buf(), PathBuf::from(".")];
+    dirs.extend(extra_dirs.iter().cloned());
+    if let Some(extra) = std::env::var_os("FACEFLOW_ALLOW_PATH") {
+        dirs.extend(std::env::split_paths(&extra).filter(|p| !p.as_os_str().is_empty()));
+    }
+    dirs
 }
 
 /// Text from a graph (node names, paths) made safe for a terminal: control characters such as
@@ -71,8 +97,8 @@ pub struct RunArgs {
     pub max_voxels: Option<u64>,
     /// Write the HTML run report here (overrides the graph's `report:`).
     pub report: Option<PathBuf>,
-    /// `--set` overrides.
-    pub set: Vec<Override>,
+    /// `--set` overrides and `--allow-path` folders.
+    pub load: LoadArgs,
 }
 
 fn print_report(r: &RunReport) {
@@ -199,7 +225,7 @@ pub fn run(args: RunArgs, catalog: &Catalog) -> i32 {
         eprintln!("error: --report: {e}; nothing was run");
         return 2;
     }
-    let Some(graph) = load_or_report(&args.file, catalog, &args.set) else { return 2 };
+    let Some(graph) = load_or_report(&args.file, catalog, &args.load) else { return 2 };
     if let Err(e) = refuse_overwrites(&graph, &args) {
         eprintln!("error: {e}; nothing was run");
         return 2;
@@ -234,10 +260,10 @@ fn refuse_overwrites(graph: &Graph, args: &RunArgs) -> Result<(), String> {
 }
 
 /// `faceflow validate`: every error of every file, non-zero exit if any.
-pub fn validate(files: &[PathBuf], catalog: &Catalog) -> i32 {
+pub fn validate(files: &[PathBuf], catalog: &Catalog, load: &LoadArgs) -> i32 {
     let mut bad = 0;
     for f in files {
-        match load_or_report(f, catalog, &[]) {
+        match load_or_report(f, catalog, load) {
             Some(g) => println!("{}: ok ({} nodes)", f.display(), g.nodes.len()),
             None => bad += 1,
         }
@@ -270,7 +296,7 @@ pub fn watch(args: RunArgs, catalog: &Catalog) -> i32 {
     // not reached by that load, but saving it fixed must still re-run.
     let mut ever: Vec<PathBuf> = vec![args.file.clone()];
     for run_no in 0.. {
-        let graph = load_or_report_files(&args.file, catalog, &args.set);
+        let graph = load_or_report_files(&args.file, catalog, &args.load);
         let reached = match &graph {
             Ok(g) => g.files.clone(),
             Err(files) => files.clone(),

@@ -161,7 +161,7 @@ pub fn load(path: &Path, catalog: &Catalog) -> Result<Graph, LoadError> {
 /// it names the file in diagnostics, and `include(...)` and path parameters resolve against its
 /// folder). Used by the fuzz targets and by tools that hold a graph in memory.
 pub fn load_str(path: &Path, text: String, catalog: &Catalog) -> Result<Graph, LoadError> {
-    load_str_with(path, text, catalog, &[])
+    load_str_with(path, text, catalog, &LoadOptions::default())
 }
 
 /// One `--set NODE.PARAM=RON_VALUE` override.
@@ -191,15 +191,26 @@ impl std::str::FromStr for Override {
     }
 }
 
-/// Reads a graph file and validates it with `--set` overrides applied, each checked exactly
-/// like a value written in the file (its errors name the `--set`).
-pub fn load_with(path: &Path, catalog: &Catalog, overrides: &[Override]) -> Result<Graph, LoadError> {
-    let text = read_source(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
-    load_str_with(path, text, catalog, overrides)
+/// How a graph is loaded from the command line.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `--set` overrides, each checked exactly like a value written in the file.
+    pub overrides: Vec<Override>,
+    /// The path policy: when set, every include and every file parameter must resolve inside
+    /// one of these folders (the CLI passes the graph's folder, the working directory and each
+    /// `--allow-path`); anything else is refused at validation, and its content is never read.
+    pub allow: Option<Vec<PathBuf>>,
 }
 
-/// [`load_str`] with `--set` overrides.
-pub fn load_str_with(path: &Path, text: String, catalog: &Catalog, overrides: &[Override]) -> Result<Graph, LoadError> {
+/// Reads a graph file and validates it with `--set` overrides and the path policy applied.
+pub fn load_with(path: &Path, catalog: &Catalog, opts: &LoadOptions) -> Result<Graph, LoadError> {
+    let text = read_source(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
+    load_str_with(path, text, catalog, opts)
+}
+
+/// [`load_str`] with load options.
+pub fn load_str_with(path: &Path, text: String, catalog: &Catalog, opts: &LoadOptions) -> Result<Graph, LoadError> {
+    let overrides = &opts.overrides;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let text = text.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(text);
     let mut sources = SourceMap::default();
@@ -213,6 +224,7 @@ pub fn load_str_with(path: &Path, text: String, catalog: &Catalog, overrides: &[
         report: None,
         overrides: vec![],
         outputs: vec![],
+        allow: opts.allow.as_ref().map(|dirs| dirs.iter().map(|d| write_target(d)).collect()),
     };
     v.add_overrides(overrides);
     let nodes = v.graph(file);
@@ -247,6 +259,8 @@ struct Validator<'a> {
     overrides: Vec<(String, String, FileId, Option<SValue>, bool)>,
     /// Output paths: path, where it is given, node, parameter.
     outputs: Vec<(PathBuf, FileId, Span, String, &'static str)>,
+    /// Folders paths must resolve inside (the path policy), if any.
+    allow: Option<Vec<PathBuf>>,
 }
 
 /// Largest graph or included file read (a larger one, or `/dev/zero`, is refused).
@@ -308,6 +322,20 @@ impl Validator<'_> {
     fn err(&mut self, file: FileId, span: Span, node: Option<&str>, msg: impl Into<String>) -> &mut Diag {
         self.diags.push(Diag::new(file, span, node, msg));
         self.diags.last_mut().expect("just pushed")
+    }
+
+    /// The path policy's verdict on `p`: `None` when allowed, else the refusal (which never
+    /// quotes the file's content).
+    fn outside_policy(&self, p: &Path) -> Option<String> {
+        let allow = self.allow.as_ref()?;
+        let t = write_target(p);
+        if allow.iter().any(|d| t.starts_with(d)) {
+            return None;
+        }
+        Some(format!(
+            "`{}` is outside the folders this graph may use (its own folder, the working directory and each --allow-path DIR); add --allow-path for the folder that holds it",
+            t.display()
+        ))
     }
 
     /// Refuses an output that would overwrite an input (the graph, an include, a file a node
@@ -664,6 +692,13 @@ impl Validator<'_> {
             }
             let text = self.sources.text(vfile)[value.span.clone()].to_string();
             let base = self.sources.path(vfile).parent().map(Path::to_path_buf).unwrap_or_else(|| self.dir.clone());
+            // The policy comes before anything looks at the file, even whether it exists.
+            if let (ParamKind::InFile | ParamKind::OutFile, Some(rel)) = (&ps.kind, value.as_str()) {
+                if let Some(msg) = self.outside_policy(&base.join(rel)) {
+                    self.err(vfile, value.span.clone(), Some(name), format!("parameter `{pname}`: {msg}"));
+                    continue;
+                }
+            }
             match convert(ps, &value, &text, &base) {
                 Ok(pv) => {
                     if let (ParamKind::InFile, PValue::Path(p)) = (&ps.kind, &pv) {
@@ -702,6 +737,11 @@ impl Validator<'_> {
             match &ps.default {
                 Some(PValue::Str(s)) if matches!(ps.kind, ParamKind::OutFile) => {
                     let p = self.dir.join(s);
+                    if let Some(msg) = self.outside_policy(&p) {
+                        let at = format!("default of parameter `{}`: {msg}", ps.name);
+                        self.err(file, name_span.clone(), Some(name), at);
+                        continue;
+                    }
                     self.outputs.push((p.clone(), file, name_span.clone(), name.to_string(), ps.name));
                     values.insert(ps.name.into(), PValue::Path(p));
                 }
@@ -766,6 +806,10 @@ impl Validator<'_> {
         };
         let base = self.sources.path(file).parent().map(Path::to_path_buf).unwrap_or_default();
         let path = base.join(rel);
+        if let Some(msg) = self.outside_policy(&path) {
+            self.err(file, arg.span.clone(), Some(node), format!("cannot include: {msg}"));
+            return None;
+        }
         let text = match read_source(&path) {
             Ok(t) => t,
             Err(e) => {

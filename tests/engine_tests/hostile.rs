@@ -170,7 +170,7 @@ fn item_9_special_files_are_refused_without_hanging() {
         r#"Graph(version: 1, nodes: { "p": (kind: "Constant", params: (value: include("/dev/zero"))) })"#,
     )
     .unwrap();
-    fails_with(dir.path(), &["validate", "zero.ron"], "not a regular file");
+    fails_with(dir.path(), &["validate", "zero.ron", "--allow-path", "/dev"], "not a regular file");
     let fifo = dir.path().join("pipe");
     assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
     std::fs::write(dir.path().join("fifo.ron"), r#"Graph(version: 1, nodes: { "r": (kind: "ReadVolume", params: (path: "pipe")) })"#)
@@ -262,4 +262,40 @@ fn item_13_explain_after_an_output_file_was_deleted_says_it_will_run() {
     assert!(o.contains("will run  write") && o.contains("v.nii is missing"), "{o}");
     assert!(o.contains("cached    ph"), "{o}");
     let _ = Catalog::standard();
+}
+
+#[test]
+fn item_12_paths_outside_the_graph_folder_and_working_directory_are_refused_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("case");
+    let outside = dir.path().join("elsewhere");
+    std::fs::create_dir_all(&case).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::write(outside.join("secret.ron"), "first line of a secret").unwrap();
+    std::fs::write(
+        case.join("g.ron"),
+        r#"Graph(version: 1, nodes: { "p": (kind: "Constant", params: (value: include("../elsewhere/secret.ron"))) })"#,
+    )
+    .unwrap();
+    let out = faceflow_in(&case, &["validate", "g.ron"]);
+    let (o, e) = text(&out);
+    assert!(!out.status.success());
+    assert!(e.contains("is outside the folders this graph may use"), "{e}");
+    assert!(!e.contains("secret") || !e.contains("first line"), "content echoed: {o}{e}");
+    // Allowed explicitly, the include is read (and then fails as a number, quoting it).
+    let out = faceflow_in(&case, &["validate", "g.ron", "--allow-path", "../elsewhere"]);
+    let (_, e) = text(&out);
+    assert!(!e.contains("is outside the folders"), "{e}");
+    // An output outside is refused as well, before anything is written.
+    std::fs::write(
+        case.join("w.ron"),
+        r#"Graph(version: 1, nodes: {
+    "ph": (kind: "HeadPhantom", params: (dims: [8, 8, 8])),
+    "w": (kind: "WriteVolume", params: (path: "../elsewhere/v.nii"), inputs: { "volume": "ph.ct" }),
+})"#,
+    )
+    .unwrap();
+    let out = faceflow_in(&case, &["run", "w.ron", "--no-cache"]);
+    assert!(!out.status.success() && text(&out).1.contains("is outside the folders"));
+    assert!(!outside.join("v.nii").exists());
 }
