@@ -18,6 +18,9 @@ pub struct PortSpec {
     pub ty: PortType,
     /// Whether an input may be left unconnected (outputs are always produced).
     pub optional: bool,
+    /// Whether the input takes a list of connections (`parts: ["a", "b"]`), read with
+    /// [`Ctx::inputs_of`].
+    pub repeat: bool,
     /// One-line documentation.
     pub doc: &'static str,
 }
@@ -25,11 +28,15 @@ pub struct PortSpec {
 impl PortSpec {
     /// A required input or an output.
     pub const fn new(name: &'static str, ty: PortType, doc: &'static str) -> Self {
-        Self { name, ty, optional: false, doc }
+        Self { name, ty, optional: false, repeat: false, doc }
     }
     /// An optional input.
     pub const fn optional(name: &'static str, ty: PortType, doc: &'static str) -> Self {
-        Self { name, ty, optional: true, doc }
+        Self { name, ty, optional: true, repeat: false, doc }
+    }
+    /// A repeatable input: one or more connections, in the order the graph lists them.
+    pub const fn repeated(name: &'static str, ty: PortType, doc: &'static str) -> Self {
+        Self { name, ty, optional: false, repeat: true, doc }
     }
 }
 
@@ -151,6 +158,19 @@ impl Ctx<'_> {
     /// A required input of type `T`.
     pub fn input<T: FromData>(&self, port: &str) -> Result<&T, NodeError> {
         self.inputs.get(port).and_then(|d| T::from_data(d)).ok_or_else(|| NodeError::Input(port.into()))
+    }
+    /// Every connection of a repeatable input, in the graph's order.
+    pub fn inputs_of<T: FromData>(&self, port: &str) -> Result<Vec<&T>, NodeError> {
+        let mut items: Vec<(usize, &T)> = vec![];
+        for (k, d) in self.inputs {
+            let Some(i) = k.strip_prefix(port).and_then(|r| r.strip_prefix('[')).and_then(|r| r.strip_suffix(']')) else {
+                continue;
+            };
+            let i: usize = i.parse().map_err(|_| NodeError::Input(k.clone()))?;
+            items.push((i, T::from_data(d).ok_or_else(|| NodeError::Input(k.clone()))?));
+        }
+        items.sort_by_key(|(i, _)| *i);
+        Ok(items.into_iter().map(|(_, v)| v).collect())
     }
     /// An optional input of type `T`.
     pub fn input_opt<T: FromData>(&self, port: &str) -> Result<Option<&T>, NodeError> {

@@ -38,16 +38,12 @@ pub(super) fn register(c: &mut Catalog) {
     c.register(Kind::new(
         "CollectScalars",
         "util",
-        "Collects connected scalars into a table with columns (name, value, unit).",
-        vec![
-            PortSpec::new("a", T::Scalar, "first value"),
-            PortSpec::optional("b", T::Scalar, "second value"),
-            PortSpec::optional("c", T::Scalar, "third value"),
-            PortSpec::optional("d", T::Scalar, "fourth value"),
-        ],
+        "Collects scalars into a table with columns (input, value, unit), one row per item of the repeatable `values` input (`values: [\"a\", \"b.value\"]`), in the listed order; `input` is the item's position.",
+        vec![PortSpec::repeated("values", T::Scalar, "the scalars, in order")],
         vec![PortSpec::new("table", T::Table, "one row per connected input")],
         run_collect,
-    ));
+    )
+    .version(2));
 }
 
 fn run_constant(_: &Ctx<'_>, p: &ConstantParams) -> Result<Outputs, NodeError> {
@@ -73,10 +69,8 @@ fn run_delay(ctx: &Ctx<'_>, p: &DelayParams) -> Result<Outputs, NodeError> {
 
 fn run_collect(ctx: &Ctx<'_>, _: &NoParams) -> Result<Outputs, NodeError> {
     let mut t = Table::new(&["input", "value", "unit"]);
-    for port in ["a", "b", "c", "d"] {
-        if let Some(s) = ctx.input_opt::<Scalar>(port)? {
-            t.push(vec![Cell::Text(port.into()), Cell::Num(s.value), Cell::Text(s.unit.clone())]);
-        }
+    for (i, s) in ctx.inputs_of::<Scalar>("values")?.into_iter().enumerate() {
+        t.push(vec![Cell::Text(format!("values[{i}]")), Cell::Num(s.value), Cell::Text(s.unit.clone())]);
     }
     Ok(outputs([("table", Data::Table(t))]))
 }

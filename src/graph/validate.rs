@@ -18,8 +18,11 @@ use std::sync::Arc;
 /// A connection into a node's input port.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Edge {
-    /// The input port on this node.
+    /// The input port on this node: its name, or `name[i]` for item `i` of a repeatable port
+    /// (the key under which the node finds the value).
     pub port: String,
+    /// The item's position for a repeatable port.
+    pub index: Option<usize>,
     /// Index of the upstream node.
     pub from: usize,
     /// The upstream node's output port.
@@ -310,7 +313,7 @@ struct Decl {
     name_span: Span,
     node: Option<Arc<dyn Node>>,
     params: Params,
-    inputs: Vec<(String, Span, String, Span)>,
+    inputs: Vec<(String, Span, String, Span, Option<usize>)>,
     cache: CachePolicy,
     file_hashes: Vec<(String, Hash)>,
     record_items: BTreeMap<String, String>,
@@ -563,16 +566,30 @@ impl Validator<'_> {
                 "inputs" => {
                     if let VKind::Map(entries) = &v.kind {
                         for (k, t) in entries {
-                            match (k.as_str(), t.as_str()) {
-                                (Some(port), Some(target)) => {
-                                    decl.inputs.push((port.into(), k.span.clone(), target.into(), t.span.clone()))
+                            match (k.as_str(), t.as_str(), &t.kind) {
+                                (Some(port), Some(target), _) => decl.inputs.push((
+                                    port.into(),
+                                    k.span.clone(),
+                                    target.into(),
+                                    t.span.clone(),
+                                    None,
+                                )),
+                                // A repeatable port takes a list: `parts: ["a", "b.mesh"]`.
+                                (Some(port), None, VKind::List(items)) if items.iter().all(|i| i.as_str().is_some()) => {
+                                    for (i, item) in items.iter().enumerate() {
+                                        let target = item.as_str().expect("checked").to_string();
+                                        decl.inputs.push((port.into(), k.span.clone(), target, item.span.clone(), Some(i)));
+                                    }
+                                    if items.is_empty() {
+                                        self.err(file, t.span.clone(), Some(name), format!("input `{port}`: an empty list connects nothing; leave the port out"));
+                                    }
                                 }
                                 _ => {
                                     self.err(
                                         file,
                                         t.span.clone(),
                                         Some(name),
-                                        "inputs map a port name to \"node\" or \"node.port\"",
+                                        "inputs map a port name to \"node\" or \"node.port\" (a repeatable port to a list of them)",
                                     );
                                 }
                             }
@@ -787,7 +804,10 @@ impl Validator<'_> {
                     }
                 }
                 let text = match pname {
-                    Some(n) if !msg.contains(&format!("parameter `{n}`")) => format!("parameter `{n}`: {msg}"),
+                    Some(n) if !msg.contains(&format!("parameter `{n}`")) => {
+                        let bare = msg.strip_prefix(&format!("`{n}`: ")).unwrap_or(&msg);
+                        format!("parameter `{n}`: {bare}")
+                    }
                     _ => msg,
                 };
                 self.err(at.0, at.1, Some(name), text);
@@ -840,7 +860,7 @@ impl Validator<'_> {
             let Some(node) = &d.node else { continue };
             let spec = node.spec();
             let mut edges = vec![];
-            for (port, pspan, target, tspan) in &d.inputs {
+            for (port, pspan, target, tspan, item) in &d.inputs {
                 let Some(ip) = spec.inputs.iter().find(|p| p.name == port) else {
                     let hint = suggest(port, spec.inputs.iter().map(|p| p.name));
                     let all: Vec<&str> = spec.inputs.iter().map(|p| p.name).collect();
@@ -928,7 +948,16 @@ impl Validator<'_> {
                     );
                     continue;
                 }
-                edges.push(Edge { port: port.clone(), from, from_port: op.name.to_string() });
+                if item.is_some() && !ip.repeat {
+                    self.err(file, tspan.clone(), Some(&d.name), format!("input `{port}` takes one connection, not a list"));
+                    continue;
+                }
+                let key = match item {
+                    Some(i) => format!("{port}[{i}]"),
+                    None if ip.repeat => format!("{port}[0]"),
+                    None => port.clone(),
+                };
+                edges.push(Edge { port: key, index: item.or(ip.repeat.then_some(0)), from, from_port: op.name.to_string() });
             }
             for ip in &spec.inputs {
                 if !ip.optional && !d.inputs.iter().any(|(p, ..)| p == ip.name) {
@@ -941,7 +970,11 @@ impl Validator<'_> {
                     .help = Some(format!("add `inputs: {{ {}: \"some_node.port\" }}`: {}", ip.name, ip.doc));
                 }
             }
-            edges.sort_by(|a, b| a.port.cmp(&b.port));
+            // By port name, then item position (`parts[2]` before `parts[10]`).
+            edges.sort_by(|a, b| {
+                let base = |e: &Edge| e.port.split('[').next().unwrap_or_default().to_string();
+                (base(a), a.index).cmp(&(base(b), b.index))
+            });
             out.push((d, edges));
         }
         // Nodes whose kind is unknown are dropped; remap indices so cycles among the rest are still found.

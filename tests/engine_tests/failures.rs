@@ -32,7 +32,7 @@ fn the_cli_exits_non_zero_and_names_the_failed_node() {
     let out = faceflow_in(dir.path(), &["run", "failing.ron", "--cache-dir", "cache"]);
     let (_, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("error in node `broken`: division by zero"), "{stderr}");
+    assert!(stderr.contains("error in node `broken`: invalid input: division by zero"), "{stderr}");
     assert!(stderr.contains("1 failed, 2 blocked"), "{stderr}");
     assert!(stderr.contains("blocked  last (upstream `broken` failed)"), "{stderr}");
 }

@@ -21,7 +21,7 @@ const FIVE_ERRORS: [&str; 5] = [
     "five_errors.ron:6:24: node `typo`: unknown node kind `Constnt`",
     "five_errors.ron:7:51: node `sum`: unknown parameter `bee` for Math",
     "five_errors.ron:8:50: node `wait`: parameter `millis`: `millis` = 9999999 is outside [0, 600000]",
-    "five_errors.ron:9:58: node `table`: input `a` refers to `nowhere`, which is not a node in this graph",
+    "five_errors.ron:9:64: node `table`: input `values` refers to `nowhere`, which is not a node in this graph",
     "five_errors.ron:10:48: node `wrong`: port type mismatch: input `a` takes Scalar, but `rows.table` gives Table",
 ];
 
