@@ -22,3 +22,4 @@ mod reliability;
 mod report;
 mod symmetry;
 mod validate;
+mod watch;
