@@ -48,15 +48,36 @@ pub fn is_dicom_file(path: &Path) -> bool {
     std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut buf)).is_ok() && &buf[128..132] == b"DICM"
 }
 
-/// Reads all DICOM files of a folder (files without the DICM magic are skipped) as one series.
+/// Files a series folder may hold beside its slices: notes, exports and hidden files.
+fn is_known_non_dicom(p: &Path) -> bool {
+    let name = p.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    name.starts_with('.')
+        || matches!(
+            ext.as_str(),
+            "txt" | "md" | "json" | "xml" | "csv" | "html" | "htm" | "pdf" | "png" | "jpg" | "jpeg" | "ron" | "log" | "ini" | "nrrd" | "nii" | "gz" | "mhd" | "raw" | "zip"
+        )
+}
+
+/// Reads all DICOM files of a folder as one series. Notes and exports beside the slices (by
+/// extension, see `is_known_non_dicom`) are skipped; any other file without the DICM magic is
+/// refused, since it may be a damaged slice whose loss would shorten the volume unnoticed.
 pub fn read_dicom_series_dir(dir: &Path) -> Result<Volume> {
     let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     let mut files = Vec::new();
     for entry in rd {
         let p = entry.map_err(|e| Error::io(dir, e))?.path();
-        if p.is_file() && is_dicom_file(&p) {
-            files.push(p);
+        if !p.is_file() || is_known_non_dicom(&p) {
+            continue;
         }
+        if !is_dicom_file(&p) {
+            return Err(Error::format(
+                &p,
+                "not a DICOM file (no 'DICM' magic at byte 128) in a series folder: it may be a damaged slice; \
+                 remove it from the folder or replace it",
+            ));
+        }
+        files.push(p);
     }
     files.sort();
     if files.is_empty() {
@@ -147,10 +168,14 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
                 return Err(Error::format(
                     &slices[k + 1].path,
                     format!(
-                    "non-uniform slice spacing: gap {:.4} mm before this slice, mean {mean:.4} mm; missing slices or a \
-                     mixed series (resample to uniform spacing first)",
-                    gaps[k]
-                ),
+                        "non-uniform slice spacing: {} (at {:.4} mm along the slice normal) and {} (at {:.4} mm) are {:.4} mm \
+                         apart, the mean spacing is {mean:.4} mm; missing slices or a mixed series",
+                        slices[k].path.display(),
+                        s[k],
+                        slices[k + 1].path.display(),
+                        s[k + 1],
+                        gaps[k]
+                    ),
                 ));
             }
             // In-plane drift of the positions means a sheared (tilted-gantry) stack.

@@ -30,6 +30,8 @@ pub mod raw;
 mod samples;
 
 #[cfg(test)]
+mod dicom_folder_tests;
+#[cfg(test)]
 pub(crate) mod tests;
 
 use std::path::Path;

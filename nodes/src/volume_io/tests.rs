@@ -6,7 +6,7 @@ use super::*;
 use crate::error::Error;
 use crate::types::{Volume, VoxelData};
 
-fn tmp_dir(tag: &str) -> PathBuf {
+pub(super) fn tmp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("ff-volio-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -34,7 +34,7 @@ fn assert_same(a: &Volume, b: &Volume) {
     }
 }
 
-fn expect_format_err(r: crate::Result<Volume>, needle: &str) {
+pub(super) fn expect_format_err(r: crate::Result<Volume>, needle: &str) {
     match r {
         Err(Error::Format { msg, .. }) => {
             assert!(msg.contains(needle), "message '{msg}' lacks '{needle}'")
@@ -270,7 +270,7 @@ fn numbered_slices_sort_numerically_not_lexicographically() {
 
 // --- DICOM: synthetic series written by a minimal explicit-VR-LE writer -------------------
 
-fn dicom_slice(path: &Path, ipp: [f64; 3], rows: u16, cols: u16, pixels: &[i16], intercept: f64) {
+pub(super) fn dicom_slice(path: &Path, ipp: [f64; 3], rows: u16, cols: u16, pixels: &[i16], intercept: f64) {
     fn el(out: &mut Vec<u8>, g: u16, e: u16, vr: &[u8; 2], val: &[u8]) {
         let mut v = val.to_vec();
         if v.len() % 2 == 1 {
