@@ -44,10 +44,12 @@
 
 mod criteria;
 mod flips;
+mod params;
 mod quality;
 mod retriangulate;
 mod topology;
 
+pub use self::params::DecimateNodeParams;
 pub use self::quality::{
     chart_orientation, check_manifold, min_angle_histogram, min_angles_deg, point_triangle_distance_mm,
     surface_distance, vertex_to_surface_mm, ChartOrientation, SurfaceDistance,

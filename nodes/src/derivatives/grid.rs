@@ -1,6 +1,7 @@
 //! Central differences on the regular (φ, z) scan grid (eq. 4.64).
 
 use super::MeshDerivatives;
+use crate::decl::{Declared, Field};
 use crate::{Error, HeightField, Result, TriMesh};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -18,6 +19,12 @@ impl GridDerivativeParams {
     /// Rejects out-of-range values (there are none for a bool; kept for the node interface).
     pub fn validate(&self) -> Result<()> {
         Ok(())
+    }
+}
+
+impl Declared for GridDerivativeParams {
+    fn fields() -> Vec<Field> {
+        vec![Field::bool("wrap_phi", "grid only: the height field closes around 2π")]
     }
 }
 

@@ -21,7 +21,7 @@ mod extract;
 mod params;
 
 pub use self::extract::{isosurface, isosurface_labels};
-pub use self::params::IsoParams;
+pub use self::params::{IsoParams, IsoSurfaceParams};
 
 #[cfg(test)]
 mod tests;

@@ -1,5 +1,6 @@
 //! Parameters of the iso-surface node.
 
+use crate::decl::{Declared, Field};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -72,5 +73,80 @@ impl IsoParams {
             }
         }
         Ok(())
+    }
+}
+
+/// The iso-surface node's parameters: [`IsoParams`] over the whole volume (no region of interest).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IsoSurfaceParams {
+    /// See [`IsoParams::iso_value_hu`]. Default −300 HU.
+    pub iso_value_hu: f64,
+    /// See [`IsoParams::close_borders`]. Default true.
+    pub close_borders: bool,
+    /// See [`IsoParams::largest_component_only`]. Default false.
+    pub largest_component_only: bool,
+    /// See [`IsoParams::smoothing_iterations`]. Default 0.
+    pub smoothing_iterations: usize,
+    /// See [`IsoParams::smoothing_lambda`]. Default 0.5.
+    pub smoothing_lambda: f64,
+    /// See [`IsoParams::smoothing_pass_band`]. Default 0.1.
+    pub smoothing_pass_band: f64,
+}
+
+impl Default for IsoSurfaceParams {
+    fn default() -> Self {
+        let d = IsoParams::default();
+        Self {
+            iso_value_hu: d.iso_value_hu,
+            close_borders: d.close_borders,
+            largest_component_only: d.largest_component_only,
+            smoothing_iterations: d.smoothing_iterations,
+            smoothing_lambda: d.smoothing_lambda,
+            smoothing_pass_band: d.smoothing_pass_band,
+        }
+    }
+}
+
+impl Declared for IsoSurfaceParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float("iso_value_hu", -1e5, 1e5, "HU", "threshold; inside is value ≥ iso"),
+            Field::bool("close_borders", "close surfaces cut by the volume border"),
+            Field::bool("largest_component_only", "keep only the largest connected piece"),
+            Field::int("smoothing_iterations", 0, 1000, "", "Taubin λ/μ iterations (0 = off)"),
+            Field::float("smoothing_lambda", 0.0, 1.0, "", "Taubin λ"),
+            Field::float("smoothing_pass_band", 0.001, 1.0, "", "Taubin pass band k_PB"),
+        ]
+    }
+}
+
+impl IsoSurfaceParams {
+    /// The extraction parameters (whole volume).
+    pub fn iso(&self) -> IsoParams {
+        IsoParams {
+            iso_value_hu: self.iso_value_hu,
+            close_borders: self.close_borders,
+            largest_component_only: self.largest_component_only,
+            smoothing_iterations: self.smoothing_iterations,
+            smoothing_lambda: self.smoothing_lambda,
+            smoothing_pass_band: self.smoothing_pass_band,
+            roi_mm: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod decl_tests {
+    use super::*;
+
+    #[test]
+    fn declared_fields_are_the_serde_fields_and_defaults_are_iso_params() {
+        let mut keys: Vec<String> = crate::decl::defaults::<IsoSurfaceParams>().keys().cloned().collect();
+        let mut names: Vec<String> = IsoSurfaceParams::fields().iter().map(|f| f.name.to_string()).collect();
+        keys.sort();
+        names.sort();
+        assert_eq!(keys, names);
+        assert_eq!(IsoSurfaceParams::default().iso(), IsoParams::default());
     }
 }

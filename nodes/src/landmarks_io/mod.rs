@@ -12,8 +12,26 @@ mod slicer;
 pub use self::pick::{paired_points, pick_points, PairedPoints};
 pub use self::slicer::{parse_fcsv, parse_slicer_markups_json};
 
+use crate::decl::{Declared, Field};
 use crate::{Error, Landmarks, Result};
-use std::path::Path;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The landmark reader node's parameters.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReadLandmarksParams {
+    /// The landmark file (see [`read_landmarks`]).
+    pub path: PathBuf,
+    /// Keep only these, in this order; empty = all. Default empty.
+    pub names: Vec<String>,
+}
+
+impl Declared for ReadLandmarksParams {
+    fn fields() -> Vec<Field> {
+        vec![Field::in_file("path", "landmark file"), Field::strs("names", "keep only these (empty = all)")]
+    }
+}
 
 /// Reads a landmark file, choosing the format by its name: `*.mrk.json` (Slicer markups),
 /// `*.fcsv` (Slicer fiducial CSV), `*.ron` or `*.json` (serialized [`Landmarks`]).

@@ -62,3 +62,14 @@ fn ron_and_json_round_trip_and_picking_reports_missing_names() {
     let err = paired_points(&lm, &other, &["a".into(), "c".into()]).unwrap_err();
     assert!(err.to_string().contains("'c' missing"), "{err}");
 }
+
+#[test]
+fn read_landmarks_params_declare_their_serde_fields() {
+    use crate::decl::Declared;
+    let mut keys: Vec<String> = crate::decl::defaults::<ReadLandmarksParams>().keys().cloned().collect();
+    keys.sort();
+    assert_eq!(keys, ["names", "path"]);
+    let f = ReadLandmarksParams::fields();
+    assert!(f[0].required && matches!(f[0].kind, crate::decl::FieldKind::InFile));
+    assert_eq!(crate::decl::defaults::<ReadLandmarksParams>()["names"], serde_json::json!([]));
+}

@@ -13,10 +13,12 @@
 //! (vertices welded by exact coordinate equality).
 
 mod obj;
+mod params;
 mod ply;
 mod stl;
 
 pub use self::obj::{obj_from_bytes, read_obj, write_obj, ObjInfo};
+pub use self::params::{ReadMeshParams, WriteMeshParams};
 pub use self::ply::{ply_from_bytes, read_ply, write_ply, PlyFormat};
 pub use self::stl::{read_stl, stl_from_bytes, write_stl};
 

@@ -1,7 +1,42 @@
 //! Cropping a mesh to a z slab: the FE domain of the face model stops above the neck, where
 //! radial rays below the mandible find no bone and the skull fallback would jump by centimetres.
 
+use crate::decl::{Declared, Field};
 use crate::{Error, Result, TriMesh};
+use serde::{Deserialize, Serialize};
+
+/// The crop node's slab.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropMeshParams {
+    /// Lowest z kept, mm. Default −1e4 (no limit).
+    pub z_min_mm: f64,
+    /// Highest z kept, mm; must exceed `z_min_mm`. Default 1e4 (no limit).
+    pub z_max_mm: f64,
+}
+
+impl Default for CropMeshParams {
+    fn default() -> Self {
+        Self { z_min_mm: -1e4, z_max_mm: 1e4 }
+    }
+}
+
+impl Declared for CropMeshParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float("z_min_mm", -1e4, 1e4, "mm", "lowest z kept"),
+            Field::float("z_max_mm", -1e4, 1e4, "mm", "highest z kept"),
+        ]
+    }
+
+    fn validate(&self) -> Result<()> {
+        let (lo, hi) = (self.z_min_mm, self.z_max_mm);
+        if lo >= hi {
+            return Err(Error::invalid(format!("`z_max_mm` = {hi} must exceed z_min_mm = {lo}")));
+        }
+        Ok(())
+    }
+}
 
 /// Keeps the triangles whose three vertices have `z_min_mm ≤ z ≤ z_max_mm`, drops vertices no
 /// kept triangle uses, and carries normals, chart, uv, colours and attributes along.
@@ -77,5 +112,19 @@ mod tests {
         }
         assert!(crop_z(&m, 10.0, 20.0).unwrap_err().to_string().contains("spans z"));
         assert!(crop_z(&m, 2.0, 1.0).is_err());
+    }
+
+    #[test]
+    fn an_empty_or_reversed_slab_is_refused_at_z_max_mm() {
+        assert!(CropMeshParams::default().validate().is_ok());
+        assert!(CropMeshParams { z_min_mm: -106.0, z_max_mm: 70.0 }.validate().is_ok());
+        for hi in [5.0, 4.0] {
+            let e = CropMeshParams { z_min_mm: 5.0, z_max_mm: hi }.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("`z_max_mm` = {hi} must exceed z_min_mm = 5")), "{e}");
+            assert!(!e.contains("`z_min_mm`"), "{e}");
+        }
+        let mut keys: Vec<String> = crate::decl::defaults::<CropMeshParams>().keys().cloned().collect();
+        keys.sort();
+        assert_eq!(keys, ["z_max_mm", "z_min_mm"]);
     }
 }

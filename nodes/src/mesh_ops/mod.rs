@@ -13,7 +13,7 @@ mod orient;
 mod smooth;
 mod topology;
 
-pub use self::crop::crop_z;
+pub use self::crop::{crop_z, CropMeshParams};
 pub use self::distance::{closest_point_on_triangle, hausdorff_distance, mesh_distance, DistanceStats, TriangleGrid};
 pub use self::measure::{
     chart_flipped_triangles, min_angle_histogram, signed_volume, surface_area, triangle_min_angles_deg,

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::decl::{Declared, Field};
 use crate::{Error, Result};
 
 /// Largest grid size accepted along any axis.
@@ -92,5 +93,37 @@ impl PhantomParams {
             }
         }
         Ok(())
+    }
+}
+
+impl Declared for PhantomParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::ints("dims", 3, 8, MAX_DIM as i64, "voxels", "grid size along x, y, z"),
+            Field::floats("spacing_mm", 3, 0.05, 10.0, "mm", "voxel spacing along x, y, z"),
+            Field::int("seed", 0, i64::MAX, "", "seed for noise and metal streaks"),
+            Field::float("noise_hu", 0.0, 500.0, "HU", "Gaussian noise standard deviation (0 = off)"),
+            Field::bool("metal_artifacts", "metal fillings with streak artefacts at the teeth"),
+            Field::float("mandibular_retrusion_mm", -10.0, 20.0, "mm", "mandible set back (class II deformity)"),
+            Field::float("maxillary_retrusion_mm", -10.0, 15.0, "mm", "maxilla set back (class III deformity)"),
+            Field::float("short_face_mm", -10.0, 12.0, "mm", "lower face height reduced by this much"),
+            Field::float("chin_deviation_mm", -15.0, 15.0, "mm", "chin shifted towards patient left (breaks symmetry)"),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod decl_tests {
+    use super::*;
+
+    #[test]
+    fn declared_fields_are_the_serde_fields() {
+        let names: Vec<&str> = PhantomParams::fields().iter().map(|f| f.name).collect();
+        let mut keys: Vec<String> = crate::decl::defaults::<PhantomParams>().keys().cloned().collect();
+        let mut sorted: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        keys.sort();
+        sorted.sort();
+        assert_eq!(keys, sorted);
+        assert_eq!(names[0], "dims");
     }
 }

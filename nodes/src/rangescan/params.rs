@@ -1,5 +1,7 @@
 //! Parameters of the simulated range scan.
 
+use super::HeightFieldSmoothParams;
+use crate::decl::{Declared, Field};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -151,5 +153,132 @@ impl RangeScanParams {
             return bad(format!("edge_search_px {} must be in 0..=5", self.edge_search_px));
         }
         Ok(())
+    }
+}
+
+/// The range-scan node's parameters: the scan's main settings (the others keep
+/// [`RangeScanParams`]'s defaults) and optional local smoothing of both height fields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeScanNodeParams {
+    /// See [`RangeScanParams::n_angles`]. Default 512.
+    pub n_angles: usize,
+    /// See [`RangeScanParams::phi_min_deg`]. Default −180.
+    pub phi_min_deg: f64,
+    /// See [`RangeScanParams::phi_max_deg`]; must exceed `phi_min_deg`. Default 180.
+    pub phi_max_deg: f64,
+    /// See [`RangeScanParams::slice_step`]. Default 1.
+    pub slice_step: usize,
+    /// See [`RangeScanParams::skin_threshold_hu`]. Default −300 HU.
+    pub skin_threshold_hu: f64,
+    /// See [`RangeScanParams::bone_threshold_hu`]. Default 300 HU.
+    pub bone_threshold_hu: f64,
+    /// See [`RangeScanParams::min_radius_mm`]. Default 20 mm.
+    pub min_radius_mm: f64,
+    /// See [`RangeScanParams::canny_sigma_px`]. Default 1 px.
+    pub canny_sigma_px: f64,
+    /// Local smoothing passes on both height fields ([`HeightFieldSmoothParams::iterations`]);
+    /// 0 = none. Default 0.
+    pub smoothing_iterations: usize,
+}
+
+impl Default for RangeScanNodeParams {
+    fn default() -> Self {
+        let d = RangeScanParams::default();
+        Self {
+            n_angles: d.n_angles,
+            phi_min_deg: d.phi_min_deg,
+            phi_max_deg: d.phi_max_deg,
+            slice_step: d.slice_step,
+            skin_threshold_hu: d.skin_threshold_hu,
+            bone_threshold_hu: d.bone_threshold_hu,
+            min_radius_mm: d.min_radius_mm,
+            canny_sigma_px: d.canny_sigma_px,
+            smoothing_iterations: 0,
+        }
+    }
+}
+
+impl Declared for RangeScanNodeParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::int("n_angles", 8, 8192, "", "angles around the axis"),
+            Field::float("phi_min_deg", -180.0, 180.0, "deg", "first angle (0 = straight ahead, −y)"),
+            Field::float("phi_max_deg", -180.0, 180.0, "deg", "last angle"),
+            Field::int("slice_step", 1, 64, "slices", "use every n-th slice"),
+            Field::float("skin_threshold_hu", -1000.0, 1000.0, "HU", "air/skin threshold"),
+            Field::float("bone_threshold_hu", -1000.0, 4000.0, "HU", "soft tissue/bone threshold"),
+            Field::float("min_radius_mm", 0.0, 500.0, "mm", "skull radius where no bone is hit"),
+            Field::float("canny_sigma_px", 0.1, 10.0, "px", "Gaussian σ of the edge detector"),
+            Field::int("smoothing_iterations", 0, 100, "", "local smoothing passes on both height fields (§3.4)"),
+        ]
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.phi_max_deg <= self.phi_min_deg {
+            return Err(Error::invalid(format!(
+                "`phi_max_deg` must be greater than phi_min_deg ({})",
+                self.phi_min_deg
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl RangeScanNodeParams {
+    /// The scan parameters (the settings not declared here at their defaults).
+    pub fn scan(&self) -> RangeScanParams {
+        RangeScanParams {
+            n_angles: self.n_angles,
+            phi_min_deg: self.phi_min_deg,
+            phi_max_deg: self.phi_max_deg,
+            slice_step: self.slice_step,
+            skin_threshold_hu: self.skin_threshold_hu,
+            bone_threshold_hu: self.bone_threshold_hu,
+            min_radius_mm: self.min_radius_mm,
+            canny_sigma_px: self.canny_sigma_px,
+            ..Default::default()
+        }
+    }
+
+    /// The smoothing of both height fields, or `None` when `smoothing_iterations` is 0.
+    pub fn smoothing(&self) -> Option<HeightFieldSmoothParams> {
+        (self.smoothing_iterations > 0)
+            .then(|| HeightFieldSmoothParams { iterations: self.smoothing_iterations, ..Default::default() })
+    }
+}
+
+#[cfg(test)]
+mod decl_tests {
+    use super::*;
+
+    #[test]
+    fn declared_fields_are_the_serde_fields() {
+        let mut keys: Vec<String> = crate::decl::defaults::<RangeScanNodeParams>().keys().cloned().collect();
+        let mut names: Vec<String> = RangeScanNodeParams::fields().iter().map(|f| f.name.to_string()).collect();
+        keys.sort();
+        names.sort();
+        assert_eq!(keys, names);
+        assert_eq!(RangeScanNodeParams::default().scan(), RangeScanParams::default());
+        assert_eq!(RangeScanNodeParams::default().smoothing(), None);
+    }
+
+    #[test]
+    fn an_empty_or_reversed_angle_range_is_refused_at_phi_max_deg() {
+        assert!(RangeScanNodeParams::default().validate().is_ok());
+        for hi in [-180.0, -190.0] {
+            let p = RangeScanNodeParams { phi_max_deg: hi, ..Default::default() };
+            let e = p.validate().unwrap_err().to_string();
+            assert!(e.contains("`phi_max_deg` must be greater than phi_min_deg (-180)"), "{e}");
+            assert!(!e.contains("`phi_min_deg`"), "the message names only phi_max_deg: {e}");
+        }
+        let p = RangeScanNodeParams {
+            phi_min_deg: -90.0,
+            phi_max_deg: 90.0,
+            smoothing_iterations: 2,
+            ..Default::default()
+        };
+        assert!(p.validate().is_ok());
+        assert_eq!(p.smoothing().unwrap().iterations, 2);
     }
 }

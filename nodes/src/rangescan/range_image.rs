@@ -4,9 +4,10 @@
 //! linearly — the encoding [`super::write_heightfield_png16`] writes, top row = highest z), or raw
 //! little-endian f32 radii in mm (`n_phi × n_z`, angle fastest, first row = lowest z, NaN = none).
 
+use crate::decl::{Declared, Field};
 use crate::{Error, HeightField, Result};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// How to place a range image on the cylinder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -41,6 +42,91 @@ impl Default for RangeImageParams {
             dz_mm: 1.0,
             axis_xy_mm: [0.0, 0.0],
             raw_n_phi: 0,
+        }
+    }
+}
+
+/// The range-image reader node's parameters: the file, its placement on the cylinder
+/// ([`RangeImageParams`]) and an optional texture.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReadRangeImageParams {
+    /// The range image (16-bit PNG or raw f32).
+    pub path: PathBuf,
+    /// See [`RangeImageParams::r_min_mm`]. Default 0.
+    pub r_min_mm: f64,
+    /// See [`RangeImageParams::r_max_mm`]; must exceed `r_min_mm`. Default 200.
+    pub r_max_mm: f64,
+    /// See [`RangeImageParams::phi0_deg`]. Default −180.
+    pub phi0_deg: f64,
+    /// See [`RangeImageParams::phi_span_deg`]. Default 360.
+    pub phi_span_deg: f64,
+    /// See [`RangeImageParams::z0_mm`]. Default 0.
+    pub z0_mm: f64,
+    /// See [`RangeImageParams::dz_mm`]. Default 1.
+    pub dz_mm: f64,
+    /// See [`RangeImageParams::axis_xy_mm`]. Default (0, 0).
+    pub axis_xy_mm: [f64; 2],
+    /// See [`RangeImageParams::raw_n_phi`]. Default 0.
+    pub raw_n_phi: usize,
+    /// Texture image colouring the mesh's vertices through their uv; `None` = no colours.
+    pub texture: Option<PathBuf>,
+}
+
+impl Default for ReadRangeImageParams {
+    fn default() -> Self {
+        let d = RangeImageParams::default();
+        Self {
+            path: PathBuf::new(),
+            r_min_mm: d.r_min_mm,
+            r_max_mm: d.r_max_mm,
+            phi0_deg: d.phi0_deg,
+            phi_span_deg: d.phi_span_deg,
+            z0_mm: d.z0_mm,
+            dz_mm: d.dz_mm,
+            axis_xy_mm: d.axis_xy_mm,
+            raw_n_phi: d.raw_n_phi,
+            texture: None,
+        }
+    }
+}
+
+impl Declared for ReadRangeImageParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::in_file("path", "range image (.png 16-bit, or raw f32)"),
+            Field::float("r_min_mm", -1e4, 1e4, "mm", "radius of PNG value 1"),
+            Field::float("r_max_mm", -1e4, 1e4, "mm", "radius of PNG value 65535"),
+            Field::float("phi0_deg", -360.0, 360.0, "deg", "angle of the first column (0 = facing −y)"),
+            Field::float("phi_span_deg", 1e-3, 360.0, "deg", "angle covered by the columns"),
+            Field::float("z0_mm", -1e4, 1e4, "mm", "z of the lowest row"),
+            Field::float("dz_mm", 1e-4, 100.0, "mm", "row spacing"),
+            Field::floats("axis_xy_mm", 2, -1e4, 1e4, "mm", "cylinder axis position"),
+            Field::int("raw_n_phi", 0, 1 << 20, "", "raw files: columns per row"),
+            Field::in_file("texture", "optional texture PNG relative to the graph (left out = none)").optional(),
+        ]
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.r_max_mm <= self.r_min_mm {
+            return Err(Error::invalid(format!("`r_max_mm` must exceed r_min_mm ({})", self.r_min_mm)));
+        }
+        Ok(())
+    }
+}
+
+impl ReadRangeImageParams {
+    /// The placement of the image on the cylinder.
+    pub fn placement(&self) -> RangeImageParams {
+        RangeImageParams {
+            r_min_mm: self.r_min_mm,
+            r_max_mm: self.r_max_mm,
+            phi0_deg: self.phi0_deg,
+            phi_span_deg: self.phi_span_deg,
+            z0_mm: self.z0_mm,
+            dz_mm: self.dz_mm,
+            axis_xy_mm: self.axis_xy_mm,
+            raw_n_phi: self.raw_n_phi,
         }
     }
 }
@@ -201,5 +287,33 @@ mod tests {
         let _ = std::fs::remove_file(&path);
         let bad = RangeImageParams { r_min_mm: 10.0, r_max_mm: 5.0, ..Default::default() };
         assert!(bad.validate().is_err());
+    }
+}
+
+#[cfg(test)]
+mod decl_tests {
+    use super::*;
+
+    #[test]
+    fn declared_fields_are_the_serde_fields() {
+        let mut keys: Vec<String> = crate::decl::defaults::<ReadRangeImageParams>().keys().cloned().collect();
+        let mut names: Vec<String> = ReadRangeImageParams::fields().iter().map(|f| f.name.to_string()).collect();
+        keys.sort();
+        names.sort();
+        assert_eq!(keys, names);
+        assert_eq!(ReadRangeImageParams::default().placement(), RangeImageParams::default());
+        let texture = ReadRangeImageParams::fields().pop().unwrap();
+        assert!(texture.optional && !texture.required);
+        assert_eq!(crate::decl::defaults::<ReadRangeImageParams>()["texture"], serde_json::Value::Null);
+    }
+
+    #[test]
+    fn radii_must_increase_and_the_message_names_r_max_mm() {
+        assert!(ReadRangeImageParams::default().validate().is_ok());
+        for hi in [0.0, -5.0] {
+            let e = ReadRangeImageParams { r_max_mm: hi, ..Default::default() }.validate().unwrap_err().to_string();
+            assert!(e.contains("`r_max_mm` must exceed r_min_mm (0)"), "{e}");
+            assert!(!e.contains("`r_min_mm`"), "{e}");
+        }
     }
 }

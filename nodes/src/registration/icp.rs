@@ -1,6 +1,8 @@
 //! Iterative closest point, point-to-plane variant, between two triangle meshes.
 
+use super::mask::ChartMask;
 use super::nn_grid::PointGrid;
+use crate::decl::{Declared, Field};
 use crate::{Error, Result, Transform, TriMesh};
 use nalgebra::{Matrix4, Matrix6, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -46,6 +48,90 @@ impl IcpParams {
             return Err(Error::invalid(format!("min_pairs must be ≥ 6, got {}", self.min_pairs)));
         }
         Ok(())
+    }
+}
+
+/// The ICP node's parameters: the iteration settings (the rest of [`IcpParams`] at its
+/// defaults) and which source vertices take part.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IcpRefineParams {
+    /// See [`IcpParams::max_iterations`]. Default 50.
+    pub max_iterations: usize,
+    /// See [`IcpParams::tolerance_mm`]. Default 1e-6 mm.
+    pub tolerance_mm: f64,
+    /// See [`IcpParams::outlier_distance_mm`]. Default 10 mm.
+    pub outlier_distance_mm: f64,
+    /// Chart boxes selecting the source vertices that take part. Default: all.
+    pub mask: ChartMask,
+    /// Cylinder axis (x, y) for φ when the source mesh has no chart, mm. Default (0, 0).
+    pub axis_xy_mm: [f64; 2],
+    /// Per-vertex attribute of the source selecting vertices (> 0.5) instead of `mask`; empty =
+    /// use `mask`. Default empty.
+    pub mask_attribute: String,
+}
+
+impl Default for IcpRefineParams {
+    fn default() -> Self {
+        let d = IcpParams::default();
+        Self {
+            max_iterations: d.max_iterations,
+            tolerance_mm: d.tolerance_mm,
+            outlier_distance_mm: d.outlier_distance_mm,
+            mask: ChartMask::default(),
+            axis_xy_mm: [0.0, 0.0],
+            mask_attribute: String::new(),
+        }
+    }
+}
+
+impl Declared for IcpRefineParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::int("max_iterations", 1, 10_000, "", "iteration limit"),
+            Field::float("tolerance_mm", 0.0, 10.0, "mm", "stop when the RMS changes less than this"),
+            Field::float("outlier_distance_mm", 0.0, 1e4, "mm", "reject pairs farther apart (0 = off)"),
+            Field::record::<ChartMask>(
+                "mask",
+                "ChartMask",
+                "source vertices that take part: (keep: [(phi_deg: (min, max), z_mm: (min, max))], drop: [...]); empty = all",
+            ),
+            Field::floats("axis_xy_mm", 2, -1e4, 1e4, "mm", "cylinder axis for φ when the source mesh has no chart"),
+            Field::string(
+                "mask_attribute",
+                "per-vertex attribute of the source selecting vertices (> 0.5); empty = use `mask`",
+            ),
+        ]
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.mask.validate().map_err(|e| {
+            Error::invalid(format!(
+                "`mask` has an invalid box: {}",
+                match e {
+                    Error::InvalidInput(m) => m,
+                    other => other.to_string(),
+                }
+            ))
+        })?;
+        if !self.mask.is_all() && !self.mask_attribute.is_empty() {
+            return Err(Error::invalid(
+                "`mask_attribute` is set while mask boxes are given too: give either mask boxes or `mask_attribute`, not both",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl IcpRefineParams {
+    /// The ICP iteration parameters.
+    pub fn icp(&self) -> IcpParams {
+        IcpParams {
+            max_iterations: self.max_iterations,
+            tolerance_mm: self.tolerance_mm,
+            outlier_distance_mm: self.outlier_distance_mm,
+            ..Default::default()
+        }
     }
 }
 
@@ -208,4 +294,54 @@ fn correspond(
             Some((p, q, n, (p - q).dot(&n)))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod decl_tests {
+    use super::*;
+    use crate::registration::{FitMethod, FitParams};
+
+    fn names_match<P: Declared>() {
+        let mut keys: Vec<String> = crate::decl::defaults::<P>().keys().cloned().collect();
+        let mut names: Vec<String> = P::fields().iter().map(|f| f.name.to_string()).collect();
+        keys.sort();
+        names.sort();
+        assert_eq!(keys, names);
+    }
+
+    #[test]
+    fn declared_fields_are_the_serde_fields() {
+        names_match::<IcpRefineParams>();
+        names_match::<FitParams>();
+        assert_eq!(IcpRefineParams::default().icp(), IcpParams::default());
+    }
+
+    #[test]
+    fn fit_method_names_match_the_declared_choices() {
+        let crate::decl::FieldKind::Choice(names) = FitParams::fields()[0].kind.clone() else { panic!("choice") };
+        let want = [FitMethod::Rigid, FitMethod::Similarity, FitMethod::Affine];
+        for (n, m) in names.iter().zip(want) {
+            let got: FitMethod = serde_json::from_value(serde_json::json!(n)).expect("each choice is a method");
+            assert_eq!(got, m);
+            assert_eq!(serde_json::to_value(m).unwrap(), serde_json::json!(n));
+        }
+        assert_eq!(FitParams::default().method, FitMethod::Rigid);
+    }
+
+    fn with_mask(mask: &str, attr: &str) -> IcpRefineParams {
+        IcpRefineParams { mask: ron::from_str(mask).unwrap(), mask_attribute: attr.into(), ..Default::default() }
+    }
+
+    #[test]
+    fn mask_parameters_are_checked_and_the_message_names_the_field() {
+        assert!(IcpRefineParams::default().validate().is_ok());
+        let boxed = "(keep:[(phi_deg:(-90.0,90.0),z_mm:(-15.0,120.0))],drop:[])";
+        assert!(with_mask(boxed, "").validate().is_ok());
+        assert!(with_mask("(keep:[],drop:[])", "unaltered").validate().is_ok());
+        let reversed = "(keep:[(phi_deg:(90.0,-90.0),z_mm:(-15.0,120.0))],drop:[])";
+        let e = with_mask(reversed, "").validate().unwrap_err().to_string();
+        assert!(e.contains("`mask` has an invalid box: keep box phi_deg (90.0, -90.0)"), "{e}");
+        let e = with_mask(boxed, "unaltered").validate().unwrap_err().to_string();
+        assert!(e.contains("`mask_attribute`") && !e.contains("`mask`"), "placed at mask_attribute: {e}");
+    }
 }

@@ -22,19 +22,23 @@ mod mask;
 mod nn_grid;
 mod rigid;
 
-pub use self::apply::{transform_landmarks, transform_mesh, transform_points, warp_volume};
-pub use self::icp::{icp_point_to_plane, IcpParams, IcpResult};
+pub use self::apply::{
+    transform_landmarks, transform_mesh, transform_points, warp_volume, RigidMoveParams, WarpVolumeParams,
+};
+pub use self::icp::{icp_point_to_plane, IcpParams, IcpRefineParams, IcpResult};
 pub use self::linear::fit_affine;
 pub use self::mask::{ChartBox, ChartMask};
 pub use self::nn_grid::PointGrid;
 pub use self::rigid::fit_rigid;
 
+use crate::decl::{Declared, Field};
 use crate::landmarks_io::paired_points;
 use crate::{Cell, Error, Landmarks, Result, Table, Transform};
 use serde::{Deserialize, Serialize};
 
 /// Which transform family a landmark fit estimates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum FitMethod {
     /// Rotation + translation (Procrustes, §5.3.2.3).
     Rigid,
@@ -61,6 +65,22 @@ pub struct FitParams {
 impl Default for FitParams {
     fn default() -> Self {
         Self { method: FitMethod::Rigid, names: vec![], min_spread_ratio: 1e-3 }
+    }
+}
+
+impl Declared for FitParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::choice("method", &["rigid", "similarity", "affine"], "transform family"),
+            Field::strs("names", "landmarks to pair (empty = every name in both)"),
+            Field::float(
+                "min_spread_ratio",
+                0.0,
+                1.0,
+                "",
+                "reject nearly collinear/coplanar sets below this singular-value ratio",
+            ),
+        ]
     }
 }
 

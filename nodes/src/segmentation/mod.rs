@@ -11,6 +11,7 @@
 
 pub mod classify;
 pub mod histogram;
+mod params;
 pub mod preview;
 pub mod tissue_table;
 
@@ -21,5 +22,6 @@ pub use self::classify::{
     dice, material_at, segment, ClassSummary, MaterialKnot, Segmentation, SegmentationParams, TrainingBox,
 };
 pub use self::histogram::{histogram, Histogram, HistogramParams};
+pub use self::params::SegmentParams;
 pub use self::preview::write_label_preview_png;
 pub use self::tissue_table::{Tissue, TissueRole, TissueTable, DEFAULT_TISSUE_TABLE_RON};

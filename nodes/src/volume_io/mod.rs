@@ -26,6 +26,7 @@ pub mod dicom_series;
 pub mod metaimage;
 pub mod nifti_io;
 pub mod orient;
+mod params;
 pub mod raw;
 mod samples;
 
@@ -38,6 +39,7 @@ pub use self::dicom_series::{is_dicom_file, read_dicom_series, read_dicom_series
 pub use self::metaimage::{read_metaimage, write_metaimage};
 pub use self::nifti_io::{read_nifti, write_nifti};
 pub use self::orient::flip_volume_axes;
+pub use self::params::{Axis, ReadVolumeParams, WriteVolumeParams};
 pub use self::raw::{numbered_slice_files, read_raw, read_raw_slices, write_raw, RawDtype, RawParams};
 use crate::error::{Error, Result};
 use crate::types::Volume;
