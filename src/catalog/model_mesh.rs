@@ -2,37 +2,20 @@
 //! projected radially onto the CT's bone, and prism layers between the two surfaces, uniform or
 //! adaptive to the tissue thickness.
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::checked;
 use super::Catalog;
-use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::ParamSpec;
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::c1_surface::{subsample_c1, C1SubsampleParams};
-use faceflow_nodes::fem::layered_prisms::{layered_prisms_from_meshes, LayerMode, LayeredPrismParams};
+use faceflow_nodes::fem::layered_prisms::{layered_prisms_from_meshes, LayeredPrismParams};
 use faceflow_nodes::fem::scan_prisms::{scan_convert_materials, MaterialStats};
-use faceflow_nodes::surgery::project::{project_to_skull, Fallback, ProjectParams};
+use faceflow_nodes::surgery::project::{project_to_skull, ProjectParams};
 use faceflow_nodes::{Cell, HeightField, Table, TriMesh, Volume};
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(project_spec(), run_project));
-    c.register(FnNode::new(layers_spec(), run_layers).with_check(check_layers));
-    c.register(FnNode::new(c1_spec(), run_c1));
-}
-
-fn spec(
-    kind: &'static str,
-    doc: &'static str,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-    params: Vec<ParamSpec>,
-) -> NodeSpec {
-    NodeSpec::new(kind, "fem", doc, inputs, outputs, params)
-}
-
-fn project_spec() -> NodeSpec {
-    let d = ProjectParams::default();
-    spec(
+    c.register(Kind::new(
         "ProjectToSkull",
+        "fem",
         "Radial projection of the (decimated) face onto the skull (§5.3.4): from each face vertex the ray toward the cylinder axis is walked through the CT in steps of `step_voxels` with trilinear sampling, and the first crossing of `bone_threshold_hu` is refined by bisection. Where no bone is met before `min_radius_mm` (orbits, nasal cavity, under the mandible) the vertex is flagged `no_bone` and, with `fallback` = `interpolate` (default), gets the harmonic interpolant of the bone-hit skull radii around it over the mesh (mean-value weights, one sparse LU solve; a smooth skull surface across the hole instead of a cliff down to `min_radius_mm`, whose sliver prisms fold), kept within [`min_radius_mm`, skin − `min_thickness_mm`]; `min_radius` puts it at `min_radius_mm`. Bone nearer the skin than `min_thickness_mm` is pushed inward to that depth. The skull mesh has the face's triangles (topologically identical), chart and the attributes tissue_thickness_mm and no_bone.",
         vec![
             PortSpec::new("mesh", T::TriMesh, "the face mesh (e.g. Decimate.mesh)"),
@@ -43,35 +26,46 @@ fn project_spec() -> NodeSpec {
             PortSpec::new("skull", T::TriMesh, "the skull surface under the face, same triangles"),
             PortSpec::new("stats", T::Table, "vertices, no-bone, thickened, filled and fill-clamped counts, thickness range"),
         ],
+        run_project,
+    ));
+    // 2: materials by voxel scan conversion instead of 7 sample points.
+    c.register(
+        Kind::new(
+            "PrismsFromMeshes",
+            "fem",
+            "The trivariate model's prisms (§5.3.4.2) between a face mesh and its projected skull (ProjectToSkull): each vertical edge skull → skin is split into `n_layers` equal parts (`uniform`), or adaptively into about thickness / `h_target_mm` parts within [thickness / `h_max_mm`, thickness / `h_min_mm`] (`adaptive`, after Motsch), with neighbouring counts raised until they differ by at most one. Where a column's edges have different counts the transition is made crack-free by collapsed prisms (pyramids and tetrahedra, one layer per column, chosen from the column's layer count only), so neighbouring columns share every side face exactly. With E and ν volumes from Segment each prism gets the mean E and ν of the soft voxels whose centres lie inside it (3D scan conversion, §9.3; rigid voxels skipped; a prism smaller than a voxel falls back to 7 sample points).",
+            vec![
+                PortSpec::new("face", T::TriMesh, "skin surface (top)"),
+                PortSpec::new("skull", T::TriMesh, "skull surface (bottom), same triangles"),
+                PortSpec::optional("youngs_modulus", T::Volume, "E per voxel (Pa), from Segment"),
+                PortSpec::optional("poisson_ratio", T::Volume, "ν per voxel, from Segment"),
+            ],
+            vec![
+                PortSpec::new("mesh", T::PrismMesh, "the prism mesh"),
+                PortSpec::new("stats", T::Table, "prisms, nodes, layer counts, transitions, material samples"),
+            ],
+            run_layers,
+        )
+        .version(2),
+    );
+    c.register(Kind::new(
+        "SubsampleC1",
+        "fem",
+        "The predicted face as the C¹ skin surface (§4.4, §16, ch. 6), subsampled to a dense mesh: each triangle of the face mesh carries the reduced-cubic interpolant N9* of the position over the (φ, z) chart, with the nodal derivatives from NodalDerivatives (carried through Decimate); the displacement of the face vertices (from the solve's field, matched by position) enters with chart derivatives from a quadratic one-ring fit. Each triangle becomes `level`² sub-triangles; the output carries chart, texture coordinates (the chart normalised to [0, 1]²), normals and displacement_mm.",
         vec![
-            ParamSpec::float("bone_threshold_hu", d.bone_threshold_hu, -1000.0, 4000.0, "HU", "CT value where bone starts"),
-            ParamSpec::float("min_radius_mm", d.min_radius_mm, 1e-3, 500.0, "mm", "radius where the walk gives up (no bone)"),
-            ParamSpec::float("min_thickness_mm", d.min_thickness_mm, 0.0, 100.0, "mm", "thinnest tissue kept between skin and skull"),
-            ParamSpec::float("step_voxels", d.step_voxels, 1e-3, 0.5, "voxels", "walk step"),
-            ParamSpec::float("tolerance_voxels", d.tolerance_voxels, 1e-4, 0.5, "voxels", "bisection tolerance"),
-            ParamSpec::float("max_slope", d.max_slope, 0.0, 100.0, "mm/mm", "steepest radial climb of the skull surface; deeper pits (rays grazing a bone crest) are raised (0: off)"),
-            ParamSpec::float("max_lift_mm", d.max_lift_mm, 1e-3, 100.0, "mm", "most a pit is raised by the slope limit"),
-            ParamSpec::choice("fallback", "interpolate", &["interpolate", "min_radius"], "skull radius of no-bone vertices: harmonic fill from the surrounding bone, or min_radius_mm"),
+            PortSpec::new("mesh", T::TriMesh, "the face mesh with chart and nodal derivatives (the FE mesh's skin)"),
+            PortSpec::optional("field", T::VectorField, "displacement per prism node (SolveElastic.displacement)"),
         ],
-    )
+        vec![PortSpec::new("mesh", T::TriMesh, "the dense C¹ surface")],
+        run_c1,
+    ));
 }
 
-fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_project(ctx: &Ctx<'_>, pp: &ProjectParams) -> Result<Outputs, NodeError> {
     let face: &TriMesh = ctx.input("mesh")?;
     let ct: &Volume = ctx.input("volume")?;
     let grid: &HeightField = ctx.input("grid")?;
-    let p = &ctx.params;
-    let pp = ProjectParams {
-        bone_threshold_hu: p.f64("bone_threshold_hu")?,
-        min_radius_mm: p.f64("min_radius_mm")?,
-        min_thickness_mm: p.f64("min_thickness_mm")?,
-        step_voxels: p.f64("step_voxels")?,
-        tolerance_voxels: p.f64("tolerance_voxels")?,
-        max_slope: p.f64("max_slope")?,
-        max_lift_mm: p.f64("max_lift_mm")?,
-        fallback: if p.str("fallback")? == "min_radius" { Fallback::MinRadius } else { Fallback::Interpolate },
-    };
-    let out = checked(project_to_skull(face, ct, grid.axis_xy_mm, &pp))?;
+    let out = checked(project_to_skull(face, ct, grid.axis_xy_mm, pp))?;
     let thick = out.mesh.attributes.get("tissue_thickness_mm").cloned().unwrap_or_default();
     let (lo, hi) = thick.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| (a.min(t), b.max(t)));
     let mut t = Table::new(&["measure", "value"]);
@@ -90,68 +84,10 @@ fn run_project(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     Ok(outputs([("skull", Data::TriMesh(out.mesh)), ("stats", Data::Table(t))]))
 }
 
-fn layers_spec() -> NodeSpec {
-    let d = LayeredPrismParams::default();
-    let mut s = spec(
-        "PrismsFromMeshes",
-        "The trivariate model's prisms (§5.3.4.2) between a face mesh and its projected skull (ProjectToSkull): each vertical edge skull → skin is split into `n_layers` equal parts (`uniform`), or adaptively into about thickness / `h_target_mm` parts within [thickness / `h_max_mm`, thickness / `h_min_mm`] (`adaptive`, after Motsch), with neighbouring counts raised until they differ by at most one. Where a column's edges have different counts the transition is made crack-free by collapsed prisms (pyramids and tetrahedra, one layer per column, chosen from the column's layer count only), so neighbouring columns share every side face exactly. With E and ν volumes from Segment each prism gets the mean E and ν of the soft voxels whose centres lie inside it (3D scan conversion, §9.3; rigid voxels skipped; a prism smaller than a voxel falls back to 7 sample points).",
-        vec![
-            PortSpec::new("face", T::TriMesh, "skin surface (top)"),
-            PortSpec::new("skull", T::TriMesh, "skull surface (bottom), same triangles"),
-            PortSpec::optional("youngs_modulus", T::Volume, "E per voxel (Pa), from Segment"),
-            PortSpec::optional("poisson_ratio", T::Volume, "ν per voxel, from Segment"),
-        ],
-        vec![
-            PortSpec::new("mesh", T::PrismMesh, "the prism mesh"),
-            PortSpec::new("stats", T::Table, "prisms, nodes, layer counts, transitions, material samples"),
-        ],
-        vec![
-            ParamSpec::choice("mode", "uniform", &["uniform", "adaptive"], "equal layer counts, or from the tissue thickness"),
-            ParamSpec::int("n_layers", d.n_layers as i64, 1, 64, "", "layers in uniform mode"),
-            ParamSpec::float("h_min_mm", d.h_min_mm, 1e-3, 100.0, "mm", "smallest wanted prism height (adaptive)"),
-            ParamSpec::float("h_target_mm", d.h_target_mm, 1e-3, 100.0, "mm", "preferred prism height (adaptive)"),
-            ParamSpec::float("h_max_mm", d.h_max_mm, 1e-3, 100.0, "mm", "largest allowed prism height (adaptive)"),
-            ParamSpec::int("max_layers", d.max_layers as i64, 1, 64, "", "largest layer count of any vertex"),
-            ParamSpec::float("min_thickness_mm", d.min_thickness_mm, 0.0, 100.0, "mm", "thinner tissue at a vertex is an error"),
-            ParamSpec::float("youngs_modulus_pa", d.youngs_modulus_pa, 1e-6, 1e12, "Pa", "E where no volume is given"),
-            ParamSpec::float("poisson_ratio", d.poisson_ratio, 0.0, 0.5, "", "ν where no volume is given"),
-        ],
-    );
-    // 2: materials by voxel scan conversion instead of 7 sample points.
-    s.version = 2;
-    s
-}
-
-fn check_layers(p: &crate::param::Params) -> Vec<(&'static str, String)> {
-    let (Ok(lo), Ok(t), Ok(hi)) = (p.f64("h_min_mm"), p.f64("h_target_mm"), p.f64("h_max_mm")) else { return vec![] };
-    let mut out = vec![];
-    if !(lo <= t && t <= hi) {
-        out.push(("h_target_mm", format!("need h_min_mm ≤ h_target_mm ≤ h_max_mm, got {lo} ≤ {t} ≤ {hi}")));
-    }
-    if let (Ok(n), Ok(m)) = (p.i64("n_layers"), p.i64("max_layers")) {
-        if n > m {
-            out.push(("n_layers", format!("n_layers = {n} exceeds max_layers = {m}")));
-        }
-    }
-    out
-}
-
-fn run_layers(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_layers(ctx: &Ctx<'_>, lp: &LayeredPrismParams) -> Result<Outputs, NodeError> {
     let face: &TriMesh = ctx.input("face")?;
     let skull: &TriMesh = ctx.input("skull")?;
-    let p = &ctx.params;
-    let lp = LayeredPrismParams {
-        mode: if p.str("mode")? == "adaptive" { LayerMode::Adaptive } else { LayerMode::Uniform },
-        n_layers: p.i64("n_layers")? as u32,
-        h_min_mm: p.f64("h_min_mm")?,
-        h_target_mm: p.f64("h_target_mm")?,
-        h_max_mm: p.f64("h_max_mm")?,
-        max_layers: p.i64("max_layers")? as u32,
-        min_thickness_mm: p.f64("min_thickness_mm")?,
-        youngs_modulus_pa: p.f64("youngs_modulus_pa")?,
-        poisson_ratio: p.f64("poisson_ratio")?,
-    };
-    let mut built = checked(layered_prisms_from_meshes(face, skull, &lp))?;
+    let mut built = checked(layered_prisms_from_meshes(face, skull, lp))?;
     let samples = match (ctx.input_opt::<Volume>("youngs_modulus")?, ctx.input_opt::<Volume>("poisson_ratio")?) {
         (Some(e), Some(nu)) => checked(scan_convert_materials(&mut built.mesh, e, nu))?,
         (None, None) => MaterialStats::default(),
@@ -177,22 +113,6 @@ fn run_layers(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     Ok(outputs([("mesh", Data::PrismMesh(built.mesh)), ("stats", Data::Table(t))]))
 }
 
-fn c1_spec() -> NodeSpec {
-    spec(
-        "SubsampleC1",
-        "The predicted face as the C¹ skin surface (§4.4, §16, ch. 6), subsampled to a dense mesh: each triangle of the face mesh carries the reduced-cubic interpolant N9* of the position over the (φ, z) chart, with the nodal derivatives from NodalDerivatives (carried through Decimate); the displacement of the face vertices (from the solve's field, matched by position) enters with chart derivatives from a quadratic one-ring fit. Each triangle becomes `level`² sub-triangles; the output carries chart, texture coordinates (the chart normalised to [0, 1]²), normals and displacement_mm.",
-        vec![
-            PortSpec::new("mesh", T::TriMesh, "the face mesh with chart and nodal derivatives (the FE mesh's skin)"),
-            PortSpec::optional("field", T::VectorField, "displacement per prism node (SolveElastic.displacement)"),
-        ],
-        vec![PortSpec::new("mesh", T::TriMesh, "the dense C¹ surface")],
-        vec![
-            ParamSpec::int("level", 4, 1, 16, "", "subdivisions per triangle edge (level² sub-triangles)"),
-            ParamSpec::float("phi_scale_mm", 0.0, 0.0, 1e4, "mm/rad", "scale of φ in the interpolation chart (0 = automatic)"),
-        ],
-    )
-}
-
 /// The field's vector at each face vertex, matched by exact position (the FE mesh's skin nodes
 /// are the face vertices).
 fn field_at_vertices(face: &TriMesh, field: &faceflow_nodes::VectorField) -> Result<Vec<[f64; 3]>, NodeError> {
@@ -212,14 +132,12 @@ fn field_at_vertices(face: &TriMesh, field: &faceflow_nodes::VectorField) -> Res
         .collect()
 }
 
-fn run_c1(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_c1(ctx: &Ctx<'_>, p: &C1SubsampleParams) -> Result<Outputs, NodeError> {
     let face: &TriMesh = ctx.input("mesh")?;
     let u = match ctx.input_opt::<faceflow_nodes::VectorField>("field")? {
         Some(f) => Some(field_at_vertices(face, f)?),
         None => None,
     };
-    let p =
-        C1SubsampleParams { level: ctx.params.i64("level")? as usize, phi_scale_mm: ctx.params.f64("phi_scale_mm")? };
-    let dense = checked(subsample_c1(face, u.as_deref(), &p))?;
+    let dense = checked(subsample_c1(face, u.as_deref(), p))?;
     Ok(outputs([("mesh", Data::TriMesh(dense))]))
 }

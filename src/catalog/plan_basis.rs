@@ -7,41 +7,24 @@
 //! round-off for any rigid move; `ApplyPlanBasis` reports that difference when the direct
 //! solve is connected.
 
-use super::fem::{deformed_top, elastic_params, factorised_model, mesh_with_poisson};
-use super::fn_node::{checked, FnNode};
+use super::fem::{elastic_params, factorised_model, mesh_with_poisson};
+use super::fn_node::checked;
 use super::Catalog;
-use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{ParamKind, ParamSpec};
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::expression::superpose::FieldBasis;
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::fem::shell::bottom_and_top_nodes;
-use faceflow_nodes::surgery::affine_basis::{affine_generator, affine_weights, AFFINE_NAMES, N_AFFINE};
+use faceflow_nodes::fem::solve::deformed_top;
+use faceflow_nodes::surgery::affine_basis::{
+    affine_generator, affine_weights, ApplyPlanBasisParams, PlanBasisParams, AFFINE_NAMES, N_AFFINE,
+};
 use faceflow_nodes::{Cell, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField};
 use std::time::Instant;
 
 const REGION_PORTS: [&str; 4] = ["a", "b", "c", "d"];
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(basis_spec(), run_basis));
-    c.register(FnNode::new(apply_spec(), run_apply));
-}
-
-fn spec(
-    kind: &'static str,
-    doc: &'static str,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-    params: Vec<ParamSpec>,
-) -> NodeSpec {
-    NodeSpec { weight: 2, ..NodeSpec::new(kind, "surgery", doc, inputs, outputs, params) }
-}
-
-fn strs_param(name: &'static str, doc: &'static str) -> ParamSpec {
-    ParamSpec { name, kind: ParamKind::Strs(None), default: None, unit: "", doc }
-}
-
-fn basis_spec() -> NodeSpec {
     let mut inputs = vec![
         PortSpec::new("mesh", T::PrismMesh, "the prism mesh"),
         PortSpec::new("fixed", T::Prescribed, "nodes held still (PrescribeMasked mode fixed on the rigid mask)"),
@@ -50,30 +33,66 @@ fn basis_spec() -> NodeSpec {
     for (p, d) in REGION_PORTS.iter().zip(["first region's nodes", "second region", "third region", "fourth region"]) {
         inputs.push(PortSpec::optional(p, T::Prescribed, d));
     }
-    spec(
-        "PlanBasis",
-        "Precomputes the soft-tissue response to unit moves of each bone region (what-if planning): one factorisation of the model whose prescribed set is the fixed nodes plus every region's nodes (the same set as the direct SolveElastic, whose cached factorisation it shares), then one solve per generator: 12 per region (`tx, ty, tz` and the entries of R − I about the region's reference landmark), exact for any rigid move. Regions a, b, c, d are node sets in order; a later region takes the nodes it shares with an earlier one (the chin inside the mandible), as MergePrescribed does. Output: the skin-side displacement fields, named `<region>.<generator>`.",
-        inputs,
-        vec![
-            PortSpec::new("basis", T::FieldBasis, "skin-side response per region and generator (mm per unit)"),
-            PortSpec::new("stats", T::Table, "solves, factorisation reuse and times"),
-        ],
-        vec![
-            strs_param("regions", "region names, one per connected input a, b, c, d (e.g. the plan's le_fort_i, bsso, genioplasty)"),
-            strs_param("references", "reference landmark of each region (e.g. i_point, pogonion_bone)"),
-            ParamSpec::choice("formulation", "mixed", &["mixed", "displacement"], "as on SolveElastic"),
-            ParamSpec::float("poisson_ratio", -1.0, -1.0, 0.5, "", "as on SolveElastic (−1 keeps the mesh's ν)"),
-        ],
-    )
+    // 2: timings and factorisation reuse leave the `stats` table for the run statistics.
+    c.register(
+        Kind::new(
+            "PlanBasis",
+            "surgery",
+            "Precomputes the soft-tissue response to unit moves of each bone region (what-if planning): one factorisation of the model whose prescribed set is the fixed nodes plus every region's nodes (the same set as the direct SolveElastic, whose cached factorisation it shares), then one solve per generator: 12 per region (`tx, ty, tz` and the entries of R − I about the region's reference landmark), exact for any rigid move. Regions a, b, c, d are node sets in order; a later region takes the nodes it shares with an earlier one (the chin inside the mandible), as MergePrescribed does. Output: the skin-side displacement fields, named `<region>.<generator>`.",
+            inputs,
+            vec![
+                PortSpec::new("basis", T::FieldBasis, "skin-side response per region and generator (mm per unit)"),
+                PortSpec::new(
+                    "stats",
+                    T::Table,
+                    "regions, solves, skin vertices (times and factorisation reuse are run statistics)",
+                ),
+            ],
+            run_basis,
+        )
+        .version(2)
+        .weight(2),
+    );
+    let mut inputs = vec![
+        PortSpec::new("basis", T::FieldBasis, "from PlanBasis"),
+        PortSpec::new("landmarks", T::Landmarks, "reference points, as given to PlanBasis"),
+        PortSpec::optional("direct", T::VectorField, "the direct SolveElastic displacement, to report the difference"),
+    ];
+    for p in REGION_PORTS {
+        inputs.push(PortSpec::optional(
+            p,
+            T::Transform,
+            "the move of the region of the same letter (SurgicalPlan output)",
+        ));
+    }
+    // 2: the evaluation time leaves the `stats` table for the run statistics.
+    c.register(
+        Kind::new(
+            "ApplyPlanBasis",
+            "surgery",
+            "Any plan from the precomputed basis (what-if planning): each region's transform (SurgicalPlan output) gives the 12 weights of its generators about the reference landmark, and the predicted skin is the rest skin plus the weighted sum of the fields — microseconds instead of a solve. With `direct` connected, reports the largest and RMS difference to the direct solve on the skin nodes. Unconnected regions stay still.",
+            inputs,
+            vec![
+                PortSpec::new("skin", T::TriMesh, "predicted skin with attribute displacement_mm"),
+                PortSpec::new(
+                    "stats",
+                    T::Table,
+                    "fields, skin vertices and the difference to the direct solve (the evaluation time is a run statistic)",
+                ),
+            ],
+            run_apply,
+        )
+        .version(2)
+        .weight(2),
+    );
 }
 
 /// A bone region: its name, reference point (mm) and skull-side nodes.
 type Region = (String, [f64; 3], Vec<u32>);
 
 /// Region names, reference points and disjoint node sets (later regions win shared nodes).
-fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<Region>, NodeError> {
-    let names = ctx.params.strs("regions")?;
-    let refs = ctx.params.strs("references")?;
+fn regions(ctx: &Ctx<'_>, p: &PlanBasisParams, landmarks: &Landmarks) -> Result<Vec<Region>, NodeError> {
+    let (names, refs) = (&p.regions, &p.references);
     if names.len() != refs.len() {
         return Err(NodeError::Other(format!(
             "`regions` has {} names but `references` {}: give one reference landmark per region",
@@ -105,13 +124,13 @@ fn regions(ctx: &Ctx<'_>, landmarks: &Landmarks) -> Result<Vec<Region>, NodeErro
     Ok(out)
 }
 
-fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_basis(ctx: &Ctx<'_>, p: &PlanBasisParams) -> Result<Outputs, NodeError> {
     let input_mesh: &PrismMesh = ctx.input("mesh")?;
-    let mesh = mesh_with_poisson(ctx.params.f64("poisson_ratio")?, input_mesh)?;
+    let mesh = mesh_with_poisson(p.poisson_ratio, input_mesh)?;
     let mesh: &PrismMesh = &mesh;
     let fixed: &Prescribed = ctx.input("fixed")?;
     let landmarks: &Landmarks = ctx.input("landmarks")?;
-    let regions = regions(ctx, landmarks)?;
+    let regions = regions(ctx, p, landmarks)?;
     // The prescribed set: fixed nodes, then each region's (all three components).
     let mut owner: std::collections::BTreeMap<u32, Option<usize>> =
         fixed.components.iter().map(|c| (c.0, None)).collect();
@@ -121,10 +140,10 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         }
     }
     let dofs: Vec<(u32, u8)> = owner.keys().flat_map(|&n| (0..3u8).map(move |c| (n, c))).collect();
-    let params = elastic_params(ctx.params.str("formulation")?, ctx.params.str("solver").unwrap_or("direct"));
+    let params = elastic_params(p.formulation.as_str(), "direct");
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &[])?;
     let (_, top) = bottom_and_top_nodes(mesh);
-    let skin = deformed_top(mesh, &vec![[0.0; 3]; mesh.nodes.len()]);
+    let skin = checked(deformed_top(mesh, &vec![[0.0; 3]; mesh.nodes.len()]))?;
     let total = regions.len() * N_AFFINE;
     let t0 = Instant::now();
     (ctx.progress)(0.5, &format!("solving {total} unit moves on one factorisation"));
@@ -149,6 +168,11 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let fields: Vec<f64> =
         sols.iter().flat_map(|sol| top.iter().flat_map(|&n| sol.displacement_mm[n as usize])).collect();
     let solve_s = t0.elapsed().as_secs_f64();
+    // Times and the reuse flag differ between runs of the same inputs: run statistics, never
+    // part of the hashed `stats` table.
+    ctx.stat("factorisation_reused", f64::from(u8::from(reused)), "");
+    ctx.stat("factorise", if reused { 0.0 } else { factor_s }, "s");
+    ctx.stat("solve", solve_s, "s");
     let basis = FieldBasis {
         names,
         rest_mm: skin.positions.clone(),
@@ -158,52 +182,16 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     };
     checked(basis.validate())?;
     let mut t = Table::new(&["measure", "value"]);
-    for (k, v) in [
-        ("regions", regions.len() as f64),
-        ("solves", total as f64),
-        ("skin_vertices", top.len() as f64),
-        ("factorisation_reused", f64::from(u8::from(reused))),
-        ("assemble_factorise_s", if reused { 0.0 } else { factor_s }),
-        ("solves_s", solve_s),
-    ] {
+    for (k, v) in [("regions", regions.len() as f64), ("solves", total as f64), ("skin_vertices", top.len() as f64)] {
         t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
     }
     Ok(outputs([("basis", Data::FieldBasis(basis)), ("stats", Data::Table(t))]))
 }
 
-fn apply_spec() -> NodeSpec {
-    let mut inputs = vec![
-        PortSpec::new("basis", T::FieldBasis, "from PlanBasis"),
-        PortSpec::new("landmarks", T::Landmarks, "reference points, as given to PlanBasis"),
-        PortSpec::optional("direct", T::VectorField, "the direct SolveElastic displacement, to report the difference"),
-    ];
-    for p in REGION_PORTS {
-        inputs.push(PortSpec::optional(
-            p,
-            T::Transform,
-            "the move of the region of the same letter (SurgicalPlan output)",
-        ));
-    }
-    spec(
-        "ApplyPlanBasis",
-        "Any plan from the precomputed basis (what-if planning): each region's transform (SurgicalPlan output) gives the 12 weights of its generators about the reference landmark, and the predicted skin is the rest skin plus the weighted sum of the fields — microseconds instead of a solve. With `direct` connected, reports the largest and RMS difference to the direct solve on the skin nodes. Unconnected regions stay still.",
-        inputs,
-        vec![
-            PortSpec::new("skin", T::TriMesh, "predicted skin with attribute displacement_mm"),
-            PortSpec::new("stats", T::Table, "evaluation time and the difference to the direct solve"),
-        ],
-        vec![
-            strs_param("regions", "region names, as on PlanBasis"),
-            strs_param("references", "reference landmark of each region, as on PlanBasis"),
-        ],
-    )
-}
-
-fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_apply(ctx: &Ctx<'_>, p: &ApplyPlanBasisParams) -> Result<Outputs, NodeError> {
     let basis: &FieldBasis = ctx.input("basis")?;
     let landmarks: &Landmarks = ctx.input("landmarks")?;
-    let names = ctx.params.strs("regions")?;
-    let refs = ctx.params.strs("references")?;
+    let (names, refs) = (&p.regions, &p.references);
     if names.len() != refs.len() || names.len() > REGION_PORTS.len() {
         return Err(NodeError::Other("give one reference landmark per region, at most four regions".into()));
     }
@@ -227,14 +215,13 @@ fn run_apply(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     let t0 = Instant::now();
     let u = checked(basis.displacement(&weights))?;
-    let eval_s = t0.elapsed().as_secs_f64();
+    ctx.stat("evaluation", t0.elapsed().as_secs_f64(), "s");
     let positions: Vec<[f64; 3]> =
         basis.rest_mm.iter().zip(&u).map(|(x, d)| [x[0] + d[0], x[1] + d[1], x[2] + d[2]]).collect();
     let mut skin = TriMesh::new(positions, basis.triangles.clone());
     skin.attributes
         .insert("displacement_mm".into(), u.iter().map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()).collect());
     let mut t = Table::new(&["measure", "value"]);
-    t.push(vec![Cell::Text("evaluation_us".into()), Cell::Num(eval_s * 1e6)]);
     t.push(vec![Cell::Text("fields".into()), Cell::Num(basis.n_fields() as f64)]);
     t.push(vec![Cell::Text("skin_vertices".into()), Cell::Num(basis.n_vertices() as f64)]);
     if let Some(direct) = ctx.input_opt::<VectorField>("direct")? {

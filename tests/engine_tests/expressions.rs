@@ -323,6 +323,15 @@ fn stat(engine: &Engine, r: &RunReport, node: &str, row: &str) -> f64 {
     line.split('|').nth(2).unwrap().trim().parse().unwrap()
 }
 
+/// Whether a node found its factorisation in the engine's memo: a run statistic (SolveElastic,
+/// PlanBasis), or a row of its `stats` table where the kind still reports it there.
+fn factorisation_reused(engine: &Engine, r: &RunReport, node: &str) -> f64 {
+    match r.stats.get(node).and_then(|s| s.iter().find(|s| s.name == "factorisation_reused")) {
+        Some(s) => s.value,
+        None => stat(engine, r, node, "factorisation_reused"),
+    }
+}
+
 #[test]
 fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_together() {
     // A "surgery" (the skull side moved by (1, −2, 0.5) mm) solved by SolveElastic, the
@@ -349,8 +358,7 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
     assert!(r.ok(), "{:?}", r.failures());
     // One factorisation for both: whichever ran second found it in the model cache. (E = 151.5 Pa
     // keeps this model's key apart from the other tests' shells in this process.)
-    let reused =
-        stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
+    let reused = factorisation_reused(&engine, &r, "solve") + factorisation_reused(&engine, &r, "basis");
     assert_eq!(reused, 1.0, "solve and basis should share one factorisation");
 
     let b = basis_of(&engine, &r);

@@ -64,8 +64,12 @@ fn the_shipped_lame_graph_matches_the_analytic_solution_and_what_if_edits_reuse_
     let g = load(&graph_path, &catalog).unwrap();
     let (r2, _) = run_graph(&g, &mut engine, 2);
     assert_eq!(executed(&r2), names(&["inner", "bcs", "solve"]));
+    // Reuse is a run statistic, not a row of the hashed `stats` table.
+    let reused = r2.stats["solve"].iter().find(|s| s.name == "factorisation_reused").expect("reported");
+    assert_eq!(reused.value, 1.0);
     let Data::Table(stats) = &*output(&engine, &r2, "solve", "stats") else { panic!("not a table") };
-    assert_eq!(stat(stats, "factorisation_reused"), 1.0);
+    assert!(stat(stats, "n_prescribed") > 0.0);
+    assert!(stats.rows.iter().all(|r| !matches!(&r[0], Cell::Text(n) if n.ends_with("_s") || n.contains("reused"))));
     let Data::VectorField(u2) = &*output(&engine, &r2, "solve", "displacement") else { panic!("not a field") };
     let scale = u1.vectors_mm.iter().flatten().map(|x| x.abs()).fold(0.0, f64::max);
     for (a, b) in u1.vectors_mm.iter().zip(&u2.vectors_mm) {
@@ -141,5 +145,5 @@ fn a_move_that_inverts_prisms_is_refused_naming_the_move() {
     assert_eq!(failures.len(), 1, "{failures:?}");
     let msg = failures[0].1;
     assert!(msg.contains("invert") && msg.contains("prism "), "{msg}");
-    assert!(msg.contains("node `too_far`"), "the message must name the move: {msg}");
+    assert!(msg.contains("Prescribe (radial bottom, 30 mm, x y) prescribes"), "the message must name the move: {msg}");
 }

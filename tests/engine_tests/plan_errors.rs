@@ -68,7 +68,7 @@ fn an_unknown_landmark_names_the_plan_line_when_the_plan_runs() {
 }
 
 /// The skull side of a 15 mm shell moved 30 mm sideways by the plan while the skin is held folds
-/// prisms: the refusal names the plan row and its line, not only the graph node.
+/// prisms: the refusal names the prescribed set by its parameters, the plan row and its line.
 #[test]
 fn a_move_that_inverts_prisms_names_the_plan_line() {
     let dir = tempfile::tempdir().unwrap();
@@ -88,7 +88,7 @@ fn a_move_that_inverts_prisms_names_the_plan_line() {
     eprintln!("{msg}");
     assert!(failures[0].0 == "solve" && msg.contains("invert"), "{msg}");
     assert!(
-        msg.contains("node `bone`")
+        msg.contains("Prescribe (transform bottom, `bsso` moved by plan move 0")
             && msg.contains("plan move 0 (region `bsso`, sagittal split, 30 mm left at `pogonion_bone`"),
         "{msg}"
     );
@@ -113,5 +113,8 @@ fn an_under_constrained_set_of_masks_names_the_sets_and_the_plan_line() {
     let msg = failures[0].1;
     eprintln!("{msg}");
     assert!(msg.contains("under-constrained") && msg.contains("z translation"), "{msg}");
-    assert!(msg.contains("node `bone`") && msg.contains("plan move 0") && msg.contains("plan.ron:3:9"), "{msg}");
+    assert!(
+        msg.contains("Prescribe (transform bottom, x y, `bsso` moved by plan move 0") && msg.contains("plan.ron:3:9"),
+        "the set is named by its parameters and plan row: {msg}"
+    );
 }

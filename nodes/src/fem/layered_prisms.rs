@@ -44,11 +44,13 @@
 use super::p6::PrismValues;
 use super::prism_mesh::PrismMesh;
 use super::quadrature::PrismRule;
+use crate::decl::{Declared, Field};
 use crate::{Error, Result, TriMesh};
 use serde::{Deserialize, Serialize};
 
 /// How many layers each vertical edge gets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LayerMode {
     /// `n_layers` everywhere.
     Uniform,
@@ -93,6 +95,37 @@ impl Default for LayeredPrismParams {
             youngs_modulus_pa: 3000.0,
             poisson_ratio: 0.45,
         }
+    }
+}
+
+impl Declared for LayeredPrismParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::choice("mode", &["uniform", "adaptive"], "equal layer counts, or from the tissue thickness"),
+            Field::int("n_layers", 1, 64, "", "layers in uniform mode"),
+            Field::float("h_min_mm", 1e-3, 100.0, "mm", "smallest wanted prism height (adaptive)"),
+            Field::float("h_target_mm", 1e-3, 100.0, "mm", "preferred prism height (adaptive)"),
+            Field::float("h_max_mm", 1e-3, 100.0, "mm", "largest allowed prism height (adaptive)"),
+            Field::int("max_layers", 1, 64, "", "largest layer count of any vertex"),
+            Field::float("min_thickness_mm", 0.0, 100.0, "mm", "thinner tissue at a vertex is an error"),
+            Field::float("youngs_modulus_pa", 1e-6, 1e12, "Pa", "E where no volume is given"),
+            Field::float("poisson_ratio", 0.0, 0.5, "", "ν where no volume is given"),
+        ]
+    }
+    /// The cross-field conditions (each field's own range is checked by the engine); the full
+    /// check is the inherent [`LayeredPrismParams::validate`], run when the mesh is built.
+    fn validate(&self) -> Result<()> {
+        let (lo, t, hi) = (self.h_min_mm, self.h_target_mm, self.h_max_mm);
+        if !(lo <= t && t <= hi) {
+            return Err(Error::invalid(format!("need h_min_mm ≤ `h_target_mm` ≤ h_max_mm, got {lo} ≤ {t} ≤ {hi}")));
+        }
+        if self.n_layers > self.max_layers {
+            return Err(Error::invalid(format!(
+                "`n_layers` = {} exceeds max_layers = {}",
+                self.n_layers, self.max_layers
+            )));
+        }
+        Ok(())
     }
 }
 

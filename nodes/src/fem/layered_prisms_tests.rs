@@ -310,3 +310,21 @@ fn bad_surfaces_and_collapsed_prisms_beyond_vertical_edges_are_rejected() {
     m.prisms[0] = [q[0], q[1], q[2], q[3], q[0], q[5]];
     assert!(m.validate().is_err(), "a diagonal repeat");
 }
+
+#[test]
+fn the_declaration_refuses_what_the_catalog_check_refused() {
+    use crate::decl::{Declared, FieldKind};
+    assert!(Declared::validate(&LayeredPrismParams::default()).is_ok());
+    let t = LayeredPrismParams { h_target_mm: 7.0, ..Default::default() };
+    let e = Declared::validate(&t).unwrap_err().to_string();
+    assert!(e.contains("`h_target_mm`") && e.contains("2 ≤ 7 ≤ 6"), "{e}");
+    let n = LayeredPrismParams { n_layers: 9, max_layers: 8, ..Default::default() };
+    let e = Declared::validate(&n).unwrap_err().to_string();
+    assert!(e.contains("`n_layers` = 9 exceeds max_layers = 8"), "{e}");
+    let FieldKind::Choice(names) = LayeredPrismParams::fields()[0].kind.clone() else { panic!("choice") };
+    for name in names {
+        let m: LayerMode = serde_json::from_value(serde_json::json!(name)).expect("a layer mode");
+        assert_eq!(serde_json::to_value(m).unwrap(), serde_json::json!(name));
+    }
+    assert_eq!(crate::decl::defaults::<LayeredPrismParams>()["mode"], "uniform");
+}

@@ -19,7 +19,9 @@
 //! * [`c1_elasticity`]: P12 skin layer over P6 layers, displacement or mixed u–p;
 //! * [`c1_surface`]: the (displaced) skin as the N9* C¹ surface, subsampled to a dense mesh;
 //! * [`quality`]: inverted and degenerate prisms (exact det J minimum; collapsed prisms allowed);
-//! * [`voxel_materials`]: per-prism E and ν averaged over the voxel centres inside (3D scan conversion).
+//! * [`voxel_materials`]: per-prism E and ν averaged over the voxel centres inside (3D scan conversion);
+//! * [`prescribe`]: prescribed-displacement sets and the check that they fix every rigid motion;
+//! * [`solve`]: the elastic solve's node parameters and its deformed skin surface.
 //!
 //! Units: mm, N, MPa (Young's moduli enter in Pa and are divided by 10⁶).
 
@@ -40,11 +42,13 @@ pub mod layered_prisms;
 pub mod p12;
 pub mod p6;
 pub mod plate;
+pub mod prescribe;
 pub mod prism_mesh;
 pub mod quadrature;
 pub mod quality;
 pub mod scan_prisms;
 pub mod shell;
+pub mod solve;
 pub mod sparse;
 pub mod triangle_shape;
 pub mod voxel_materials;

@@ -5,6 +5,7 @@
 
 use super::prism_mesh::PrismMesh;
 pub use super::voxel_materials::{average_materials, scan_convert_materials, MaterialStats};
+use crate::decl::{Declared, Field};
 use crate::{Error, HeightField, Result};
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +37,27 @@ impl Default for ScanPrismParams {
             poisson_ratio: 0.45,
             mirror_diagonals: false,
         }
+    }
+}
+
+impl Declared for ScanPrismParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::int("n_layers", 1, 16, "", "uniform prism layers between skull and skin"),
+            Field::float("min_thickness_mm", 0.0, 100.0, "mm", "leave out cells with thinner tissue"),
+            Field::float(
+                "youngs_modulus_pa",
+                1e-6,
+                1e12,
+                "Pa",
+                "E where no material volume or soft sample is available",
+            ),
+            Field::float("poisson_ratio", 0.0, 0.5, "", "ν likewise"),
+            Field::bool(
+                "mirror_diagonals",
+                "split cells left and right of the middle φ column along mirrored diagonals, so a symmetric head gives a mirror-symmetric mesh (needs an odd n_angles)",
+            ),
+        ]
     }
 }
 

@@ -2,6 +2,7 @@
 //! the skull-to-skin tissue layer (bottom = inner = skull side, top = outer = skin side).
 
 use super::prism_mesh::PrismMesh;
+use crate::decl::{Declared, Field};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +40,36 @@ impl Default for CylinderShellParams {
             youngs_modulus_pa: 3000.0,
             poisson_ratio: 0.45,
         }
+    }
+}
+
+impl Declared for CylinderShellParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float("r_inner_mm", 1e-3, 1e4, "mm", "inner radius"),
+            Field::float("r_outer_mm", 1e-3, 1e4, "mm", "outer radius"),
+            Field::float("height_mm", 1e-3, 1e4, "mm", "height"),
+            Field::int("n_phi", 3, 100_000, "", "angular divisions"),
+            Field::int("n_layers", 1, 1000, "", "radial prism layers"),
+            Field::int("n_z", 1, 10_000, "", "axial divisions"),
+            Field::float("youngs_modulus_pa", 1e-6, 1e12, "Pa", "Young's modulus"),
+            Field::float(
+                "poisson_ratio",
+                0.0,
+                0.5,
+                "",
+                "Poisson's ratio (0.5 = incompressible: use the mixed formulation)",
+            ),
+        ]
+    }
+    /// The radii must nest (each field's own range is checked by the engine); the full check
+    /// is the inherent [`CylinderShellParams::validate`], run when the shell is built.
+    fn validate(&self) -> Result<()> {
+        let (a, b) = (self.r_inner_mm, self.r_outer_mm);
+        if b <= a {
+            return Err(Error::invalid(format!("`r_outer_mm` = {b} must exceed r_inner_mm ({a})")));
+        }
+        Ok(())
     }
 }
 
@@ -124,6 +155,20 @@ pub fn bottom_and_top_nodes(mesh: &PrismMesh) -> (Vec<u32>, Vec<u32>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_declaration_refuses_nested_radii_the_wrong_way_round() {
+        assert!(Declared::validate(&CylinderShellParams::default()).is_ok());
+        let bad = CylinderShellParams { r_inner_mm: 75.0, r_outer_mm: 60.0, ..Default::default() };
+        let e = Declared::validate(&bad).unwrap_err().to_string();
+        assert!(e.contains("`r_outer_mm` = 60 must exceed r_inner_mm (75)"), "{e}");
+        let equal = CylinderShellParams { r_inner_mm: 60.0, r_outer_mm: 60.0, ..Default::default() };
+        assert!(Declared::validate(&equal).is_err());
+        let names: Vec<&str> = CylinderShellParams::fields().iter().map(|f| f.name).collect();
+        let d = crate::decl::defaults::<CylinderShellParams>();
+        assert_eq!(names.len(), d.len());
+        assert!(names.iter().all(|n| d.contains_key(*n)));
+    }
 
     #[test]
     fn the_shell_is_valid_with_inner_nodes_on_the_inner_cylinder() {

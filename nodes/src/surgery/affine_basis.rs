@@ -8,7 +8,10 @@
 //! rigid basis (translations and small rotations) needs half the solves and carries a
 //! second-order rotation error instead.
 
+use crate::decl::{Declared, Field};
+use crate::fem::solve::SolveFormulation;
 use crate::{Error, Result, Transform};
+use serde::{Deserialize, Serialize};
 
 /// Number of affine generators per region.
 pub const N_AFFINE: usize = 12;
@@ -48,9 +51,79 @@ pub fn affine_weights(t: &Transform, c: [f64; 3]) -> Result<[f64; N_AFFINE]> {
     Ok(w)
 }
 
+/// Parameters of the `PlanBasis` node: the regions (one per connected node set), their
+/// reference landmarks, and the solve's formulation and ν override (as on `SolveElastic`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanBasisParams {
+    /// Region names, one per connected region input (required).
+    pub regions: Vec<String>,
+    /// Reference landmark of each region (required).
+    pub references: Vec<String>,
+    /// As on `SolveElastic`. Default mixed.
+    pub formulation: SolveFormulation,
+    /// As on `SolveElastic`: −1 (default) keeps the mesh's ν.
+    pub poisson_ratio: f64,
+}
+
+impl Default for PlanBasisParams {
+    fn default() -> Self {
+        Self { regions: vec![], references: vec![], formulation: SolveFormulation::Mixed, poisson_ratio: -1.0 }
+    }
+}
+
+impl Declared for PlanBasisParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::strs(
+                "regions",
+                "region names, one per connected input a, b, c, d (e.g. the plan's le_fort_i, bsso, genioplasty)",
+            )
+            .required(),
+            Field::strs("references", "reference landmark of each region (e.g. i_point, pogonion_bone)").required(),
+            Field::choice("formulation", &["mixed", "displacement"], "as on SolveElastic"),
+            Field::float("poisson_ratio", -1.0, 0.5, "", "as on SolveElastic (−1 keeps the mesh's ν)"),
+        ]
+    }
+}
+
+/// Parameters of the `ApplyPlanBasis` node: the regions and reference landmarks the basis was
+/// built for.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApplyPlanBasisParams {
+    /// Region names, as on `PlanBasis` (required).
+    pub regions: Vec<String>,
+    /// Reference landmark of each region, as on `PlanBasis` (required).
+    pub references: Vec<String>,
+}
+
+impl Declared for ApplyPlanBasisParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::strs("regions", "region names, as on PlanBasis").required(),
+            Field::strs("references", "reference landmark of each region, as on PlanBasis").required(),
+        ]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plan_basis_params_default_to_the_old_catalog_values() {
+        let d = crate::decl::defaults::<PlanBasisParams>();
+        assert_eq!((&d["formulation"], &d["poisson_ratio"]), (&serde_json::json!("mixed"), &serde_json::json!(-1.0)));
+        let f = PlanBasisParams::fields();
+        assert!(f[0].required && f[1].required && !f[2].required && !f[3].required);
+        let crate::decl::FieldKind::Choice(names) = f[2].kind.clone() else { panic!("choice") };
+        for n in names {
+            let v: SolveFormulation = serde_json::from_value(serde_json::json!(n)).expect("a formulation");
+            assert_eq!(v.as_str(), *n);
+        }
+        assert!(ApplyPlanBasisParams::fields().iter().all(|f| f.required));
+    }
 
     #[test]
     fn the_weighted_generators_reproduce_any_rigid_move_exactly() {

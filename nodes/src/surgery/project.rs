@@ -16,6 +16,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::project_fill::{harmonic_fill, limit_pits};
+use crate::decl::{Declared, Field};
 use crate::{Error, Result, TriMesh, Volume};
 
 /// Per-vertex attribute: skin-to-skull distance (mm).
@@ -74,6 +75,31 @@ impl Default for ProjectParams {
             max_slope: 2.0,
             max_lift_mm: 3.0,
         }
+    }
+}
+
+impl Declared for ProjectParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float("bone_threshold_hu", -1000.0, 4000.0, "HU", "CT value where bone starts"),
+            Field::float("min_radius_mm", 1e-3, 500.0, "mm", "radius where the walk gives up (no bone)"),
+            Field::float("min_thickness_mm", 0.0, 100.0, "mm", "thinnest tissue kept between skin and skull"),
+            Field::float("step_voxels", 1e-3, 0.5, "voxels", "walk step"),
+            Field::float("tolerance_voxels", 1e-4, 0.5, "voxels", "bisection tolerance"),
+            Field::float(
+                "max_slope",
+                0.0,
+                100.0,
+                "mm/mm",
+                "steepest radial climb of the skull surface; deeper pits (rays grazing a bone crest) are raised (0: off)",
+            ),
+            Field::float("max_lift_mm", 1e-3, 100.0, "mm", "most a pit is raised by the slope limit"),
+            Field::choice(
+                "fallback",
+                &["interpolate", "min_radius"],
+                "skull radius of no-bone vertices: harmonic fill from the surrounding bone, or min_radius_mm",
+            ),
+        ]
     }
 }
 
@@ -285,6 +311,18 @@ mod tests {
     use super::*;
     use crate::fem::layered_prisms::{layered_prisms_from_meshes, LayerMode, LayeredPrismParams};
     use crate::VoxelData;
+
+    #[test]
+    fn fallback_names_match_the_declared_choices() {
+        let fields = ProjectParams::fields();
+        let f = fields.iter().find(|f| f.name == "fallback").expect("declared");
+        let crate::decl::FieldKind::Choice(names) = f.kind.clone() else { panic!("choice") };
+        for n in names {
+            let v: Fallback = serde_json::from_value(serde_json::json!(n)).expect("a fallback");
+            assert_eq!(serde_json::to_value(v).unwrap(), serde_json::json!(n));
+        }
+        assert_eq!(crate::decl::defaults::<ProjectParams>()["fallback"], "interpolate");
+    }
 
     const R_BONE: f64 = 50.0;
     /// Angles (degrees, atan2(y, x)) of the bone gap.

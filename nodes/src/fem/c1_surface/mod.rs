@@ -71,6 +71,16 @@ impl Default for C1SubsampleParams {
     }
 }
 
+impl crate::decl::Declared for C1SubsampleParams {
+    fn fields() -> Vec<crate::decl::Field> {
+        use crate::decl::Field;
+        vec![
+            Field::int("level", 1, 16, "", "subdivisions per triangle edge (level² sub-triangles)"),
+            Field::float("phi_scale_mm", 0.0, 1e4, "mm/rad", "scale of φ in the interpolation chart (0 = automatic)"),
+        ]
+    }
+}
+
 impl C1SubsampleParams {
     /// Rejects out-of-range values.
     pub fn validate(&self) -> Result<()> {
