@@ -1,46 +1,73 @@
 //! Evaluation nodes (thesis §8.1): global error volume, signed error map, profile lines.
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::checked;
 use super::Catalog;
-use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{PValue, ParamKind, ParamSpec, Params};
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
-use faceflow_nodes::evaluation::{self as ev, Plane, ProfilePlotParams, ProfileSet};
+use faceflow_nodes::decl::NoParams;
+use faceflow_nodes::evaluation::{self as ev, ErrorMapParams, ProfileLinesParams, ProfileSet};
 use faceflow_nodes::{Cell, HeightField, Table, TriMesh};
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(volume_spec(), run_volume));
-    c.register(FnNode::new(map_spec(), run_map));
-    c.register(FnNode::new(profile_spec(), run_profile).with_check(check_profile));
-    c.register(FnNode::new(scan_convert_spec(), run_scan_convert));
-}
-
-fn scan_convert_spec() -> NodeSpec {
-    spec(
+    c.register(Kind::new(
+        "ErrorVolume",
+        "evaluation",
+        "Global error volume between the predicted and post-operative height fields on one (φ, z) grid (thesis §8.1.2): per cell of four neighbouring samples, the volume between the surfaces, ∫∫ ½|ρ''² − ρ'²| dφ dz with ρ bilinear in the cell (integrated exactly; cells where the surfaces cross are refined), summed; cells with a missing sample are skipped. Also the signed volume (positive = post-op outside the prediction) and the statistics of the radial distance e = ρ'' − ρ': mean, median, 95th percentile and maximum of |e|, RMS, and the shares within 1 and 2 mm. Fails when the grids differ or no sample is valid in both.",
+        vec![
+            PortSpec::new("predicted", T::HeightField, "the prediction ρ'(φ, z)"),
+            PortSpec::new("post", T::HeightField, "the post-operative surface ρ''(φ, z) on the same grid"),
+        ],
+        vec![PortSpec::new("stats", T::Table, "error volume (mm³), area (mm²), distance statistics (mm), shares")],
+        run_volume,
+    ));
+    c.register(Kind::new(
+        "ErrorMap",
+        "evaluation",
+        "Signed radial error map (thesis §8.1.2, Fig. 8.1b): e = ρ_post − ρ_pred per (φ, z) sample; red where the post-operative surface lies in front of the prediction (e > 0), green behind it, blue where they agree, linear up to `saturation_mm` and saturated beyond, black where either field has no sample. Writes the map as a PNG (n_phi × n_z, highest z on top) and outputs the prediction's height-field mesh with the map as vertex colours and an `error_mm` attribute.",
+        vec![
+            PortSpec::new("predicted", T::HeightField, "the prediction ρ'(φ, z)"),
+            PortSpec::new("post", T::HeightField, "the post-operative surface ρ''(φ, z) on the same grid"),
+        ],
+        vec![
+            PortSpec::new("mesh", T::TriMesh, "the prediction's mesh, coloured by the error, attribute error_mm"),
+            PortSpec::new("stats", T::Table, "samples, min/max/mean e (mm), shares saturated red, saturated green, near zero"),
+        ],
+        run_map,
+    ));
+    c.register(
+        Kind::new(
+            "ProfileLines",
+            "evaluation",
+            "Profile lines (thesis §8.1.1, Fig. 8.1a): intersects up to three meshes with a plane (default the mid-sagittal plane x = 0), chains the crossing points of the triangle edges into polylines, and plots them with equal aspect in one PNG with a mm grid: input a blue (pre-operative), b green (predicted), c red (post-operative), as in the thesis. The plot's horizontal axis is +z projected onto the plane crossed with the normal (for x = 0: y, anterior on the left), its vertical axis +z projected onto the plane. Fails when the plane misses a connected mesh.",
+            vec![
+                PortSpec::new("a", T::TriMesh, "first mesh (blue; the pre-operative surface)"),
+                PortSpec::optional("b", T::TriMesh, "second mesh (green; the prediction)"),
+                PortSpec::optional("c", T::TriMesh, "third mesh (red; the post-operative surface)"),
+            ],
+            vec![
+                PortSpec::new("lines", T::Table, "per input and polyline: points, closed, length (mm), extent in the plot axes (mm)"),
+                PortSpec::new("ribbons", T::TriMesh, "the profile lines as thin ribbons (0.8 mm across the plane) in their colours, for Rerun"),
+            ],
+            run_profile,
+        )
+        .version(2),
+    );
+    c.register(Kind::new(
         "MeshToHeightField",
+        "evaluation",
         "Scan conversion (thesis §8.1.2, step 2): rasterises a mesh into the (φ, z) grid and cylinder axis of `grid` (its radii are ignored), with ρ interpolated linearly inside each triangle and the largest ρ kept where triangles overlap; uncovered samples are NaN. Brings a registered post-operative scan or a predicted mesh onto the grid of the other height field for ErrorVolume and ErrorMap.",
         vec![
             PortSpec::new("mesh", T::TriMesh, "the surface (mm), in the frame of `grid`"),
             PortSpec::new("grid", T::HeightField, "height field whose grid and axis to use"),
         ],
         vec![PortSpec::new("height_field", T::HeightField, "ρ(φ, z) of the mesh on that grid")],
-        vec![],
-    )
+        run_scan_convert,
+    ));
 }
 
-fn run_scan_convert(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_scan_convert(ctx: &Ctx<'_>, _: &NoParams) -> Result<Outputs, NodeError> {
     let hf = checked(ev::heightfield_from_mesh(ctx.input("mesh")?, ctx.input("grid")?))?;
     Ok(outputs([("height_field", Data::HeightField(hf))]))
-}
-
-fn spec(
-    kind: &'static str,
-    doc: &'static str,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-    params: Vec<ParamSpec>,
-) -> NodeSpec {
-    NodeSpec::new(kind, "evaluation", doc, inputs, outputs, params)
 }
 
 fn measure_table(rows: &[(&str, f64)]) -> Table {
@@ -51,52 +78,18 @@ fn measure_table(rows: &[(&str, f64)]) -> Table {
     t
 }
 
-fn volume_spec() -> NodeSpec {
-    spec(
-        "ErrorVolume",
-        "Global error volume between the predicted and post-operative height fields on one (φ, z) grid (thesis §8.1.2): per cell of four neighbouring samples, the volume between the surfaces, ∫∫ ½|ρ''² − ρ'²| dφ dz with ρ bilinear in the cell (integrated exactly; cells where the surfaces cross are refined), summed; cells with a missing sample are skipped. Also the signed volume (positive = post-op outside the prediction) and the statistics of the radial distance e = ρ'' − ρ': mean, median, 95th percentile and maximum of |e|, RMS, and the shares within 1 and 2 mm. Fails when the grids differ or no sample is valid in both.",
-        vec![
-            PortSpec::new("predicted", T::HeightField, "the prediction ρ'(φ, z)"),
-            PortSpec::new("post", T::HeightField, "the post-operative surface ρ''(φ, z) on the same grid"),
-        ],
-        vec![PortSpec::new("stats", T::Table, "error volume (mm³), area (mm²), distance statistics (mm), shares")],
-        vec![],
-    )
-}
-
-fn run_volume(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_volume(ctx: &Ctx<'_>, _: &NoParams) -> Result<Outputs, NodeError> {
     let pred: &HeightField = ctx.input("predicted")?;
     let post: &HeightField = ctx.input("post")?;
     let v = checked(ev::error_volume(pred, post))?;
     Ok(outputs([("stats", Data::Table(measure_table(&v.rows())))]))
 }
 
-fn map_spec() -> NodeSpec {
-    let d = ev::ErrorMapParams::default();
-    spec(
-        "ErrorMap",
-        "Signed radial error map (thesis §8.1.2, Fig. 8.1b): e = ρ_post − ρ_pred per (φ, z) sample; red where the post-operative surface lies in front of the prediction (e > 0), green behind it, blue where they agree, linear up to `saturation_mm` and saturated beyond, black where either field has no sample. Writes the map as a PNG (n_phi × n_z, highest z on top) and outputs the prediction's height-field mesh with the map as vertex colours and an `error_mm` attribute.",
-        vec![
-            PortSpec::new("predicted", T::HeightField, "the prediction ρ'(φ, z)"),
-            PortSpec::new("post", T::HeightField, "the post-operative surface ρ''(φ, z) on the same grid"),
-        ],
-        vec![
-            PortSpec::new("mesh", T::TriMesh, "the prediction's mesh, coloured by the error, attribute error_mm"),
-            PortSpec::new("stats", T::Table, "samples, min/max/mean e (mm), shares saturated red, saturated green, near zero"),
-        ],
-        vec![
-            ParamSpec::float("saturation_mm", d.saturation_mm, 1e-3, 1e3, "mm", "|e| at which the colour is fully red or green"),
-            ParamSpec::out_path("path", "out/error_map.png", "PNG of the map on the (φ, z) grid"),
-        ],
-    )
-}
-
-fn run_map(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_map(ctx: &Ctx<'_>, p: &ErrorMapParams) -> Result<Outputs, NodeError> {
     let pred: &HeightField = ctx.input("predicted")?;
     let post: &HeightField = ctx.input("post")?;
-    let p = ev::ErrorMapParams { saturation_mm: ctx.params.f64("saturation_mm")? };
-    let (mesh, map) = checked(ev::error_mesh(pred, post, &p))?;
-    checked(map.write_png(ctx.params.path("path")?))?;
+    let (mesh, map) = checked(ev::error_mesh(pred, post, p))?;
+    checked(map.write_png(&p.path))?;
     let e: Vec<f64> = map.error_mm.iter().copied().filter(|x| x.is_finite()).collect();
     let (red, green, near, n) = map.shares();
     let t = measure_table(&[
@@ -116,58 +109,10 @@ const PORTS: [&str; 3] = ["a", "b", "c"];
 /// Thesis colours: blue pre-operative, green predicted, red post-operative.
 const COLORS: [[u8; 3]; 3] = [[30, 90, 220], [20, 150, 60], [210, 40, 40]];
 
-fn profile_spec() -> NodeSpec {
-    let d = ProfilePlotParams::default();
-    let mut s = spec(
-        "ProfileLines",
-        "Profile lines (thesis §8.1.1, Fig. 8.1a): intersects up to three meshes with a plane (default the mid-sagittal plane x = 0), chains the crossing points of the triangle edges into polylines, and plots them with equal aspect in one PNG with a mm grid: input a blue (pre-operative), b green (predicted), c red (post-operative), as in the thesis. The plot's horizontal axis is +z projected onto the plane crossed with the normal (for x = 0: y, anterior on the left), its vertical axis +z projected onto the plane. Fails when the plane misses a connected mesh.",
-        vec![
-            PortSpec::new("a", T::TriMesh, "first mesh (blue; the pre-operative surface)"),
-            PortSpec::optional("b", T::TriMesh, "second mesh (green; the prediction)"),
-            PortSpec::optional("c", T::TriMesh, "third mesh (red; the post-operative surface)"),
-        ],
-        vec![
-            PortSpec::new("lines", T::Table, "per input and polyline: points, closed, length (mm), extent in the plot axes (mm)"),
-            PortSpec::new("ribbons", T::TriMesh, "the profile lines as thin ribbons (0.8 mm across the plane) in their colours, for Rerun"),
-        ],
-        vec![
-            ParamSpec::floats("point_mm", [0.0, 0.0, 0.0], -1e4, 1e4, "mm", "a point on the plane (LPS)"),
-            ParamSpec::floats("normal", [1.0, 0.0, 0.0], -1e3, 1e3, "", "plane normal (any non-zero length; (1, 0, 0) = sagittal)"),
-            ParamSpec::out_path("path", "out/profiles.png", "output PNG"),
-            ParamSpec {
-                name: "labels",
-                kind: ParamKind::Strs(None),
-                default: Some(PValue::Strs(["pre-op", "predicted", "post-op"].map(String::from).to_vec())),
-                unit: "",
-                doc: "legend text per input a, b, c",
-            },
-            ParamSpec::int("width_px", d.width_px as i64, 200, 8192, "px", "image width (height from the equal aspect)"),
-        ],
-    );
-    s.version = 2;
-    s
-}
-
-fn check_profile(p: &Params) -> Vec<(&'static str, String)> {
-    let mut errs = vec![];
-    if let Ok(n) = p.floats::<3>("normal") {
-        if n.iter().all(|x| *x == 0.0) {
-            errs.push(("normal", "the plane normal must not be zero".to_string()));
-        }
-    }
-    if let Ok(l) = p.strs("labels") {
-        if l.len() > 3 {
-            errs.push(("labels", format!("{} labels for 3 inputs", l.len())));
-        }
-    }
-    errs
-}
-
-fn run_profile(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let p = &ctx.params;
-    let plane = Plane { point_mm: p.floats::<3>("point_mm")?, normal: p.floats::<3>("normal")? };
+fn run_profile(ctx: &Ctx<'_>, p: &ProfileLinesParams) -> Result<Outputs, NodeError> {
+    let plane = p.plane();
     let (h, v) = checked(plane.basis())?;
-    let labels = p.strs("labels")?;
+    let labels = &p.labels;
     let mut sections = vec![];
     for (i, port) in PORTS.iter().enumerate() {
         let Some(mesh) = ctx.input_opt::<TriMesh>(port)? else { continue };
@@ -182,9 +127,8 @@ fn run_profile(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     let ribbon_sets: Vec<(&[ev::Polyline], [u8; 3])> =
         sections.iter().map(|(i, _, _, l)| (l.as_slice(), COLORS[*i])).collect();
     let ribbons = ev::profile_ribbons(&ribbon_sets, checked(plane.unit_normal())?, 0.8);
-    let plot = ProfilePlotParams { width_px: p.usize("width_px")? as u32, ..Default::default() };
-    let img = checked(ev::plot_profiles(&sets, &plane, &plot))?;
-    checked(faceflow_nodes::render::write_png(&img, p.path("path")?))?;
+    let img = checked(ev::plot_profiles(&sets, &plane, &p.plot()))?;
+    checked(faceflow_nodes::render::write_png(&img, &p.path))?;
     let mut t = Table::new(&[
         "input",
         "polyline",
@@ -225,10 +169,7 @@ fn run_profile(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn defaults(spec: &NodeSpec) -> Params {
-        Params(spec.params.iter().filter_map(|s| Some((s.name.to_string(), s.default.clone()?))).collect())
-    }
+    use faceflow_nodes::decl::Declared;
 
     fn cylinder(r: f64) -> HeightField {
         let (n_phi, n_z) = (90, 21);
@@ -244,29 +185,26 @@ mod tests {
         }
     }
 
-    fn run_node(
-        spec: NodeSpec,
-        run: fn(&Ctx<'_>) -> Result<Outputs, NodeError>,
+    /// Runs `run` with the typed parameters `p` (which must pass their own validation).
+    fn run_node<P: Declared>(
+        run: fn(&Ctx<'_>, &P) -> Result<Outputs, NodeError>,
+        p: &P,
         inputs: &[(&str, Data)],
-        path: Option<&std::path::Path>,
     ) -> Result<Outputs, NodeError> {
-        let mut params = defaults(&spec);
-        if let Some(p) = path {
-            params.0.insert("path".into(), PValue::Path(p.to_path_buf()));
-        }
+        p.validate().expect("valid parameters");
         let inputs = inputs.iter().map(|(k, v)| (k.to_string(), std::sync::Arc::new(v.clone()))).collect();
         let ctx = Ctx {
             node: "n",
-            params: &params,
+            params: &Default::default(),
             inputs: &inputs,
             graph_dir: std::path::Path::new("."),
             progress: &|_, _| {},
             record_items: &Default::default(),
             memo: &Default::default(),
             stats: &Default::default(),
-            typed: &(),
+            typed: p,
         };
-        run(&ctx)
+        run(&ctx, p)
     }
 
     fn table(o: &Outputs, port: &str) -> Table {
@@ -288,16 +226,15 @@ mod tests {
     fn nodes_measure_coaxial_cylinders_and_write_their_pictures() {
         let dir = tempfile::tempdir().unwrap();
         let (pred, post) = (Data::HeightField(cylinder(50.0)), Data::HeightField(cylinder(52.0)));
-        let o =
-            run_node(volume_spec(), run_volume, &[("predicted", pred.clone()), ("post", post.clone())], None).unwrap();
+        let o = run_node(run_volume, &NoParams {}, &[("predicted", pred.clone()), ("post", post.clone())]).unwrap();
         let t = table(&o, "stats");
         let exact = std::f64::consts::PI * (52.0f64.powi(2) - 50.0f64.powi(2)) * 20.0;
         assert!((measure(&t, "error_volume_mm3") - exact).abs() < 1e-9 * exact);
         assert_eq!(measure(&t, "median_abs_mm"), 2.0);
 
         let png = dir.path().join("map.png");
-        let o =
-            run_node(map_spec(), run_map, &[("predicted", pred.clone()), ("post", post.clone())], Some(&png)).unwrap();
+        let p = ErrorMapParams { path: png.clone(), ..Default::default() };
+        let o = run_node(run_map, &p, &[("predicted", pred.clone()), ("post", post.clone())]).unwrap();
         assert!(png.exists());
         let Data::TriMesh(m) = &o["mesh"] else { panic!() };
         assert!(m.colors.as_ref().unwrap().iter().all(|c| *c == [170, 0, 85]), "2 of 3 mm towards red");
@@ -307,24 +244,15 @@ mod tests {
         let mp = faceflow_nodes::rangescan::HeightFieldMeshParams::default();
         let tube = |r| Data::TriMesh(faceflow_nodes::rangescan::heightfield_to_mesh(&cylinder(r), &mp).unwrap());
         let png = dir.path().join("profiles.png");
-        let o = run_node(profile_spec(), run_profile, &[("a", tube(50.0)), ("c", tube(52.0))], Some(&png)).unwrap();
+        let p = ProfileLinesParams { path: png.clone(), ..Default::default() };
+        let o = run_node(run_profile, &p, &[("a", tube(50.0)), ("c", tube(52.0))]).unwrap();
         assert!(png.exists());
         let t = table(&o, "lines");
         assert_eq!(t.rows.len(), 4, "{}", t.to_markdown());
         assert!(t.rows.iter().all(|r| matches!(r[4], Cell::Num(l) if (l - 20.0).abs() < 1e-9)));
 
         let bad = HeightField { n_z: 20, r_mm: vec![52.0; 90 * 20], ..cylinder(52.0) };
-        let e = run_node(volume_spec(), run_volume, &[("predicted", pred), ("post", Data::HeightField(bad))], None);
+        let e = run_node(run_volume, &NoParams {}, &[("predicted", pred), ("post", Data::HeightField(bad))]);
         assert!(e.unwrap_err().to_string().contains("n_z 21 vs 20"));
-    }
-
-    #[test]
-    fn profile_defaults_pass_the_check() {
-        let params = defaults(&profile_spec());
-        assert!(check_profile(&params).is_empty());
-        let mut bad = params.clone();
-        bad.0.insert("normal".into(), PValue::Floats(vec![0.0, 0.0, 0.0]));
-        bad.0.insert("labels".into(), PValue::Strs(vec!["a".into(); 4]));
-        assert_eq!(check_profile(&bad).len(), 2);
     }
 }

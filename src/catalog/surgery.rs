@@ -2,74 +2,123 @@
 //! masks on, the phantom's default masks, mask-selected prescribed displacements, and the
 //! planning table turned into one rigid transform per bone segment.
 
-use super::fn_node::{checked, create_parent_dir, finite_transform, FnNode};
+use super::fn_node::{checked, create_parent_dir, finite_transform};
 use super::Catalog;
-use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{PValue, ParamKind, ParamSpec};
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::fem::shell::bottom_and_top_nodes;
-use faceflow_nodes::phantom::PhantomParams;
 use faceflow_nodes::rangescan::write_shaded_heightfield_png;
 use faceflow_nodes::surgery::project::NO_BONE_ATTRIBUTE;
-use faceflow_nodes::surgery::{self as sg, SurgicalPlan, STANDARD_REGIONS};
+use faceflow_nodes::surgery::{
+    self as sg, HeightFieldPngParams, HeightFieldPngStyle, LandmarkMaskParams, MaskFromPngParams, MaskMode, MaskSelect,
+    PhantomMasksParams, PrescribeMaskedParams, SurgicalPlanParams, STANDARD_REGIONS,
+};
 use faceflow_nodes::{Cell, HeightField, Landmarks, Prescribed, Table, Transform, TriMesh};
 use std::path::{Path, PathBuf};
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(png_spec(), run_png));
-    c.register(FnNode::new(masks_spec(), run_masks));
-    c.register(FnNode::new(landmark_masks_spec(), run_landmark_masks));
-    c.register(FnNode::new(masked_spec(), run_masked));
-    c.register(FnNode::new(mask_png_spec(), run_mask_png));
-    c.register(FnNode::new(plan_spec(), run_plan).with_check(check_plan));
+    c.register(
+        Kind::new(
+            "HeightFieldPng",
+            "surgery",
+            "Writes the face (and optionally the skull) height field as an 8-bit grey PNG, n_phi wide × n_z high with the highest z on top, to paint masks on in GIMP (§10, §18.3): `depth` maps the radius range to 1..=255 (NaN = 0), `shaded` is a Lambert-lit relief. A mask painted white on black (or on a transparent layer) at the same size is read by PrescribeMasked.",
+            vec![
+                PortSpec::new("face", T::HeightField, "skin radius r(φ, z)"),
+                PortSpec::optional("skull", T::HeightField, "skull radius on the same grid"),
+            ],
+            vec![PortSpec::new("table", T::Table, "per image: file, size, radius range")],
+            run_png,
+        )
+        .version(2),
+    );
+    c.register(
+        Kind::new(
+            "PhantomMasks",
+            "surgery",
+            "Default skull masks of the procedural phantom (§10.4, §18.3), decided per skull height-field sample from the phantom's analytic anatomy: `rigid`, `not_attached` (teeth, widened by one sample), `le_fort_i` (upper jaw below z = −33 mm, y < −30 mm), `bsso` (mandible in front of y = −24 mm and below the occlusal plane, upper incisal point − 1 mm), `genioplasty` (chin below z = −97 mm, |x| < 22 mm). Writes each as `<out_dir>/<name>.png` (white = inside, the HeightFieldPng layout) plus `skull.png` to paint on, and outputs each mask on the skull grid for PrescribeMasked. Set the deformity parameters as on HeadPhantom.",
+            vec![PortSpec::new("skull", T::HeightField, "skull radius r(φ, z) of the phantom's RangeScan")],
+            mask_outputs(),
+            run_masks,
+        )
+        .version(2),
+    );
+    c.register(
+        Kind::new(
+            "LandmarkMasks",
+            "surgery",
+            "Skull masks of a patient CT (§10.4, §18.3) from bone landmarks, as a surgeon sketches the cuts on a cephalogram: the occlusal plane below `i_point`, the teeth and lip band around it (`not_attached`), the Le Fort I segment up to `le_fort_height_mm` above `i_point`, the mandible (`bsso`) below the lower teeth down to `menton` (or `pogonion_bone` − 14 mm), and the chin (`genioplasty`) below `pogonion_bone` + `genio_above_pogonion_mm` within `genio_half_width_mm` of its x; lateral limits are half-angles about the φ of `pogonion_bone`. Same outputs and files as PhantomMasks; a first draft to correct by painting.",
+            vec![
+                PortSpec::new("skull", T::HeightField, "skull radius r(φ, z) of the CT's RangeScan"),
+                PortSpec::new("landmarks", T::Landmarks, "bone landmarks: i_point, pogonion_bone, optional menton (LPS mm)"),
+            ],
+            mask_outputs(),
+            run_landmark_masks,
+        )
+        .version(2),
+    );
+    c.register(
+        Kind::new(
+            "PrescribeMasked",
+            "surgery",
+            "Prescribed displacements on the prism-mesh nodes inside a skull mask (§18.3, §18.6): each bottom (or top) node is mapped to the (φ, z) grid sample whose ray it lies on (§10.1) and kept when the mask is set there. The mask is a painted PNG (`mask`, the HeightFieldPng layout; white = inside) or a mask on the grid from the `mask` input (e.g. PhantomMasks.bsso). `mode` fixed gives u = 0, transform u = T·x − x from the `transform` input (a SurgicalPlan region). Combine regions with MergePrescribed (later wins); nodes in no mask (e.g. not_attached) stay free, and so do the no-bone points of a ProjectToSkull skull connected as `projected_skull`.",
+            vec![
+                PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
+                PortSpec::new("skull", T::HeightField, "the height field whose grid the mesh and mask share"),
+                PortSpec::optional("mask", T::HeightField, "mask on the grid (r > 0.5 inside), e.g. from PhantomMasks"),
+                PortSpec::optional("transform", T::Transform, "rigid bone move (mode transform)"),
+                PortSpec::optional("projected_skull", T::TriMesh, "the skull the mesh was built on (ProjectToSkull.skull): nodes at its vertices flagged no_bone are tissue, not bone, and stay free"),
+            ],
+            vec![PortSpec::new("prescribed", T::Prescribed, "all three components of each selected node")],
+            run_masked,
+        )
+        .version(3),
+    );
+    c.register(
+        Kind::new(
+            "MaskFromPng",
+            "surgery",
+            "A painted mask PNG (§10.1; n_phi wide × n_z high, highest z on top, as HeightFieldPng writes the grid: white = inside, luminance × alpha > 0.5) read onto the (φ, z) grid of a height field, as a mask on the height-field port (r = 1 inside, 0 outside) for any node taking a grid mask (PrescribeMasked, SolveBivariate's α/β masks, SpringMesh's detach). The PNG's size must match the grid.",
+            vec![PortSpec::new("grid", T::HeightField, "the height field whose (φ, z) grid the PNG was painted on")],
+            vec![PortSpec::new("mask", T::HeightField, "the mask on that grid: r = 1 inside, 0 outside")],
+            run_mask_png,
+        )
+        .version(2),
+    );
+    c.register(
+        Kind::new(
+            "SurgicalPlan",
+            "surgery",
+            "The planning table (§18.4, Table 6.1) as rigid transforms: each row moves a region (le_fort_i, bsso, genioplasty) so its reference landmark travels `movement_mm` along `direction` (anterior/posterior/superior/inferior/left/right in LPS, anterior = −y, or a vector [x, y, z]), after an optional `rotation_deg` about the reference point; rows of one region compose in order, `relative_to: Some(\"bsso\")` composes T_parent ∘ T_own, and `explicit` gives 4×4 matrices (e.g. measured post-op, §18.5). Regions the plan does not move get the identity, except the chin, which without a genioplasty moves with the mandible.",
+            vec![PortSpec::new("landmarks", T::Landmarks, "reference points (e.g. HeadPhantom.landmarks)")],
+            plan_outputs(),
+            run_plan,
+        )
+        .version(2),
+    );
 }
 
-fn spec(
-    kind: &'static str,
-    doc: &'static str,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-    params: Vec<ParamSpec>,
-) -> NodeSpec {
-    NodeSpec { version: 2, ..NodeSpec::new(kind, "surgery", doc, inputs, outputs, params) }
-}
-
-fn png_spec() -> NodeSpec {
-    spec(
-        "HeightFieldPng",
-        "Writes the face (and optionally the skull) height field as an 8-bit grey PNG, n_phi wide × n_z high with the highest z on top, to paint masks on in GIMP (§10, §18.3): `depth` maps the radius range to 1..=255 (NaN = 0), `shaded` is a Lambert-lit relief. A mask painted white on black (or on a transparent layer) at the same size is read by PrescribeMasked.",
-        vec![PortSpec::new("face", T::HeightField, "skin radius r(φ, z)"), PortSpec::optional("skull", T::HeightField, "skull radius on the same grid")],
-        vec![PortSpec::new("table", T::Table, "per image: file, size, radius range")],
-        vec![
-            ParamSpec::out_path("face_path", "../out/face_r8.png", "face image"),
-            ParamSpec::out_path("skull_path", "../out/skull_r8.png", "skull image (when `skull` is connected)"),
-            ParamSpec::choice("style", "depth", &["depth", "shaded"], "grey levels: radius, or shaded relief"),
-        ],
-    )
-}
-
-fn write_png8(hf: &HeightField, path: &Path, style: &str) -> Result<(f64, f64), NodeError> {
+fn write_png8(hf: &HeightField, path: &Path, style: HeightFieldPngStyle) -> Result<(f64, f64), NodeError> {
     create_parent_dir(path)?;
-    if style == "shaded" {
-        checked(write_shaded_heightfield_png(hf, path))?;
-        let fin = hf.r_mm.iter().filter(|r| r.is_finite());
-        Ok(fin.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| (a.min(r), b.max(r))))
-    } else {
-        checked(sg::write_heightfield_png8(hf, path))
+    match style {
+        HeightFieldPngStyle::Shaded => {
+            checked(write_shaded_heightfield_png(hf, path))?;
+            let fin = hf.r_mm.iter().filter(|r| r.is_finite());
+            Ok(fin.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| (a.min(r), b.max(r))))
+        }
+        HeightFieldPngStyle::Depth => checked(sg::write_heightfield_png8(hf, path)),
     }
 }
 
-fn run_png(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let style = ctx.params.str("style")?;
+fn run_png(ctx: &Ctx<'_>, p: &HeightFieldPngParams) -> Result<Outputs, NodeError> {
     let mut t = Table::new(&["image", "file", "width_px", "height_px", "r_min_mm", "r_max_mm"]);
     let mut items: Vec<(&str, &HeightField, PathBuf)> =
-        vec![("face", ctx.input::<HeightField>("face")?, ctx.params.path("face_path")?.to_path_buf())];
+        vec![("face", ctx.input::<HeightField>("face")?, p.face_path.clone())];
     if let Some(s) = ctx.input_opt::<HeightField>("skull")? {
-        items.push(("skull", s, ctx.params.path("skull_path")?.to_path_buf()));
+        items.push(("skull", s, p.skull_path.clone()));
     }
     for (name, hf, path) in items {
-        let (lo, hi) = write_png8(hf, &path, style)?;
+        let (lo, hi) = write_png8(hf, &path, p.style)?;
         t.push(vec![
             Cell::Text(name.into()),
             Cell::Text(path.display().to_string()),
@@ -82,8 +131,8 @@ fn run_png(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     Ok(outputs([("table", Data::Table(t))]))
 }
 
-fn masks_spec() -> NodeSpec {
-    let d = PhantomParams::default();
+/// The outputs of PhantomMasks and LandmarkMasks: the table of files and one mask per name.
+fn mask_outputs() -> Vec<PortSpec> {
     let mut outs = vec![PortSpec::new("table", T::Table, "per mask: name, file, pixel count")];
     let docs = [
         "fixed bone: cranium, upper face above Le Fort I, rami, posterior (r = 1 inside, 0 outside)",
@@ -95,33 +144,13 @@ fn masks_spec() -> NodeSpec {
     for (name, doc) in sg::PHANTOM_MASK_NAMES.iter().zip(docs) {
         outs.push(PortSpec::new(name, T::HeightField, doc));
     }
-    spec(
-        "PhantomMasks",
-        "Default skull masks of the procedural phantom (§10.4, §18.3), decided per skull height-field sample from the phantom's analytic anatomy: `rigid`, `not_attached` (teeth, widened by one sample), `le_fort_i` (upper jaw below z = −33 mm, y < −30 mm), `bsso` (mandible in front of y = −24 mm and below the occlusal plane, upper incisal point − 1 mm), `genioplasty` (chin below z = −97 mm, |x| < 22 mm). Writes each as `<out_dir>/<name>.png` (white = inside, the HeightFieldPng layout) plus `skull.png` to paint on, and outputs each mask on the skull grid for PrescribeMasked. Set the deformity parameters as on HeadPhantom.",
-        vec![PortSpec::new("skull", T::HeightField, "skull radius r(φ, z) of the phantom's RangeScan")],
-        outs,
-        vec![
-            ParamSpec::out_path("out_dir", "masks", "folder for the mask PNGs"),
-            ParamSpec::float("mandibular_retrusion_mm", d.mandibular_retrusion_mm, -10.0, 20.0, "mm", "as on HeadPhantom"),
-            ParamSpec::float("maxillary_retrusion_mm", d.maxillary_retrusion_mm, -10.0, 15.0, "mm", "as on HeadPhantom"),
-            ParamSpec::float("short_face_mm", d.short_face_mm, -10.0, 12.0, "mm", "as on HeadPhantom"),
-            ParamSpec::float("chin_deviation_mm", d.chin_deviation_mm, -15.0, 15.0, "mm", "as on HeadPhantom"),
-        ],
-    )
+    outs
 }
 
-fn run_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_masks(ctx: &Ctx<'_>, p: &PhantomMasksParams) -> Result<Outputs, NodeError> {
     let skull: &HeightField = ctx.input("skull")?;
-    let p = &ctx.params;
-    let pp = PhantomParams {
-        mandibular_retrusion_mm: p.f64("mandibular_retrusion_mm")?,
-        maxillary_retrusion_mm: p.f64("maxillary_retrusion_mm")?,
-        short_face_mm: p.f64("short_face_mm")?,
-        chin_deviation_mm: p.f64("chin_deviation_mm")?,
-        ..Default::default()
-    };
-    let masks = checked(sg::phantom_masks(skull, &pp))?;
-    emit_masks(skull, masks, p.path("out_dir")?)
+    let masks = checked(sg::phantom_masks(skull, &p.phantom()))?;
+    emit_masks(skull, masks, &p.out_dir)
 }
 
 /// Writes each mask as `<dir>/<name>.png` (and `skull.png` to paint on) and outputs them on the grid.
@@ -144,203 +173,43 @@ fn emit_masks(skull: &HeightField, masks: Vec<(String, Vec<bool>)>, dir: &Path) 
     Ok(out)
 }
 
-fn landmark_masks_spec() -> NodeSpec {
-    let d = sg::LandmarkMaskParams::default();
-    let mut s = masks_spec();
-    s.kind = "LandmarkMasks";
-    s.doc = "Skull masks of a patient CT (§10.4, §18.3) from bone landmarks, as a surgeon sketches the cuts on a cephalogram: the occlusal plane below `i_point`, the teeth and lip band around it (`not_attached`), the Le Fort I segment up to `le_fort_height_mm` above `i_point`, the mandible (`bsso`) below the lower teeth down to `menton` (or `pogonion_bone` − 14 mm), and the chin (`genioplasty`) below `pogonion_bone` + `genio_above_pogonion_mm` within `genio_half_width_mm` of its x; lateral limits are half-angles about the φ of `pogonion_bone`. Same outputs and files as PhantomMasks; a first draft to correct by painting.";
-    s.inputs = vec![
-        PortSpec::new("skull", T::HeightField, "skull radius r(φ, z) of the CT's RangeScan"),
-        PortSpec::new("landmarks", T::Landmarks, "bone landmarks: i_point, pogonion_bone, optional menton (LPS mm)"),
-    ];
-    s.params = vec![
-        ParamSpec::out_path("out_dir", "masks", "folder for the mask PNGs"),
-        ParamSpec::float(
-            "occlusal_below_i_point_mm",
-            d.occlusal_below_i_point_mm,
-            0.0,
-            10.0,
-            "mm",
-            "occlusal plane below the upper incisal point",
-        ),
-        ParamSpec::float(
-            "upper_teeth_mm",
-            d.upper_teeth_mm,
-            0.0,
-            40.0,
-            "mm",
-            "upper teeth and alveolar rim above the occlusal plane (lip band)",
-        ),
-        ParamSpec::float(
-            "lower_teeth_mm",
-            d.lower_teeth_mm,
-            0.0,
-            40.0,
-            "mm",
-            "lower teeth below the occlusal plane (lip band)",
-        ),
-        ParamSpec::float(
-            "le_fort_height_mm",
-            d.le_fort_height_mm,
-            5.0,
-            60.0,
-            "mm",
-            "Le Fort I cut above the upper incisal point",
-        ),
-        ParamSpec::float(
-            "le_fort_half_angle_deg",
-            d.le_fort_half_angle_deg,
-            1e-3,
-            180.0,
-            "deg",
-            "half-angle of the Le Fort I segment about the midline",
-        ),
-        ParamSpec::float(
-            "arch_half_angle_deg",
-            d.arch_half_angle_deg,
-            1e-3,
-            180.0,
-            "deg",
-            "half-angle of the dental arch band",
-        ),
-        ParamSpec::float(
-            "bsso_half_angle_deg",
-            d.bsso_half_angle_deg,
-            1e-3,
-            180.0,
-            "deg",
-            "half-angle of the mandible segment (sagittal splits)",
-        ),
-        ParamSpec::float(
-            "below_menton_mm",
-            d.below_menton_mm,
-            0.0,
-            30.0,
-            "mm",
-            "mandible segment ends this far below menton",
-        ),
-        ParamSpec::float(
-            "genio_above_pogonion_mm",
-            d.genio_above_pogonion_mm,
-            0.0,
-            40.0,
-            "mm",
-            "genioplasty cut above the bony pogonion",
-        ),
-        ParamSpec::float(
-            "genio_half_width_mm",
-            d.genio_half_width_mm,
-            1e-3,
-            60.0,
-            "mm",
-            "genioplasty half-width about the chin's x",
-        ),
-        ParamSpec::float(
-            "no_bone_radius_mm",
-            d.no_bone_radius_mm,
-            0.0,
-            500.0,
-            "mm",
-            "RangeScan min_radius_mm: samples at it are no-bone fallbacks, kept rigid",
-        ),
-    ];
-    s
-}
-
-fn run_landmark_masks(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_landmark_masks(ctx: &Ctx<'_>, p: &LandmarkMaskParams) -> Result<Outputs, NodeError> {
     let skull: &HeightField = ctx.input("skull")?;
     let lm: &Landmarks = ctx.input("landmarks")?;
-    let p = &ctx.params;
-    let lp = sg::LandmarkMaskParams {
-        occlusal_below_i_point_mm: p.f64("occlusal_below_i_point_mm")?,
-        upper_teeth_mm: p.f64("upper_teeth_mm")?,
-        lower_teeth_mm: p.f64("lower_teeth_mm")?,
-        le_fort_height_mm: p.f64("le_fort_height_mm")?,
-        le_fort_half_angle_deg: p.f64("le_fort_half_angle_deg")?,
-        arch_half_angle_deg: p.f64("arch_half_angle_deg")?,
-        bsso_half_angle_deg: p.f64("bsso_half_angle_deg")?,
-        below_menton_mm: p.f64("below_menton_mm")?,
-        genio_above_pogonion_mm: p.f64("genio_above_pogonion_mm")?,
-        genio_half_width_mm: p.f64("genio_half_width_mm")?,
-        no_bone_radius_mm: p.f64("no_bone_radius_mm")?,
-    };
-    let masks = checked(sg::landmark_masks(skull, lm, &lp))?;
-    emit_masks(skull, masks, p.path("out_dir")?)
+    let masks = checked(sg::landmark_masks(skull, lm, p))?;
+    emit_masks(skull, masks, &p.out_dir)
 }
 
-fn masked_spec() -> NodeSpec {
-    spec(
-        "PrescribeMasked",
-        "Prescribed displacements on the prism-mesh nodes inside a skull mask (§18.3, §18.6): each bottom (or top) node is mapped to the (φ, z) grid sample whose ray it lies on (§10.1) and kept when the mask is set there. The mask is a painted PNG (`mask`, the HeightFieldPng layout; white = inside) or a mask on the grid from the `mask` input (e.g. PhantomMasks.bsso). `mode` fixed gives u = 0, transform u = T·x − x from the `transform` input (a SurgicalPlan region). Combine regions with MergePrescribed (later wins); nodes in no mask (e.g. not_attached) stay free, and so do the no-bone points of a ProjectToSkull skull connected as `projected_skull`.",
-        vec![
-            PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
-            PortSpec::new("skull", T::HeightField, "the height field whose grid the mesh and mask share"),
-            PortSpec::optional("mask", T::HeightField, "mask on the grid (r > 0.5 inside), e.g. from PhantomMasks"),
-            PortSpec::optional("transform", T::Transform, "rigid bone move (mode transform)"),
-            PortSpec::optional("projected_skull", T::TriMesh, "the skull the mesh was built on (ProjectToSkull.skull): nodes at its vertices flagged no_bone are tissue, not bone, and stay free"),
-        ],
-        vec![PortSpec::new("prescribed", T::Prescribed, "all three components of each selected node")],
-        vec![
-            ParamSpec {
-                name: "mask",
-                kind: ParamKind::InFile,
-                default: Some(PValue::Path(PathBuf::new())),
-                unit: "",
-                doc: "painted mask PNG, n_phi × n_z (omit to use the `mask` input)",
-            },
-            ParamSpec::choice("mode", "fixed", &["fixed", "transform"], "zero displacement, or the transform's"),
-            ParamSpec::choice("select", "bottom", &["bottom", "top"], "skull-side or skin-side nodes"),
-            ParamSpec::int("erode_samples", 0, 0, 32, "samples", "shrink the mask by this many grid samples (4-neighbourhood) first: a free band along the cut, where bone segments part and the tissue over the osteotomy is not held"),
-            ParamSpec::float("free_within_radius_mm", 0.0, 0.0, 500.0, "mm", "leave nodes this close to the axis free (e.g. just above PrismsFromScan's no-bone fallback radius); on a ProjectToSkull mesh connect `projected_skull` instead"),
-        ],
-    )
-}
-
-fn mask_png_spec() -> NodeSpec {
-    spec(
-        "MaskFromPng",
-        "A painted mask PNG (§10.1; n_phi wide × n_z high, highest z on top, as HeightFieldPng writes the grid: white = inside, luminance × alpha > 0.5) read onto the (φ, z) grid of a height field, as a mask on the height-field port (r = 1 inside, 0 outside) for any node taking a grid mask (PrescribeMasked, SolveBivariate's α/β masks, SpringMesh's detach). The PNG's size must match the grid.",
-        vec![PortSpec::new("grid", T::HeightField, "the height field whose (φ, z) grid the PNG was painted on")],
-        vec![PortSpec::new("mask", T::HeightField, "the mask on that grid: r = 1 inside, 0 outside")],
-        vec![ParamSpec {
-            name: "path",
-            kind: ParamKind::InFile,
-            default: None,
-            unit: "",
-            doc: "the painted PNG, n_phi × n_z pixels (grey, RGB or RGBA)",
-        }],
-    )
-}
-
-fn run_mask_png(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_mask_png(ctx: &Ctx<'_>, p: &MaskFromPngParams) -> Result<Outputs, NodeError> {
     let grid: &HeightField = ctx.input("grid")?;
-    let mask = checked(sg::read_mask_png(ctx.params.path("path")?, grid.n_phi, grid.n_z))?;
+    let mask = checked(sg::read_mask_png(&p.path, grid.n_phi, grid.n_z))?;
     Ok(outputs([("mask", Data::HeightField(checked(sg::mask_heightfield(grid, &mask))?))]))
 }
 
-fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_masked(ctx: &Ctx<'_>, p: &PrescribeMaskedParams) -> Result<Outputs, NodeError> {
     let mesh: &PrismMesh = ctx.input("mesh")?;
     let grid: &HeightField = ctx.input("skull")?;
-    let path = ctx.params.path("mask")?;
-    let mask = match (path.as_os_str().is_empty(), ctx.input_opt::<HeightField>("mask")?) {
-        (false, None) => checked(sg::read_mask_png(path, grid.n_phi, grid.n_z))?,
-        (true, Some(m)) => checked(sg::mask_of_heightfield(m, grid))?,
-        (false, Some(_)) => {
+    let mask = match (&p.mask, ctx.input_opt::<HeightField>("mask")?) {
+        (Some(path), None) => checked(sg::read_mask_png(path, grid.n_phi, grid.n_z))?,
+        (None, Some(m)) => checked(sg::mask_of_heightfield(m, grid))?,
+        (Some(_), Some(_)) => {
             return Err(NodeError::Other(
                 "give the mask either as the `mask` parameter (PNG) or the `mask` input, not both".into(),
             ))
         }
-        (true, None) => {
+        (None, None) => {
             return Err(NodeError::Other(
                 "no mask: set the `mask` parameter to a PNG or connect the `mask` input".into(),
             ))
         }
     };
     let (bottom, top) = bottom_and_top_nodes(mesh);
-    let select = ctx.params.str("select")?;
-    let ids = if select == "top" { top } else { bottom };
-    let mask = sg::erode_mask(mask, grid.n_phi, grid.n_z, ctx.params.usize("erode_samples")?);
-    let free_r = ctx.params.f64("free_within_radius_mm")?;
+    let ids = match p.select {
+        MaskSelect::Top => top,
+        MaskSelect::Bottom => bottom,
+    };
+    let mask = sg::erode_mask(mask, grid.n_phi, grid.n_z, p.erode_samples);
+    let free_r = p.free_within_radius_mm;
     let mut nodes = checked(sg::nodes_in_mask(&mesh.nodes, &ids, grid, &mask))?;
     if free_r > 0.0 {
         let [ax, ay] = grid.axis_xy_mm;
@@ -355,18 +224,19 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     if nodes.is_empty() {
         return Err(NodeError::Other(format!(
-            "no {select} node of the mesh lies in the mask ({} of {} grid samples set): check the mask against the mesh",
+            "no {} node of the mesh lies in the mask ({} of {} grid samples set): check the mask against the mesh",
+            p.select.name(),
             mask.iter().filter(|&&b| b).count(),
             mask.len()
         )));
     }
-    let transform = match ctx.params.str("mode")? {
-        "transform" => Some(finite_transform(
+    let transform = match p.mode {
+        MaskMode::Transform => Some(finite_transform(
             ctx.input_opt::<Transform>("transform")?
                 .ok_or_else(|| NodeError::Other("mode `transform` needs the `transform` input connected".into()))?,
             "transform",
         )?),
-        _ => None,
+        MaskMode::Fixed => None,
     };
     let mut out = Prescribed::default();
     for &n in &nodes {
@@ -384,10 +254,8 @@ fn run_masked(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     ids.sort_unstable();
     ids.dedup();
     let from_plan = transform.and_then(|t| t.label.as_ref()).map(|l| format!(", {l}")).unwrap_or_default();
-    out.sources.push((
-        format!("node `{}` ({} {}{from_plan})", ctx.node, ctx.params.str("mode")?, ctx.params.str("select")?),
-        ids,
-    ));
+    // Named by its parameters, not by the graph node: outputs must not depend on the node's name.
+    out.sources.push((format!("PrescribeMasked ({}{from_plan})", p.label()), ids));
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }
 
@@ -414,48 +282,20 @@ fn no_bone_nodes(mesh: &PrismMesh, skull: &TriMesh) -> Result<std::collections::
     Ok(out)
 }
 
-fn plan_spec() -> NodeSpec {
+/// The outputs of SurgicalPlan: the table and one transform per standard region.
+fn plan_outputs() -> Vec<PortSpec> {
     let mut outs = vec![PortSpec::new("table", T::Table, "per region: reference point displacement and reference")];
     let docs = ["Le Fort I (upper jaw) moved_from_original", "sagittal split (mandible)", "genioplasty (chin)"];
     for (name, doc) in STANDARD_REGIONS.iter().zip(docs) {
         outs.push(PortSpec::new(name, T::Transform, doc));
     }
-    spec(
-        "SurgicalPlan",
-        "The planning table (§18.4, Table 6.1) as rigid transforms: each row moves a region (le_fort_i, bsso, genioplasty) so its reference landmark travels `movement_mm` along `direction` (anterior/posterior/superior/inferior/left/right in LPS, anterior = −y, or a vector [x, y, z]), after an optional `rotation_deg` about the reference point; rows of one region compose in order, `relative_to: Some(\"bsso\")` composes T_parent ∘ T_own, and `explicit` gives 4×4 matrices (e.g. measured post-op, §18.5). Regions the plan does not move get the identity, except the chin, which without a genioplasty moves with the mandible.",
-        vec![PortSpec::new("landmarks", T::Landmarks, "reference points (e.g. HeadPhantom.landmarks)")],
-        outs,
-        vec![ParamSpec {
-            name: "plan",
-            kind: ParamKind::Record { type_name: "SurgicalPlan", canon: crate::param::canon_ron::<SurgicalPlan> },
-            default: None,
-            unit: "",
-            doc: "the plan: (moves: [(region, osteotomy, reference, movement_mm, direction, rotation_deg, relative_to)], explicit: [(region, matrix)]); usually include(\"plan.ron\")",
-        }],
-    )
+    outs
 }
 
-/// Checks the plan before anything runs (regions, directions, NaN, cycles, matrices); only the
-/// landmark names wait for the run, which has the landmarks.
-fn check_plan(p: &crate::param::Params) -> Vec<(&'static str, String)> {
-    let Ok(plan) = p.record::<SurgicalPlan>("plan") else {
-        return vec![];
-    };
-    let mut l = Landmarks::default();
-    for m in &plan.moves {
-        l.set(&m.reference, [0.0; 3]);
-    }
-    // `@moves[i]` markers: the validator points the message at that row of the plan file.
-    match sg::plan_transforms_located(&plan, &l, &|field, i| Some(format!("@{field}[{i}]"))) {
-        Err(e) => vec![("plan", e.to_string())],
-        Ok(_) => vec![],
-    }
-}
-
-fn run_plan(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let plan: SurgicalPlan = ctx.params.record("plan")?;
+fn run_plan(ctx: &Ctx<'_>, p: &SurgicalPlanParams) -> Result<Outputs, NodeError> {
+    let plan = &p.plan;
     let l: &Landmarks = ctx.input("landmarks")?;
-    let ts = checked(sg::plan_transforms_located(&plan, l, &|field, i| ctx.locate("plan", field, i)))?;
+    let ts = checked(sg::plan_transforms_located(plan, l, &|field, i| ctx.locate("plan", field, i)))?;
     let mut t = Table::new(&["region", "dx_mm", "dy_mm", "dz_mm", "reference"]);
     let mut out = Outputs::new();
     for (region, tr) in ts {

@@ -1,24 +1,42 @@
 //! Signed radial error map on the height field (THESIS §20.4, thesis §8.1.2, Fig. 8.1b).
 
 use super::volume::check_same_chart;
+use crate::decl::{Declared, Field};
 use crate::error::{Error, Result};
 use crate::rangescan::{heightfield_to_mesh, HeightFieldMeshParams};
 use crate::{HeightField, TriMesh};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Parameters of [`error_map`] and [`error_mesh`].
+/// Parameters of [`error_map`] and [`error_mesh`], and where the map's PNG goes
+/// ([`ErrorMap::write_png`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ErrorMapParams {
     /// |e| (mm) at and beyond which the colour is fully red or green. Default 3 mm.
     pub saturation_mm: f64,
+    /// The PNG of the map on the (φ, z) grid (not used by [`error_map`] itself). Default
+    /// `out/error_map.png`.
+    pub path: PathBuf,
 }
 
 impl Default for ErrorMapParams {
     fn default() -> Self {
-        Self { saturation_mm: 3.0 }
+        Self { saturation_mm: 3.0, path: PathBuf::from("out/error_map.png") }
+    }
+}
+
+impl Declared for ErrorMapParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float("saturation_mm", 1e-3, 1e3, "mm", "|e| at which the colour is fully red or green"),
+            Field::out_file("path", "PNG of the map on the (φ, z) grid"),
+        ]
+    }
+    fn validate(&self) -> Result<()> {
+        // The inherent check (an associated function of the type itself wins over the trait's).
+        ErrorMapParams::validate(self)
     }
 }
 

@@ -23,7 +23,9 @@ mod scan_convert;
 mod volume;
 
 pub use self::map::{error_color, error_map, error_mesh, signed_error, ErrorMap, ErrorMapParams};
-pub use self::profile::{plane_section, plot_profiles, Plane, Polyline, ProfilePlotParams, ProfileSet};
+pub use self::profile::{
+    plane_section, plot_profiles, Plane, Polyline, ProfileLinesParams, ProfilePlotParams, ProfileSet,
+};
 pub use self::ribbon::profile_ribbons;
 pub use self::scan_convert::heightfield_from_mesh;
 pub use self::volume::{check_same_chart, error_volume, ErrorVolume};

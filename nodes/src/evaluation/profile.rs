@@ -2,11 +2,13 @@
 //! (THESIS §20.3, thesis §8.1.1, Fig. 8.1a).
 
 use super::font;
+use crate::decl::{Declared, Field};
 use crate::error::{Error, Result};
 use crate::TriMesh;
 use image::{Rgb, RgbImage};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+use std::path::PathBuf;
 
 /// A cutting plane through `point_mm` with normal `normal` (any length but zero).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -253,6 +255,69 @@ impl ProfilePlotParams {
         }
         if !(0.1..=10.0).contains(&self.max_aspect) {
             return Err(Error::invalid(format!("max_aspect {} must be in 0.1..=10", self.max_aspect)));
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of the profile-lines picture: the cutting plane, the PNG, a legend text per input
+/// (a, b, c) and the image width (the other [`ProfilePlotParams`] keep their defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileLinesParams {
+    /// A point on the plane, mm (LPS).
+    pub point_mm: [f64; 3],
+    /// The plane normal (any non-zero length).
+    pub normal: [f64; 3],
+    /// The PNG written.
+    pub path: PathBuf,
+    /// Legend text per input a, b, c.
+    pub labels: Vec<String>,
+    /// Image width in pixels; the height follows from the equal aspect.
+    pub width_px: u32,
+}
+
+impl Default for ProfileLinesParams {
+    fn default() -> Self {
+        let plane = Plane::default();
+        Self {
+            point_mm: plane.point_mm,
+            normal: plane.normal,
+            path: PathBuf::from("out/profiles.png"),
+            labels: ["pre-op", "predicted", "post-op"].map(String::from).to_vec(),
+            width_px: ProfilePlotParams::default().width_px,
+        }
+    }
+}
+
+impl ProfileLinesParams {
+    /// The cutting plane.
+    pub fn plane(&self) -> Plane {
+        Plane { point_mm: self.point_mm, normal: self.normal }
+    }
+    /// The plot parameters: this width, the other defaults.
+    pub fn plot(&self) -> ProfilePlotParams {
+        ProfilePlotParams { width_px: self.width_px, ..Default::default() }
+    }
+}
+
+impl Declared for ProfileLinesParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::floats("point_mm", 3, -1e4, 1e4, "mm", "a point on the plane (LPS)"),
+            Field::floats("normal", 3, -1e3, 1e3, "", "plane normal (any non-zero length; (1, 0, 0) = sagittal)"),
+            Field::out_file("path", "output PNG"),
+            Field::strs("labels", "legend text per input a, b, c"),
+            Field::int("width_px", 200, 8192, "px", "image width (height from the equal aspect)"),
+        ]
+    }
+    /// A non-zero normal and at most three labels.
+    fn validate(&self) -> Result<()> {
+        if self.normal.iter().all(|x| *x == 0.0) {
+            return Err(Error::invalid("`normal`: the plane normal must not be zero"));
+        }
+        if self.labels.len() > 3 {
+            return Err(Error::invalid(format!("`labels`: {} labels for 3 inputs", self.labels.len())));
         }
         Ok(())
     }

@@ -153,7 +153,7 @@ fn error_colours_follow_the_thesis() {
     assert_eq!(error_color(1.5, 3.0), [128, 0, 128]);
     assert_eq!(error_color(-1.5, 3.0), [0, 128, 128]);
     assert_eq!(error_color(f64::NAN, 3.0), [0, 0, 0]);
-    assert!(ErrorMapParams { saturation_mm: 0.0 }.validate().is_err());
+    assert!(ErrorMapParams { saturation_mm: 0.0, ..Default::default() }.validate().is_err());
 }
 
 #[test]
@@ -413,4 +413,30 @@ fn scan_conversion_recovers_cylinders_and_spheres() {
     let mut off = g.clone();
     off.z0_mm = 500.0;
     assert!(heightfield_from_mesh(&sphere, &off).unwrap_err().to_string().contains("covers no sample"));
+}
+
+#[test]
+fn profile_lines_and_error_map_parameters_keep_the_catalog_defaults_and_checks() {
+    use crate::decl::{defaults, Declared};
+    for (fields, d) in [
+        (ProfileLinesParams::fields(), defaults::<ProfileLinesParams>()),
+        (ErrorMapParams::fields(), defaults::<ErrorMapParams>()),
+    ] {
+        let mut names: Vec<&str> = fields.iter().map(|f| f.name).collect();
+        names.sort_unstable();
+        assert_eq!(names, d.keys().map(String::as_str).collect::<Vec<_>>());
+    }
+    let p = ProfileLinesParams::default();
+    p.validate().unwrap();
+    assert_eq!(p.plane(), Plane::default());
+    assert_eq!(p.plot(), ProfilePlotParams::default());
+    assert_eq!(p.labels, ["pre-op", "predicted", "post-op"]);
+    assert_eq!(p.path, std::path::Path::new("out/profiles.png"));
+    let e = ProfileLinesParams { normal: [0.0; 3], ..Default::default() }.validate().unwrap_err().to_string();
+    assert!(e.contains("`normal`"), "{e}");
+    let e = ProfileLinesParams { labels: vec!["a".into(); 4], ..Default::default() }.validate().unwrap_err();
+    assert!(e.to_string().contains("`labels`: 4 labels for 3 inputs"), "{e}");
+    let m = ErrorMapParams::default();
+    assert_eq!((m.saturation_mm, m.path.as_path()), (3.0, std::path::Path::new("out/error_map.png")));
+    assert!(Declared::validate(&ErrorMapParams { saturation_mm: -1.0, ..m }).is_err());
 }

@@ -14,8 +14,10 @@
 //! Opaque items are drawn first; each transparent item then contributes its nearest surface in
 //! front of the opaque depth, blended with its opacity (one layer per item, in scene order).
 
+mod params;
 mod raster;
 
+pub use self::params::{parse_hex_color, RenderPngParams, DEFAULT_COLORS, VIEW_NAMES};
 pub use image::RgbImage;
 
 use crate::{Error, Result, TriMesh};

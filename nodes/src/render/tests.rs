@@ -201,3 +201,34 @@ fn million_triangles_timing() {
     );
     assert!(dt < 2.0, "{dt} s");
 }
+
+#[test]
+fn hex_colours_parse() {
+    assert_eq!(parse_hex_color("#ff8000").unwrap(), [255, 128, 0]);
+    assert_eq!(parse_hex_color("0a0B0c").unwrap(), [10, 11, 12]);
+    assert!(parse_hex_color("#fff").is_err());
+    assert!(parse_hex_color("#gg0000").is_err());
+}
+
+#[test]
+fn render_png_defaults_pass_and_bad_views_and_colours_are_refused() {
+    use crate::decl::Declared;
+    let d = RenderPngParams::default();
+    d.validate().unwrap();
+    assert_eq!(d.color(3).unwrap(), [0xd8, 0x7f, 0x7f]);
+    assert_eq!(parse_hex_color(&d.background).unwrap(), RenderOptions::default().background);
+    let refused = |p: RenderPngParams, field: &str| {
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains(&format!("`{field}`")), "{e}");
+    };
+    refused(RenderPngParams { views: vec![], ..Default::default() }, "views");
+    refused(RenderPngParams { views: vec!["back".into()], ..Default::default() }, "views");
+    refused(RenderPngParams { colors: vec!["red".into()], ..Default::default() }, "colors");
+    refused(RenderPngParams { colors: vec!["#000000".into(); 5], ..Default::default() }, "colors");
+    refused(RenderPngParams { background: "#12345".into(), ..Default::default() }, "background");
+    // Each declared view name is a view.
+    let crate::decl::FieldKind::Strs(Some(names)) = RenderPngParams::fields()[1].kind.clone() else { panic!() };
+    for n in names {
+        View::from_name(n).unwrap();
+    }
+}

@@ -18,13 +18,19 @@
 //!     │  pogonion_bone.z + genio_above  ·······  genioplasty ⊂ bsso (|x − x_chin| ≤ half width)
 //! ```
 
+use crate::decl::{Declared, Field};
 use crate::{Error, HeightField, Landmarks, Result};
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
-/// Cut levels and lateral limits of [`landmark_masks`]; lengths in mm, angles in degrees.
+/// Cut levels and lateral limits of [`landmark_masks`]; lengths in mm, angles in degrees. Also
+/// the folder the masks are written to as PNGs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LandmarkMaskParams {
+    /// Folder for the mask PNGs (written by the node; not used by [`landmark_masks`] itself).
+    /// Default `masks`.
+    pub out_dir: PathBuf,
     /// Occlusal plane below the upper incisal point, mm. Default 1, range [0, 10].
     pub occlusal_below_i_point_mm: f64,
     /// Height of the upper teeth (crown and alveolar rim) above the occlusal plane, mm: the
@@ -60,6 +66,7 @@ pub struct LandmarkMaskParams {
 impl Default for LandmarkMaskParams {
     fn default() -> Self {
         Self {
+            out_dir: PathBuf::from("masks"),
             occlusal_below_i_point_mm: 1.0,
             upper_teeth_mm: 10.0,
             lower_teeth_mm: 10.0,
@@ -100,12 +107,60 @@ impl LandmarkMaskParams {
         }
         if self.upper_teeth_mm >= self.le_fort_height_mm + self.occlusal_below_i_point_mm {
             return Err(Error::invalid(format!(
-                "upper_teeth_mm ({}) reaches the Le Fort I cut ({} mm above the occlusal plane): the Le Fort segment would be empty",
+                "`upper_teeth_mm` ({}) reaches the Le Fort I cut ({} mm above the occlusal plane): the Le Fort segment would be empty",
                 self.upper_teeth_mm,
                 self.le_fort_height_mm + self.occlusal_below_i_point_mm
             )));
         }
         Ok(())
+    }
+}
+
+impl Declared for LandmarkMaskParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::out_file("out_dir", "folder for the mask PNGs"),
+            Field::float("occlusal_below_i_point_mm", 0.0, 10.0, "mm", "occlusal plane below the upper incisal point"),
+            Field::float(
+                "upper_teeth_mm",
+                0.0,
+                40.0,
+                "mm",
+                "upper teeth and alveolar rim above the occlusal plane (lip band)",
+            ),
+            Field::float("lower_teeth_mm", 0.0, 40.0, "mm", "lower teeth below the occlusal plane (lip band)"),
+            Field::float("le_fort_height_mm", 5.0, 60.0, "mm", "Le Fort I cut above the upper incisal point"),
+            Field::float(
+                "le_fort_half_angle_deg",
+                1e-3,
+                180.0,
+                "deg",
+                "half-angle of the Le Fort I segment about the midline",
+            ),
+            Field::float("arch_half_angle_deg", 1e-3, 180.0, "deg", "half-angle of the dental arch band"),
+            Field::float(
+                "bsso_half_angle_deg",
+                1e-3,
+                180.0,
+                "deg",
+                "half-angle of the mandible segment (sagittal splits)",
+            ),
+            Field::float("below_menton_mm", 0.0, 30.0, "mm", "mandible segment ends this far below menton"),
+            Field::float("genio_above_pogonion_mm", 0.0, 40.0, "mm", "genioplasty cut above the bony pogonion"),
+            Field::float("genio_half_width_mm", 1e-3, 60.0, "mm", "genioplasty half-width about the chin's x"),
+            Field::float(
+                "no_bone_radius_mm",
+                0.0,
+                500.0,
+                "mm",
+                "RangeScan min_radius_mm: samples at it are no-bone fallbacks, kept rigid",
+            ),
+        ]
+    }
+    /// The ranges and that the Le Fort segment is not empty (the inherent check, when the graph
+    /// is loaded rather than when the masks are made).
+    fn validate(&self) -> Result<()> {
+        LandmarkMaskParams::validate(self)
     }
 }
 

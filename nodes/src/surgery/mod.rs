@@ -16,6 +16,7 @@
 
 pub mod affine_basis;
 mod landmark_masks;
+mod mask_params;
 mod masks;
 mod plan;
 pub mod plan_basis;
@@ -25,11 +26,15 @@ pub mod project_fill;
 mod tests;
 
 pub use self::landmark_masks::{landmark_masks, LandmarkMaskParams};
+pub use self::mask_params::{
+    HeightFieldPngParams, HeightFieldPngStyle, MaskFromPngParams, MaskMode, MaskSelect, PhantomMasksParams,
+    PrescribeMaskedParams,
+};
 pub use self::masks::{
     erode_mask, grid_neighbours, grid_sample_of, mask_heightfield, mask_of_heightfield, nodes_in_mask, phantom_masks,
     read_mask_png, write_heightfield_png8, write_mask_png, PHANTOM_MASK_NAMES,
 };
 pub use self::plan::{
     describe_move, plan_transforms, plan_transforms_located, Direction, ExplicitMove, PlanLocator, PlanMove,
-    SurgicalPlan, STANDARD_REGIONS,
+    SurgicalPlan, SurgicalPlanParams, STANDARD_REGIONS,
 };

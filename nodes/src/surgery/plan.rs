@@ -1,5 +1,6 @@
 //! The surgical planning table (THESIS §18.4, Table 6.1) and its rigid transforms.
 
+use crate::decl::{Declared, Field};
 use crate::{Error, Landmarks, Result, Transform};
 use nalgebra::{Matrix4, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -75,6 +76,40 @@ pub struct SurgicalPlan {
     /// Explicit transforms.
     #[serde(default)]
     pub explicit: Vec<ExplicitMove>,
+}
+
+/// The plan node's one parameter: the plan, written inline or `include("plan.ron")`d.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurgicalPlanParams {
+    /// The planning table and explicit matrices.
+    pub plan: SurgicalPlan,
+}
+
+impl Declared for SurgicalPlanParams {
+    fn fields() -> Vec<Field> {
+        vec![Field::record::<SurgicalPlan>(
+            "plan",
+            "SurgicalPlan",
+            "the plan: (moves: [(region, osteotomy, reference, movement_mm, direction, rotation_deg, relative_to)], explicit: [(region, matrix)]); usually include(\"plan.ron\")",
+        )
+        .required()]
+    }
+
+    /// Checks the plan before anything runs (regions, directions, NaN, cycles, matrices); only
+    /// the landmark names wait for the run, which has the landmarks. A row is named by an
+    /// `@moves[i]` / `@explicit[i]` marker, which the engine replaces by the row's file:line:col.
+    fn validate(&self) -> Result<()> {
+        let mut l = Landmarks::default();
+        for m in &self.plan.moves {
+            l.set(&m.reference, [0.0; 3]);
+        }
+        match plan_transforms_located(&self.plan, &l, &|field, i| Some(format!("@{field}[{i}]"))) {
+            Ok(_) => Ok(()),
+            Err(Error::InvalidInput(m)) => Err(Error::invalid(format!("`plan`: {m}"))),
+            Err(e) => Err(Error::invalid(format!("`plan`: {e}"))),
+        }
+    }
 }
 
 fn unit_direction(d: &Direction) -> std::result::Result<[f64; 3], String> {

@@ -438,3 +438,79 @@ fn grid_neighbours_stay_inside_and_erosion_peels_one_sample_per_pass() {
     // The grid's border does not erode: a full mask stays full.
     assert!(erode_mask(vec![true; na * nz], na, nz, 3).iter().all(|&b| b));
 }
+
+/// Every declared field is a serde field of the struct and the other way round, and each
+/// choice of `field` names a value that deserialises (and serialises back to that name).
+fn check_declaration<P: crate::decl::Declared>(choice_fields: &[&str]) {
+    let fields = P::fields();
+    let mut declared: Vec<&str> = fields.iter().map(|f| f.name).collect();
+    declared.sort_unstable();
+    let defaults = crate::decl::defaults::<P>();
+    let serde_names: Vec<&str> = defaults.keys().map(String::as_str).collect();
+    assert_eq!(declared, serde_names);
+    for name in choice_fields {
+        let f = fields.iter().find(|f| f.name == *name).unwrap();
+        let crate::decl::FieldKind::Choice(choices) = f.kind.clone() else { panic!("{name} is not a choice") };
+        for c in choices {
+            let mut m = defaults.clone();
+            m.insert(name.to_string(), serde_json::json!(c));
+            let p: P = serde_json::from_value(serde_json::Value::Object(m)).expect("each choice is a variant");
+            assert_eq!(serde_json::to_value(&p).unwrap()[*name], serde_json::json!(c));
+        }
+    }
+}
+
+#[test]
+fn mask_node_parameters_match_their_declarations_and_the_catalog_defaults() {
+    check_declaration::<HeightFieldPngParams>(&["style"]);
+    check_declaration::<PhantomMasksParams>(&[]);
+    check_declaration::<LandmarkMaskParams>(&[]);
+    check_declaration::<PrescribeMaskedParams>(&["mode", "select"]);
+    check_declaration::<MaskFromPngParams>(&[]);
+    check_declaration::<SurgicalPlanParams>(&[]);
+    let png = HeightFieldPngParams::default();
+    assert_eq!(png.face_path, std::path::Path::new("../out/face_r8.png"));
+    assert_eq!(png.style, HeightFieldPngStyle::Depth);
+    let m = PrescribeMaskedParams::default();
+    assert_eq!((m.mask.as_ref(), m.mode, m.select, m.erode_samples), (None, MaskMode::Fixed, MaskSelect::Bottom, 0));
+    assert_eq!(m.label(), "fixed bottom");
+    // The phantom masks' deformity defaults are the phantom's own, and carry over.
+    let pm = PhantomMasksParams { short_face_mm: 4.0, ..Default::default() };
+    let ph = pm.phantom();
+    assert_eq!((ph.short_face_mm, ph.mandibular_retrusion_mm), (4.0, PhantomParams::default().mandibular_retrusion_mm));
+    assert_eq!(PhantomMasksParams::default().phantom(), PhantomParams::default());
+    assert_eq!(LandmarkMaskParams::default().out_dir, std::path::Path::new("masks"));
+}
+
+#[test]
+fn declared_validation_refuses_an_empty_le_fort_segment_and_a_bad_plan_row() {
+    use crate::decl::Declared;
+    let p = LandmarkMaskParams { upper_teeth_mm: 35.0, le_fort_height_mm: 30.0, ..Default::default() };
+    let e = Declared::validate(&p).unwrap_err().to_string();
+    assert!(e.contains("`upper_teeth_mm`") && e.contains("Le Fort segment would be empty"), "{e}");
+    Declared::validate(&LandmarkMaskParams::default()).unwrap();
+
+    let ok = SurgicalPlanParams {
+        plan: plan(r#"(moves: [(region: "bsso", reference: "anywhere", movement_mm: 2.0, direction: "anterior")])"#),
+    };
+    ok.validate().expect("landmark names wait for the run");
+    let bad = SurgicalPlanParams {
+        plan: plan(
+            r#"(moves: [(region: "bsso", reference: "pogonion_bone", movement_mm: 2.0),
+                        (region: "maxilla", reference: "i_point", movement_mm: 2.0)])"#,
+        ),
+    };
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("`plan`") && e.contains("@moves[1]") && e.contains("unknown region `maxilla`"), "{e}");
+    let cyclic = SurgicalPlanParams {
+        plan: plan(
+            r#"(moves: [(region: "bsso", reference: "p", relative_to: Some("genioplasty")),
+                        (region: "genioplasty", reference: "p", relative_to: Some("bsso"))])"#,
+        ),
+    };
+    assert!(cyclic.validate().unwrap_err().to_string().contains("cyclic relative_to"));
+    let direction = SurgicalPlanParams {
+        plan: plan(r#"(moves: [(region: "bsso", reference: "p", movement_mm: 1.0, direction: "sideways")])"#),
+    };
+    assert!(direction.validate().unwrap_err().to_string().contains("@moves[0]"));
+}
