@@ -3,65 +3,83 @@
 //! plate–membrane solve under the bone moves of a plan (eq. 6.1), plus a side-by-side table of
 //! two predictions at landmarks.
 
-use super::fn_node::{checked, finite_transform, FnNode};
+use super::fn_node::{checked, finite_transform};
 use super::Catalog;
-use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{canon_ron, PValue, ParamKind, ParamSpec, Params};
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::bivariate::{
     alpha_beta_from_masks, build_spring_mesh, build_spring_mesh_uniform, solve_bivariate, stiffness_knots,
-    stiffness_volume_from_ct, AlphaBetaMaskParams, BivariateParams, SpringKind, SpringMesh, SpringParams, Tangent,
+    stiffness_volume_from_ct, CompareFieldsParams, SolveBivariateParams, SpringKind, SpringMesh, SpringMeshParams,
+    SpringStiffnessParams,
 };
-use faceflow_nodes::fem::plate::{PlateMembraneParams, SurfaceElement};
-use faceflow_nodes::segmentation::{TissueRole, TissueTable, DEFAULT_TISSUE_TABLE_RON};
+use faceflow_nodes::segmentation::TissueRole;
 use faceflow_nodes::surgery::{mask_of_heightfield, nodes_in_mask};
 use faceflow_nodes::{Cell, HeightField, Landmarks, Table, Transform, TriMesh, VectorField, Volume};
 use std::time::Instant;
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(stiffness_spec(), run_stiffness));
-    c.register(FnNode::new(springs_spec(), run_springs));
-    c.register(FnNode::new(solve_spec(), run_solve).with_check(check_solve));
-    c.register(FnNode::new(compare_spec(), run_compare).with_check(check_compare));
-}
-
-fn spec(
-    kind: &'static str,
-    doc: &'static str,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-    params: Vec<ParamSpec>,
-) -> NodeSpec {
-    NodeSpec::new(kind, "bivariate", doc, inputs, outputs, params)
-}
-
-fn stiffness_spec() -> NodeSpec {
-    spec(
+    c.register(Kind::new(
         "SpringStiffness",
-        "The spring-stiffness volume c(x) of the bivariate model (Table 5.5, §5.3.5.3): each CT voxel goes to the tissue class of the nearest centroid; rigid classes (bone, metal) get +∞ (no compliance), ignored ones (air) 0, soft voxels the piecewise-linear interpolation in HU of the deformable classes' `spring_stiffness`, times `mpa_per_unit`. Output in MPa (N/mm²) as an F32 volume.",
+        "bivariate",
+        STIFFNESS_DOC,
         vec![PortSpec::new("ct", T::Volume, "the CT (HU)")],
         vec![
             PortSpec::new("stiffness", T::Volume, "c per voxel, MPa (+∞ bone, 0 air)"),
             PortSpec::new("knots", T::Table, "per tissue class: centroid, role, stiffness"),
         ],
+        run_stiffness,
+    ));
+    c.register(Kind::new(
+        "SpringMesh",
+        "bivariate",
+        SPRINGS_DOC,
         vec![
-            ParamSpec {
-                name: "tissues",
-                kind: ParamKind::Record { type_name: "TissueTable", canon: canon_ron::<TissueTable> },
-                default: Some(PValue::Record(
-                    canon_ron::<TissueTable>(DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses").to_string(),
-                )),
-                unit: "",
-                doc: "tissue table with a spring_stiffness column (Table 5.5 by default); usually include(\"tissues.ron\")",
-            },
-            ParamSpec::float("mpa_per_unit", 1e-3, 1e-12, 1e6, "MPa", "MPa per unit of the table's spring_stiffness (the thesis prints 124 and 120 without a unit; 1e-3 reads them as kPa)"),
+            PortSpec::new("skin", T::TriMesh, "skin surface (e.g. CropMesh of the decimated face)"),
+            PortSpec::new("skull", T::TriMesh, "skull surface under it, same triangles (ProjectToSkull.skull)"),
+            PortSpec::optional("stiffness", T::Volume, "c per voxel, MPa (SpringStiffness.stiffness)"),
+            PortSpec::optional("detach", T::HeightField, "mask on the skull's (φ, z) grid (r > 0.5 inside) whose springs carry no force, e.g. PhantomMasks.not_attached"),
         ],
-    )
+        vec![
+            PortSpec::new("springs", T::SpringMesh, "the springs"),
+            PortSpec::new("stats", T::Table, "spring counts, detached, stiffness and rest-length ranges"),
+        ],
+        run_springs,
+    ));
+    c.register(
+        Kind::new(
+            "SolveBivariate",
+            "bivariate",
+            SOLVE_DOC,
+            solve_inputs(),
+            vec![
+                PortSpec::new("skin", T::TriMesh, "displaced skin, chart kept, attribute displacement_mm"),
+                PortSpec::new("displacement", T::VectorField, "skin displacement at the rest skin vertices (mm)"),
+                PortSpec::new("bone", T::VectorField, "bone displacement at the skull vertices (mm)"),
+                PortSpec::new("residuals", T::Table, "per iteration: load step, iteration, ‖R‖/‖R₀‖ of the step"),
+                PortSpec::new("stats", T::Table, "iterations, moved skull vertices, spring tractions and stretches (the solve time is a run statistic)"),
+            ],
+            run_solve,
+        )
+        .version(2),
+    );
+    c.register(Kind::new(
+        "CompareFields",
+        "bivariate",
+        "Two displacement fields side by side at landmarks (nearest field point of each, as SampleField): e.g. the bivariate and the trivariate prediction of one surgery. Per landmark: both displacements, their anterior components (−y, LPS), and the magnitude of their difference.",
+        vec![
+            PortSpec::new("a", T::VectorField, "first field, e.g. SolveBivariate.displacement"),
+            PortSpec::new("b", T::VectorField, "second field, e.g. SolveElastic.displacement"),
+            PortSpec::new("landmarks", T::Landmarks, "where to read them"),
+        ],
+        vec![PortSpec::new("table", T::Table, "per landmark: a and b displacement, anterior components, |a − b|")],
+        run_compare,
+    ));
 }
 
-fn run_stiffness(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let table: TissueTable = ctx.params.record("tissues")?;
-    let knots = checked(stiffness_knots(&table, None, ctx.params.f64("mpa_per_unit")?))?;
+const STIFFNESS_DOC: &str = "The spring-stiffness volume c(x) of the bivariate model (Table 5.5, §5.3.5.3): each CT voxel goes to the tissue class of the nearest centroid; rigid classes (bone, metal) get +∞ (no compliance), ignored ones (air) 0, soft voxels the piecewise-linear interpolation in HU of the deformable classes' `spring_stiffness`, times `mpa_per_unit`. Output in MPa (N/mm²) as an F32 volume.";
+
+fn run_stiffness(ctx: &Ctx<'_>, p: &SpringStiffnessParams) -> Result<Outputs, NodeError> {
+    let knots = checked(stiffness_knots(&p.tissues, None, p.mpa_per_unit))?;
     let vol = checked(stiffness_volume_from_ct(ctx.input::<Volume>("ct")?, &knots))?;
     let mut t = Table::new(&["centroid_hu", "role", "stiffness_mpa"]);
     for k in &knots {
@@ -75,44 +93,15 @@ fn run_stiffness(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     Ok(outputs([("stiffness", Data::Volume(vol)), ("knots", Data::Table(t))]))
 }
 
-fn springs_spec() -> NodeSpec {
-    let d = SpringParams::default();
-    spec(
-        "SpringMesh",
-        "The bivariate model's springs (§5.3.4.1, §9.4): a main spring from each skin vertex to its skull vertex and strut springs to the skull vertices of its one-ring neighbours (skin and skull meshes must share their triangles, as ProjectToSkull makes them). Each spring's stiffness is the series line integral 1/c_k = ∫ dx / c(x) through the `stiffness` volume (eqs. 5.13–5.14, N/mm³; bone adds no compliance, a path without soft tissue gets `rigid_stiffness_n_per_mm3`), or c/ℓ in a uniform medium of `modulus_mpa` when no volume is connected. Springs to skull vertices flagged no_bone, or inside the `detach` mask (tissue not attached to bone: lips over the teeth, §10.4), get stiffness 0.",
-        vec![
-            PortSpec::new("skin", T::TriMesh, "skin surface (e.g. CropMesh of the decimated face)"),
-            PortSpec::new("skull", T::TriMesh, "skull surface under it, same triangles (ProjectToSkull.skull)"),
-            PortSpec::optional("stiffness", T::Volume, "c per voxel, MPa (SpringStiffness.stiffness)"),
-            PortSpec::optional("detach", T::HeightField, "mask on the skull's (φ, z) grid (r > 0.5 inside) whose springs carry no force, e.g. PhantomMasks.not_attached"),
-        ],
-        vec![
-            PortSpec::new("springs", T::SpringMesh, "the springs"),
-            PortSpec::new("stats", T::Table, "spring counts, detached, stiffness and rest-length ranges"),
-        ],
-        vec![
-            ParamSpec::float("modulus_mpa", 0.12, 1e-9, 1e9, "MPa", "uniform tissue modulus when no stiffness volume is connected"),
-            ParamSpec::float("max_step_voxels", d.max_step_voxels, 1e-3, 0.5, "voxels", "line-integral step, in voxels of the smallest spacing"),
-            ParamSpec::bool("strut_springs", d.strut_springs, "add strut springs to the one-ring skull vertices (without them the skin can slide along the skull)"),
-            ParamSpec::float("strut_weight", d.strut_weight, 0.0, 1e6, "", "factor on every strut spring's stiffness"),
-            ParamSpec::float("rigid_stiffness_n_per_mm3", d.rigid_stiffness_n_per_mm3, 1e-9, 1e11, "N/mm³", "stiffness of a spring with no soft tissue on its path (the thesis's c = ∞)"),
-        ],
-    )
-}
+const SPRINGS_DOC: &str = "The bivariate model's springs (§5.3.4.1, §9.4): a main spring from each skin vertex to its skull vertex and strut springs to the skull vertices of its one-ring neighbours (skin and skull meshes must share their triangles, as ProjectToSkull makes them). Each spring's stiffness is the series line integral 1/c_k = ∫ dx / c(x) through the `stiffness` volume (eqs. 5.13–5.14, N/mm³; bone adds no compliance, a path without soft tissue gets `rigid_stiffness_n_per_mm3`), or c/ℓ in a uniform medium of `modulus_mpa` when no volume is connected. Springs to skull vertices flagged no_bone, or inside the `detach` mask (tissue not attached to bone: lips over the teeth, §10.4), get stiffness 0.";
 
-fn run_springs(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_springs(ctx: &Ctx<'_>, p: &SpringMeshParams) -> Result<Outputs, NodeError> {
     let skin: &TriMesh = ctx.input("skin")?;
     let skull: &TriMesh = ctx.input("skull")?;
-    let p = &ctx.params;
-    let sp = SpringParams {
-        max_step_voxels: p.f64("max_step_voxels")?,
-        strut_springs: p.bool("strut_springs")?,
-        strut_weight: p.f64("strut_weight")?,
-        rigid_stiffness_n_per_mm3: p.f64("rigid_stiffness_n_per_mm3")?,
-    };
+    let sp = p.spring_params();
     let mut springs = match ctx.input_opt::<Volume>("stiffness")? {
         Some(v) => checked(build_spring_mesh(skin, skull, v, &sp))?,
-        None => checked(build_spring_mesh_uniform(skin, skull, p.f64("modulus_mpa")?, &sp))?,
+        None => checked(build_spring_mesh_uniform(skin, skull, p.modulus_mpa, &sp))?,
     };
     let detached = match ctx.input_opt::<HeightField>("detach")? {
         None => 0,
@@ -163,9 +152,9 @@ fn range(v: &[f64]) -> (f64, f64) {
 
 const REGIONS: [(&str, &str); 3] = [("mask_a", "transform_a"), ("mask_b", "transform_b"), ("mask_c", "transform_c")];
 
-fn solve_spec() -> NodeSpec {
-    let d = BivariateParams::default();
-    let ab = AlphaBetaMaskParams::default();
+const SOLVE_DOC: &str = "The bivariate model's prediction (§3.3.3, §6.4.2): the skin as a plate–membrane surface (stretching α, bending β per triangle; N9* or N12 over the arc-length (φ, z) chart) held on the skull by the springs. Each skull vertex moves by T·x − x of the last region (a, b, c: later wins) whose mask holds it — a transform without its mask moves every skull vertex — and by 0 elsewhere. The spring forces of eq. 6.1, linearly interpolated into surface loads (eqs. 6.2–6.3), are iterated with the plate until they settle: Newton steps A ΔU = R(U) with A = K ⊗ I₃ + L T (T the spring tangent: `rest` once, `current` without the destabilising lateral term of compressed springs, `full` exact), backtracking on ‖R‖, and the bone move applied in `load_steps` increments (continuation) so the skin is pushed ahead of the bone instead of the bone passing through it. Fails with the residual history when it does not converge. Outputs the displaced skin, its displacement as a field (for SampleField / CompareFields), the bone moves, the residual history and spring-force statistics.";
+
+fn solve_inputs() -> Vec<PortSpec> {
     let mut inputs = vec![
         PortSpec::new("springs", T::SpringMesh, "the springs (SpringMesh.springs)"),
         PortSpec::new("skin", T::TriMesh, "the skin mesh the springs were built on, with its (φ, z) chart"),
@@ -193,50 +182,7 @@ fn solve_spec() -> NodeSpec {
         "grey mask in [0, 1] on the skin's (φ, z) grid: α blends from `alpha` (0) to `alpha_in_mask` (1)",
     ));
     inputs.push(PortSpec::optional("beta_mask", T::HeightField, "likewise for β, on the same grid as alpha_mask"));
-    spec(
-        "SolveBivariate",
-        "The bivariate model's prediction (§3.3.3, §6.4.2): the skin as a plate–membrane surface (stretching α, bending β per triangle; N9* or N12 over the arc-length (φ, z) chart) held on the skull by the springs. Each skull vertex moves by T·x − x of the last region (a, b, c: later wins) whose mask holds it — a transform without its mask moves every skull vertex — and by 0 elsewhere. The spring forces of eq. 6.1, linearly interpolated into surface loads (eqs. 6.2–6.3), are iterated with the plate until they settle: Newton steps A ΔU = R(U) with A = K ⊗ I₃ + L T (T the spring tangent: `rest` once, `current` without the destabilising lateral term of compressed springs, `full` exact), backtracking on ‖R‖, and the bone move applied in `load_steps` increments (continuation) so the skin is pushed ahead of the bone instead of the bone passing through it. Fails with the residual history when it does not converge. Outputs the displaced skin, its displacement as a field (for SampleField / CompareFields), the bone moves, the residual history and spring-force statistics.",
-        inputs,
-        vec![
-            PortSpec::new("skin", T::TriMesh, "displaced skin, chart kept, attribute displacement_mm"),
-            PortSpec::new("displacement", T::VectorField, "skin displacement at the rest skin vertices (mm)"),
-            PortSpec::new("bone", T::VectorField, "bone displacement at the skull vertices (mm)"),
-            PortSpec::new("residuals", T::Table, "per iteration: load step, iteration, ‖R‖/‖R₀‖ of the step"),
-            PortSpec::new("stats", T::Table, "iterations, times, moved skull vertices, spring tractions and stretches"),
-        ],
-        vec![
-            ParamSpec::float("alpha", ab.alpha, 0.0, 1e6, "N/mm", "stretching α outside the α mask (thesis typical 0.01)"),
-            ParamSpec::float("alpha_in_mask", ab.alpha_in_mask, 0.0, 1e6, "N/mm", "α where alpha_mask is 1 (cartilage: nose, ears)"),
-            ParamSpec::float("beta", ab.beta, 0.0, 1e6, "N·mm", "bending β outside the β mask (thesis typical 0.02)"),
-            ParamSpec::float("beta_in_mask", ab.beta_in_mask, 0.0, 1e6, "N·mm", "β where beta_mask is 1"),
-            ParamSpec::choice("element", "n9star", &["n9star", "n12"], "surface element: reduced cubic N9* (the thesis's) or N12 with edge DOFs"),
-            ParamSpec::int("quadrature_order", d.plate.quadrature_order as i64, 2, 16, "", "Gauss points per direction of the collapsed triangle rule"),
-            ParamSpec::float("force_scale", d.force_scale, 1e-9, 1e9, "", "the thesis's k_c on every spring force (eq. 6.1)"),
-            ParamSpec::float("tolerance", d.tolerance, 1e-15, 0.5, "", "stop a load step when ‖R‖ ≤ tolerance · ‖R₀‖"),
-            ParamSpec::int("max_iterations", d.max_iterations as i64, 1, 10_000, "", "Newton iterations allowed per load step"),
-            ParamSpec::float("relaxation", d.relaxation, 1e-6, 1.0, "", "under-relaxation ω of each update"),
-            ParamSpec::choice("tangent", "full", &["full", "current", "rest"], "spring tangent in the matrix: exact (full), without the negative lateral term (current), or the rest tangent factorised once (rest)"),
-            ParamSpec::bool("linearised_springs", d.linearised_springs, "eq. 6.1 linearised about the rest axes: one linear solve, comparable with the linear trivariate model"),
-            ParamSpec::int("max_halvings", d.max_halvings as i64, 0, 40, "", "step halvings of the backtracking line search"),
-            ParamSpec::int("load_steps", 4, 1, 1000, "", "increments of the bone move (continuation)"),
-            ParamSpec::float("step_tolerance_mm", 1e-9, 0.0, 1e-3, "mm", "also end a load step when the largest Newton update is this small (the round-off floor; counted in stats)"),
-        ],
-    )
-}
-
-fn check_solve(p: &Params) -> Vec<(&'static str, String)> {
-    let mut out = vec![];
-    if let (Ok("rest"), Ok(false)) = (p.str("tangent"), p.bool("linearised_springs")) {
-        if let Ok(n) = p.i64("max_iterations") {
-            if n < 5 {
-                out.push((
-                    "max_iterations",
-                    format!("{n} is too few for the rest tangent's linear convergence; give ≥ 5"),
-                ));
-            }
-        }
-    }
-    out
+    inputs
 }
 
 /// The bone displacement per skull vertex from the masked regions (later wins).
@@ -289,10 +235,9 @@ fn same_grid(a: &HeightField, b: &HeightField) -> bool {
         == (b.n_phi, b.n_z, b.phi0_rad, b.dphi_rad, b.z0_mm, b.dz_mm)
 }
 
-fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_solve(ctx: &Ctx<'_>, p: &SolveBivariateParams) -> Result<Outputs, NodeError> {
     let springs: &SpringMesh = ctx.input("springs")?;
     let skin: &TriMesh = ctx.input("skin")?;
-    let p = &ctx.params;
     if skin.positions != springs.skin_mm {
         return Err(NodeError::Other(format!(
             "the skin mesh ({} vertices) is not the one the springs were built on ({} skin vertices): connect the same mesh to SpringMesh.skin and here",
@@ -305,12 +250,7 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             "the skin mesh has no (φ, z) chart: take it from RangeScan.face_mesh, Decimate or CropMesh".into(),
         )
     })?;
-    let abp = AlphaBetaMaskParams {
-        alpha: p.f64("alpha")?,
-        alpha_in_mask: p.f64("alpha_in_mask")?,
-        beta: p.f64("beta")?,
-        beta_in_mask: p.f64("beta_in_mask")?,
-    };
+    let abp = p.mask_params();
     let (am, bm) = (ctx.input_opt::<HeightField>("alpha_mask")?, ctx.input_opt::<HeightField>("beta_mask")?);
     if let (Some(a), Some(b)) = (am, bm) {
         if !same_grid(a, b) {
@@ -330,29 +270,11 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         }
     };
     let (bone, n_moved) = bone_moves(ctx, &springs.skull_mm)?;
-    let bp = BivariateParams {
-        plate: PlateMembraneParams {
-            element: if p.str("element")? == "n12" { SurfaceElement::N12 } else { SurfaceElement::N9Star },
-            quadrature_order: p.usize("quadrature_order")?,
-        },
-        force_scale: p.f64("force_scale")?,
-        tolerance: p.f64("tolerance")?,
-        max_iterations: p.usize("max_iterations")?,
-        relaxation: p.f64("relaxation")?,
-        tangent: match p.str("tangent")? {
-            "rest" => Tangent::Rest,
-            "current" => Tangent::Current,
-            _ => Tangent::Full,
-        },
-        linearised_springs: p.bool("linearised_springs")?,
-        max_halvings: p.usize("max_halvings")?,
-        load_steps: p.usize("load_steps")?,
-        step_tolerance_mm: p.f64("step_tolerance_mm")?,
-    };
+    let bp = p.solver_params();
     (ctx.progress)(0.05, "assembling and iterating");
     let t0 = Instant::now();
     let sol = checked(solve_bivariate(skin, springs, &bone, &alpha_beta, &[], &bp))?;
-    let solve_s = t0.elapsed().as_secs_f64();
+    ctx.stat("solve", t0.elapsed().as_secs_f64(), "s");
 
     let mut moved = skin.clone();
     for (x, d) in moved.positions.iter_mut().zip(&sol.displacement_mm) {
@@ -375,7 +297,6 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         ("iterations", sol.iterations as f64),
         ("final_relative_residual", *sol.residual_history.last().unwrap_or(&0.0)),
         ("steps_stopped_on_update", sol.stopped_on_update.len() as f64),
-        ("solve_s", solve_s),
         ("max_displacement_mm", sol.displacement_mm.iter().map(mag).fold(0.0, f64::max)),
         ("max_traction_n_per_mm2", sol.forces.max_traction_n_per_mm2),
         ("mean_traction_n_per_mm2", sol.forces.mean_traction_n_per_mm2),
@@ -395,32 +316,6 @@ fn run_solve(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     ]))
 }
 
-fn compare_spec() -> NodeSpec {
-    spec(
-        "CompareFields",
-        "Two displacement fields side by side at landmarks (nearest field point of each, as SampleField): e.g. the bivariate and the trivariate prediction of one surgery. Per landmark: both displacements, their anterior components (−y, LPS), and the magnitude of their difference.",
-        vec![
-            PortSpec::new("a", T::VectorField, "first field, e.g. SolveBivariate.displacement"),
-            PortSpec::new("b", T::VectorField, "second field, e.g. SolveElastic.displacement"),
-            PortSpec::new("landmarks", T::Landmarks, "where to read them"),
-        ],
-        vec![PortSpec::new("table", T::Table, "per landmark: a and b displacement, anterior components, |a − b|")],
-        vec![
-            ParamSpec { name: "names", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec![])), unit: "", doc: "landmarks to read (empty = all)" },
-            ParamSpec { name: "labels", kind: ParamKind::Strs(None), default: Some(PValue::Strs(vec!["a".into(), "b".into()])), unit: "", doc: "column prefixes for the two fields, e.g. [\"bivariate\", \"trivariate\"]" },
-        ],
-    )
-}
-
-fn check_compare(p: &Params) -> Vec<(&'static str, String)> {
-    match p.strs("labels") {
-        Ok(l) if l.len() != 2 || l[0] == l[1] || l.iter().any(String::is_empty) => {
-            vec![("labels", format!("{l:?}: give two different, non-empty labels"))]
-        }
-        _ => vec![],
-    }
-}
-
 /// The vector of `f` at its point nearest `q`, and that distance.
 fn nearest(f: &VectorField, q: [f64; 3], port: &str) -> Result<([f64; 3], f64), NodeError> {
     f.positions_mm
@@ -432,11 +327,10 @@ fn nearest(f: &VectorField, q: [f64; 3], port: &str) -> Result<([f64; 3], f64), 
         .ok_or_else(|| NodeError::Other(format!("field `{port}` has no points")))
 }
 
-fn run_compare(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_compare(ctx: &Ctx<'_>, p: &CompareFieldsParams) -> Result<Outputs, NodeError> {
     let (a, b): (&VectorField, &VectorField) = (ctx.input("a")?, ctx.input("b")?);
     let l: &Landmarks = ctx.input("landmarks")?;
-    let names = ctx.params.strs("names")?;
-    let labels = ctx.params.strs("labels")?;
+    let (names, labels) = (&p.names, &p.labels);
     let (la, lb) = (&labels[0], &labels[1]);
     let cols: Vec<String> = ["ux_mm", "uy_mm", "uz_mm", "anterior_mm", "distance_mm"]
         .iter()

@@ -2,19 +2,16 @@
 //! linearised spring + plate–membrane system, one solve per FACS action unit, as a FieldBasis
 //! that `Superpose` turns into expressions (also on a SolveBivariate prediction).
 
-use super::fn_node::{checked, FnNode};
+use super::fn_node::checked;
 use super::Catalog;
-use crate::node::{outputs, CachePolicy, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{canon_ron, PValue, ParamKind, ParamSpec};
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
-use faceflow_nodes::bivariate::{AlphaBeta, BivariateParams, LinearBivariate, SpringMesh};
+use faceflow_nodes::bivariate::{AlphaBeta, BivariateActionUnitBasisParams, LinearBivariate, SpringMesh};
 use faceflow_nodes::expression::default_set::phantom_muscles;
-use faceflow_nodes::expression::facs::{default_facs, FacsTable};
 use faceflow_nodes::expression::force::{SinePower, SkinSurface};
 use faceflow_nodes::expression::jaw::JawRotation;
 use faceflow_nodes::expression::muscles::MuscleSet;
 use faceflow_nodes::expression::superpose::FieldBasis;
-use faceflow_nodes::fem::plate::{PlateMembraneParams, SurfaceElement};
 use faceflow_nodes::surgery::{mask_of_heightfield, nodes_in_mask};
 use faceflow_nodes::{Cell, HeightField, Landmarks, Table, TriMesh};
 use std::collections::BTreeMap;
@@ -24,58 +21,33 @@ use std::time::Instant;
 const N_PER_MM2_PER_PA: f64 = 1e-6;
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(basis_spec(), run_basis));
+    c.register(
+        Kind::new(
+            "BivariateActionUnitBasis",
+            "bivariate",
+            "One displacement field per FACS action unit on the bivariate model (§19.8 with eqs. 7.1–7.9): each unit's muscle tractions (the muscles' Pa at activation 1, linear over the skin triangles) load the plate–membrane skin held by the springs linearised about their rest axes, and jaw units (jaw_deg > 0) rotate the `jaw` skull vertices about the condylar axis (condyle_l/condyle_r landmarks), whose springs pull the skin along. The system (K ⊗ I₃ + L T₀) is assembled and factorised once, each unit is one solve, so fields superpose exactly. Jaw units are skipped when `jaw` is not connected. The basis feeds Superpose (base face: the rest skin, or SolveBivariate.skin for the post-operative face).",
+            vec![
+                PortSpec::new("springs", T::SpringMesh, "the springs (SpringMesh.springs)"),
+                PortSpec::new("skin", T::TriMesh, "the skin the springs were built on, with its (φ, z) chart"),
+                PortSpec::optional("landmarks", T::Landmarks, "condyle_l/r for jaw units; the phantom landmarks for the default muscles"),
+                PortSpec::optional("grid", T::HeightField, "the skull height field the jaw mask is on (RangeScan.skull)"),
+                PortSpec::optional("jaw", T::HeightField, "mandible mask on `grid` (e.g. PhantomMasks.bsso)"),
+            ],
+            vec![
+                PortSpec::new("basis", T::FieldBasis, "one field per action unit over the skin vertices, mm"),
+                PortSpec::new("stats", T::Table, "per unit: max and mean skin displacement (factorise and solve times: run statistics)"),
+            ],
+            run_basis,
+        )
+        .version(2)
+        .weight(2),
+    );
 }
 
-fn basis_spec() -> NodeSpec {
-    let d = BivariateParams::default();
-    NodeSpec {
-        kind: "BivariateActionUnitBasis",
-        category: "bivariate",
-        doc: "One displacement field per FACS action unit on the bivariate model (§19.8 with eqs. 7.1–7.9): each unit's muscle tractions (the muscles' Pa at activation 1, linear over the skin triangles) load the plate–membrane skin held by the springs linearised about their rest axes, and jaw units (jaw_deg > 0) rotate the `jaw` skull vertices about the condylar axis (condyle_l/condyle_r landmarks), whose springs pull the skin along. The system (K ⊗ I₃ + L T₀) is assembled and factorised once, each unit is one solve, so fields superpose exactly. Jaw units are skipped when `jaw` is not connected. The basis feeds Superpose (base face: the rest skin, or SolveBivariate.skin for the post-operative face).",
-        version: 1,
-        inputs: vec![
-            PortSpec::new("springs", T::SpringMesh, "the springs (SpringMesh.springs)"),
-            PortSpec::new("skin", T::TriMesh, "the skin the springs were built on, with its (φ, z) chart"),
-            PortSpec::optional("landmarks", T::Landmarks, "condyle_l/r for jaw units; the phantom landmarks for the default muscles"),
-            PortSpec::optional("grid", T::HeightField, "the skull height field the jaw mask is on (RangeScan.skull)"),
-            PortSpec::optional("jaw", T::HeightField, "mandible mask on `grid` (e.g. PhantomMasks.bsso)"),
-        ],
-        outputs: vec![
-            PortSpec::new("basis", T::FieldBasis, "one field per action unit over the skin vertices, mm"),
-            PortSpec::new("stats", T::Table, "per unit: max and mean skin displacement; factorise and solve times"),
-        ],
-        params: vec![
-            ParamSpec {
-                name: "muscles",
-                kind: ParamKind::Record { type_name: "MuscleSet", canon: canon_ron::<MuscleSet> },
-                default: Some(PValue::Record("(muscles: [])".into())),
-                unit: "",
-                doc: "muscle file (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default muscles from `landmarks`",
-            },
-            ParamSpec {
-                name: "facs",
-                kind: ParamKind::Record { type_name: "FacsTable", canon: canon_ron::<FacsTable> },
-                default: Some(PValue::Record(ron::to_string(&default_facs()).expect("the default FACS table serialises"))),
-                unit: "",
-                doc: "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation}, jaw_deg)]); default Table 7.1",
-            },
-            ParamSpec::float("alpha", 0.01, 0.0, 1e6, "N/mm", "stretching α of the skin (thesis typical 0.01)"),
-            ParamSpec::float("beta", 0.02, 0.0, 1e6, "N·mm", "bending β of the skin (thesis typical 0.02)"),
-            ParamSpec::choice("element", "n9star", &["n9star", "n12"], "surface element"),
-            ParamSpec::int("quadrature_order", d.plate.quadrature_order as i64, 2, 16, "", "Gauss points per direction"),
-            ParamSpec::float("force_scale", d.force_scale, 1e-9, 1e9, "", "the thesis's k_c on the spring forces"),
-        ],
-        weight: 2,
-        cache: CachePolicy::Default,
-    }
-}
-
-fn muscle_set(ctx: &Ctx<'_>) -> Result<MuscleSet, NodeError> {
-    let set: MuscleSet = ctx.params.record("muscles")?;
+fn muscle_set(ctx: &Ctx<'_>, set: &MuscleSet) -> Result<MuscleSet, NodeError> {
     if !set.muscles.is_empty() {
         checked(set.validate())?;
-        return Ok(set);
+        return Ok(set.clone());
     }
     let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| {
         NodeError::Other(
@@ -107,36 +79,31 @@ fn jaw_move(ctx: &Ctx<'_>, springs: &SpringMesh, deg: f64) -> Result<Vec<[f64; 3
     Ok(u)
 }
 
-fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_basis(ctx: &Ctx<'_>, p: &BivariateActionUnitBasisParams) -> Result<Outputs, NodeError> {
     let springs: &SpringMesh = ctx.input("springs")?;
     let skin: &TriMesh = ctx.input("skin")?;
-    let p = &ctx.params;
     if skin.positions != springs.skin_mm {
         return Err(NodeError::Other(
             "the skin mesh is not the one the springs were built on: connect the same mesh to SpringMesh.skin and here"
                 .into(),
         ));
     }
-    let facs: FacsTable = p.record("facs")?;
+    let facs = &p.facs;
     checked(facs.validate())?;
-    let muscles =
-        if facs.action_units.iter().any(|a| !a.muscles.is_empty()) { muscle_set(ctx)? } else { MuscleSet::default() };
+    let muscles = if facs.action_units.iter().any(|a| !a.muscles.is_empty()) {
+        muscle_set(ctx, &p.muscles)?
+    } else {
+        MuscleSet::default()
+    };
     checked(facs.check_muscles(&muscles))?;
     let jaw_connected = ctx.input_opt::<HeightField>("jaw")?.is_some();
 
-    let bp = BivariateParams {
-        plate: PlateMembraneParams {
-            element: if p.str("element")? == "n12" { SurfaceElement::N12 } else { SurfaceElement::N9Star },
-            quadrature_order: p.usize("quadrature_order")?,
-        },
-        force_scale: p.f64("force_scale")?,
-        ..Default::default()
-    };
-    let ab = AlphaBeta::uniform(skin.n_triangles(), p.f64("alpha")?, p.f64("beta")?);
+    let bp = p.solver_params();
+    let ab = AlphaBeta::uniform(skin.n_triangles(), p.alpha, p.beta);
     (ctx.progress)(0.1, "assembling and factorising");
     let t0 = Instant::now();
     let model = checked(LinearBivariate::new(skin, springs, &ab, &[], &bp))?;
-    let factor_s = t0.elapsed().as_secs_f64();
+    ctx.stat("factorise", t0.elapsed().as_secs_f64(), "s");
 
     let surface =
         SkinSurface { nodes: vec![], positions_mm: skin.positions.clone(), triangles: skin.triangles.clone() };
@@ -164,7 +131,7 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         fields.push(checked(model.response(&t, &bone))?);
         names.push(au.name.clone());
     }
-    let solve_s = t1.elapsed().as_secs_f64();
+    ctx.stat("solve", t1.elapsed().as_secs_f64(), "s");
     if names.is_empty() {
         return Err(NodeError::Other("no action unit to compute (jaw units need the `jaw` input)".into()));
     }
@@ -177,8 +144,6 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     for s in &skipped {
         t.push(vec![Cell::Text(format!("{s} (skipped: no jaw input)")), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
     }
-    t.push(vec![Cell::Text("assemble_factorise_s".into()), Cell::Num(factor_s), Cell::Num(f64::NAN)]);
-    t.push(vec![Cell::Text("solve_all_s".into()), Cell::Num(solve_s), Cell::Num(f64::NAN)]);
     let basis = FieldBasis {
         names,
         rest_mm: skin.positions.clone(),

@@ -3,18 +3,16 @@
 //! and a picture grid of expressions.
 
 use super::fem::{elastic_params, factorised_model};
-use super::fn_node::{checked, create_parent_dir, FnNode};
+use super::fn_node::{checked, create_parent_dir};
 use super::Catalog;
-use crate::node::{outputs, Ctx, NodeError, NodeSpec, Outputs, PortSpec};
-use crate::param::{canon_ron, PValue, ParamKind, ParamSpec};
+use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T, Scalar};
 use faceflow_nodes::expression::default_set::phantom_muscles;
-use faceflow_nodes::expression::emotions::{default_emotions, EmotionTable};
-use faceflow_nodes::expression::facs::{default_facs, FacsTable};
+use faceflow_nodes::expression::facs::ActionUnitBasisParams;
 use faceflow_nodes::expression::force::SkinSurface;
 use faceflow_nodes::expression::jaw::JawRotation;
-use faceflow_nodes::expression::muscles::MuscleSet;
-use faceflow_nodes::expression::superpose::{superpose_into, FieldBasis};
+use faceflow_nodes::expression::muscles::{MuscleKind, MuscleSet, MusclesParams};
+use faceflow_nodes::expression::superpose::{superpose_into, ExpressionGridParams, FieldBasis, SuperposeParams};
 use faceflow_nodes::fem::prism_mesh::PrismMesh;
 use faceflow_nodes::render::{self, RenderItem, RenderOptions, View};
 use faceflow_nodes::{Cell, Landmarks, Prescribed, Table, TriMesh};
@@ -22,41 +20,73 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 pub(super) fn register(c: &mut Catalog) {
-    c.register(FnNode::new(muscles_spec(), run_muscles));
-    c.register(FnNode::new(basis_spec(), run_basis));
-    c.register(FnNode::new(superpose_spec(), run_superpose).with_check(check_superpose));
-    c.register(FnNode::new(grid_spec(), run_grid));
-}
-
-fn spec(
-    kind: &'static str,
-    doc: &'static str,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-    params: Vec<ParamSpec>,
-) -> NodeSpec {
-    NodeSpec::new(kind, "expression", doc, inputs, outputs, params)
-}
-
-/// An empty muscle set: "use the phantom's default set from the landmarks".
-const NO_MUSCLES: &str = "(muscles: [])";
-
-fn muscles_param() -> ParamSpec {
-    ParamSpec {
-        name: "muscles",
-        kind: ParamKind::Record { type_name: "MuscleSet", canon: canon_ron::<MuscleSet> },
-        default: Some(PValue::Record(NO_MUSCLES.into())),
-        unit: "",
-        doc: "muscle file MuscleSet(muscles: [(name, kind, skull_mm, skin_mm, width_mm, shape_k, stress_pa)]) (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default 33 muscles placed from the `landmarks` input",
-    }
+    c.register(Kind::new(
+        "Muscles",
+        "expression",
+        "The muscle set (§19.1–19.2): from a muscle file, or the phantom's default 33 muscles placed from its landmarks (mirror symmetric about the mid-sagittal plane). Outputs the fibre ends as landmarks (<muscle>_skull, <muscle>_skin) for viewing and a table; `path` also writes the set as an editable RON muscle file.",
+        vec![PortSpec::optional("landmarks", T::Landmarks, "phantom landmarks (for the default set)")],
+        vec![
+            PortSpec::new("fibres", T::Landmarks, "skull and skin attachment of every muscle (mm)"),
+            PortSpec::new("table", T::Table, "per muscle: kind, length, width, k, traction"),
+        ],
+        run_muscles,
+    ));
+    c.register(
+        Kind::new(
+            "ActionUnitBasis",
+            "expression",
+            "Precomputes one displacement field per FACS action unit (§19.8, eq. 7.11): the muscle forces of each unit (eqs. 7.1–7.9, tractions integrated over the prism tops) as loads, with all nodes of `prescribed` held (their values are ignored: fields are relative to the rest state), and jaw units (jaw_deg > 0) as the rotation u = R x − x of the `jaw` nodes about the axis through the condyle_l/condyle_r landmarks (§19.4). One assembly and factorisation, one multi-RHS solve; the factorisation is shared (in memory) with a SolveElastic on the same mesh and prescribed set with the same formulation, e.g. a surgery's solve (run statistic factorisation_reused, beside the factorise and solve times). Jaw units are skipped when `jaw` is not connected.",
+            vec![
+                PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
+                PortSpec::new("prescribed", T::Prescribed, "the held bone nodes (must include the `jaw` nodes)"),
+                PortSpec::optional("jaw", T::Prescribed, "the mandible's nodes (e.g. PrescribeMasked on PhantomMasks.bsso)"),
+                PortSpec::optional("landmarks", T::Landmarks, "condyle_l/r for the jaw axis; the default muscles' landmarks"),
+            ],
+            vec![
+                PortSpec::new("basis", T::FieldBasis, "one field per action unit over the skin (top) nodes, mm"),
+                PortSpec::new("stats", T::Table, "per unit: max and mean skin displacement, residual (times: run statistics)"),
+            ],
+            run_basis,
+        )
+        .version(3)
+        .weight(2),
+    );
+    c.register(
+        Kind::new(
+            "Superpose",
+            "expression",
+            "An expression by linear superposition (eqs. 7.13–7.15): B' = B + Σ_k w_k U_k over the basis fields, with `weights` per action unit plus, if `emotion` is set, that emotion's units at percent/100 · `intensity` (Table 7.2; units the basis lacks are listed in the table and skipped). B is the basis's rest skin, or the `skin` input with the same vertices in the same order: a base field, e.g. SolveElastic.skin = rest + the surgery's displacement, so the post-operative face smiles (same K, same held nodes: by linearity the sum is the solve of both loads). `face` (the mesh the prism mesh was built from, e.g. a textured scan) lends its uv and vertex colours, matched by rest position, so ExpressionGrid can texture the result. Cost: 3 mult + 3 add per unit per vertex.",
+            vec![
+                PortSpec::new("basis", T::FieldBasis, "precomputed fields (ActionUnitBasis)"),
+                PortSpec::optional("skin", T::TriMesh, "base face B with the basis's vertices (default: the rest skin)"),
+                PortSpec::optional("face", T::TriMesh, "uv / colour donor: a mesh holding every rest vertex of the basis at the same position"),
+            ],
+            vec![
+                PortSpec::new("mesh", T::TriMesh, "the expression, with attribute displacement_mm (|u|, mm)"),
+                PortSpec::new("table", T::Table, "weight per field used, and emotion units the basis lacks"),
+            ],
+            run_superpose,
+        )
+        .version(2),
+    );
+    c.register(
+        Kind::new(
+            "ExpressionGrid",
+            "expression",
+            "A PNG grid of up to six faces (e.g. the six base emotions from Superpose), one view per tile, `columns` tiles per row, in port order a–f. With `texture` every face is textured through its uv (Superpose's `face` input carries a scan's uv over); vertex colours, where present and without texture, replace the skin colour.",
+            GRID_PORTS.iter().map(|&p| PortSpec::optional(p, T::TriMesh, "a face")).collect(),
+            vec![PortSpec::new("pixels", T::Scalar, "pixels written")],
+            run_grid,
+        )
+        .version(2),
+    );
 }
 
 /// The muscle set of a node: its parameter, or the phantom default from the landmarks.
-fn muscle_set(ctx: &Ctx<'_>) -> Result<MuscleSet, NodeError> {
-    let set: MuscleSet = ctx.params.record("muscles")?;
+fn muscle_set(ctx: &Ctx<'_>, set: &MuscleSet) -> Result<MuscleSet, NodeError> {
     if !set.muscles.is_empty() {
         checked(set.validate())?;
-        return Ok(set);
+        return Ok(set.clone());
     }
     let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| {
         NodeError::Other(
@@ -66,21 +96,8 @@ fn muscle_set(ctx: &Ctx<'_>) -> Result<MuscleSet, NodeError> {
     checked(phantom_muscles(lm))
 }
 
-fn muscles_spec() -> NodeSpec {
-    spec(
-        "Muscles",
-        "The muscle set (§19.1–19.2): from a muscle file, or the phantom's default 33 muscles placed from its landmarks (mirror symmetric about the mid-sagittal plane). Outputs the fibre ends as landmarks (<muscle>_skull, <muscle>_skin) for viewing and a table; `path` also writes the set as an editable RON muscle file.",
-        vec![PortSpec::optional("landmarks", T::Landmarks, "phantom landmarks (for the default set)")],
-        vec![
-            PortSpec::new("fibres", T::Landmarks, "skull and skin attachment of every muscle (mm)"),
-            PortSpec::new("table", T::Table, "per muscle: kind, length, width, k, traction"),
-        ],
-        vec![muscles_param(), ParamSpec::string("path", "", "also write the set as a RON muscle file here, relative to the graph (\"\" = don't)")],
-    )
-}
-
-fn run_muscles(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let set = muscle_set(ctx)?;
+fn run_muscles(ctx: &Ctx<'_>, p: &MusclesParams) -> Result<Outputs, NodeError> {
+    let set = muscle_set(ctx, &p.muscles)?;
     let mut fibres = Landmarks::default();
     let mut t = Table::new(&["muscle", "kind", "length_mm", "width_mm", "shape_k", "stress_pa"]);
     for m in &set.muscles {
@@ -88,7 +105,7 @@ fn run_muscles(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         fibres.set(&format!("{}_skin", m.name), m.skin_mm);
         let d: f64 = (0..3).map(|c| (m.skin_mm[c] - m.skull_mm[c]).powi(2)).sum::<f64>().sqrt();
         let kind = match m.kind {
-            faceflow_nodes::expression::muscles::MuscleKind::Linear => "linear",
+            MuscleKind::Linear => "linear",
             _ => "sphincter",
         };
         t.push(vec![
@@ -100,54 +117,20 @@ fn run_muscles(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             Cell::Num(m.stress_pa),
         ]);
     }
-    let path = ctx.params.str("path")?;
-    if !path.is_empty() {
-        let p = ctx.graph_dir.join(path);
-        create_parent_dir(&p)?;
-        std::fs::write(&p, set.to_ron() + "\n").map_err(|e| faceflow_nodes::Error::io(&p, e))?;
+    if let Some(path) = &p.path {
+        create_parent_dir(path)?;
+        std::fs::write(path, set.to_ron() + "\n").map_err(|e| faceflow_nodes::Error::io(path, e))?;
     }
     Ok(outputs([("fibres", Data::Landmarks(fibres)), ("table", Data::Table(t))]))
 }
 
-fn basis_spec() -> NodeSpec {
-    NodeSpec {
-        weight: 2,
-        version: 2,
-        ..spec(
-            "ActionUnitBasis",
-            "Precomputes one displacement field per FACS action unit (§19.8, eq. 7.11): the muscle forces of each unit (eqs. 7.1–7.9, tractions integrated over the prism tops) as loads, with all nodes of `prescribed` held (their values are ignored: fields are relative to the rest state), and jaw units (jaw_deg > 0) as the rotation u = R x − x of the `jaw` nodes about the axis through the condyle_l/condyle_r landmarks (§19.4). One assembly and factorisation, one multi-RHS solve; the factorisation is shared (in memory) with a SolveElastic on the same mesh and prescribed set with the same formulation, e.g. a surgery's solve (stats: factorisation_reused). Jaw units are skipped when `jaw` is not connected.",
-            vec![
-                PortSpec::new("mesh", T::PrismMesh, "the prism mesh (PrismsFromScan)"),
-                PortSpec::new("prescribed", T::Prescribed, "the held bone nodes (must include the `jaw` nodes)"),
-                PortSpec::optional("jaw", T::Prescribed, "the mandible's nodes (e.g. PrescribeMasked on PhantomMasks.bsso)"),
-                PortSpec::optional("landmarks", T::Landmarks, "condyle_l/r for the jaw axis; the default muscles' landmarks"),
-            ],
-            vec![
-                PortSpec::new("basis", T::FieldBasis, "one field per action unit over the skin (top) nodes, mm"),
-                PortSpec::new("stats", T::Table, "per unit: max and mean skin displacement; factorise and solve times"),
-            ],
-            vec![
-                muscles_param(),
-                ParamSpec {
-                    name: "facs",
-                    kind: ParamKind::Record { type_name: "FacsTable", canon: canon_ron::<FacsTable> },
-                    default: Some(PValue::Record(ron::to_string(&default_facs()).expect("the default FACS table serialises"))),
-                    unit: "",
-                    doc: "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation 0..1}, jaw_deg 0..45)]); default: Table 7.1 over the default muscles, with jaw_drop (AU26, 5°) and mouth_stretch (AU27, 12°)",
-                },
-                ParamSpec::choice("formulation", "displacement", &["displacement", "mixed"], "displacement-only (Cholesky, ν < 0.5) or mixed u–p (LU, up to ν = 0.5)"),
-            ],
-        )
-    }
-}
-
-fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_basis(ctx: &Ctx<'_>, p: &ActionUnitBasisParams) -> Result<Outputs, NodeError> {
     let mesh: &PrismMesh = ctx.input("mesh")?;
     let pres: &Prescribed = ctx.input("prescribed")?;
-    let facs: FacsTable = ctx.params.record("facs")?;
+    let facs = &p.facs;
     checked(facs.validate())?;
     let needs_muscles = facs.action_units.iter().any(|a| !a.muscles.is_empty());
-    let muscles = if needs_muscles { muscle_set(ctx)? } else { MuscleSet::default() };
+    let muscles = if needs_muscles { muscle_set(ctx, &p.muscles)? } else { MuscleSet::default() };
     checked(facs.check_muscles(&muscles))?;
     if pres.components.is_empty() {
         return Err(NodeError::Other(
@@ -221,13 +204,17 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     }
     // The same parameters as a SolveElastic on this mesh and prescribed set (direct solver), so
     // both find one factorisation in the in-memory model cache.
-    let params = elastic_params(ctx.params.str("formulation")?, ctx.params.str("solver").unwrap_or("direct"));
+    let params = elastic_params(&p.formulation, "direct");
     let (model, reused, factor_s) = factorised_model(ctx, mesh, &dofs, &params, &[])?;
+    if !reused {
+        ctx.stat("factorise", factor_s, "s");
+    }
+    ctx.stat("factorisation_reused", f64::from(u8::from(reused)), "");
     (ctx.progress)(0.7, "solving all action units");
     let t1 = Instant::now();
     let refs: Vec<(&[f64], &[[f64; 3]])> = cases.iter().map(|(v, f)| (v.as_slice(), f.as_slice())).collect();
     let sols = checked(model.solve_many_with_forces(&refs))?;
-    let solve_s = t1.elapsed().as_secs_f64();
+    ctx.stat("solve", t1.elapsed().as_secs_f64(), "s");
 
     let mut displacements_mm = Vec::with_capacity(3 * skin.nodes.len() * names.len());
     let mut t = Table::new(&["field", "max_mm", "mean_mm", "residual_n"]);
@@ -255,19 +242,6 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
             Cell::Num(f64::NAN),
         ]);
     }
-    t.push(vec![
-        Cell::Text("assemble_factorise_s".into()),
-        Cell::Num(if reused { 0.0 } else { factor_s }),
-        Cell::Num(f64::NAN),
-        Cell::Num(f64::NAN),
-    ]);
-    t.push(vec![
-        Cell::Text("factorisation_reused".into()),
-        Cell::Num(f64::from(u8::from(reused))),
-        Cell::Num(f64::NAN),
-        Cell::Num(f64::NAN),
-    ]);
-    t.push(vec![Cell::Text("solve_all_s".into()), Cell::Num(solve_s), Cell::Num(f64::NAN), Cell::Num(f64::NAN)]);
     let basis = FieldBasis {
         names,
         rest_mm: skin.positions_mm,
@@ -277,40 +251,6 @@ fn run_basis(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     };
     checked(basis.validate())?;
     Ok(outputs([("basis", Data::FieldBasis(basis)), ("stats", Data::Table(t))]))
-}
-
-fn superpose_spec() -> NodeSpec {
-    NodeSpec { version: 2, ..spec(
-        "Superpose",
-        "An expression by linear superposition (eqs. 7.13–7.15): B' = B + Σ_k w_k U_k over the basis fields, with `weights` per action unit plus, if `emotion` is set, that emotion's units at percent/100 · `intensity` (Table 7.2; units the basis lacks are listed in the table and skipped). B is the basis's rest skin, or the `skin` input with the same vertices in the same order: a base field, e.g. SolveElastic.skin = rest + the surgery's displacement, so the post-operative face smiles (same K, same held nodes: by linearity the sum is the solve of both loads). `face` (the mesh the prism mesh was built from, e.g. a textured scan) lends its uv and vertex colours, matched by rest position, so ExpressionGrid can texture the result. Cost: 3 mult + 3 add per unit per vertex.",
-        vec![
-            PortSpec::new("basis", T::FieldBasis, "precomputed fields (ActionUnitBasis)"),
-            PortSpec::optional("skin", T::TriMesh, "base face B with the basis's vertices (default: the rest skin)"),
-            PortSpec::optional("face", T::TriMesh, "uv / colour donor: a mesh holding every rest vertex of the basis at the same position"),
-        ],
-        vec![
-            PortSpec::new("mesh", T::TriMesh, "the expression, with attribute displacement_mm (|u|, mm)"),
-            PortSpec::new("table", T::Table, "weight per field used, and emotion units the basis lacks"),
-        ],
-        vec![
-            ParamSpec {
-                name: "weights",
-                kind: ParamKind::Record { type_name: "{field: weight}", canon: canon_ron::<BTreeMap<String, f64>> },
-                default: Some(PValue::Record("{}".into())),
-                unit: "",
-                doc: "weight per basis field (e.g. { \"lip_corner_puller\": 0.7 }); dimensionless, any finite value (1 = the unit as precomputed)",
-            },
-            ParamSpec::string("emotion", "", "base emotion to add: a name in `emotions` (default table: surprise, fear, anger, disgust, sadness, happiness); \"\" = none"),
-            ParamSpec::float("intensity", 1.0, 0.0, 2.0, "", "scale of the emotion's Table 7.2 activations"),
-            ParamSpec {
-                name: "emotions",
-                kind: ParamKind::Record { type_name: "EmotionTable", canon: canon_ron::<EmotionTable> },
-                default: Some(PValue::Record(ron::to_string(&default_emotions()).expect("the default emotions serialise"))),
-                unit: "",
-                doc: "EmotionTable(emotions: [(name, action_units: {unit: percent 0..100})]); default: Table 7.2 as recoverable",
-            },
-        ],
-    ) }
 }
 
 /// Gives `mesh` (over the basis's vertices) the uv and colours of `face` at the basis's rest
@@ -337,33 +277,16 @@ fn take_appearance(mesh: &mut TriMesh, face: &TriMesh, basis: &FieldBasis) -> Re
     Ok(())
 }
 
-fn check_superpose(p: &crate::param::Params) -> Vec<(&'static str, String)> {
-    let mut out = vec![];
-    if let Ok(w) = p.record::<BTreeMap<String, f64>>("weights") {
-        if let Some((k, v)) = w.iter().find(|(_, v)| !v.is_finite()) {
-            out.push(("weights", format!("weight of `{k}` is {v}; give a finite number")));
-        }
-    }
-    if let (Ok(t), Ok(e)) = (p.record::<EmotionTable>("emotions"), p.str("emotion")) {
-        if let Err(err) = t.validate() {
-            out.push(("emotions", err.to_string()));
-        } else if !e.is_empty() && t.get(e).is_none() {
-            out.push(("emotion", format!("`{e}` is not in the emotion table (it has: {})", t.names().join(", "))));
-        }
-    }
-    out
-}
-
-fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
+fn run_superpose(ctx: &Ctx<'_>, p: &SuperposeParams) -> Result<Outputs, NodeError> {
     let basis: &FieldBasis = ctx.input("basis")?;
     checked(basis.validate())?;
-    let mut pairs: Vec<(String, f64)> = ctx.params.record::<BTreeMap<String, f64>>("weights")?.into_iter().collect();
-    let emotion = ctx.params.str("emotion")?;
+    let mut pairs: Vec<(String, f64)> = p.weights.iter().map(|(k, v)| (k.clone(), *v)).collect();
+    let emotion = &p.emotion;
     let mut missing = vec![];
     if !emotion.is_empty() {
-        let table: EmotionTable = ctx.params.record("emotions")?;
-        let e = table.get(emotion).ok_or_else(|| NodeError::Other(format!("no emotion `{emotion}` in the table")))?;
-        let w = e.weights(&basis.names, ctx.params.f64("intensity")?);
+        let e =
+            p.emotions.get(emotion).ok_or_else(|| NodeError::Other(format!("no emotion `{emotion}` in the table")))?;
+        let w = e.weights(&basis.names, p.intensity);
         pairs.extend(w.weights);
         missing = w.missing;
     }
@@ -403,30 +326,14 @@ fn run_superpose(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
 
 const GRID_PORTS: [&str; 6] = ["a", "b", "c", "d", "e", "f"];
 
-fn grid_spec() -> NodeSpec {
-    NodeSpec { version: 2, ..spec(
-        "ExpressionGrid",
-        "A PNG grid of up to six faces (e.g. the six base emotions from Superpose), one view per tile, `columns` tiles per row, in port order a–f. With `texture` every face is textured through its uv (Superpose's `face` input carries a scan's uv over); vertex colours, where present and without texture, replace the skin colour.",
-        GRID_PORTS.iter().map(|&p| PortSpec::optional(p, T::TriMesh, "a face")).collect(),
-        vec![PortSpec::new("pixels", T::Scalar, "pixels written")],
-        vec![
-            ParamSpec::out_path("path", "out/expressions.png", "output PNG"),
-            ParamSpec::choice("view", "front", &["front", "left", "right", "top"], "camera of every tile"),
-            ParamSpec::int("width_px", 320, 16, 4096, "px", "width (and height) of each tile"),
-            ParamSpec::int("columns", 3, 1, 6, "", "tiles per row"),
-            ParamSpec::string("texture", "", "PNG textured onto every face through its uv, relative to the graph file (\"\" = none)"),
-        ],
-    ) }
-}
-
-fn run_grid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
-    let p = &ctx.params;
-    let width = p.usize("width_px")? as u32;
-    let view = checked(View::from_name(p.str("view")?))?;
+fn run_grid(ctx: &Ctx<'_>, p: &ExpressionGridParams) -> Result<Outputs, NodeError> {
+    let width = p.width_px;
+    let view = checked(View::from_name(&p.view))?;
     let opts = RenderOptions { background: [40, 42, 48], ..Default::default() };
-    let tex_name = p.str("texture")?;
-    let texture =
-        if tex_name.is_empty() { None } else { Some(checked(render::read_image(&ctx.graph_dir.join(tex_name)))?) };
+    let texture = match &p.texture {
+        Some(path) => Some(checked(render::read_image(path))?),
+        None => None,
+    };
     let mut tiles = vec![];
     for port in GRID_PORTS {
         if let Some(mesh) = ctx.input_opt::<TriMesh>(port)? {
@@ -445,7 +352,7 @@ fn run_grid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
     if tiles.is_empty() {
         return Err(NodeError::Other("connect at least one face (inputs a–f)".into()));
     }
-    let cols = p.usize("columns")?.min(tiles.len());
+    let cols = p.columns.min(tiles.len());
     let rows: Vec<_> = tiles.chunks(cols).map(|r| render::hconcat(r, opts.background)).collect();
     let (w, h) = (rows.iter().map(|r| r.width()).max().unwrap_or(1), rows.iter().map(|r| r.height()).sum::<u32>());
     let bg = image::Rgb(opts.background);
@@ -455,8 +362,7 @@ fn run_grid(ctx: &Ctx<'_>) -> Result<Outputs, NodeError> {
         image::imageops::replace(&mut img, r, 0, y0 as i64);
         y0 += r.height();
     }
-    let path = p.path("path")?;
-    create_parent_dir(path)?;
-    checked(render::write_png(&img, path))?;
+    create_parent_dir(&p.path)?;
+    checked(render::write_png(&img, &p.path))?;
     Ok(outputs([("pixels", Data::Scalar(Scalar { value: w as f64 * h as f64, unit: "pixels".into() }))]))
 }

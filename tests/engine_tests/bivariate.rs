@@ -113,6 +113,11 @@ fn bivariate_graph_converges_follows_a_uniform_translation_matches_trivariate_an
     let res = table(&engine, &r, "bivariate", "residuals");
     let stats = table(&engine, &r, "bivariate", "stats");
     let steps = stat(&stats, "load_steps") as usize;
+    // Timings are run statistics, not rows of the hashed table.
+    assert!(stats.rows.iter().all(|row| !matches!(&row[0], Cell::Text(n) if n.ends_with("_s"))), "{stats:?}");
+    for node in ["bivariate", "expressions"] {
+        assert!(r.stats[node].iter().any(|s| s.name == "solve" && s.unit == "s"), "{node}: {:?}", r.stats[node]);
+    }
     let history: Vec<(usize, f64)> = res.rows.iter().map(|row| (num(&row[0]) as usize, num(&row[2]))).collect();
     eprintln!("bivariate residuals (load step, ‖R‖/‖R₀‖): {history:?}");
     for step in 1..=steps {

@@ -55,6 +55,11 @@ fn superposed_action_units_equal_the_direct_solve_and_a_weight_edit_reruns_only_
     assert!(r1.ok(), "{:?}", r1.failures());
     let basis = basis_of(&engine, &r1);
     let Data::TriMesh(mix) = &*output(&engine, &r1, "mix", "mesh") else { panic!("not a mesh") };
+    // Timings and the reuse flag are run statistics, not rows of the hashed stats table.
+    let Data::Table(stats) = &*output(&engine, &r1, "basis", "stats") else { panic!("not a table") };
+    assert_eq!(stats.rows.len(), 2, "one row per action unit: {stats:?}");
+    let run_stats: Vec<&str> = r1.stats["basis"].iter().map(|s| s.name.as_str()).collect();
+    assert!(run_stats.contains(&"solve") && run_stats.contains(&"factorisation_reused"), "{run_stats:?}");
 
     // Direct solve of K u = 0.6 F_l + 0.3 F_r on the same mesh and held set (eq. 7.12).
     let mesh = cylinder_shell(&CylinderShellParams {
@@ -316,10 +321,18 @@ fn the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
     assert_eq!(smile.uv.as_ref().map(Vec::len), Some(b.n_vertices()));
 }
 
-fn stat(engine: &Engine, r: &RunReport, node: &str, row: &str) -> f64 {
+/// Whether `node` found its factorisation in the model cache (1) or built it (0): its run
+/// statistic `factorisation_reused`, or, for a kind that still reports it in its `stats` table,
+/// that row.
+fn factorisation_reused(engine: &Engine, r: &RunReport, node: &str) -> f64 {
+    if let Some(s) = r.stats.get(node).and_then(|s| s.iter().find(|s| s.name == "factorisation_reused")) {
+        return s.value;
+    }
     let Data::Table(t) = &*output(engine, r, node, "stats") else { panic!("not a table") };
     let text = t.to_markdown();
-    let line = text.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap_or_else(|| panic!("no row {row}"));
+    let row = "factorisation_reused";
+    let line =
+        text.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap_or_else(|| panic!("no {row} of {node}"));
     line.split('|').nth(2).unwrap().trim().parse().unwrap()
 }
 
@@ -349,8 +362,7 @@ fn superpose_on_a_base_skin_equals_the_solve_of_the_bone_move_and_the_muscles_to
     assert!(r.ok(), "{:?}", r.failures());
     // One factorisation for both: whichever ran second found it in the model cache. (E = 151.5 Pa
     // keeps this model's key apart from the other tests' shells in this process.)
-    let reused =
-        stat(&engine, &r, "solve", "factorisation_reused") + stat(&engine, &r, "basis", "factorisation_reused");
+    let reused = factorisation_reused(&engine, &r, "solve") + factorisation_reused(&engine, &r, "basis");
     assert_eq!(reused, 1.0, "solve and basis should share one factorisation");
 
     let b = basis_of(&engine, &r);

@@ -11,11 +11,86 @@
 //! so one LU of `A₀` serves every right-hand side, and responses superpose exactly.
 
 use super::loads::{spring_forces_linearised, spring_tangents, surface_loads};
+use super::solve::ELEMENT_NAMES;
 use super::solve::{plate_system, system_matrix, BivariateParams, PlateSystem};
 use super::springs::SpringMesh;
 use super::surface::AlphaBeta;
+use crate::decl::{Declared, Field};
+use crate::expression::facs::{default_facs, FacsTable};
+use crate::expression::muscles::MuscleSet;
+use crate::fem::plate::{PlateMembraneParams, SurfaceElement};
 use crate::fem::sparse::{DirichletSystem, Factorization, FactorizationKind};
 use crate::{Error, Result, TriMesh};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the action-unit basis on the bivariate model: muscles, action units, the
+/// skin's uniform α and β, and the surface element.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BivariateActionUnitBasisParams {
+    /// The muscle set; empty means the phantom's default muscles from the landmarks.
+    pub muscles: MuscleSet,
+    /// The action units. Default [`default_facs`] (Table 7.1).
+    pub facs: FacsTable,
+    /// Stretching α of the skin, N/mm. Default 0.01.
+    pub alpha: f64,
+    /// Bending β of the skin, N·mm. Default 0.02.
+    pub beta: f64,
+    /// Surface element. Default N9*.
+    pub element: SurfaceElement,
+    /// Gauss points per direction. Default 5.
+    pub quadrature_order: usize,
+    /// The thesis's k_c on the spring forces. Default 1.
+    pub force_scale: f64,
+}
+
+impl Default for BivariateActionUnitBasisParams {
+    fn default() -> Self {
+        let d = BivariateParams::default();
+        Self {
+            muscles: MuscleSet::default(),
+            facs: default_facs(),
+            alpha: 0.01,
+            beta: 0.02,
+            element: d.plate.element,
+            quadrature_order: d.plate.quadrature_order,
+            force_scale: d.force_scale,
+        }
+    }
+}
+
+impl BivariateActionUnitBasisParams {
+    /// The linear model's parameters (the iteration parameters are unused).
+    pub fn solver_params(&self) -> BivariateParams {
+        BivariateParams {
+            plate: PlateMembraneParams { element: self.element, quadrature_order: self.quadrature_order },
+            force_scale: self.force_scale,
+            ..Default::default()
+        }
+    }
+}
+
+impl Declared for BivariateActionUnitBasisParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::record::<MuscleSet>(
+                "muscles",
+                "MuscleSet",
+                "muscle file (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default muscles from `landmarks`",
+            ),
+            Field::record::<FacsTable>(
+                "facs",
+                "FacsTable",
+                "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation}, jaw_deg)]); default Table 7.1",
+            ),
+            Field::float("alpha", 0.0, 1e6, "N/mm", "stretching α of the skin (thesis typical 0.01)"),
+            Field::float("beta", 0.0, 1e6, "N·mm", "bending β of the skin (thesis typical 0.02)"),
+            Field::choice("element", ELEMENT_NAMES, "surface element"),
+            Field::int("quadrature_order", 2, 16, "", "Gauss points per direction"),
+            Field::float("force_scale", 1e-9, 1e9, "", "the thesis's k_c on the spring forces"),
+        ]
+    }
+}
 
 /// The linearised bivariate system of one skin, springs and α, β, factorised.
 pub struct LinearBivariate {

@@ -18,6 +18,7 @@
 // Negated comparisons deliberately reject NaN; index loops mirror the 3×3 tensor notation.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+mod compare;
 mod linear;
 mod loads;
 mod solve;
@@ -30,17 +31,21 @@ mod tests;
 #[cfg(test)]
 mod tests_compare;
 
-pub use self::linear::LinearBivariate;
+pub use self::compare::CompareFieldsParams;
+pub use self::linear::{BivariateActionUnitBasisParams, LinearBivariate};
 pub use self::loads::{
     load_interpolation, spring_forces, spring_forces_linearised, spring_stretch_mm, spring_tangents,
     spring_tangents_with, surface_loads, turned_over_springs,
 };
-pub use self::solve::{solve_bivariate, BivariateParams, BivariateSolution, SpringForceStats, Tangent};
+pub use self::solve::{
+    solve_bivariate, BivariateParams, BivariateSolution, SolveBivariateParams, SpringForceStats, Tangent,
+};
 pub use self::springs::{
-    build_spring_mesh, build_spring_mesh_uniform, one_rings, Spring, SpringKind, SpringMesh, SpringParams,
-    NO_BONE_ATTRIBUTE,
+    build_spring_mesh, build_spring_mesh_uniform, one_rings, Spring, SpringKind, SpringMesh, SpringMeshParams,
+    SpringParams, NO_BONE_ATTRIBUTE,
 };
 pub use self::stiffness::{
-    series_compliance, stiffness_knots, stiffness_volume_from_ct, SeriesIntegral, StiffnessKnot, RIGID_THRESHOLD_MPA,
+    series_compliance, stiffness_knots, stiffness_volume_from_ct, SeriesIntegral, SpringStiffnessParams, StiffnessKnot,
+    RIGID_THRESHOLD_MPA,
 };
 pub use self::surface::{alpha_beta_from_masks, arc_length_chart, grey_of, AlphaBeta, AlphaBetaMaskParams, ArcChart};

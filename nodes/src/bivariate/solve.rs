@@ -53,8 +53,9 @@ use super::loads::{
     spring_tangents_with, surface_loads, turned_over_springs,
 };
 use super::springs::SpringMesh;
-use super::surface::{arc_length_chart, AlphaBeta};
-use crate::fem::plate::{assemble_plate_membrane, PlateMembraneParams};
+use super::surface::{arc_length_chart, AlphaBeta, AlphaBetaMaskParams};
+use crate::decl::{Declared, Field};
+use crate::fem::plate::{assemble_plate_membrane, PlateMembraneParams, SurfaceElement};
 use crate::fem::sparse::{mat_vec, norm, DirichletSystem, Factorization, FactorizationKind, SparseMatrix};
 use crate::{Error, Result, TriMesh};
 use faer::sparse::{SparseColMat, Triplet};
@@ -93,6 +94,7 @@ pub struct BivariateParams {
 
 /// The spring tangent in the iteration matrix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Tangent {
     /// Rest tangent `k_c Σ c n₀n₀ᵀ`: one factorisation, linear convergence (modified Newton).
     Rest,
@@ -146,6 +148,147 @@ impl BivariateParams {
         }
         if self.max_halvings > 40 {
             return Err(Error::invalid(format!("max_halvings {} must be in 0..=40", self.max_halvings)));
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of the bivariate prediction node: α and β inside and outside their masks, the
+/// element, and the iteration ([`BivariateParams`] with the node's own defaults: the full
+/// tangent, 4 load steps and a 1e-9 mm update floor).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolveBivariateParams {
+    /// Stretching α outside the α mask, N/mm. Default 0.01.
+    pub alpha: f64,
+    /// α where the α mask is 1, N/mm. Default 0.1.
+    pub alpha_in_mask: f64,
+    /// Bending β outside the β mask, N·mm. Default 0.02.
+    pub beta: f64,
+    /// β where the β mask is 1, N·mm. Default 0.2.
+    pub beta_in_mask: f64,
+    /// Surface element. Default N9*.
+    pub element: SurfaceElement,
+    /// Gauss points per direction. Default 5.
+    pub quadrature_order: usize,
+    /// The thesis's k_c on every spring force. Default 1.
+    pub force_scale: f64,
+    /// Relative residual that ends a load step. Default 1e-10.
+    pub tolerance: f64,
+    /// Newton iterations per load step. Default 50.
+    pub max_iterations: usize,
+    /// Under-relaxation ω. Default 1.
+    pub relaxation: f64,
+    /// Spring tangent in the matrix. Default full.
+    pub tangent: Tangent,
+    /// Eq. 6.1 linearised about the rest axes. Default false.
+    pub linearised_springs: bool,
+    /// Backtracking halvings. Default 12.
+    pub max_halvings: usize,
+    /// Increments of the bone move. Default 4.
+    pub load_steps: usize,
+    /// Largest Newton update that also ends a load step, mm. Default 1e-9.
+    pub step_tolerance_mm: f64,
+}
+
+impl Default for SolveBivariateParams {
+    fn default() -> Self {
+        let (ab, d) = (AlphaBetaMaskParams::default(), BivariateParams::default());
+        Self {
+            alpha: ab.alpha,
+            alpha_in_mask: ab.alpha_in_mask,
+            beta: ab.beta,
+            beta_in_mask: ab.beta_in_mask,
+            element: d.plate.element,
+            quadrature_order: d.plate.quadrature_order,
+            force_scale: d.force_scale,
+            tolerance: d.tolerance,
+            max_iterations: d.max_iterations,
+            relaxation: d.relaxation,
+            tangent: Tangent::Full,
+            linearised_springs: d.linearised_springs,
+            max_halvings: d.max_halvings,
+            load_steps: 4,
+            step_tolerance_mm: 1e-9,
+        }
+    }
+}
+
+impl SolveBivariateParams {
+    /// α and β inside and outside the masks.
+    pub fn mask_params(&self) -> AlphaBetaMaskParams {
+        AlphaBetaMaskParams {
+            alpha: self.alpha,
+            alpha_in_mask: self.alpha_in_mask,
+            beta: self.beta,
+            beta_in_mask: self.beta_in_mask,
+        }
+    }
+    /// The solver's parameters.
+    pub fn solver_params(&self) -> BivariateParams {
+        BivariateParams {
+            plate: PlateMembraneParams { element: self.element, quadrature_order: self.quadrature_order },
+            force_scale: self.force_scale,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            relaxation: self.relaxation,
+            tangent: self.tangent,
+            linearised_springs: self.linearised_springs,
+            max_halvings: self.max_halvings,
+            load_steps: self.load_steps,
+            step_tolerance_mm: self.step_tolerance_mm,
+        }
+    }
+}
+
+/// The declared names of [`SurfaceElement`].
+pub const ELEMENT_NAMES: &[&str] = &["n9star", "n12"];
+
+impl Declared for SolveBivariateParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float("alpha", 0.0, 1e6, "N/mm", "stretching α outside the α mask (thesis typical 0.01)"),
+            Field::float("alpha_in_mask", 0.0, 1e6, "N/mm", "α where alpha_mask is 1 (cartilage: nose, ears)"),
+            Field::float("beta", 0.0, 1e6, "N·mm", "bending β outside the β mask (thesis typical 0.02)"),
+            Field::float("beta_in_mask", 0.0, 1e6, "N·mm", "β where beta_mask is 1"),
+            Field::choice(
+                "element",
+                ELEMENT_NAMES,
+                "surface element: reduced cubic N9* (the thesis's) or N12 with edge DOFs",
+            ),
+            Field::int("quadrature_order", 2, 16, "", "Gauss points per direction of the collapsed triangle rule"),
+            Field::float("force_scale", 1e-9, 1e9, "", "the thesis's k_c on every spring force (eq. 6.1)"),
+            Field::float("tolerance", 1e-15, 0.5, "", "stop a load step when ‖R‖ ≤ tolerance · ‖R₀‖"),
+            Field::int("max_iterations", 1, 10_000, "", "Newton iterations allowed per load step"),
+            Field::float("relaxation", 1e-6, 1.0, "", "under-relaxation ω of each update"),
+            Field::choice(
+                "tangent",
+                &["full", "current", "rest"],
+                "spring tangent in the matrix: exact (full), without the negative lateral term (current), or the rest tangent factorised once (rest)",
+            ),
+            Field::bool(
+                "linearised_springs",
+                "eq. 6.1 linearised about the rest axes: one linear solve, comparable with the linear trivariate model",
+            ),
+            Field::int("max_halvings", 0, 40, "", "step halvings of the backtracking line search"),
+            Field::int("load_steps", 1, 1000, "", "increments of the bone move (continuation)"),
+            Field::float(
+                "step_tolerance_mm",
+                0.0,
+                1e-3,
+                "mm",
+                "also end a load step when the largest Newton update is this small (the round-off floor; counted in stats)",
+            ),
+        ]
+    }
+
+    /// The rest tangent converges linearly: it needs at least 5 iterations per step.
+    fn validate(&self) -> Result<()> {
+        if self.tangent == Tangent::Rest && !self.linearised_springs && self.max_iterations < 5 {
+            return Err(Error::invalid(format!(
+                "`max_iterations` = {} is too few for the rest tangent's linear convergence; give ≥ 5",
+                self.max_iterations
+            )));
         }
         Ok(())
     }

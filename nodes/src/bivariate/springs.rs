@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::stiffness::{series_compliance, SeriesIntegral};
+use crate::decl::{Declared, Field};
 use crate::{Error, Result, TriMesh, Volume};
 
 /// Skull-mesh attribute flagging vertices where the radial projection met no bone (> 0.5 = set).
@@ -29,6 +30,81 @@ pub struct SpringParams {
 impl Default for SpringParams {
     fn default() -> Self {
         Self { max_step_voxels: 0.5, strut_springs: true, strut_weight: 1.0, rigid_stiffness_n_per_mm3: 100.0 }
+    }
+}
+
+/// Parameters of the spring-mesh node: [`SpringParams`] plus the uniform modulus used when no
+/// stiffness volume is given.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringMeshParams {
+    /// Uniform tissue modulus when no stiffness volume is connected, MPa. Default 0.12.
+    pub modulus_mpa: f64,
+    /// As [`SpringParams::max_step_voxels`].
+    pub max_step_voxels: f64,
+    /// As [`SpringParams::strut_springs`].
+    pub strut_springs: bool,
+    /// As [`SpringParams::strut_weight`].
+    pub strut_weight: f64,
+    /// As [`SpringParams::rigid_stiffness_n_per_mm3`].
+    pub rigid_stiffness_n_per_mm3: f64,
+}
+
+impl Default for SpringMeshParams {
+    fn default() -> Self {
+        let d = SpringParams::default();
+        Self {
+            modulus_mpa: 0.12,
+            max_step_voxels: d.max_step_voxels,
+            strut_springs: d.strut_springs,
+            strut_weight: d.strut_weight,
+            rigid_stiffness_n_per_mm3: d.rigid_stiffness_n_per_mm3,
+        }
+    }
+}
+
+impl SpringMeshParams {
+    /// The spring builder's parameters.
+    pub fn spring_params(&self) -> SpringParams {
+        SpringParams {
+            max_step_voxels: self.max_step_voxels,
+            strut_springs: self.strut_springs,
+            strut_weight: self.strut_weight,
+            rigid_stiffness_n_per_mm3: self.rigid_stiffness_n_per_mm3,
+        }
+    }
+}
+
+impl Declared for SpringMeshParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::float(
+                "modulus_mpa",
+                1e-9,
+                1e9,
+                "MPa",
+                "uniform tissue modulus when no stiffness volume is connected",
+            ),
+            Field::float(
+                "max_step_voxels",
+                1e-3,
+                0.5,
+                "voxels",
+                "line-integral step, in voxels of the smallest spacing",
+            ),
+            Field::bool(
+                "strut_springs",
+                "add strut springs to the one-ring skull vertices (without them the skin can slide along the skull)",
+            ),
+            Field::float("strut_weight", 0.0, 1e6, "", "factor on every strut spring's stiffness"),
+            Field::float(
+                "rigid_stiffness_n_per_mm3",
+                1e-9,
+                1e11,
+                "N/mm³",
+                "stiffness of a spring with no soft tissue on its path (the thesis's c = ∞)",
+            ),
+        ]
     }
 }
 

@@ -12,8 +12,10 @@
 //! N/mm³: the traction (N/mm² of skin) per mm of spring stretch. A uniform column of length ℓ
 //! gives `c_k = c / ℓ`.
 
-use crate::segmentation::{Segmentation, TissueRole, TissueTable};
+use crate::decl::{Declared, Field};
+use crate::segmentation::{Segmentation, TissueRole, TissueTable, DEFAULT_TISSUE_TABLE_RON};
 use crate::{Error, Result, Volume, VoxelData};
+use serde::{Deserialize, Serialize};
 
 /// Stiffness values at or above this (MPa) mark rigid voxels (bone, metal).
 pub const RIGID_THRESHOLD_MPA: f32 = 1e20;
@@ -27,6 +29,45 @@ pub struct StiffnessKnot {
     pub role: TissueRole,
     /// Soft-tissue modulus c at the centroid, MPa (deformable classes only).
     pub stiffness_mpa: f64,
+}
+
+/// Parameters of the spring-stiffness volume: the tissue table and the unit of its
+/// `spring_stiffness` column.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringStiffnessParams {
+    /// Tissue table with a spring_stiffness column. Default [`DEFAULT_TISSUE_TABLE_RON`] (Table 5.5).
+    pub tissues: TissueTable,
+    /// MPa per unit of the table's spring_stiffness. Default 1e-3 (kPa).
+    pub mpa_per_unit: f64,
+}
+
+impl Default for SpringStiffnessParams {
+    fn default() -> Self {
+        Self {
+            tissues: ron::from_str(DEFAULT_TISSUE_TABLE_RON).expect("the default tissue table parses"),
+            mpa_per_unit: 1e-3,
+        }
+    }
+}
+
+impl Declared for SpringStiffnessParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::record::<TissueTable>(
+                "tissues",
+                "TissueTable",
+                "tissue table with a spring_stiffness column (Table 5.5 by default); usually include(\"tissues.ron\")",
+            ),
+            Field::float(
+                "mpa_per_unit",
+                1e-12,
+                1e6,
+                "MPa",
+                "MPa per unit of the table's spring_stiffness (the thesis prints 124 and 120 without a unit; 1e-3 reads them as kPa)",
+            ),
+        ]
+    }
 }
 
 /// Knots from a tissue table's `spring_stiffness` column (Table 5.5), with class centroids taken

@@ -417,3 +417,51 @@ fn an_unreachable_tolerance_stops_on_the_update_size_when_asked_and_fails_otherw
         .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()));
     assert!(d.fold(0.0, f64::max) < 1e-8);
 }
+
+#[test]
+fn solve_params_refuse_too_few_rest_tangent_iterations_and_name_the_choices() {
+    use crate::decl::{Declared, FieldKind};
+    use crate::fem::plate::SurfaceElement;
+    let ok = SolveBivariateParams::default();
+    assert!(ok.validate().is_ok());
+    assert_eq!((ok.tangent, ok.load_steps, ok.step_tolerance_mm), (Tangent::Full, 4, 1e-9));
+    let rest = SolveBivariateParams { tangent: Tangent::Rest, max_iterations: 4, ..Default::default() };
+    let msg = rest.validate().unwrap_err().to_string();
+    assert!(msg.contains("`max_iterations` = 4 is too few"), "{msg}");
+    // Linearised springs converge in one step; five iterations are enough otherwise.
+    assert!(SolveBivariateParams { linearised_springs: true, ..rest.clone() }.validate().is_ok());
+    assert!(SolveBivariateParams { max_iterations: 5, ..rest }.validate().is_ok());
+    // The solver gets the node's values.
+    let bp = SolveBivariateParams { element: SurfaceElement::N12, ..Default::default() }.solver_params();
+    assert_eq!((bp.plate.element, bp.load_steps, bp.tangent), (SurfaceElement::N12, 4, Tangent::Full));
+
+    let fields = SolveBivariateParams::fields();
+    for field in ["element", "tangent"] {
+        let f = fields.iter().find(|f| f.name == field).unwrap();
+        let FieldKind::Choice(names) = f.kind.clone() else { panic!("{field} is a choice") };
+        for n in names {
+            let v = serde_json::json!(n);
+            let back = match field {
+                "element" => serde_json::to_value(serde_json::from_value::<SurfaceElement>(v).unwrap()),
+                _ => serde_json::to_value(serde_json::from_value::<Tangent>(v).unwrap()),
+            };
+            assert_eq!(back.unwrap(), serde_json::json!(n));
+        }
+    }
+}
+
+#[test]
+fn node_params_defaults_survive_the_record_round_trip() {
+    use crate::decl::canon_record;
+    use crate::segmentation::DEFAULT_TISSUE_TABLE_RON;
+    // The engine builds the params from canonical JSON: the default tissue table read from its
+    // RON text must give the struct's default.
+    let tissues = canon_record::<TissueTable>(DEFAULT_TISSUE_TABLE_RON).unwrap();
+    let p: SpringStiffnessParams =
+        serde_json::from_value(serde_json::json!({ "tissues": tissues, "mpa_per_unit": 1e-3 })).unwrap();
+    assert_eq!(p, SpringStiffnessParams::default());
+    let d = SpringMeshParams::default();
+    assert_eq!((d.modulus_mpa, d.spring_params()), (0.12, SpringParams::default()));
+    let b = BivariateActionUnitBasisParams::default();
+    assert_eq!((b.alpha, b.beta, b.solver_params()), (0.01, 0.02, BivariateParams::default()));
+}

@@ -10,7 +10,8 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::muscles::MuscleSet;
+use super::muscles::{MuscleSet, MUSCLES_DOC};
+use crate::decl::{Declared, Field};
 use crate::{Error, Result};
 
 /// One action unit: activations `a_j ∈ [0, 1]` of named muscles, plus an optional jaw opening.
@@ -133,4 +134,39 @@ pub fn default_facs() -> FacsTable {
     add("jaw_drop", 26, vec![], 5.0);
     add("mouth_stretch", 27, vec![], 12.0);
     FacsTable { action_units: aus }
+}
+
+/// Doc of the `facs` field of the finite-element action-unit basis.
+const FACS_DOC: &str = "action units FacsTable(action_units: [(name, number, muscles: {muscle: activation 0..1}, jaw_deg 0..45)]); default: Table 7.1 over the default muscles, with jaw_drop (AU26, 5°) and mouth_stretch (AU27, 12°)";
+
+/// Parameters of the finite-element action-unit basis (one field per unit of `facs`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionUnitBasisParams {
+    /// The muscle set; empty means the phantom's default muscles from the landmarks.
+    pub muscles: MuscleSet,
+    /// The action units. Default [`default_facs`].
+    pub facs: FacsTable,
+    /// "displacement" (Cholesky, ν < 0.5) or "mixed" (u–p, LU, up to ν = 0.5).
+    pub formulation: String,
+}
+
+impl Default for ActionUnitBasisParams {
+    fn default() -> Self {
+        Self { muscles: MuscleSet::default(), facs: default_facs(), formulation: "displacement".into() }
+    }
+}
+
+impl Declared for ActionUnitBasisParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::record::<MuscleSet>("muscles", "MuscleSet", MUSCLES_DOC),
+            Field::record::<FacsTable>("facs", "FacsTable", FACS_DOC),
+            Field::choice(
+                "formulation",
+                &["displacement", "mixed"],
+                "displacement-only (Cholesky, ν < 0.5) or mixed u–p (LU, up to ν = 0.5)",
+            ),
+        ]
+    }
 }

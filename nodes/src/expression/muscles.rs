@@ -29,6 +29,7 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+use crate::decl::{Declared, Field};
 use crate::{Error, Result};
 
 /// Largest accepted coordinate magnitude (mm) and width/semi-axis (mm).
@@ -161,4 +162,31 @@ pub fn read_muscles(path: impl AsRef<Path>) -> Result<MuscleSet> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_muscles(&text).map_err(|e| Error::format(path, e.to_string()))
+}
+
+/// Parameters of the muscle-set node: the set (empty = the phantom's default set, placed from
+/// landmarks by the caller) and where to also write it as a RON muscle file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MusclesParams {
+    /// The muscle set; empty means the phantom's default muscles from the landmarks.
+    pub muscles: MuscleSet,
+    /// Also write the set here as a RON muscle file (`None` = don't).
+    pub path: Option<std::path::PathBuf>,
+}
+
+/// Doc of the `muscles` field shared by the nodes that take a muscle set.
+pub const MUSCLES_DOC: &str = "muscle file MuscleSet(muscles: [(name, kind, skull_mm, skin_mm, width_mm, shape_k, stress_pa)]) (mm, Pa), usually include(\"muscles_phantom.ron\"); default empty = the phantom's default 33 muscles placed from the `landmarks` input";
+
+impl Declared for MusclesParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::record::<MuscleSet>("muscles", "MuscleSet", MUSCLES_DOC),
+            Field::out_file(
+                "path",
+                "also write the set as a RON muscle file here, relative to the graph (left out = don't)",
+            )
+            .optional(),
+        ]
+    }
 }

@@ -3,7 +3,9 @@
 //! its nearest grid sample. The §10.1 lookup of [`crate::surgery::nodes_in_mask`] needs
 //! every node on a grid ray, which only meshes built from the same range scan satisfy.
 
+use crate::decl::{Declared, Field};
 use crate::{Error, HeightField, Result};
+use serde::{Deserialize, Serialize};
 
 fn check_grid(grid: &HeightField) -> Result<()> {
     let steps_ok = grid.dphi_rad.is_finite() && grid.dphi_rad != 0.0 && grid.dz_mm.is_finite() && grid.dz_mm != 0.0;
@@ -77,6 +79,100 @@ pub fn nodes_in_mask_nearest(nodes: &[[f64; 3]], ids: &[u32], grid: &HeightField
     Ok(out)
 }
 
+/// Which side of a prism mesh's nodes to hold.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NodeSide {
+    /// The skull-side (bottom) nodes.
+    #[default]
+    Bottom,
+    /// The skin-side (top) nodes.
+    Top,
+}
+
+impl NodeSide {
+    /// The declared name ("bottom", "top").
+    pub fn name(self) -> &'static str {
+        match self {
+            NodeSide::Bottom => "bottom",
+            NodeSide::Top => "top",
+        }
+    }
+}
+
+/// Parameters of holding the nodes whose nearest grid sample lies in a mask.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoldMaskedParams {
+    /// Skull-side or skin-side nodes. Default bottom.
+    pub select: NodeSide,
+    /// Nodes this close to the axis stay free, mm. Default 0, range [0, 500].
+    pub free_within_radius_mm: f64,
+    /// Hold only nodes at or above this height (LPS z), mm. Default −1e4.
+    pub z_min_mm: f64,
+    /// Hold only nodes at or below this height, mm. Default 1e4.
+    pub z_max_mm: f64,
+}
+
+impl Default for HoldMaskedParams {
+    fn default() -> Self {
+        Self { select: NodeSide::Bottom, free_within_radius_mm: 0.0, z_min_mm: -1e4, z_max_mm: 1e4 }
+    }
+}
+
+impl HoldMaskedParams {
+    /// A label of the held set from the parameters (for messages naming prescribed sets),
+    /// e.g. "HoldMasked (bottom, z ≤ 145 mm)": the node's name must not enter its outputs.
+    pub fn label(&self) -> String {
+        let d = Self::default();
+        let mut parts = vec![self.select.name().to_string()];
+        if self.free_within_radius_mm != d.free_within_radius_mm {
+            parts.push(format!("free within {} mm", self.free_within_radius_mm));
+        }
+        if self.z_min_mm != d.z_min_mm {
+            parts.push(format!("z ≥ {} mm", self.z_min_mm));
+        }
+        if self.z_max_mm != d.z_max_mm {
+            parts.push(format!("z ≤ {} mm", self.z_max_mm));
+        }
+        format!("HoldMasked ({})", parts.join(", "))
+    }
+}
+
+impl Declared for HoldMaskedParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::choice("select", &["bottom", "top"], "skull-side or skin-side nodes"),
+            Field::float(
+                "free_within_radius_mm",
+                0.0,
+                500.0,
+                "mm",
+                "leave nodes this close to the axis free: just above ProjectToSkull's min_radius_mm frees its no-bone fallback points",
+            ),
+            Field::float("z_min_mm", -1e4, 1e4, "mm", "hold only nodes at or above this height (LPS z)"),
+            Field::float(
+                "z_max_mm",
+                -1e4,
+                1e4,
+                "mm",
+                "hold only nodes at or below this height, e.g. below the brows so the forehead slides",
+            ),
+        ]
+    }
+
+    /// `z_min_mm ≤ z_max_mm`.
+    fn validate(&self) -> Result<()> {
+        if self.z_min_mm > self.z_max_mm {
+            return Err(Error::invalid(format!(
+                "`z_max_mm` = {} is below z_min_mm = {}",
+                self.z_max_mm, self.z_min_mm
+            )));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -142,5 +238,23 @@ mod tests {
         assert!(nodes_in_mask_nearest(&[[f64::NAN; 3]], &[0], &g, &mask).is_err());
         let bad = HeightField { dz_mm: 0.0, ..grid() };
         assert!(nodes_in_mask_nearest(&nodes, &[0], &bad, &mask).is_err());
+    }
+
+    #[test]
+    fn hold_params_refuse_an_empty_height_slab_and_name_the_choices() {
+        let ok = HoldMaskedParams { z_min_mm: 10.0, z_max_mm: 10.0, ..Default::default() };
+        assert!(ok.validate().is_ok());
+        let bad = HoldMaskedParams { z_min_mm: 20.0, z_max_mm: 10.0, ..Default::default() };
+        let msg = bad.validate().unwrap_err().to_string();
+        assert!(msg.contains("`z_max_mm` = 10 is below z_min_mm = 20"), "{msg}");
+        let crate::decl::FieldKind::Choice(names) = HoldMaskedParams::fields()[0].kind.clone() else {
+            panic!("choice")
+        };
+        for n in names {
+            let s: NodeSide = serde_json::from_value(serde_json::json!(n)).expect("each choice is a variant");
+            assert_eq!(s.name(), *n);
+        }
+        let p = HoldMaskedParams { free_within_radius_mm: 25.5, z_max_mm: 145.0, ..Default::default() };
+        assert_eq!(p.label(), "HoldMasked (bottom, free within 25.5 mm, z ≤ 145 mm)");
     }
 }

@@ -10,7 +10,11 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::emotions::{default_emotions, EmotionTable};
+use crate::decl::{Declared, Field};
 use crate::{Error, Result};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 /// Vertex-block length (values, 3 per vertex) of the kernel: 4096 doubles = 32 KiB.
 const BLOCK: usize = 4096;
@@ -139,4 +143,114 @@ pub fn superpose_naive(rest: &[[f64; 3]], fields: &[Vec<[f64; 3]>], weights: &[f
         }
     }
     out
+}
+
+/// The message of a domain error without its kind prefix.
+fn message(e: Error) -> String {
+    match e {
+        Error::InvalidInput(m) => m,
+        other => other.to_string(),
+    }
+}
+
+/// Parameters of a superposed expression: weights per basis field, plus a base emotion.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuperposeParams {
+    /// Weight per basis field (dimensionless; 1 = the unit as precomputed).
+    pub weights: BTreeMap<String, f64>,
+    /// Base emotion to add, a name in `emotions`; "" = none.
+    pub emotion: String,
+    /// Scale of the emotion's activations, [0, 2]. Default 1.
+    pub intensity: f64,
+    /// The emotion table. Default [`default_emotions`] (Table 7.2).
+    pub emotions: EmotionTable,
+}
+
+impl Default for SuperposeParams {
+    fn default() -> Self {
+        Self { weights: BTreeMap::new(), emotion: String::new(), intensity: 1.0, emotions: default_emotions() }
+    }
+}
+
+impl Declared for SuperposeParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::record::<BTreeMap<String, f64>>(
+                "weights",
+                "{field: weight}",
+                "weight per basis field (e.g. { \"lip_corner_puller\": 0.7 }); dimensionless, any finite value (1 = the unit as precomputed)",
+            ),
+            Field::string(
+                "emotion",
+                "base emotion to add: a name in `emotions` (default table: surprise, fear, anger, disgust, sadness, happiness); \"\" = none",
+            ),
+            Field::float("intensity", 0.0, 2.0, "", "scale of the emotion's Table 7.2 activations"),
+            Field::record::<EmotionTable>(
+                "emotions",
+                "EmotionTable",
+                "EmotionTable(emotions: [(name, action_units: {unit: percent 0..100})]); default: Table 7.2 as recoverable",
+            ),
+        ]
+    }
+
+    /// Finite weights; a valid emotion table that holds `emotion`.
+    fn validate(&self) -> Result<()> {
+        if let Some((k, v)) = self.weights.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::invalid(format!("`weights`: weight of `{k}` is {v}; give a finite number")));
+        }
+        self.emotions.validate().map_err(|e| Error::invalid(format!("`emotions`: {}", message(e))))?;
+        if !self.emotion.is_empty() && self.emotions.get(&self.emotion).is_none() {
+            return Err(Error::invalid(format!(
+                "`emotion`: \"{}\" is not in the emotion table (it has: {})",
+                self.emotion,
+                self.emotions.names().join(", ")
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of a picture grid of expressions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpressionGridParams {
+    /// Output PNG.
+    pub path: PathBuf,
+    /// Camera of every tile: "front", "left", "right" or "top".
+    pub view: String,
+    /// Width (and height) of each tile, px.
+    pub width_px: u32,
+    /// Tiles per row.
+    pub columns: usize,
+    /// PNG textured onto every face through its uv (`None` = none).
+    pub texture: Option<PathBuf>,
+}
+
+impl Default for ExpressionGridParams {
+    fn default() -> Self {
+        Self {
+            path: PathBuf::from("out/expressions.png"),
+            view: "front".into(),
+            width_px: 320,
+            columns: 3,
+            texture: None,
+        }
+    }
+}
+
+impl Declared for ExpressionGridParams {
+    fn fields() -> Vec<Field> {
+        vec![
+            Field::out_file("path", "output PNG"),
+            Field::choice("view", &crate::render::View::NAMES, "camera of every tile"),
+            Field::int("width_px", 16, 4096, "px", "width (and height) of each tile"),
+            Field::int("columns", 1, 6, "", "tiles per row"),
+            Field::in_file(
+                "texture",
+                "PNG textured onto every face through its uv, relative to the graph file (left out = none)",
+            )
+            .optional(),
+        ]
+    }
 }

@@ -404,3 +404,42 @@ fn mirror_muscles_on_a_mirrored_prism_mesh_give_mirrored_displacements() {
         .fold(0.0, f64::max);
     assert!(err <= 1e-9 * scale, "mirror error {err} mm of max {scale} mm");
 }
+
+#[test]
+fn superpose_params_refuse_non_finite_weights_and_unknown_emotions() {
+    use super::superpose::SuperposeParams;
+    use crate::decl::Declared;
+    let ok = SuperposeParams { emotion: "happiness".into(), ..Default::default() };
+    assert!(ok.validate().is_ok());
+    let err = |p: SuperposeParams| p.validate().unwrap_err().to_string();
+    let nan = SuperposeParams { weights: [("smile".to_string(), f64::NAN)].into(), ..Default::default() };
+    assert!(err(nan).contains("`weights`: weight of `smile` is NaN"));
+    let unknown = SuperposeParams { emotion: "boredom".into(), ..Default::default() };
+    let msg = err(unknown);
+    assert!(msg.contains("`emotion`") && msg.contains("boredom") && msg.contains("happiness"), "{msg}");
+    let mut table = default_emotions();
+    table.emotions.push(table.emotions[0].clone());
+    let msg = err(SuperposeParams { emotions: table, ..Default::default() });
+    assert!(msg.contains("`emotions`") && msg.contains("defined twice"), "{msg}");
+}
+
+#[test]
+fn expression_params_defaults_are_the_tables_and_survive_the_record_round_trip() {
+    use super::facs::ActionUnitBasisParams;
+    use super::superpose::ExpressionGridParams;
+    use crate::decl::canon_record;
+    let d = ActionUnitBasisParams::default();
+    assert_eq!((d.muscles.muscles.len(), &d.facs, d.formulation.as_str()), (0, &default_facs(), "displacement"));
+    // RON → canonical JSON → struct, as the engine reads records.
+    let facs = canon_record::<super::facs::FacsTable>(&ron::to_string(&default_facs()).unwrap()).unwrap();
+    let p: ActionUnitBasisParams = serde_json::from_value(
+        serde_json::json!({ "muscles": { "muscles": [] }, "facs": facs, "formulation": "displacement" }),
+    )
+    .unwrap();
+    assert_eq!(p, d);
+    let set = "MuscleSet(muscles: [(name: \"m\", kind: Sphincter(semi_axes_mm: (20.0, 10.0)), skull_mm: (0.0, -50.0, 0.0), skin_mm: (0.0, -80.0, 0.0), width_mm: 8.0, shape_k: 1.0, stress_pa: 30.0)])";
+    let json = canon_record::<MuscleSet>(set).unwrap();
+    assert_eq!(serde_json::from_value::<MuscleSet>(json).unwrap(), parse_muscles(set).unwrap());
+    let g = ExpressionGridParams::default();
+    assert_eq!((g.width_px, g.columns, g.view.as_str(), g.texture.is_none()), (320, 3, "front", true));
+}

@@ -36,8 +36,10 @@ use crate::{Error, Result};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SurfaceElement {
     /// 9 nodal DOFs, averaged cross-boundary derivatives (eq. 4.27; the thesis's choice).
+    #[serde(rename = "n9star")]
     N9Star,
     /// 9 nodal + 3 edge-midpoint DOFs (eq. 4.24).
+    #[serde(rename = "n12")]
     N12,
 }
 

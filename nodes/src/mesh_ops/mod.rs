@@ -18,7 +18,7 @@ pub use self::distance::{closest_point_on_triangle, hausdorff_distance, mesh_dis
 pub use self::measure::{
     chart_flipped_triangles, min_angle_histogram, signed_volume, surface_area, triangle_min_angles_deg,
 };
-pub use self::orient::{orient_outward, outward_score};
+pub use self::orient::{orient_outward, outward_score, OrientOutwardParams};
 pub use self::smooth::{taubin_smooth, taubin_smooth_in_place, TaubinParams};
 pub use self::topology::{
     connected_components, edge_manifold_report, largest_component, submesh, Components, ManifoldReport,

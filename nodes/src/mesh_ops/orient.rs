@@ -1,7 +1,9 @@
 //! Orienting a face scan's triangles outward from a vertical cylinder axis: the prism builder
 //! needs the skin counter-clockwise seen from outside, and scanners write either winding.
 
+use crate::decl::{Declared, Field};
 use crate::{Error, Result, TriMesh};
+use serde::{Deserialize, Serialize};
 
 /// Area-weighted mean of `n̂ · r̂` over the triangles: the unit normal (from the winding)
 /// against the horizontal direction from the axis through `axis_xy_mm` to the centroid; +1 for
@@ -50,6 +52,20 @@ pub fn orient_outward(mesh: &TriMesh, axis_xy_mm: [f64; 2]) -> Result<(TriMesh, 
         }
     }
     Ok((out, flip))
+}
+
+/// Parameters of orienting a mesh outward: the cylinder axis when no height field gives it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrientOutwardParams {
+    /// Cylinder axis (x, y), mm. Default (0, 0).
+    pub axis_xy_mm: [f64; 2],
+}
+
+impl Declared for OrientOutwardParams {
+    fn fields() -> Vec<Field> {
+        vec![Field::floats("axis_xy_mm", 2, -1e4, 1e4, "mm", "cylinder axis (x, y) when `grid` is not connected")]
+    }
 }
 
 #[cfg(test)]
