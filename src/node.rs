@@ -163,7 +163,8 @@ impl Ctx<'_> {
     pub fn inputs_of<T: FromData>(&self, port: &str) -> Result<Vec<&T>, NodeError> {
         let mut items: Vec<(usize, &T)> = vec![];
         for (k, d) in self.inputs {
-            let Some(i) = k.strip_prefix(port).and_then(|r| r.strip_prefix('[')).and_then(|r| r.strip_suffix(']')) else {
+            let Some(i) = k.strip_prefix(port).and_then(|r| r.strip_prefix('[')).and_then(|r| r.strip_suffix(']'))
+            else {
                 continue;
             };
             let i: usize = i.parse().map_err(|_| NodeError::Input(k.clone()))?;

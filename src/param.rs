@@ -96,83 +96,6 @@ impl ParamSpec {
     pub fn float(name: &'static str, default: f64, min: f64, max: f64, unit: &'static str, doc: &'static str) -> Self {
         Self::from_field(&Field::float(name, min, max, unit, doc), Some(&serde_json::json!(default)))
     }
-    // TRANSITIONAL constructors, removed once every kind is a typed declaration.
-    #[doc(hidden)]
-    pub fn int(name: &'static str, default: i64, min: i64, max: i64, unit: &'static str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::Int { min, max }, default: Some(PValue::Int(default)), unit, doc }
-    }
-    #[doc(hidden)]
-    pub fn bool(name: &'static str, default: bool, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::Bool, default: Some(PValue::Bool(default)), unit: "", doc }
-    }
-    #[doc(hidden)]
-    pub fn choice(
-        name: &'static str,
-        default: &'static str,
-        options: &'static [&'static str],
-        doc: &'static str,
-    ) -> Self {
-        Self { name, kind: ParamKind::Choice(options), default: Some(PValue::Str(default.into())), unit: "", doc }
-    }
-    #[doc(hidden)]
-    pub fn string(name: &'static str, default: &str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::Str, default: Some(PValue::Str(default.into())), unit: "", doc }
-    }
-    #[doc(hidden)]
-    pub fn path(name: &'static str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::InFile, default: None, unit: "", doc }
-    }
-    #[doc(hidden)]
-    pub fn out_path(name: &'static str, default: &str, doc: &'static str) -> Self {
-        Self { name, kind: ParamKind::OutFile, default: Some(PValue::Str(default.into())), unit: "", doc }
-    }
-    #[doc(hidden)]
-    pub fn floats<const N: usize>(
-        name: &'static str,
-        default: [f64; N],
-        min: f64,
-        max: f64,
-        unit: &'static str,
-        doc: &'static str,
-    ) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Floats { len: N, min, max },
-            default: Some(PValue::Floats(default.to_vec())),
-            unit,
-            doc,
-        }
-    }
-    #[doc(hidden)]
-    pub fn ints<const N: usize>(
-        name: &'static str,
-        default: [i64; N],
-        min: i64,
-        max: i64,
-        unit: &'static str,
-        doc: &'static str,
-    ) -> Self {
-        Self {
-            name,
-            kind: ParamKind::Ints { len: N, min, max },
-            default: Some(PValue::Ints(default.to_vec())),
-            unit,
-            doc,
-        }
-    }
-    #[doc(hidden)]
-    pub fn required(mut self) -> Self {
-        self.default = None;
-        self
-    }
-}
-
-// TRANSITIONAL: record access for kinds not yet converted.
-#[doc(hidden)]
-pub fn canon_ron<T: serde::de::DeserializeOwned + Serialize>(
-    text: &str,
-) -> Result<serde_json::Value, ron::error::SpannedError> {
-    faceflow_nodes::decl::canon_record::<T>(text)
 }
 
 /// A validated parameter value.
@@ -325,13 +248,6 @@ impl Params {
     pub fn ints<const N: usize>(&self, name: &str) -> Result<[i64; N], ParamAccessError> {
         match self.get(name)? {
             PValue::Ints(v) if v.len() == N => Ok(std::array::from_fn(|i| v[i])),
-            _ => Err(ParamAccessError(name.into())),
-        }
-    }
-    #[doc(hidden)]
-    pub fn record<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T, ParamAccessError> {
-        match self.get(name)? {
-            PValue::Record(text) => serde_json::from_str(text).map_err(|e| ParamAccessError(format!("{name}: {e}"))),
             _ => Err(ParamAccessError(name.into())),
         }
     }

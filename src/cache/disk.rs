@@ -86,7 +86,8 @@ pub enum CacheError {
 
 /// The file that marks a folder as a Faceflow cache; maintenance refuses folders without it.
 pub const MARKER: &str = "FACEFLOW-CACHE";
-const MARKER_TEXT: &str = "This folder is a Faceflow cache: `faceflow cache clear` may delete the files it made here.\n";
+const MARKER_TEXT: &str =
+    "This folder is a Faceflow cache: `faceflow cache clear` may delete the files it made here.\n";
 const SUBDIRS: [&str; 4] = ["entries", "blobs", "runs", "tmp"];
 
 /// Whether a file name is one the cache writes under `sub` (all else is left alone).
@@ -97,7 +98,10 @@ fn is_cache_name(sub: &str, name: &str) -> bool {
         "entries" => name.strip_suffix(".json").is_some_and(hex64),
         "runs" => name.ends_with(".json"),
         // Temp files: `<pid>-<nanos>-<name>` and `probe-<pid>`.
-        _ => name.starts_with("probe-") || name.split('-').next().is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit())),
+        _ => {
+            name.starts_with("probe-")
+                || name.split('-').next().is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
+        }
     }
 }
 

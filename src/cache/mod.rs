@@ -3,8 +3,8 @@
 mod disk;
 mod key;
 
-pub use disk::{CacheError, DiskCache, Entry, OutRecord, Stats, WrittenFile, MARKER};
 pub use crate::files::{hash_file, hash_path, open_regular};
+pub use disk::{CacheError, DiskCache, Entry, OutRecord, Stats, WrittenFile, MARKER};
 pub use key::{node_key, params_bytes};
 
 use crate::port::{Data, Hash};

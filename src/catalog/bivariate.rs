@@ -3,7 +3,7 @@
 //! plate–membrane solve under the bone moves of a plan (eq. 6.1), plus a side-by-side table of
 //! two predictions at landmarks.
 
-use super::fn_node::{checked, finite_transform};
+use super::helpers::{checked, finite_transform};
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

@@ -2,7 +2,7 @@
 //! linearised spring + plate–membrane system, one solve per FACS action unit, as a FieldBasis
 //! that `Superpose` turns into expressions (also on a SolveBivariate prediction).
 
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

@@ -1,6 +1,6 @@
 //! Evaluation nodes (thesis §8.1): global error volume, signed error map, profile lines.
 
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

@@ -3,7 +3,7 @@
 //! and a picture grid of expressions.
 
 use super::fem::{elastic_params, factorised_model};
-use super::fn_node::{checked, create_parent_dir};
+use super::helpers::{checked, create_parent_dir};
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T, Scalar};

@@ -2,7 +2,7 @@
 //! with its factorisation kept in the engine's memo, so changing only prescribed values
 //! re-solves without re-assembling or re-factorising. Timings and reuse are run statistics.
 
-use super::fn_node::{checked, finite_transform};
+use super::helpers::{checked, finite_transform};
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

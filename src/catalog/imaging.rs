@@ -1,7 +1,7 @@
 //! Imaging nodes: CT input and output, the head phantom, histogram, segmentation,
 //! iso-surfaces and the simulated cylindrical range scan (thesis ch. 2, §5.2–5.3.5).
 
-use super::fn_node::{checked, create_parent_dir};
+use super::helpers::{checked, create_parent_dir};
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T, Scalar};

@@ -1,6 +1,6 @@
 //! Mesh nodes: file input and output, decimation (thesis §5.3.1), surface distances.
 
-use super::fn_node::{checked, create_parent_dir};
+use super::helpers::{checked, create_parent_dir};
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T, Scalar};

@@ -5,7 +5,7 @@ mod bivariate_expressions;
 mod evaluation;
 mod expressions;
 mod fem;
-mod fn_node;
+mod helpers;
 mod imaging;
 mod mesh;
 mod model_mesh;
@@ -15,8 +15,6 @@ mod render;
 mod scan_model;
 mod surgery;
 mod util;
-
-pub use fn_node::FnNode;
 
 use crate::node::Node;
 use std::collections::BTreeMap;

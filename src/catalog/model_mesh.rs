@@ -2,7 +2,7 @@
 //! projected radially onto the CT's bone, and prism layers between the two surfaces, uniform or
 //! adaptive to the tissue thickness.
 
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

@@ -8,7 +8,7 @@
 //! solve is connected.
 
 use super::fem::{elastic_params, factorised_model, mesh_with_poisson};
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

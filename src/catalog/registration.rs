@@ -1,7 +1,7 @@
 //! Registration nodes (thesis §5.3.2–5.3.3): landmarks, least-squares affine, Procrustes, ICP,
 //! applying transforms, and the template-skull volume warp.
 
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

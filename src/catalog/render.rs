@@ -1,6 +1,6 @@
 //! Rendering nodes: pictures of meshes written as PNG, for looking at results without a viewer.
 
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T, Scalar};

@@ -4,7 +4,7 @@
 //! a skull mask by their nearest (φ, z) grid sample, since a scan's vertices lie on no ray of
 //! the template's range-scan grid.
 
-use super::fn_node::checked;
+use super::helpers::checked;
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T, Scalar};

@@ -2,7 +2,7 @@
 //! masks on, the phantom's default masks, mask-selected prescribed displacements, and the
 //! planning table turned into one rigid transform per bone segment.
 
-use super::fn_node::{checked, create_parent_dir, finite_transform};
+use super::helpers::{checked, create_parent_dir, finite_transform};
 use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};

@@ -30,7 +30,8 @@ pub fn synthetic_graph(n: usize) -> String {
 /// scheduling was quadratic before the heap-based scheduler.
 fn wide_and_chain(n: usize) -> (String, String) {
     let mut wide = String::from("Graph(version: 1, nodes: {\n");
-    let mut chain = String::from("Graph(version: 1, nodes: {\n  \"c0\": (kind: \"Constant\", params: { value: 0.0 }),\n");
+    let mut chain =
+        String::from("Graph(version: 1, nodes: {\n  \"c0\": (kind: \"Constant\", params: { value: 0.0 }),\n");
     for i in 0..n {
         wide += &format!("  \"w{i}\": (kind: \"Constant\", params: {{ value: {i}.0 }}),\n");
         if i > 0 {
@@ -44,7 +45,12 @@ fn wide_and_chain(n: usize) -> (String, String) {
 }
 
 /// Load, cold run and cached re-run times of the 10k-node wide graph and chain.
-fn bench_shapes(dir: &Path, catalog: &Catalog, opts: &RunOptions, tx: &crossbeam::channel::Sender<faceflow::exec::Event>) -> serde_json::Value {
+fn bench_shapes(
+    dir: &Path,
+    catalog: &Catalog,
+    opts: &RunOptions,
+    tx: &crossbeam::channel::Sender<faceflow::exec::Event>,
+) -> serde_json::Value {
     let (wide, chain) = wide_and_chain(10_000);
     let mut out = serde_json::Map::new();
     for (name, text) in [("wide_10k", wide), ("chain_10k", chain)] {
@@ -55,7 +61,10 @@ fn bench_shapes(dir: &Path, catalog: &Catalog, opts: &RunOptions, tx: &crossbeam
         let (r1, cold_s) = time(|| Engine::new(Some(DiskCache::open(&cache).expect("cache"))).run(&g, opts, tx));
         let (r2, cached_s) = time(|| Engine::new(Some(DiskCache::open(&cache).expect("cache"))).run(&g, opts, tx));
         assert!(r1.ok() && r2.executed().is_empty(), "shape benchmark runs must behave");
-        out.insert(name.into(), serde_json::json!({"load_validate_s": load_s, "cold_disk_run_s": cold_s, "cached_rerun_s": cached_s}));
+        out.insert(
+            name.into(),
+            serde_json::json!({"load_validate_s": load_s, "cold_disk_run_s": cold_s, "cached_rerun_s": cached_s}),
+        );
     }
     serde_json::Value::Object(out)
 }

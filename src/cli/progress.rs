@@ -41,7 +41,8 @@ pub fn consume(rx: crossbeam::channel::Receiver<Event>, viewer: Option<&Viewer>,
             }
             Event::Start { node, kind } => {
                 if tty {
-                    let b = multi.add(ProgressBar::new(1000).with_style(style.clone()).with_prefix(super::run::escape(&node)));
+                    let b = multi
+                        .add(ProgressBar::new(1000).with_style(style.clone()).with_prefix(super::run::escape(&node)));
                     b.enable_steady_tick(std::time::Duration::from_millis(120));
                     bars.insert(node.clone(), b);
                 } else {

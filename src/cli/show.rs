@@ -52,7 +52,8 @@ pub fn nodes(catalog: &Catalog, json: bool, only: Option<&str>) -> i32 {
         }
         for p in &s.params {
             let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
-            let _ = writeln!(out, "  param {:<15} {} = {}{unit}: {}", p.name, describe(&p.kind), default_text(p), p.doc);
+            let _ =
+                writeln!(out, "  param {:<15} {} = {}{unit}: {}", p.name, describe(&p.kind), default_text(p), p.doc);
         }
         out.push('\n');
     }

@@ -133,8 +133,7 @@ pub fn explain_with_memo(
             let had_entry = entry.is_some();
             match decide(gn, entry, false) {
                 Decision::Cached(e) => {
-                    known[i] =
-                        Some(e.outputs.iter().filter_map(|o| Some((o.port.clone(), unhex(&o.hash)?))).collect());
+                    known[i] = Some(e.outputs.iter().filter_map(|o| Some((o.port.clone(), unhex(&o.hash)?))).collect());
                     plan.push(PlanLine { node: gn.name.clone(), cached: true, reasons });
                     continue;
                 }

@@ -6,8 +6,8 @@ mod manifest;
 mod memo;
 mod scheduler;
 
+pub use decide::{decide, Decision};
 pub use events::Event;
 pub use manifest::{explain, explain_with_memo, graph_id, Manifest, NodeRecord, Plan, PlanLine};
-pub use decide::{decide, Decision};
 pub use memo::{Memo, MemoUse};
 pub use scheduler::{Engine, NodeOutcome, RunOptions, RunReport};

@@ -7,7 +7,9 @@ pub mod validate;
 
 pub use convert::{convert, ConvertError};
 pub use diag::{Diag, SourceMap};
-pub use validate::{load, load_str, load_str_with, load_with, Edge, Graph, GraphNode, LoadError, LoadOptions, Override};
+pub use validate::{
+    load, load_str, load_str_with, load_with, Edge, Graph, GraphNode, LoadError, LoadOptions, Override,
+};
 
 /// The graph-file schema version this build reads.
 pub const SCHEMA_VERSION: i64 = 1;

@@ -4,11 +4,11 @@
 //! unknown / missing / ill-typed / out-of-range parameters, unknown ports, dangling inputs, port
 //! type mismatches and cycles (the whole cycle is named, found with `tarjan_scc`).
 
+use super::convert::convert;
 use super::diag::{suggest, Diag, FileId, SourceMap};
 use super::ron_span::{line_col, parse, SValue, Span, VKind};
 use crate::catalog::Catalog;
 use crate::node::{CachePolicy, Node};
-use super::convert::convert;
 use crate::param::{describe, PValue, ParamKind, Params};
 use crate::port::Hash;
 use std::collections::{BTreeMap, HashMap};
@@ -93,7 +93,10 @@ impl Graph {
             return Err(format!("{what} `{}` is a file this graph reads; choose another path", p.display()));
         }
         if self.outputs.contains(&t) {
-            return Err(format!("{what} `{}` is also written by a node of this graph; choose another path", p.display()));
+            return Err(format!(
+                "{what} `{}` is also written by a node of this graph; choose another path",
+                p.display()
+            ));
         }
         Ok(())
     }
@@ -181,8 +184,9 @@ pub struct Override {
 impl std::str::FromStr for Override {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (target, value) =
-            s.split_once('=').ok_or_else(|| format!("`--set {s}`: expected NODE.PARAM=VALUE, e.g. ct.path=\"scan/\""))?;
+        let (target, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`--set {s}`: expected NODE.PARAM=VALUE, e.g. ct.path=\"scan/\""))?;
         let (node, param) = target
             .trim()
             .split_once('.')
@@ -361,10 +365,15 @@ impl Validator<'_> {
                         t.display()
                     ));
                 } else if let Some((_, other)) = seen.iter().find(|(q, _)| *q == t) {
-                    self.err(*file, span.clone(), Some(node), format!(
+                    self.err(
+                        *file,
+                        span.clone(),
+                        Some(node),
+                        format!(
                         "parameter `{param}`: `{}` is also written by {other}; two writers would overwrite each other",
                         t.display()
-                    ));
+                    ),
+                    );
                 } else {
                     seen.push((t, format!("`{node}.{param}`")));
                 }
@@ -567,21 +576,32 @@ impl Validator<'_> {
                     if let VKind::Map(entries) = &v.kind {
                         for (k, t) in entries {
                             match (k.as_str(), t.as_str(), &t.kind) {
-                                (Some(port), Some(target), _) => decl.inputs.push((
-                                    port.into(),
-                                    k.span.clone(),
-                                    target.into(),
-                                    t.span.clone(),
-                                    None,
-                                )),
+                                (Some(port), Some(target), _) => {
+                                    decl.inputs.push((port.into(), k.span.clone(), target.into(), t.span.clone(), None))
+                                }
                                 // A repeatable port takes a list: `parts: ["a", "b.mesh"]`.
-                                (Some(port), None, VKind::List(items)) if items.iter().all(|i| i.as_str().is_some()) => {
+                                (Some(port), None, VKind::List(items))
+                                    if items.iter().all(|i| i.as_str().is_some()) =>
+                                {
                                     for (i, item) in items.iter().enumerate() {
                                         let target = item.as_str().expect("checked").to_string();
-                                        decl.inputs.push((port.into(), k.span.clone(), target, item.span.clone(), Some(i)));
+                                        decl.inputs.push((
+                                            port.into(),
+                                            k.span.clone(),
+                                            target,
+                                            item.span.clone(),
+                                            Some(i),
+                                        ));
                                     }
                                     if items.is_empty() {
-                                        self.err(file, t.span.clone(), Some(name), format!("input `{port}`: an empty list connects nothing; leave the port out"));
+                                        self.err(
+                                            file,
+                                            t.span.clone(),
+                                            Some(name),
+                                            format!(
+                                                "input `{port}`: an empty list connects nothing; leave the port out"
+                                            ),
+                                        );
                                     }
                                 }
                                 _ => {
@@ -659,11 +679,12 @@ impl Validator<'_> {
         let mut item_spans: HashMap<String, (FileId, Span)> = HashMap::new();
         let mut entries: Vec<(FileId, String, Span, SValue)> = match given.map(|g| &g.kind) {
             None => vec![],
-            Some(VKind::Map(e)) => e
-                .iter()
-                .filter_map(|(k, v)| Some((file, k.as_str()?.to_string(), k.span.clone(), v.clone())))
-                .collect(),
-            Some(VKind::Struct(None, f)) => f.iter().map(|(n, sp, v)| (file, n.clone(), sp.clone(), v.clone())).collect(),
+            Some(VKind::Map(e)) => {
+                e.iter().filter_map(|(k, v)| Some((file, k.as_str()?.to_string(), k.span.clone(), v.clone()))).collect()
+            }
+            Some(VKind::Struct(None, f)) => {
+                f.iter().map(|(n, sp, v)| (file, n.clone(), sp.clone(), v.clone())).collect()
+            }
             Some(_) => {
                 let g = given.expect("matched Some");
                 self.err(file, g.span.clone(), Some(name), format!("`params` must be a map, found {}", g.shape()));
@@ -949,7 +970,12 @@ impl Validator<'_> {
                     continue;
                 }
                 if item.is_some() && !ip.repeat {
-                    self.err(file, tspan.clone(), Some(&d.name), format!("input `{port}` takes one connection, not a list"));
+                    self.err(
+                        file,
+                        tspan.clone(),
+                        Some(&d.name),
+                        format!("input `{port}` takes one connection, not a list"),
+                    );
                     continue;
                 }
                 let key = match item {
@@ -957,7 +983,12 @@ impl Validator<'_> {
                     None if ip.repeat => format!("{port}[0]"),
                     None => port.clone(),
                 };
-                edges.push(Edge { port: key, index: item.or(ip.repeat.then_some(0)), from, from_port: op.name.to_string() });
+                edges.push(Edge {
+                    port: key,
+                    index: item.or(ip.repeat.then_some(0)),
+                    from,
+                    from_port: op.name.to_string(),
+                });
             }
             for ip in &spec.inputs {
                 if !ip.optional && !d.inputs.iter().any(|(p, ..)| p == ip.name) {

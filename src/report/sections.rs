@@ -5,8 +5,7 @@ use crate::exec::{Engine, NodeOutcome, RunReport};
 use crate::graph::Graph;
 use crate::param::ParamKind;
 use crate::port::{hex, Data, PortType};
-use faceflow_nodes::segmentation::TissueTable;
-use faceflow_nodes::surgery::{Direction, SurgicalPlan};
+use faceflow_nodes::surgery::Direction;
 use std::collections::BTreeSet;
 use std::fmt::Write;
 use std::path::Path;
@@ -137,7 +136,9 @@ fn plan(c: &mut Ctx<'_>) -> String {
     for i in ids {
         let gn = &c.graph.nodes[i];
         let name = gn.name.clone();
-        let Ok(p) = gn.params.record::<SurgicalPlan>("plan") else { continue };
+        let Some(p) = gn.typed.downcast_ref::<faceflow_nodes::surgery::SurgicalPlanParams>().map(|t| &t.plan) else {
+            continue;
+        };
         let rows: Vec<Vec<String>> = p
             .moves
             .iter()
@@ -218,7 +219,9 @@ fn materials(c: &mut Ctx<'_>) -> String {
     for i in ids {
         let gn = &c.graph.nodes[i];
         let name = gn.name.clone();
-        let Ok(t) = gn.params.record::<TissueTable>("tissues") else { continue };
+        let Some(t) = gn.typed.downcast_ref::<faceflow_nodes::segmentation::SegmentParams>().map(|p| &p.tissues) else {
+            continue;
+        };
         let rows: Vec<Vec<String>> = t
             .tissues
             .iter()

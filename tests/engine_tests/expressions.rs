@@ -321,28 +321,14 @@ fn the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
     assert_eq!(smile.uv.as_ref().map(Vec::len), Some(b.n_vertices()));
 }
 
-/// Whether `node` found its factorisation in the model cache (1) or built it (0): its run
-/// statistic `factorisation_reused`, or, for a kind that still reports it in its `stats` table,
-/// that row.
-fn factorisation_reused(engine: &Engine, r: &RunReport, node: &str) -> f64 {
-    if let Some(s) = r.stats.get(node).and_then(|s| s.iter().find(|s| s.name == "factorisation_reused")) {
-        return s.value;
-    }
-    let Data::Table(t) = &*output(engine, r, node, "stats") else { panic!("not a table") };
-    let text = t.to_markdown();
-    let row = "factorisation_reused";
-    let line =
-        text.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap_or_else(|| panic!("no {row} of {node}"));
-    line.split('|').nth(2).unwrap().trim().parse().unwrap()
-}
-
-/// Whether a node found its factorisation in the engine's memo: a run statistic (SolveElastic,
-/// PlanBasis), or a row of its `stats` table where the kind still reports it there.
-fn factorisation_reused(engine: &Engine, r: &RunReport, node: &str) -> f64 {
-    match r.stats.get(node).and_then(|s| s.iter().find(|s| s.name == "factorisation_reused")) {
-        Some(s) => s.value,
-        None => stat(engine, r, node, "factorisation_reused"),
-    }
+/// Whether a node found its factorisation in the engine's memo (1) or built it (0): its run
+/// statistic `factorisation_reused` (never a hashed output).
+fn factorisation_reused(_engine: &Engine, r: &RunReport, node: &str) -> f64 {
+    r.stats
+        .get(node)
+        .and_then(|s| s.iter().find(|s| s.name == "factorisation_reused"))
+        .unwrap_or_else(|| panic!("no factorisation_reused statistic for {node}: {:?}", r.stats.get(node)))
+        .value
 }
 
 #[test]

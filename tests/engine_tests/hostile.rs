@@ -130,7 +130,8 @@ fn item_4_companion_files_are_in_the_key() {
     .unwrap();
     std::fs::write(dir.path().join("v.raw"), [0u8; 16]).unwrap();
     let g = dir.path().join("read.ron");
-    std::fs::write(&g, r#"Graph(version: 1, nodes: { "read": (kind: "ReadVolume", params: (path: "v.mhd")) })"#).unwrap();
+    std::fs::write(&g, r#"Graph(version: 1, nodes: { "read": (kind: "ReadVolume", params: (path: "v.mhd")) })"#)
+        .unwrap();
     let cache = dir.path().join("cache");
     let (r, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
     assert!(r.ok(), "{:?}", r.outcomes);
@@ -157,7 +158,8 @@ fn item_7_max_voxels_holds_for_cached_outputs() {
 #[test]
 fn item_8_deep_nesting_is_an_error_not_a_stack_overflow() {
     let dir = tempfile::tempdir().unwrap();
-    let deep = format!("Graph(version: 1, nodes: {{ \"c\": (kind: \"Constant\", params: (value: {})) }})", "[".repeat(20_000));
+    let deep =
+        format!("Graph(version: 1, nodes: {{ \"c\": (kind: \"Constant\", params: (value: {})) }})", "[".repeat(20_000));
     std::fs::write(dir.path().join("deep.ron"), deep).unwrap();
     fails_with(dir.path(), &["validate", "deep.ron"], "nested more than 128 levels");
 }
@@ -173,15 +175,21 @@ fn item_9_special_files_are_refused_without_hanging() {
     fails_with(dir.path(), &["validate", "zero.ron", "--allow-path", "/dev"], "not a regular file");
     let fifo = dir.path().join("pipe");
     assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
-    std::fs::write(dir.path().join("fifo.ron"), r#"Graph(version: 1, nodes: { "r": (kind: "ReadVolume", params: (path: "pipe")) })"#)
-        .unwrap();
+    std::fs::write(
+        dir.path().join("fifo.ron"),
+        r#"Graph(version: 1, nodes: { "r": (kind: "ReadVolume", params: (path: "pipe")) })"#,
+    )
+    .unwrap();
     fails_with(dir.path(), &["validate", "fifo.ron"], "not a regular file");
     let loops = dir.path().join("loops");
     std::fs::create_dir_all(loops.join("a")).unwrap();
     std::os::unix::fs::symlink(loops.join("a"), loops.join("a").join("b")).unwrap();
     std::os::unix::fs::symlink(&loops, loops.join("a").join("c")).unwrap();
-    std::fs::write(dir.path().join("loops.ron"), r#"Graph(version: 1, nodes: { "r": (kind: "ReadVolume", params: (path: "loops")) })"#)
-        .unwrap();
+    std::fs::write(
+        dir.path().join("loops.ron"),
+        r#"Graph(version: 1, nodes: { "r": (kind: "ReadVolume", params: (path: "loops")) })"#,
+    )
+    .unwrap();
     fails_with(dir.path(), &["validate", "loops.ron"], "loop");
 }
 

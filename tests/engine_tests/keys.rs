@@ -75,7 +75,17 @@ fn set_overrides_a_parameter_and_report_json_carries_values() {
     copy_fixture(dir.path(), "diamond.ron");
     let out = faceflow_in(
         dir.path(),
-        &["run", "diamond.ron", "--no-cache", "--set", "two.value=3", "--set", "side.unit=\"mm\"", "--report-json", "r.json"],
+        &[
+            "run",
+            "diamond.ron",
+            "--no-cache",
+            "--set",
+            "two.value=3",
+            "--set",
+            "side.unit=\"mm\"",
+            "--report-json",
+            "r.json",
+        ],
     );
     assert!(out.status.success(), "{}", text(&out).1);
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();

@@ -66,7 +66,9 @@ fn root_view_coordinates(rrd: &Path) -> Vec<rerun::components::ViewCoordinates> 
             }
             let descs: Vec<_> = chunk.component_descriptors().cloned().collect();
             for d in descs.iter().filter(|d| d.component.as_str().contains("ViewCoordinates")) {
-                found.extend(chunk.iter_component::<rerun::components::ViewCoordinates>(d.component).flat_map(|v| v.to_vec()));
+                found.extend(
+                    chunk.iter_component::<rerun::components::ViewCoordinates>(d.component).flat_map(|v| v.to_vec()),
+                );
             }
         }
     }

@@ -55,7 +55,26 @@ fn is_known_non_dicom(p: &Path) -> bool {
     name.starts_with('.')
         || matches!(
             ext.as_str(),
-            "txt" | "md" | "json" | "xml" | "csv" | "html" | "htm" | "pdf" | "png" | "jpg" | "jpeg" | "ron" | "log" | "ini" | "nrrd" | "nii" | "gz" | "mhd" | "raw" | "zip"
+            "txt"
+                | "md"
+                | "json"
+                | "xml"
+                | "csv"
+                | "html"
+                | "htm"
+                | "pdf"
+                | "png"
+                | "jpg"
+                | "jpeg"
+                | "ron"
+                | "log"
+                | "ini"
+                | "nrrd"
+                | "nii"
+                | "gz"
+                | "mhd"
+                | "raw"
+                | "zip"
         )
 }
 
@@ -135,41 +154,47 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
         return Err(Error::format(&p0, format!("ImageOrientationPatient {iop:?} is degenerate")));
     }
     let n = [n[0] / nn, n[1] / nn, n[2] / nn];
-    let (positions, spacing_z) =
-        if slices.len() == 1 {
-            (vec![first_ipp.unwrap_or([0.0; 3])], thickness_mm.filter(|t| *t > 0.0).unwrap_or(1.0))
-        } else {
-            let mut pos = Vec::with_capacity(slices.len());
-            for s in &slices {
-                pos.push(s.ipp.ok_or_else(|| {
+    let (positions, spacing_z) = if slices.len() == 1 {
+        (vec![first_ipp.unwrap_or([0.0; 3])], thickness_mm.filter(|t| *t > 0.0).unwrap_or(1.0))
+    } else {
+        let mut pos = Vec::with_capacity(slices.len());
+        for s in &slices {
+            pos.push(
+                s.ipp.ok_or_else(|| {
                     Error::format(&s.path, "slice lacks ImagePositionPatient; cannot order the series")
-                })?);
-            }
-            let mut order: Vec<usize> = (0..slices.len()).collect();
-            order.sort_by(|&a, &b| dot(pos[a], n).total_cmp(&dot(pos[b], n)));
-            let sorted_pos: Vec<[f64; 3]> = order.iter().map(|&i| pos[i]).collect();
-            let mut sorted = Vec::with_capacity(slices.len());
-            let mut taken: Vec<Option<Slice>> = slices.into_iter().map(Some).collect();
-            for &i in &order {
-                sorted.extend(taken[i].take());
-            }
-            slices = sorted;
-            let s: Vec<f64> = sorted_pos.iter().map(|p| dot(*p, n)).collect();
-            let gaps: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
-            if let Some(k) = gaps.iter().position(|&g| g <= GEOMETRY_TOLERANCE_MM) {
-                return Err(Error::format(
-                    &slices[k + 1].path,
-                    format!("duplicate slice position {:?} (also in {})", sorted_pos[k + 1], slices[k].path.display()),
-                ));
-            }
-            let mean = (s[s.len() - 1] - s[0]) / gaps.len() as f64;
-            let tol = (SLICE_SPACING_REL_TOLERANCE * mean).max(GEOMETRY_TOLERANCE_MM);
-            if let Some(k) = gaps.iter().position(|&g| (g - mean).abs() > tol) {
-                return Err(Error::format(
+                })?,
+            );
+        }
+        let mut order: Vec<usize> = (0..slices.len()).collect();
+        order.sort_by(|&a, &b| dot(pos[a], n).total_cmp(&dot(pos[b], n)));
+        let sorted_pos: Vec<[f64; 3]> = order.iter().map(|&i| pos[i]).collect();
+        let mut sorted = Vec::with_capacity(slices.len());
+        let mut taken: Vec<Option<Slice>> = slices.into_iter().map(Some).collect();
+        for &i in &order {
+            sorted.extend(taken[i].take());
+        }
+        slices = sorted;
+        let s: Vec<f64> = sorted_pos.iter().map(|p| dot(*p, n)).collect();
+        let gaps: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+        if let Some(k) = gaps.iter().position(|&g| g <= GEOMETRY_TOLERANCE_MM) {
+            return Err(Error::format(
+                &slices[k + 1].path,
+                format!("duplicate slice position {:?} (also in {})", sorted_pos[k + 1], slices[k].path.display()),
+            ));
+        }
+        let mean = (s[s.len() - 1] - s[0]) / gaps.len() as f64;
+        // The typical step is the median gap: one missing slice shifts the mean, not it, so
+        // the odd gap (not its neighbours) is the one reported.
+        let mut sorted_gaps = gaps.clone();
+        sorted_gaps.sort_by(f64::total_cmp);
+        let typical = sorted_gaps[sorted_gaps.len() / 2];
+        let tol = (SLICE_SPACING_REL_TOLERANCE * typical).max(GEOMETRY_TOLERANCE_MM);
+        if let Some(k) = gaps.iter().position(|&g| (g - typical).abs() > tol) {
+            return Err(Error::format(
                     &slices[k + 1].path,
                     format!(
                         "non-uniform slice spacing: {} (at {:.4} mm along the slice normal) and {} (at {:.4} mm) are {:.4} mm \
-                         apart, the mean spacing is {mean:.4} mm; missing slices or a mixed series",
+                         apart, the other slices {typical:.4} mm; missing slices or a mixed series",
                         slices[k].path.display(),
                         s[k],
                         slices[k + 1].path.display(),
@@ -177,21 +202,21 @@ pub fn read_dicom_series(files: &[PathBuf]) -> Result<Volume> {
                         gaps[k]
                     ),
                 ));
+        }
+        // In-plane drift of the positions means a sheared (tilted-gantry) stack.
+        for (k, p) in sorted_pos.iter().enumerate() {
+            let d = [p[0] - sorted_pos[0][0], p[1] - sorted_pos[0][1], p[2] - sorted_pos[0][2]];
+            let along = dot(d, n);
+            let off = [d[0] - along * n[0], d[1] - along * n[1], d[2] - along * n[2]];
+            if dot(off, off).sqrt() > tol.max(0.01 * spacing_rc_mm[0]) {
+                return Err(Error::format(
+                    &slices[k].path,
+                    "slice positions drift in-plane (gantry tilt); resample the series first",
+                ));
             }
-            // In-plane drift of the positions means a sheared (tilted-gantry) stack.
-            for (k, p) in sorted_pos.iter().enumerate() {
-                let d = [p[0] - sorted_pos[0][0], p[1] - sorted_pos[0][1], p[2] - sorted_pos[0][2]];
-                let along = dot(d, n);
-                let off = [d[0] - along * n[0], d[1] - along * n[1], d[2] - along * n[2]];
-                if dot(off, off).sqrt() > tol.max(0.01 * spacing_rc_mm[0]) {
-                    return Err(Error::format(
-                        &slices[k].path,
-                        "slice positions drift in-plane (gantry tilt); resample the series first",
-                    ));
-                }
-            }
-            (sorted_pos, mean)
-        };
+        }
+        (sorted_pos, mean)
+    };
     let first = &slices[0];
     let dims = [first.cols, first.rows, slices.len()];
     let n_vox = n_voxels_checked(dims, &p0)?;
