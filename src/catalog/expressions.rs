@@ -73,12 +73,12 @@ pub(super) fn register(c: &mut Catalog) {
         Kind::new(
             "ExpressionGrid",
             "expression",
-            "A PNG grid of up to six faces (e.g. the six base emotions from Superpose), one view per tile, `columns` tiles per row, in port order a–f. With `texture` every face is textured through its uv (Superpose's `face` input carries a scan's uv over); vertex colours, where present and without texture, replace the skin colour.",
-            GRID_PORTS.iter().map(|&p| PortSpec::optional(p, T::TriMesh, "a face")).collect(),
+            "A PNG grid of faces (e.g. the six base emotions from Superpose) listed in the repeatable `faces` input (`faces: [\"happy\", \"sad\"]`), one view per tile, `columns` tiles per row, in the listed order. With `texture` every face is textured through its uv (Superpose's `face` input carries a scan's uv over); vertex colours, where present and without texture, replace the skin colour.",
+            vec![PortSpec::repeated("faces", T::TriMesh, "the faces, in tile order")],
             vec![PortSpec::new("pixels", T::Scalar, "pixels written")],
             run_grid,
         )
-        .version(2),
+        .version(3),
     );
 }
 
@@ -324,8 +324,6 @@ fn run_superpose(ctx: &Ctx<'_>, p: &SuperposeParams) -> Result<Outputs, NodeErro
     Ok(outputs([("mesh", Data::TriMesh(mesh)), ("table", Data::Table(t))]))
 }
 
-const GRID_PORTS: [&str; 6] = ["a", "b", "c", "d", "e", "f"];
-
 fn run_grid(ctx: &Ctx<'_>, p: &ExpressionGridParams) -> Result<Outputs, NodeError> {
     let width = p.width_px;
     let view = checked(View::from_name(&p.view))?;
@@ -335,8 +333,9 @@ fn run_grid(ctx: &Ctx<'_>, p: &ExpressionGridParams) -> Result<Outputs, NodeErro
         None => None,
     };
     let mut tiles = vec![];
-    for port in GRID_PORTS {
-        if let Some(mesh) = ctx.input_opt::<TriMesh>(port)? {
+    for (i, mesh) in ctx.inputs_of::<TriMesh>("faces")?.into_iter().enumerate() {
+        let port = format!("faces[{i}]");
+        {
             let mut item = RenderItem::new(mesh, [224, 180, 154]);
             if let Some(t) = &texture {
                 if mesh.uv.is_none() {

@@ -49,16 +49,12 @@ pub(super) fn register(c: &mut Catalog) {
         Kind::new(
             "MergePrescribed",
             "fem",
-            "Combines prescribed-displacement sets; where two prescribe the same component, the later input (b over a, c over b) wins.",
-            vec![
-                PortSpec::new("a", T::Prescribed, "first set"),
-                PortSpec::new("b", T::Prescribed, "second set"),
-                PortSpec::optional("c", T::Prescribed, "third set"),
-            ],
+            "Combines prescribed-displacement sets, listed in the repeatable `sets` input (`sets: [\"fixed\", \"le_fort_i\", \"mandible\"]`); where two prescribe the same component, the later set wins.",
+            vec![PortSpec::repeated("sets", T::Prescribed, "the sets, later ones winning")],
             vec![PortSpec::new("prescribed", T::Prescribed, "the union")],
             run_merge,
         )
-        .version(2),
+        .version(3),
     );
     // 3: materials by voxel scan conversion instead of 7 sample points.
     c.register(
@@ -185,10 +181,11 @@ fn run_prescribe(ctx: &Ctx<'_>, p: &PrescribeParams) -> Result<Outputs, NodeErro
 }
 
 fn run_merge(ctx: &Ctx<'_>, _: &NoParams) -> Result<Outputs, NodeError> {
-    let mut out: Prescribed = ctx.input::<Prescribed>("a")?.clone();
-    out.merge(ctx.input("b")?);
-    if let Some(c) = ctx.input_opt::<Prescribed>("c")? {
-        out.merge(c);
+    let sets = ctx.inputs_of::<Prescribed>("sets")?;
+    let (first, rest) = sets.split_first().ok_or_else(|| NodeError::Input("sets".into()))?;
+    let mut out: Prescribed = (*first).clone();
+    for s in rest {
+        out.merge(s);
     }
     Ok(outputs([("prescribed", Data::Prescribed(out))]))
 }

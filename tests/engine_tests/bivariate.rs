@@ -74,7 +74,7 @@ fn graph() -> String {
         "prisms": (kind: "PrismsFromMeshes", inputs: {{ face: "face", skull: "project.skull" }}, params: {{ n_layers: 2, min_thickness_mm: 0.5, youngs_modulus_pa: 3000.0, poisson_ratio: 0.45 }}),
         "fixed": (kind: "PrescribeMasked", inputs: {{ mesh: "prisms", skull: "scan.skull", mask: "masks.rigid" }}, params: {{ free_within_radius_mm: 30.5 }}),
         "mandible": (kind: "PrescribeMasked", inputs: {{ mesh: "prisms", skull: "scan.skull", mask: "masks.bsso", transform: "plan.bsso" }}, params: {{ mode: "transform" }}),
-        "bcs": (kind: "MergePrescribed", inputs: {{ a: "fixed", b: "mandible" }}),
+        "bcs": (kind: "MergePrescribed", inputs: {{ sets: ["fixed", "mandible"] }}),
         "trivariate": (kind: "SolveElastic", inputs: {{ mesh: "prisms", prescribed: "bcs" }}, params: {{ max_inverted_prisms: 100 }}),
         "compare": (kind: "CompareFields", inputs: {{ a: "bivariate.displacement", b: "trivariate.displacement", landmarks: "phantom.landmarks" }},
             params: {{ names: ["pogonion", "subnasale"], labels: ["bivariate", "trivariate"] }}),

@@ -133,7 +133,7 @@ fn a_move_that_inverts_prisms_is_refused_naming_the_move() {
             "skin": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "top", mode: "fixed" }),
             "too_far": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "bottom", mode: "radial", radial_mm: 30.0, components: ["x", "y"] }),
             "plane": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "bottom", mode: "fixed", components: ["z"] }),
-            "bcs": (kind: "MergePrescribed", inputs: { a: "skin", b: "plane", c: "too_far" }),
+            "bcs": (kind: "MergePrescribed", inputs: { sets: ["skin", "plane", "too_far"] }),
             "solve": (kind: "SolveElastic", inputs: { mesh: "shell", prescribed: "bcs" }, params: { formulation: "displacement" }),
         })"#,
     )

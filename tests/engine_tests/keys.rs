@@ -126,3 +126,78 @@ fn editing_a_graph_comment_reruns_nothing() {
     let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
     assert_eq!(executed(&second), names(&[]));
 }
+
+/// The front of the shipped surgery pipeline, small: the phantom, its range scan, the default
+/// masks (a folder of PNGs) and the shipped plan (included from `plan_phantom.ron`).
+fn plan_and_masks_graph(dir: &Path) -> std::path::PathBuf {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs/plan_phantom.ron");
+    std::fs::copy(shipped, dir.join("plan_phantom.ron")).unwrap();
+    let g = dir.join("front.ron");
+    std::fs::write(
+        &g,
+        r#"Graph(version: 1, nodes: {
+    "phantom": (kind: "HeadPhantom", params: { dims: [64, 72, 80], spacing_mm: [3.0, 3.0, 3.0], mandibular_retrusion_mm: 6.0 }),
+    "scan": (kind: "RangeScan", inputs: { volume: "phantom.ct" }, params: { n_angles: 64, phi_min_deg: -100.0, phi_max_deg: 100.0, min_radius_mm: 30.0 }),
+    "masks": (kind: "PhantomMasks", inputs: { skull: "scan.skull" }, params: { out_dir: "out/masks", mandibular_retrusion_mm: 6.0 }),
+    "plan": (kind: "SurgicalPlan", inputs: { landmarks: "phantom.landmarks" }, params: { plan: include("plan_phantom.ron") }),
+})"#,
+    )
+    .unwrap();
+    g
+}
+
+#[test]
+fn a_comment_line_in_the_shipped_plan_reruns_nothing_and_a_deleted_mask_png_comes_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = plan_and_masks_graph(dir.path());
+    let cache = dir.path().join("cache");
+    let (first, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert!(first.ok(), "{:?}", first.failures());
+    // A comment line above the moves shifts every row's line number: nothing re-runs.
+    let plan = dir.path().join("plan_phantom.ron");
+    let text = std::fs::read_to_string(&plan).unwrap();
+    std::fs::write(&plan, format!("// reviewed by the surgeon\n{text}")).unwrap();
+    let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert_eq!(executed(&second), names(&[]), "a comment re-ran nodes");
+    // A deleted mask PNG is written again by the node that wrote it, and only by it.
+    let png = dir.path().join("out/masks/bsso.png");
+    let bytes = std::fs::read(&png).unwrap();
+    std::fs::remove_file(&png).unwrap();
+    let (o, _) = text_of(&faceflow_in(dir.path(), &["explain", "front.ron", "--cache-dir", "cache"]));
+    assert!(o.contains("will run  masks") && o.contains("bsso.png is missing"), "{o}");
+    let (third, _) = run_graph(&load_graph(&g), &mut engine(&cache), 2);
+    assert_eq!(executed(&third), names(&["masks"]));
+    assert_eq!(std::fs::read(&png).unwrap(), bytes);
+}
+
+fn text_of(o: &std::process::Output) -> (String, String) {
+    text(o)
+}
+
+#[test]
+fn editing_a_texture_png_rerenders() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 16-bit range image (a half cylinder of radius 80 mm) and a texture.
+    let (w, h) = (32u32, 24u32);
+    let range = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(w, h, |_, _| image::Luma([40000u16]));
+    range.save(dir.path().join("range.png")).unwrap();
+    let tex = |c: u8| image::RgbImage::from_fn(8, 8, move |_, _| image::Rgb([c, 100, 50]));
+    tex(200).save(dir.path().join("skin.png")).unwrap();
+    std::fs::write(
+        dir.path().join("tex.ron"),
+        r#"Graph(version: 1, nodes: {
+    "scan": (kind: "ReadRangeImage", params: { path: "range.png", r_min_mm: 60.0, r_max_mm: 100.0, phi0_deg: -90.0, phi_span_deg: 180.0, z0_mm: 0.0, dz_mm: 2.0 }),
+    "render": (kind: "RenderPng", inputs: { a: "scan.mesh" }, params: { path: "out/face.png", texture: "skin.png", width_px: 64 }),
+})"#,
+    )
+    .unwrap();
+    let g = dir.path().join("tex.ron");
+    let cache = dir.path().join("cache");
+    let (first, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert!(first.ok(), "{:?}", first.failures());
+    let before = std::fs::read(dir.path().join("out/face.png")).unwrap();
+    tex(30).save(dir.path().join("skin.png")).unwrap();
+    let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert_eq!(executed(&second), names(&["render"]), "a new texture must re-render, nothing else");
+    assert_ne!(std::fs::read(dir.path().join("out/face.png")).unwrap(), before);
+}

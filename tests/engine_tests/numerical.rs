@@ -82,7 +82,7 @@ fn a_nan_transform_is_refused_by_prescribe() {
 fn non_finite_prescribed_displacements_are_refused_before_assembly() {
     let g = format!(
         r#"Graph(version: 1, nodes: {{ {SHELL}
-        "bcs": (kind: "MergePrescribed", inputs: {{ a: "fixed", b: "bad.prescribed" }}),
+        "bcs": (kind: "MergePrescribed", inputs: {{ sets: ["fixed", "bad.prescribed"] }}),
         "solve": (kind: "SolveElastic", inputs: {{ mesh: "shell", prescribed: "bcs" }}),
     }})"#
     );

@@ -77,7 +77,7 @@ fn a_move_that_inverts_prisms_names_the_plan_line() {
         &[BSSO],
         r#""skin": (kind: "Prescribe", inputs: { mesh: "shell" }, params: { select: "top", mode: "fixed" }),
             "bone": (kind: "Prescribe", inputs: { mesh: "shell", transform: "plan.bsso" }, params: { select: "bottom", mode: "transform" }),
-            "bcs": (kind: "MergePrescribed", inputs: { a: "skin", b: "bone" }),
+            "bcs": (kind: "MergePrescribed", inputs: { sets: ["skin", "bone"] }),
             "solve": (kind: "SolveElastic", inputs: { mesh: "shell", prescribed: "bcs" }, params: { formulation: "displacement" }),"#,
     );
     let graph = load(&g, &Catalog::standard()).unwrap();
