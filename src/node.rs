@@ -225,6 +225,9 @@ impl<P: Declared> Kind<P> {
         outputs: Vec<PortSpec>,
         run: fn(&Ctx<'_>, &P) -> Result<Outputs, NodeError>,
     ) -> Self {
+        if let Err(e) = faceflow_nodes::decl::check_declaration::<P>() {
+            panic!("node kind `{kind}`: {e}");
+        }
         let defaults = faceflow_nodes::decl::defaults::<P>();
         let params = P::fields().iter().map(|f| ParamSpec::from_field(f, defaults.get(f.name))).collect();
         Self { spec: NodeSpec::new(kind, category, doc, inputs, outputs, params), run }

@@ -211,6 +211,25 @@ impl Declared for NoParams {
     }
 }
 
+/// Checks that `P`'s field table names exactly its serde fields, once each (a declaration that
+/// drifted from its struct is a bug, refused when the catalog is built).
+pub fn check_declaration<P: Declared>() -> Result<(), String> {
+    let mut fields: Vec<&str> = P::fields().iter().map(|f| f.name).collect();
+    let mut keys: Vec<String> = defaults::<P>().keys().cloned().collect();
+    fields.sort_unstable();
+    keys.sort_unstable();
+    if fields.windows(2).any(|w| w[0] == w[1]) {
+        return Err(format!("{}: a field is declared twice: {fields:?}", std::any::type_name::<P>()));
+    }
+    if fields != keys.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Err(format!(
+            "{}: declared fields {fields:?} are not the serde fields {keys:?}",
+            std::any::type_name::<P>()
+        ));
+    }
+    Ok(())
+}
+
 /// The default value of every field of `P`, as JSON, by field name.
 pub fn defaults<P: Declared>() -> serde_json::Map<String, serde_json::Value> {
     match serde_json::to_value(P::default()) {
@@ -250,6 +269,22 @@ mod tests {
         let f = Demo::fields();
         assert!(f[1].optional && !f[1].required);
         assert!(matches!(f[0].kind, FieldKind::Float { min: Bound::Open(_), .. }));
+    }
+
+    #[test]
+    fn a_declaration_must_name_exactly_the_serde_fields() {
+        assert_eq!(check_declaration::<Demo>(), Ok(()));
+        #[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
+        struct Drifted {
+            a: f64,
+            b: f64,
+        }
+        impl Declared for Drifted {
+            fn fields() -> Vec<Field> {
+                vec![Field::float("a", 0.0, 1.0, "", "a"), Field::float("c", 0.0, 1.0, "", "c")]
+            }
+        }
+        assert!(check_declaration::<Drifted>().unwrap_err().contains("not the serde fields"));
     }
 
     #[test]

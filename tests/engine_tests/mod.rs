@@ -13,6 +13,7 @@ mod kill;
 mod kill_loop;
 mod layering;
 mod masks;
+mod nifti_nibabel;
 mod numerical;
 mod parallel;
 mod plan_errors;

@@ -75,18 +75,8 @@ impl Declared for WriteMeshParams {
 mod tests {
     use super::*;
 
-    fn names_match<P: Declared>() {
-        let mut keys: Vec<String> = crate::decl::defaults::<P>().keys().cloned().collect();
-        let mut names: Vec<String> = P::fields().iter().map(|f| f.name.to_string()).collect();
-        keys.sort();
-        names.sort();
-        assert_eq!(keys, names);
-    }
-
     #[test]
-    fn declared_fields_are_the_serde_fields() {
-        names_match::<ReadMeshParams>();
-        names_match::<WriteMeshParams>();
+    fn the_default_output_is_out_mesh_ply() {
         assert_eq!(crate::decl::defaults::<WriteMeshParams>()["path"], serde_json::json!("out/mesh.ply"));
     }
 

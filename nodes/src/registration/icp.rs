@@ -301,18 +301,8 @@ mod decl_tests {
     use super::*;
     use crate::registration::{FitMethod, FitParams};
 
-    fn names_match<P: Declared>() {
-        let mut keys: Vec<String> = crate::decl::defaults::<P>().keys().cloned().collect();
-        let mut names: Vec<String> = P::fields().iter().map(|f| f.name.to_string()).collect();
-        keys.sort();
-        names.sort();
-        assert_eq!(keys, names);
-    }
-
     #[test]
-    fn declared_fields_are_the_serde_fields() {
-        names_match::<IcpRefineParams>();
-        names_match::<FitParams>();
+    fn the_node_defaults_are_the_algorithm_defaults() {
         assert_eq!(IcpRefineParams::default().icp(), IcpParams::default());
     }
 

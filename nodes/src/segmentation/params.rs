@@ -75,20 +75,6 @@ impl SegmentParams {
 mod tests {
     use super::*;
 
-    fn names_match<P: Declared>() {
-        let mut keys: Vec<String> = crate::decl::defaults::<P>().keys().cloned().collect();
-        let mut names: Vec<String> = P::fields().iter().map(|f| f.name.to_string()).collect();
-        keys.sort();
-        names.sort();
-        assert_eq!(keys, names);
-    }
-
-    #[test]
-    fn declared_fields_are_the_serde_fields() {
-        names_match::<HistogramParams>();
-        names_match::<SegmentParams>();
-    }
-
     #[test]
     fn the_default_tissue_table_is_table_5_5() {
         let d = SegmentParams::default();

@@ -4,8 +4,11 @@
 //! NIfTI world coordinates are RAS+ (+x right, +y anterior, +z superior) in mm; [`Volume`] is
 //! LPS (+x left, +y posterior, +z superior). Reading: the voxel→RAS affine is taken from the
 //! sform when `sform_code > 0`, else from the qform (quaternion, `qfac = pixdim[0]`) when
-//! `qform_code > 0`, else the ANALYZE fallback `diag(pixdim)` with no orientation (voxel axes
-//! taken as LPS axes as they are). The RAS affine is turned into LPS by negating its x and y
+//! `qform_code > 0`, else nibabel's ANALYZE base affine (x flipped, the grid centred on the
+//! origin). Header quirks are read as nibabel reads them after its load-time fixes: voxel sizes
+//! are |pixdim| (0 → 1), and qfac is −1 only when pixdim[0] is −1. Voxel sizes outside
+//! [1e-4, 1000] mm are refused. `tests/engine_tests/nifti_nibabel.rs` checks every voxel of
+//! generated awkward headers against nibabel's affine. The RAS affine is turned into LPS by negating its x and y
 //! rows, and the grid is re-indexed (axis permutation and flips, no resampling) so that it is
 //! LPS-aligned with positive spacing. Writing does the inverse: the affine stored is
 //! `diag(−sx, −sy, sz)` with translation `(−ox, −oy, oz)`, in both sform and qform
@@ -113,6 +116,18 @@ pub fn read_nifti(path: &Path) -> Result<Volume> {
 type GridGeometry = ([[f64; 3]; 3], [f64; 3], [f64; 3]);
 
 /// Voxel→LPS mapping from the header: per-file-axis direction, step length in mm, voxel-0 position.
+/// Smallest and largest voxel size accepted (mm): beyond them the header is corrupt.
+const MIN_VOXEL_MM: f64 = 1e-4;
+const MAX_VOXEL_MM: f64 = 1000.0;
+
+/// |pixdim[1..=3]|, with 0 read as 1, as nibabel's load-time header checks fix them.
+fn voxel_sizes(hdr: &NiftiHeader) -> [f64; 3] {
+    std::array::from_fn(|a| match (hdr.pixdim[a + 1] as f64).abs() {
+        0.0 => 1.0,
+        v => v,
+    })
+}
+
 fn affine_lps(hdr: &NiftiHeader, path: &Path) -> Result<GridGeometry> {
     let unit_mm = match hdr.xyzt_units & 0x07 {
         0 | 2 => 1.0,
@@ -141,19 +156,35 @@ fn affine_lps(hdr: &NiftiHeader, path: &Path) -> Result<GridGeometry> {
             [2.0 * (b * c + a * d), a * a + c * c - b * b - d * d, 2.0 * (c * d - a * b)],
             [2.0 * (b * d - a * c), 2.0 * (c * d + a * b), a * a + d * d - c * c - b * b],
         ];
-        let qfac = if hdr.pixdim[0] < 0.0 { -1.0 } else { 1.0 };
-        let px = [hdr.pixdim[1] as f64, hdr.pixdim[2] as f64, qfac * hdr.pixdim[3] as f64];
+        // As nibabel loads: qfac is −1 only when pixdim[0] is exactly −1 (0 and other values
+        // are fixed to 1), and the voxel sizes are |pixdim| (a negative one is not a flip).
+        let qfac = if hdr.pixdim[0] == -1.0 { -1.0 } else { 1.0 };
+        let px = voxel_sizes(hdr);
+        let px = [px[0], px[1], qfac * px[2]];
         (
             std::array::from_fn(|a| std::array::from_fn(|w| r[w][a] * px[a])),
             [hdr.quatern_x as f64, hdr.quatern_y as f64, hdr.quatern_z as f64],
         )
     } else {
-        // ANALYZE 7.5 fallback: no orientation; keep the voxel axes as LPS axes.
-        let px: [f64; 3] = std::array::from_fn(|a| (hdr.pixdim[a + 1] as f64).abs());
-        let cols = std::array::from_fn(|a| std::array::from_fn(|w| if w == a { px[a] } else { 0.0 }));
-        let dir: [[f64; 3]; 3] = cols;
-        return Ok((dir, [unit_mm; 3], [0.0; 3]));
+        // No orientation (ANALYZE 7.5): nibabel's base affine, x flipped (radiological
+        // convention) and the grid centred on the origin.
+        let px = voxel_sizes(hdr);
+        let z = [-px[0], px[1], px[2]];
+        let cols = std::array::from_fn(|a| std::array::from_fn(|w| if w == a { z[a] } else { 0.0 }));
+        let t = std::array::from_fn(|a| -((hdr.dim[a + 1].max(1) - 1) as f64) / 2.0 * z[a]);
+        (cols, t)
     };
+    for (a, col) in cols_ras.iter().enumerate() {
+        let size = col.iter().map(|v| v * v).sum::<f64>().sqrt() * unit_mm;
+        if !size.is_finite() || !(MIN_VOXEL_MM..=MAX_VOXEL_MM).contains(&size) {
+            return Err(Error::format(
+                path,
+                format!(
+                    "NIfTI voxel size along axis {a} is {size:e} mm: outside [{MIN_VOXEL_MM}, {MAX_VOXEL_MM}] mm, so the header is corrupt or not in mm"
+                ),
+            ));
+        }
+    }
     let to_lps = |v: [f64; 3]| [-v[0] * unit_mm, -v[1] * unit_mm, v[2] * unit_mm];
     let dir = std::array::from_fn(|a| to_lps(cols_ras[a]));
     Ok((dir, [1.0; 3], to_lps(t_ras)))
