@@ -7,7 +7,6 @@ use super::Catalog;
 use crate::node::{outputs, Ctx, Kind, NodeError, Outputs, PortSpec};
 use crate::port::{Data, PortType as T};
 use faceflow_nodes::bivariate::{AlphaBeta, BivariateActionUnitBasisParams, LinearBivariate, SpringMesh};
-use faceflow_nodes::expression::default_set::phantom_muscles;
 use faceflow_nodes::expression::force::{SinePower, SkinSurface};
 use faceflow_nodes::expression::jaw::JawRotation;
 use faceflow_nodes::expression::muscles::MuscleSet;
@@ -19,6 +18,8 @@ use std::time::Instant;
 
 /// Muscle stress (Pa) to surface traction (N/mm²).
 const N_PER_MM2_PER_PA: f64 = 1e-6;
+
+use super::expressions::muscle_set;
 
 pub(super) fn register(c: &mut Catalog) {
     c.register(
@@ -42,19 +43,6 @@ pub(super) fn register(c: &mut Catalog) {
         .version(2)
         .weight(2),
     );
-}
-
-fn muscle_set(ctx: &Ctx<'_>, set: &MuscleSet) -> Result<MuscleSet, NodeError> {
-    if !set.muscles.is_empty() {
-        checked(set.validate())?;
-        return Ok(set.clone());
-    }
-    let lm = ctx.input_opt::<Landmarks>("landmarks")?.ok_or_else(|| {
-        NodeError::Other(
-            "no muscles: set the `muscles` parameter or connect `landmarks` for the phantom default set".into(),
-        )
-    })?;
-    checked(phantom_muscles(lm))
 }
 
 /// The rotation u = R x − x of the jaw skull vertices for `deg` degrees (0 elsewhere).

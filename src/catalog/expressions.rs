@@ -83,7 +83,7 @@ pub(super) fn register(c: &mut Catalog) {
 }
 
 /// The muscle set of a node: its parameter, or the phantom default from the landmarks.
-fn muscle_set(ctx: &Ctx<'_>, set: &MuscleSet) -> Result<MuscleSet, NodeError> {
+pub(super) fn muscle_set(ctx: &Ctx<'_>, set: &MuscleSet) -> Result<MuscleSet, NodeError> {
     if !set.muscles.is_empty() {
         checked(set.validate())?;
         return Ok(set.clone());
