@@ -14,6 +14,7 @@ pub mod expression;
 pub mod fem;
 pub mod isosurface;
 pub mod landmarks_io;
+pub mod limits;
 pub mod mesh_io;
 pub mod mesh_ops;
 pub mod phantom;

@@ -307,3 +307,28 @@ fn item_12_paths_outside_the_graph_folder_and_working_directory_are_refused_unle
     assert!(!out.status.success() && text(&out).1.contains("is outside the folders"));
     assert!(!outside.join("v.nii").exists());
 }
+
+#[test]
+fn item_10_absurd_mesh_sizes_and_repeated_components_are_refused_at_validation() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("huge.ron"),
+        r#"Graph(version: 1, nodes: {
+    "shell": (kind: "CylinderShell", params: (n_phi: 100000, n_layers: 1000, n_z: 10000)),
+})"#,
+    )
+    .unwrap();
+    fails_with(dir.path(), &["validate", "huge.ron"], "above the limit of 20000000");
+    let many = vec!["\"x\""; 1000].join(", ");
+    std::fs::write(
+        dir.path().join("comps.ron"),
+        format!(
+            r#"Graph(version: 1, nodes: {{
+    "shell": (kind: "CylinderShell"),
+    "p": (kind: "Prescribe", params: (components: [{many}]), inputs: {{ mesh: "shell" }}),
+}})"#
+        ),
+    )
+    .unwrap();
+    fails_with(dir.path(), &["validate", "comps.ron"], "twice");
+}

@@ -139,6 +139,15 @@ impl Declared for PrescribeParams {
         if self.components.is_empty() {
             return Err(Error::invalid("`components` is empty: give a non-empty list of \"x\", \"y\", \"z\""));
         }
+        let mut seen = vec![];
+        for c in &self.components {
+            if seen.contains(c) {
+                return Err(Error::invalid(format!(
+                    "`components` lists {c:?} twice: give each of x, y, z at most once"
+                )));
+            }
+            seen.push(*c);
+        }
         Ok(())
     }
 }

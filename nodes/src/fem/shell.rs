@@ -69,7 +69,7 @@ impl Declared for CylinderShellParams {
         if b <= a {
             return Err(Error::invalid(format!("`r_outer_mm` = {b} must exceed r_inner_mm ({a})")));
         }
-        Ok(())
+        CylinderShellParams::validate(self)
     }
 }
 
@@ -88,6 +88,11 @@ impl CylinderShellParams {
                 "need n_phi ≥ 3, n_layers ≥ 1, n_z ≥ 1; got {n_phi}, {n_layers}, {n_z}"
             )));
         }
+        let nodes = (n_phi as u64).saturating_mul(n_layers as u64 + 1).saturating_mul(n_z as u64 + 1);
+        crate::limits::check_mesh_nodes(
+            nodes,
+            &format!("the shell (`n_phi` {n_phi} × {} × {})", n_layers + 1, n_z + 1),
+        )?;
         if !(youngs_modulus_pa > 0.0 && youngs_modulus_pa.is_finite() && (0.0..=0.5).contains(&poisson_ratio)) {
             return Err(Error::invalid(format!(
                 "need E > 0 and 0 ≤ ν ≤ 0.5, got E = {youngs_modulus_pa} Pa, ν = {poisson_ratio}"
