@@ -61,7 +61,9 @@ pub fn accepts_json(kind: &ParamKind) -> serde_json::Value {
         ParamKind::Floats { len, min, max } => json!({"type": "floats", "len": len, "min": min, "max": max}),
         ParamKind::Ints { len, min, max } => json!({"type": "integers", "len": len, "min": min, "max": max}),
         ParamKind::Strs(c) => json!({"type": "strings", "choices": c}),
-        ParamKind::Record { type_name, .. } => json!({"type": "record", "record": type_name}),
+        ParamKind::Record { type_name, schema, .. } => {
+            json!({"type": "record", "record": type_name, "schema": schema()})
+        }
     }
 }
 

@@ -84,6 +84,8 @@ pub enum FieldKind {
         type_name: &'static str,
         /// Parses the RON text into the record type and returns its canonical JSON form.
         canon: fn(&str) -> Result<serde_json::Value, ron::error::SpannedError>,
+        /// The record type's JSON schema (draft 2020-12), for tools that write records.
+        schema: fn() -> serde_json::Value,
     },
 }
 
@@ -157,12 +159,12 @@ impl Field {
         Self::new(name, FieldKind::Strs(Some(choices)), "", doc)
     }
     /// A record of type `T`, written inline in RON or `include("file.ron")`d.
-    pub fn record<T: DeserializeOwned + Serialize>(
+    pub fn record<T: DeserializeOwned + Serialize + schemars::JsonSchema>(
         name: &'static str,
         type_name: &'static str,
         doc: &'static str,
     ) -> Self {
-        Self::new(name, FieldKind::Record { type_name, canon: canon_record::<T> }, "", doc)
+        Self::new(name, FieldKind::Record { type_name, canon: canon_record::<T>, schema: record_schema::<T> }, "", doc)
     }
     /// Makes the field required: the graph must give it.
     pub fn required(mut self) -> Self {
@@ -189,6 +191,11 @@ pub fn canon_record<T: DeserializeOwned + Serialize>(
             end: ron::error::Position { line: 1, col: 1 },
         },
     })
+}
+
+/// The JSON schema of a record type.
+pub fn record_schema<T: schemars::JsonSchema>() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(T)).unwrap_or(serde_json::Value::Null)
 }
 
 /// A params struct with its declaration: the one place a node's parameters are defined.
@@ -285,6 +292,15 @@ mod tests {
             }
         }
         assert!(check_declaration::<Drifted>().unwrap_err().contains("not the serde fields"));
+    }
+
+    #[test]
+    fn record_fields_carry_their_json_schema() {
+        let f = Field::record::<Vec<f64>>("xs", "[f64]", "numbers");
+        let FieldKind::Record { schema, .. } = f.kind else { panic!("a record") };
+        let s = schema();
+        assert_eq!(s["type"], "array");
+        assert_eq!(s["items"]["type"], "number");
     }
 
     #[test]

@@ -201,3 +201,43 @@ fn editing_a_texture_png_rerenders() {
     assert_eq!(executed(&second), names(&["render"]), "a new texture must re-render, nothing else");
     assert_ne!(std::fs::read(dir.path().join("out/face.png")).unwrap(), before);
 }
+
+#[test]
+fn nodes_json_lists_typed_ranges_defaults_and_record_schemas() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = faceflow_in(dir.path(), &["nodes", "--json"]);
+    assert!(out.status.success());
+    let kinds: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let kind =
+        |k: &str| kinds.as_array().unwrap().iter().find(|x| x["kind"] == k).unwrap_or_else(|| panic!("{k}")).clone();
+    let param = |k: &str, p: &str| {
+        kind(k)["params"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["name"] == p)
+            .unwrap_or_else(|| panic!("{k}.{p}"))
+            .clone()
+    };
+    // Ranges, choices and defaults are JSON values, not prose.
+    let millis = param("Delay", "millis");
+    assert_eq!(millis["accepts"]["min"], 0);
+    assert_eq!(millis["accepts"]["max"], 600000);
+    assert_eq!(millis["default"], 100);
+    assert_eq!(millis["unit"], "ms");
+    let op = param("Math", "op");
+    assert_eq!(op["accepts"]["choices"], serde_json::json!(["add", "sub", "mul", "div", "min", "max"]));
+    assert_eq!(op["default"], "add");
+    let spacing = param("HeadPhantom", "spacing_mm");
+    assert_eq!(spacing["accepts"]["len"], 3);
+    assert_eq!(param("ReadVolume", "path")["required"], true);
+    // Record parameters carry a JSON schema of their type.
+    let plan = param("SurgicalPlan", "plan");
+    let schema = &plan["accepts"]["schema"];
+    assert_eq!(schema["properties"]["moves"]["type"], "array", "{schema}");
+    let defs = &schema["$defs"];
+    assert_eq!(defs["PlanMove"]["properties"]["movement_mm"]["type"], "number", "{schema}");
+    for (k, p) in [("Segment", "tissues"), ("Muscles", "muscles"), ("ActionUnitBasis", "facs")] {
+        assert!(param(k, p)["accepts"]["schema"].is_object(), "{k}.{p} has no schema");
+    }
+}

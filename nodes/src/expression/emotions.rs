@@ -13,7 +13,7 @@ use super::facs::FacsTable;
 use crate::{Error, Result};
 
 /// One base emotion: action-unit name → activation in percent.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Emotion {
     /// Unique name, e.g. `happiness`.
@@ -23,7 +23,7 @@ pub struct Emotion {
 }
 
 /// A set of base emotions with unique names.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EmotionTable {
     /// The emotions.

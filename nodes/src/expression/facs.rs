@@ -15,7 +15,7 @@ use crate::decl::{Declared, Field};
 use crate::{Error, Result};
 
 /// One action unit: activations `a_j ∈ [0, 1]` of named muscles, plus an optional jaw opening.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActionUnit {
     /// Unique snake_case name, e.g. `lip_corner_puller`.
@@ -31,7 +31,7 @@ pub struct ActionUnit {
 }
 
 /// A set of action units with unique names and numbers.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FacsTable {
     /// The action units.

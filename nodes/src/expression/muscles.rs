@@ -38,7 +38,7 @@ const MAX_MM: f64 = 1e4;
 const MAX_STRESS_PA: f64 = 1e7;
 
 /// How a muscle pulls.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum MuscleKind {
     /// A linear muscle: one central fibre from the skull to the skin attachment (eqs. 7.1–7.9).
     Linear,
@@ -50,7 +50,7 @@ pub enum MuscleKind {
 }
 
 /// One muscle's central fibre and constants.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Muscle {
     /// Unique name (e.g. `zygomaticus_major_l`; `_l` = patient left, +x).
@@ -71,7 +71,7 @@ pub struct Muscle {
 }
 
 /// A set of muscles with unique names.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MuscleSet {
     /// The muscles, in file order.

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// A box on the cylindrical chart: φ (degrees; 0 = straight ahead, −y; positive towards the
 /// patient's left, +x) and z (mm, LPS superior).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ChartBox {
     /// φ range [min, max] in degrees, within [−180, 180], min ≤ max.
@@ -17,7 +17,7 @@ pub struct ChartBox {
 
 /// Which vertices take part: those inside any `keep` box (every vertex when `keep` is empty)
 /// and inside no `drop` box.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChartMask {
     /// Regions to use (unaltered anatomy). Default empty = everywhere.

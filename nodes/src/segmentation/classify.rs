@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::types::{LabelVolume, Volume, VoxelData};
 
 /// An axis-aligned training box for one tissue (inclusive bounds).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingBox {
     /// Name of the tissue in the tissue table.

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 /// How a tissue enters the mechanical model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum TissueRole {
     /// Soft tissue: gets interpolated E and ν, enters prism averages and spring sums.
     Deformable,
@@ -19,7 +19,7 @@ pub enum TissueRole {
 }
 
 /// One segmentation class.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Tissue {
     /// Unique name, referenced by training regions (e.g. "fat").
@@ -44,7 +44,7 @@ pub struct Tissue {
 }
 
 /// The list of tissues used by segmentation.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TissueTable {
     /// Tissues, any order.

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 pub const STANDARD_REGIONS: [&str; 3] = ["le_fort_i", "bsso", "genioplasty"];
 
 /// A movement direction: a named anatomical direction in LPS or a vector (normalised).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum Direction {
     /// `anterior`/`forward` (−y), `posterior`/`backward` (+y), `superior`/`up` (+z),
@@ -28,7 +28,7 @@ impl Default for Direction {
 
 /// One row of the planning table: move `region` so that `reference` travels `movement_mm`
 /// along `direction`, after rotating by `rotation_deg` about the reference point.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlanMove {
     /// Bone segment: one of [`STANDARD_REGIONS`].
@@ -56,7 +56,7 @@ pub struct PlanMove {
 
 /// A transform given directly (e.g. measured from the post-op CT, §18.5), applied after the
 /// region's table moves.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExplicitMove {
     /// Bone segment: one of [`STANDARD_REGIONS`].
@@ -67,7 +67,7 @@ pub struct ExplicitMove {
 
 /// A surgical plan: table rows (Table 6.1) and explicit matrices. Rows of one region compose in
 /// order.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SurgicalPlan {
     /// Planning-table rows.
