@@ -22,6 +22,8 @@ pub mod registration;
 pub mod render;
 pub mod scalar;
 pub mod segmentation;
+#[cfg(test)]
+pub(crate) mod shared_data;
 pub mod surgery;
 pub mod types;
 pub mod volume_io;

@@ -13,6 +13,28 @@ pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("fixtures").join(name)
 }
 
+/// The folders the shared real data is looked for in: `../shared/data` beside the repository
+/// (where the shipped graphs' `../../shared/data` paths point), else `/work/shared/data`.
+pub fn shared_data_candidates() -> [PathBuf; 2] {
+    [Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"), PathBuf::from("/work/shared/data")]
+}
+
+/// The first shared data folder that holds every one of `rels`. Panics naming them and the
+/// folders looked in otherwise: the tests that call it are `#[ignore = "needs ../shared/data"]`
+/// and named `shared_data_…` (CI runs them with `-- --ignored shared_data_`), so a missing
+/// folder fails them instead of passing them silently.
+pub fn shared_data(rels: &[&str]) -> PathBuf {
+    let c = shared_data_candidates();
+    c.iter().find(|d| rels.iter().all(|r| d.join(r).exists())).cloned().unwrap_or_else(|| {
+        panic!(
+            "needs ../shared/data: {} not found (looked in {} and {})",
+            rels.join(", "),
+            c[0].display(),
+            c[1].display()
+        )
+    })
+}
+
 /// Copies a fixture into `dir` so a test can edit it.
 pub fn copy_fixture(dir: &Path, name: &str) -> PathBuf {
     let dest = dir.join(name);

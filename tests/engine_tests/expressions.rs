@@ -2,7 +2,7 @@
 //! forces, re-runs of only the superposition after a weight edit, and the shipped phantom graph
 //! (directions of zygomaticus major, frontalis and the jaw rotation; mirror symmetry).
 
-use super::common::{copy_shipped_graph, executed, names, run_graph};
+use super::common::{copy_shipped_graph, executed, names, run_graph, shared_data};
 use faceflow::catalog::Catalog;
 use faceflow::exec::{Engine, RunReport};
 use faceflow::graph::load;
@@ -251,14 +251,6 @@ fn the_phantom_expressions_move_the_face_the_right_way() {
     assert_eq!(smile.positions.len(), b.n_vertices());
 }
 
-/// The real data folder (../shared/data beside the repository, else /work/shared/data).
-fn shared_data() -> Option<std::path::PathBuf> {
-    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
-        .iter()
-        .map(std::path::PathBuf::from)
-        .find(|p| p.join("fran_face/fran_cut_mm.obj").is_file() && p.join("cthead/cthead_hu.nii.gz").is_file())
-}
-
 /// The shipped fran graph in `dir`, with its parameter and landmark files, the data folder
 /// made absolute and `../out/` redirected.
 fn fran_graph(dir: &Path, data: &Path) -> std::path::PathBuf {
@@ -279,11 +271,9 @@ fn fran_graph(dir: &Path, data: &Path) -> std::path::PathBuf {
 }
 
 #[test]
-fn the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
-    let Some(data) = shared_data() else {
-        eprintln!("skipping: ../shared/data (fran_face, cthead) is not here");
-        return;
-    };
+#[ignore = "needs ../shared/data"]
+fn shared_data_the_fran_expressions_lift_the_mouth_corners_and_the_brows() {
+    let data = shared_data(&["fran_face/fran_cut_mm.obj", "fran_face/fran_cut.png", "cthead/cthead_hu.nii.gz"]);
     let dir = tempfile::tempdir().unwrap();
     let g = fran_graph(dir.path(), &data);
     let catalog = Catalog::standard();

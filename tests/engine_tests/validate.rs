@@ -1,6 +1,6 @@
 //! `faceflow validate`: every error at once, each at its file:line:col.
 
-use super::common::{faceflow_in, fixture, text};
+use super::common::{faceflow_in, fixture, shared_data, shared_data_candidates, text};
 use faceflow::catalog::Catalog;
 use faceflow::graph::{load, LoadError};
 
@@ -117,29 +117,84 @@ fn run_refuses_an_invalid_graph_without_running_anything() {
     assert!(!stderr.contains("  ran "), "{stderr}");
 }
 
-/// Every pipeline shipped in graphs/ (files that start a `Graph(`, not the included parameter
-/// files) validates, so a node or parameter rename cannot silently break one.
-#[test]
-fn every_shipped_graph_validates() {
+/// The shipped pipelines in graphs/ (files that start a `Graph(`, not the included parameter
+/// files), split by whether they read the shared data (`../../shared/data/…` paths).
+fn shipped_graphs() -> (Vec<std::path::PathBuf>, Vec<std::path::PathBuf>) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
-    let mut checked = 0;
+    let (mut plain, mut with_data) = (vec![], vec![]);
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_none_or(|x| x != "ron") {
             continue;
         }
-        let is_graph = std::fs::read_to_string(&p).unwrap().lines().any(|l| l.trim_start().starts_with("Graph("));
-        let needs_data = std::fs::read_to_string(&p).unwrap().contains("shared/data");
-        if needs_data && !dir.join("../../shared/data").is_dir() {
-            eprintln!("skipping {}: ../shared/data is not here", p.display());
-            continue;
-        }
-        if is_graph {
-            if let Err(err) = load(&p, &Catalog::standard()) {
-                panic!("{} does not validate: {err}", p.display());
-            }
-            checked += 1;
+        let text = std::fs::read_to_string(&p).unwrap();
+        if text.lines().any(|l| l.trim_start().starts_with("Graph(")) {
+            let bucket = if text.contains("shared/data") { &mut with_data } else { &mut plain };
+            bucket.push(p);
         }
     }
-    assert!(checked >= 4, "only {checked} graphs found in {}", dir.display());
+    plain.sort();
+    with_data.sort();
+    (plain, with_data)
+}
+
+fn assert_validates(p: &std::path::Path) {
+    if let Err(err) = load(p, &Catalog::standard()) {
+        panic!("{} does not validate: {err}", p.display());
+    }
+}
+
+/// Every pipeline shipped in graphs/ that needs no shared data validates, so a node or parameter
+/// rename cannot silently break one (those reading the data: the `shared_data_` test below).
+#[test]
+fn every_shipped_graph_validates() {
+    let (plain, _) = shipped_graphs();
+    for p in &plain {
+        assert_validates(p);
+    }
+    assert!(plain.len() >= 4, "only {} graphs found: {plain:?}", plain.len());
+}
+
+/// Every shipped pipeline that reads ../shared/data validates against the real files (input
+/// paths must exist). With the data beside the repository the graphs validate in place; with
+/// only the `/work/shared/data` fallback, graphs/ is copied and its `../../shared/data` paths
+/// made absolute. Fails naming the missing files when neither holds them.
+#[test]
+#[ignore = "needs ../shared/data"]
+fn shared_data_every_shipped_graph_reading_the_data_validates() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    let (_, with_data) = shipped_graphs();
+    assert!(with_data.len() >= 4, "only {} graphs read the shared data: {with_data:?}", with_data.len());
+    // The data files they read, e.g. `cthead/cthead_hu.nii.gz`.
+    let mut rels: Vec<String> = vec![];
+    for p in &with_data {
+        let text = std::fs::read_to_string(p).unwrap();
+        for piece in text.split("../../shared/data/").skip(1) {
+            rels.push(piece.split('"').next().unwrap().to_string());
+        }
+    }
+    rels.sort();
+    rels.dedup();
+    let data = shared_data(&rels.iter().map(String::as_str).collect::<Vec<_>>());
+    if data == shared_data_candidates()[0] {
+        with_data.iter().for_each(|p| assert_validates(p));
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    for sub in ["", "data"] {
+        std::fs::create_dir_all(tmp.path().join(sub)).unwrap();
+        for e in std::fs::read_dir(src.join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, tmp.path().join(sub).join(p.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+    let abs = format!("{}/", data.display());
+    for p in &with_data {
+        let copy = tmp.path().join(p.file_name().unwrap());
+        let text = std::fs::read_to_string(&copy).unwrap().replace("../../shared/data/", &abs);
+        std::fs::write(&copy, text).unwrap();
+        assert_validates(&copy);
+    }
 }

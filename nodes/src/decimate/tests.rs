@@ -136,21 +136,23 @@ fn point_triangle_distance_matches_regions() {
     assert!((d([1.0, -2.0, 0.0]) - 2.0).abs() < 1e-12);
 }
 
-/// The fran_cut scan rotated into LPS (its file has y up and the face looking along +z).
-fn fran_lps() -> Option<TriMesh> {
-    let mut m = fran_face()?;
+/// The fran_cut scan rotated into LPS (its file has y up and the face looking along +z); panics
+/// naming the path when the shared data is missing.
+fn fran_lps() -> TriMesh {
+    let mut m = fran_face();
     for p in &mut m.positions {
         *p = [p[0], -p[2], p[1]];
     }
     let n = m.n_vertices() as f64;
     let c = m.positions.iter().fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
     m.chart = Some(cylindrical_chart(&m.positions, c));
-    Some(m)
+    m
 }
 
 #[test]
-fn the_real_face_decimates_validly() {
-    let Some(face) = fran_lps() else { return };
+#[ignore = "needs ../shared/data"]
+fn shared_data_the_real_face_decimates_validly() {
+    let face = fran_lps();
     let o = chart_orientation(&face, 100.0).unwrap();
     eprintln!("fran chart orientation at input: {o:?}");
     let out = decimate(&face, &DecimateParams::default()).unwrap();

@@ -222,24 +222,69 @@ fn lame_cylinder_with_a_p12_skin_layer_matches_the_analytic_solution() {
     assert!(e32 < 0.12 && e32 < 0.5 * e16 && dv < 1e-10, "mixed (nodal p) ν=0.5: {e16} → {e32}");
 }
 
+/// Prints the table, then asserts what it shows (measured rates in the comments):
+/// - displacement and element-pressure forms converge at second order: both rates in
+///   [1.8, 2.3], the finest within 2 ± 0.2 (measured 2.00–2.14 and 2.00–2.06);
+/// - the thesis's nodal (P6/P6) pressure converges more slowly: finest rate in [1.4, 1.85]
+///   (measured 1.61–1.68) and its finest error ≥ 1.5× the element pressure's (measured 2.3–35×);
+/// - the mixed forms' ΔV/V: element pressure within 1 % of the exact 2A on the finest mesh
+///   (measured ≤ 0.1 %), nodal within 10 % (measured ≤ 5 %), both zero at ν = 0.5;
+/// - at ν = 0.4999 the displacement form locks in the volume, not in the displacement (its
+///   error still falls at 2.14, 2.06): its ΔV/V is wrong by ≥ 50 % on every mesh (measured
+///   5900 %, 1600 %, 400 %).
 #[test]
 #[ignore = "convergence study (~30 s); run with --ignored --nocapture for the table"]
 fn lame_p12_convergence_table() {
+    use C1Formulation::{Displacement, MixedElementPressure, MixedNodalPressure};
+    let exact_dv = |nu: f64| if nu == 0.5 { 0.0 } else { 2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu)) };
+    // (ν, formulation) → [(max|Δu_r|/u_i, |ΔV|/V)] over the three meshes.
+    let mut table = vec![];
     for nu in [0.3, 0.45, 0.49, 0.4999, 0.5] {
-        for formulation in
-            [C1Formulation::Displacement, C1Formulation::MixedNodalPressure, C1Formulation::MixedElementPressure]
-        {
-            if nu == 0.5 && formulation == C1Formulation::Displacement {
+        for formulation in [Displacement, MixedNodalPressure, MixedElementPressure] {
+            if nu == 0.5 && formulation == Displacement {
                 continue;
             }
             let mut last: Option<f64> = None;
+            let mut rows = vec![];
             for (n_phi, n_r) in [(16, 2), (32, 4), (64, 8)] {
                 let (e, dv) = lame_c1(n_phi, n_r, nu, formulation);
-                let exact = if nu == 0.5 { 0.0 } else { 2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu)) };
+                let exact = exact_dv(nu);
                 eprintln!("P12 ν={nu:<7} {formulation:?} n_phi={n_phi:<4} n_r={n_r:<3} max|Δu_r|/u_i={e:.3e} |ΔV|/V={dv:.3e} (exact {exact:.3e}) rate={:?}", last.map(|l| (l / e).log2()));
                 last = Some(e);
+                rows.push((e, dv));
+            }
+            table.push((nu, formulation, rows));
+        }
+    }
+    let case = |nu: f64, f: C1Formulation| &table.iter().find(|(n, g, _)| *n == nu && *g == f).unwrap().2;
+    for (nu, formulation, rows) in &table {
+        let rates: Vec<f64> = rows.windows(2).map(|w| (w[0].0 / w[1].0).log2()).collect();
+        let (exact, dv) = (exact_dv(*nu), rows[2].1);
+        match formulation {
+            Displacement | MixedElementPressure => {
+                assert!(rates.iter().all(|r| (1.8..=2.3).contains(r)), "ν={nu} {formulation:?}: rates {rates:?}");
+                assert!((rates[1] - 2.0).abs() < 0.2, "ν={nu} {formulation:?}: finest rate {}", rates[1]);
+            }
+            MixedNodalPressure => {
+                assert!((1.4..=1.85).contains(&rates[1]), "ν={nu} nodal p: finest rate {}", rates[1]);
+                let element = case(*nu, MixedElementPressure)[2].0;
+                assert!(rows[2].0 >= 1.5 * element, "ν={nu}: nodal p {} vs element p {element}", rows[2].0);
             }
         }
+        let tol = match formulation {
+            Displacement => continue,
+            MixedElementPressure => 0.01,
+            MixedNodalPressure => 0.1,
+        };
+        if *nu == 0.5 {
+            assert!(dv < 1e-15, "ν=0.5 {formulation:?}: |ΔV|/V = {dv}");
+        } else {
+            assert!((dv - exact).abs() < tol * exact, "ν={nu} {formulation:?}: |ΔV|/V = {dv}, exact {exact}");
+        }
+    }
+    for (k, d) in case(0.4999, Displacement).iter().enumerate() {
+        let exact = exact_dv(0.4999);
+        assert!((d.1 - exact).abs() >= 0.5 * exact, "ν=0.4999 mesh {k}: displacement |ΔV|/V = {}", d.1);
     }
 }
 

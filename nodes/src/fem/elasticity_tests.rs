@@ -276,24 +276,61 @@ fn lame_cylinder_matches_the_analytic_solution_and_mixed_form_does_not_lock() {
     assert!(e_m < 0.03 && e_d > 3.0 * e_m, "ν=0.4999: mixed {e_m}, displacement {e_d}");
 }
 
+/// Prints the table, then asserts what it shows (measured rates in the comments):
+/// - every case converges at second order in the max nodal error: the two finest rates are
+///   ≥ 1.8 and the finest within 2 ± 0.2 (measured 1.97–2.01 and 1.99–2.09; the 16 → 32 step
+///   of the mixed form at ν ≥ 0.4999 is pre-asymptotic, 1.59–1.61, and is not asserted);
+/// - the mixed form's ΔV/V is within 1 % of the exact 2A on the finest mesh (measured ≤ 0.1 %)
+///   and zero at ν = 0.5;
+/// - at ν = 0.4999 the displacement form locks in magnitude, not in rate: its error still falls
+///   at ≈ 2 (1.89, 1.97, 1.99) but stays ≥ 30× the mixed form's on every mesh (measured 59–74×),
+///   and its ΔV/V is wrong by ≥ 50 % on every mesh (measured 5900 %, 1600 %, 400 %, 100 %).
 #[test]
 #[ignore = "convergence study (~10 s); run with --ignored --nocapture for the table"]
 fn lame_convergence_table() {
+    let meshes = [(16, 2), (32, 4), (64, 8), (128, 16)];
+    // (ν, formulation) → [(max|Δu_r|/u_i, |ΔV|/V)] over `meshes`.
+    let mut table = vec![];
     for nu in [0.3, 0.45, 0.49, 0.4999, 0.5] {
         for formulation in [Formulation::Displacement, Formulation::MixedConstantPressure] {
             if nu == 0.5 && formulation == Formulation::Displacement {
                 continue;
             }
             let mut last = None;
-            for (n_phi, n_r) in [(16, 2), (32, 4), (64, 8), (128, 16)] {
+            let mut rows = vec![];
+            for (n_phi, n_r) in meshes {
                 let (e, dv) = lame(n_phi, n_r, nu, formulation);
                 let rate = last.map(|l: f64| (l / e).log2());
                 // Exact ΔV/V = ε_V = 2A (zero at ν = 0.5).
                 let exact = if nu == 0.5 { 0.0 } else { 2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu)) };
                 eprintln!("ν={nu:<7} {formulation:?} n_phi={n_phi:<4} n_r={n_r:<3} max|Δu_r|/u_i={e:.3e} |ΔV|/V={dv:.3e} (exact {exact:.3e}) rate={rate:?}");
                 last = Some(e);
+                rows.push((e, dv));
+            }
+            table.push((nu, formulation, rows));
+        }
+    }
+    let exact_dv = |nu: f64| if nu == 0.5 { 0.0 } else { 2.0 * 0.01 / (1.0 + 4.0 / (1.0 - 2.0 * nu)) };
+    let case = |nu: f64, f: Formulation| &table.iter().find(|(n, g, _)| *n == nu && *g == f).unwrap().2;
+    for (nu, formulation, rows) in &table {
+        let rates: Vec<f64> = rows.windows(2).map(|w| (w[0].0 / w[1].0).log2()).collect();
+        assert!(rates[1] >= 1.8 && rates[2] >= 1.8, "ν={nu} {formulation:?}: rates {rates:?}");
+        assert!((rates[2] - 2.0).abs() < 0.2, "ν={nu} {formulation:?}: finest rate {}", rates[2]);
+        if *formulation == Formulation::MixedConstantPressure {
+            let dv = rows.last().unwrap().1;
+            if *nu == 0.5 {
+                assert!(dv < 1e-15, "ν=0.5 mixed: |ΔV|/V = {dv}");
+            } else {
+                let exact = exact_dv(*nu);
+                assert!((dv - exact).abs() < 0.01 * exact, "ν={nu} mixed: |ΔV|/V = {dv}, exact {exact}");
             }
         }
+    }
+    let (disp, mixed) = (case(0.4999, Formulation::Displacement), case(0.4999, Formulation::MixedConstantPressure));
+    for (k, (d, m)) in disp.iter().zip(mixed).enumerate() {
+        assert!(d.0 >= 30.0 * m.0, "ν=0.4999 mesh {k}: displacement {} vs mixed {}", d.0, m.0);
+        let exact = exact_dv(0.4999);
+        assert!((d.1 - exact).abs() >= 0.5 * exact, "ν=0.4999 mesh {k}: displacement |ΔV|/V = {}", d.1);
     }
 }
 

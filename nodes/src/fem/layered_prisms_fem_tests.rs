@@ -181,27 +181,76 @@ fn lame_cylinder_converges_with_layers_and_transitions_stay_within_a_percent() {
     }
 }
 
+/// Prints the table, then asserts what it shows (measured values in the comments):
+/// - uniform layers at n_phi = 64, every case with ν < 0.5: the error falls at ≥ 1.5 per layer
+///   doubling for 1 → 2 → 4 (measured 1.65–1.89; the radial h² rate, below 2 because the fixed
+///   circumferential error is not refined; 4 → 8 flattens towards that floor, at n_phi = 32 to
+///   1.24, and is not asserted);
+/// - adaptive meshes, displacement form: the pyramids and tetrahedra lock, the ν = 0.49 error
+///   is ≥ 3× the ν = 0.3 one (measured 5.8–9.6×), and the mixed form at ν = 0.49 is ≥ 2× better
+///   (measured 3.6–6.4×);
+/// - adaptive meshes, mixed form at ν ≥ 0.49: the transitions (one pressure per element)
+///   dominate, the error is ≥ 50× the uniform 4-layer one (measured 140–1650×) and falls only
+///   1.2–2.8× when all counts double (measured 1.41–2.16, below the 4× of second order);
+/// - ν = 0.5 mixed: |ΔV|/V < 1e-15 on every mesh (measured ≤ 1.6e-18).
 #[test]
 #[ignore = "layer convergence table (~10 s); run with --ignored --nocapture"]
 fn lame_layer_convergence_table() {
+    use Formulation::{Displacement, MixedConstantPressure};
+    // (n_phi, ν, formulation, mesh name) → (max|Δu_r|/u_i, |ΔV|/V).
+    let mut table = vec![];
     for n_phi in [32, 64] {
         let mut meshes = lame_meshes(n_phi);
         meshes.extend(lame_meshes_scaled(n_phi, 2));
         for (nu, formulation) in [
-            (0.3, Formulation::Displacement),
-            (0.45, Formulation::Displacement),
-            (0.49, Formulation::Displacement),
-            (0.45, Formulation::MixedConstantPressure),
-            (0.49, Formulation::MixedConstantPressure),
-            (0.5, Formulation::MixedConstantPressure),
+            (0.3, Displacement),
+            (0.45, Displacement),
+            (0.49, Displacement),
+            (0.45, MixedConstantPressure),
+            (0.49, MixedConstantPressure),
+            (0.5, MixedConstantPressure),
         ] {
             for (name, m) in &meshes {
                 let (e, dv) = lame(m, nu, formulation);
                 eprintln!(
                     "n_phi={n_phi} ν={nu:<5} {formulation:?} {name:<13}: max|Δu_r|/u_i = {e:.3e}, |ΔV|/V = {dv:.3e}"
                 );
+                table.push((n_phi, nu, formulation, name.clone(), (e, dv)));
             }
         }
+    }
+    let at = |n_phi: usize, nu: f64, f: Formulation, name: &str| {
+        table.iter().find(|r| r.0 == n_phi && r.1 == nu && r.2 == f && r.3 == name).unwrap().4
+    };
+    let err = |n_phi, nu, f, name| at(n_phi, nu, f, name).0;
+    for (nu, f) in [(0.3, Displacement), (0.45, Displacement), (0.49, Displacement)]
+        .into_iter()
+        .chain([(0.45, MixedConstantPressure), (0.49, MixedConstantPressure)])
+    {
+        let e: Vec<f64> = ["uniform 1", "uniform 2", "uniform 4"].map(|m| err(64, nu, f, m)).to_vec();
+        let rates: Vec<f64> = e.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+        assert!(rates.iter().all(|&r| r >= 1.5), "n_phi=64 ν={nu} {f:?}: layer rates {rates:?} ({e:?})");
+    }
+    for n_phi in [32, 64] {
+        for adaptive in ["adaptive 2..4", "adaptive 4..8"] {
+            let (soft, hard) = (err(n_phi, 0.3, Displacement, adaptive), err(n_phi, 0.49, Displacement, adaptive));
+            assert!(hard >= 3.0 * soft, "n_phi={n_phi} {adaptive}: displacement ν=0.49 {hard} vs ν=0.3 {soft}");
+            let mixed = err(n_phi, 0.49, MixedConstantPressure, adaptive);
+            assert!(hard >= 2.0 * mixed, "n_phi={n_phi} {adaptive}: ν=0.49 displacement {hard} vs mixed {mixed}");
+        }
+        for nu in [0.49, 0.5] {
+            let uniform = err(n_phi, nu, MixedConstantPressure, "uniform 4");
+            let (coarse, fine) = (
+                err(n_phi, nu, MixedConstantPressure, "adaptive 2..4"),
+                err(n_phi, nu, MixedConstantPressure, "adaptive 4..8"),
+            );
+            assert!(coarse >= 50.0 * uniform, "n_phi={n_phi} ν={nu}: adaptive {coarse} vs uniform 4 {uniform}");
+            let ratio = coarse / fine;
+            assert!((1.2..=2.8).contains(&ratio), "n_phi={n_phi} ν={nu}: adaptive 2..4 → 4..8 falls {ratio}×");
+        }
+    }
+    for r in table.iter().filter(|r| r.1 == 0.5) {
+        assert!(r.4 .1 < 1e-15, "n_phi={} {}: |ΔV|/V = {}", r.0, r.3, r.4 .1);
     }
 }
 

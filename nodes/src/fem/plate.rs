@@ -540,20 +540,57 @@ mod tests {
         }
     }
 
+    /// Prints the table, then asserts the observed orders of the centre deflection (measured
+    /// rates for n = 4 → 8 → 16 → 32 in the comments):
+    /// - clamped plate, uniform load: N9* second order (2.03, 2.06 asserted ≥ 1.8 and ≤ 2.3),
+    ///   N12 approaching fourth (3.62, 3.82 asserted ≥ 3.4);
+    /// - clamped plate, point load (r² log r at the load): N9* 1.79, 1.85 (asserted ≥ 1.6),
+    ///   N12 2.24, 2.20 (asserted ≥ 1.9); at n = 32 N12 is ≥ 3× more accurate than N9* for both
+    ///   loads (measured 49× and 5×);
+    /// - membrane: far above second order from n = 2 to 8 (N9* 4.55, 7.35; N12 3.98, 5.33;
+    ///   asserted ≥ 3.5); the table's rate then collapses only because its 7-digit reference
+    ///   0.0736713 is itself off by 7.2e-7: against the series value 0.07367135328 the n = 32
+    ///   error is below 3e-7 (measured ≈ 9e-8 for both elements).
     #[test]
     #[ignore = "convergence study (~20 s); run with --ignored --nocapture for the table"]
     fn plate_membrane_convergence_table() {
+        let ns = [2, 4, 8, 16, 32];
+        let mut finest = std::collections::HashMap::new();
         for element in [SurfaceElement::N9Star, SurfaceElement::N12] {
             for (case, exact) in [("membrane", 0.073_671_3), ("uniform", 0.001_265_32), ("point", 0.005_611_4)] {
                 let mut last: Option<f64> = None;
-                for n in [2, 4, 8, 16, 32] {
+                let mut rates = vec![];
+                let mut w32 = 0.0;
+                for n in ns {
                     let w = centre(n, element, case);
                     let err = (w / exact - 1.0).abs();
                     let rate = last.map(|l| (l / err).log2());
                     eprintln!("{element:?} {case:<8} n={n:<3} w={w:.7e} rel.err={err:.3e} rate={rate:?}");
                     last = Some(err);
+                    rates.extend(rate);
+                    w32 = w;
                 }
+                // rates[k] is the rate from ns[k] to ns[k + 1].
+                let (lo, hi) = match (element, case) {
+                    (SurfaceElement::N9Star, "uniform") => (1.8, 2.3),
+                    (SurfaceElement::N12, "uniform") => (3.4, 4.3),
+                    (SurfaceElement::N9Star, "point") => (1.6, 2.3),
+                    (SurfaceElement::N12, "point") => (1.9, 2.6),
+                    _ => (3.5, f64::INFINITY),
+                };
+                let asserted = if case == "membrane" { &rates[0..2] } else { &rates[2..4] };
+                assert!(asserted.iter().all(|r| (lo..=hi).contains(r)), "{element:?} {case}: rates {rates:?}");
+                if case == "membrane" {
+                    let series = 0.073_671_353_28;
+                    let err = (w32 / series - 1.0).abs();
+                    assert!(err < 3e-7, "{element:?} membrane n=32: rel. error {err} against the series value");
+                }
+                finest.insert((element == SurfaceElement::N12, case), last.unwrap());
             }
+        }
+        for case in ["uniform", "point"] {
+            let (n9, n12) = (finest[&(false, case)], finest[&(true, case)]);
+            assert!(n12 * 3.0 <= n9, "{case} at n=32: N12 {n12} vs N9* {n9}");
         }
     }
 

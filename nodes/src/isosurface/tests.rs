@@ -163,11 +163,9 @@ fn bad_inputs_are_errors_not_panics() {
 }
 
 #[test]
-fn real_headsq_skin_and_bone_surfaces_are_watertight() {
-    let Some(d) = crate::rangescan::tests::data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
+#[ignore = "needs ../shared/data"]
+fn shared_data_real_headsq_skin_and_bone_surfaces_are_watertight() {
+    let d = crate::shared_data::dir_with(&["headsq/raw"]);
     let v = crate::rangescan::tests::read_headsq(&d);
     for iso in [-300.0, 300.0] {
         let t = std::time::Instant::now();
@@ -196,9 +194,7 @@ fn real_headsq_skin_and_bone_surfaces_are_watertight() {
 #[test]
 #[ignore = "timing on the 256×256×113 cthead CT (several seconds in the dev profile)"]
 fn timing_on_cthead() {
-    let Some(d) = crate::rangescan::tests::data_dir() else {
-        return;
-    };
+    let d = crate::shared_data::dir_with(&["cthead/raw"]);
     let (nx, ny, nz) = (256usize, 256usize, 113usize);
     let mut data = vec![0i16; nx * ny * nz];
     for s in 1..=nz {

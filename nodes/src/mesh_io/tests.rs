@@ -138,20 +138,10 @@ fn malformed_files_are_format_errors() {
     assert!(matches!(read_mesh(tmp("missing.ply")), Err(Error::Io { .. })));
 }
 
-fn data_dir() -> Option<PathBuf> {
-    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.is_dir())
-}
-
 #[test]
-fn real_fran_cut_obj_reads_with_its_texture_coordinates() {
-    let Some(d) = data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
-    let (m, info) = read_obj(d.join("fran_face/fran_cut_mm.obj")).unwrap();
+#[ignore = "needs ../shared/data"]
+fn shared_data_real_fran_cut_obj_reads_with_its_texture_coordinates() {
+    let (m, info) = read_obj(crate::shared_data::path("fran_face/fran_cut_mm.obj")).unwrap();
     eprintln!(
         "fran_cut: {} vertices ({} split), {} triangles, mtllib {:?}",
         m.n_vertices(),

@@ -131,13 +131,6 @@ fn heightfield_mesh_is_an_outward_ccw_chart_with_skipped_nan_cells() {
     assert_eq!(open.n_triangles(), 2 * ((na - 1) * (nz - 1) - 4));
 }
 
-pub(crate) fn data_dir() -> Option<PathBuf> {
-    [concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"), "/work/shared/data"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.is_dir())
-}
-
 /// headsq raw slices → LPS volume in HU: slice 1 is superior, row 0 anterior.
 pub(crate) fn read_headsq(dir: &std::path::Path) -> Volume {
     let (nx, ny, nz) = (64usize, 64usize, 93usize);
@@ -157,11 +150,9 @@ pub(crate) fn read_headsq(dir: &std::path::Path) -> Volume {
 }
 
 #[test]
-fn real_headsq_ct_gives_plausible_face_and_skull_height_fields() {
-    let Some(d) = data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
+#[ignore = "needs ../shared/data"]
+fn shared_data_real_headsq_ct_gives_plausible_face_and_skull_height_fields() {
+    let d = crate::shared_data::dir_with(&["headsq/raw"]);
     let v = read_headsq(&d);
     let p = RangeScanParams { n_angles: 256, ..Default::default() };
     let s = range_scan(&v, &p).unwrap();
@@ -222,12 +213,10 @@ fn local_smoothing_removes_a_spike_only_inside_the_mask() {
 }
 
 #[test]
-fn headsq_face_height_field_agrees_with_the_iso_surface() {
+#[ignore = "needs ../shared/data"]
+fn shared_data_headsq_face_height_field_agrees_with_the_iso_surface() {
     // Two independent surface extractions of the same skin (threshold −300 HU).
-    let Some(d) = data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
+    let d = crate::shared_data::dir_with(&["headsq/raw"]);
     let v = read_headsq(&d);
     let s =
         range_scan(&v, &RangeScanParams { n_angles: 256, phi_min_deg: -60.0, phi_max_deg: 60.0, ..Default::default() })

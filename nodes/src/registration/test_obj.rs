@@ -1,13 +1,6 @@
-//! Test-only helpers: a minimal OBJ reader and the fran_face data path.
+//! Test-only helpers: a minimal OBJ reader and the fran_face scan of the shared data.
 
 use crate::TriMesh;
-
-/// Directory of the shared real data, or `None` (tests then skip with a message).
-pub(crate) fn data_dir() -> Option<std::path::PathBuf> {
-    let a = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"));
-    let b = std::path::PathBuf::from("/work/shared/data");
-    [a, b].into_iter().find(|p| p.is_dir())
-}
 
 /// Reads `v` and `f` records (polygons fanned, `v/vt/vn` indices accepted) of an OBJ file.
 pub(crate) fn read_obj(path: &std::path::Path) -> TriMesh {
@@ -33,12 +26,8 @@ pub(crate) fn read_obj(path: &std::path::Path) -> TriMesh {
     TriMesh::new(pos, tris)
 }
 
-/// The fran_cut face scan in mm, if the shared data is present.
-pub(crate) fn fran_face() -> Option<TriMesh> {
-    let p = data_dir()?.join("fran_face/fran_cut_mm.obj");
-    if !p.is_file() {
-        eprintln!("skipping: {} not found", p.display());
-        return None;
-    }
-    Some(read_obj(&p))
+/// The fran_cut face scan in mm; panics naming the path when the shared data is missing
+/// (its tests are `shared_data_…`, ignored outside CI).
+pub(crate) fn fran_face() -> TriMesh {
+    read_obj(&crate::shared_data::path("fran_face/fran_cut_mm.obj"))
 }

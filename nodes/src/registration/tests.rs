@@ -50,8 +50,9 @@ fn predicted_rigid_rms(landmarks: &[[f64; 3]], vertices: &[[f64; 3]], sigma: f64
 /// 0.05 mm; the error is a 6-dof Gaussian quantity, so exceeding twice its RMS is a ~10⁻³ event.
 /// Five seeds.
 #[test]
-fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
-    let Some(face) = fran_face() else { return };
+#[ignore = "needs ../shared/data"]
+fn shared_data_procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
+    let face = fran_face();
     let truth = rigid([0.3, -0.2, 0.5], [40.0, -25.0, 12.0]);
     let moved = transform_points(&truth, &face.positions);
     let sigma = 0.5 / 3f64.sqrt();
@@ -79,8 +80,9 @@ fn procrustes_recovers_a_rigid_motion_of_the_face_under_landmark_noise() {
 }
 
 #[test]
-fn affine_fit_recovers_a_known_affine_exactly() {
-    let Some(face) = fran_face() else { return };
+#[ignore = "needs ../shared/data"]
+fn shared_data_affine_fit_recovers_a_known_affine_exactly() {
+    let face = fran_face();
     let truth = Transform {
         matrix: [[1.1, 0.05, -0.02, 12.0], [-0.03, 0.92, 0.1, -7.5], [0.04, -0.06, 1.05, 30.0], [0.0, 0.0, 0.0, 1.0]],
         label: None,
@@ -164,8 +166,9 @@ fn register_landmarks_pairs_by_name_and_reports_residuals() {
 }
 
 #[test]
-fn icp_recovers_a_small_rigid_perturbation_of_the_face() {
-    let Some(face) = fran_face() else { return };
+#[ignore = "needs ../shared/data"]
+fn shared_data_icp_recovers_a_small_rigid_perturbation_of_the_face() {
+    let face = fran_face();
     let perturb = rigid([0.012, -0.008, 0.015], [1.0, -0.8, 0.6]);
     let moved = transform_mesh(&perturb, &face).unwrap();
     let res = icp_point_to_plane(&moved, &face, &Transform::identity(), None, &IcpParams::default()).unwrap();
@@ -276,24 +279,23 @@ fn warp_volume_samples_a_linear_field_exactly_and_fills_outside() {
     assert!(warp_volume(&src, &Transform { matrix: [[0.0; 4]; 4], label: None }, (dims, spacing, origin), 0.0).is_err());
 }
 
-/// The headsq CT (64 × 64 × 93, 3.2 × 3.2 × 1.5 mm, ≈ HU) from its raw slices.
-fn headsq() -> Option<Volume> {
-    let dir = super::test_obj::data_dir()?.join("headsq/raw");
-    if !dir.is_dir() {
-        eprintln!("skipping: {} not found", dir.display());
-        return None;
-    }
+/// The headsq CT (64 × 64 × 93, 3.2 × 3.2 × 1.5 mm, ≈ HU) from its raw slices of the shared
+/// data; panics naming the missing path.
+fn headsq() -> Volume {
+    let dir = crate::shared_data::path("headsq/raw");
     let mut data = Vec::with_capacity(64 * 64 * 93);
     for s in 1..=93 {
-        let bytes = std::fs::read(dir.join(format!("quarter.{s}"))).ok()?;
+        let p = dir.join(format!("quarter.{s}"));
+        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("needs ../shared/data: {}: {e}", p.display()));
         data.extend(bytes.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]]) - 1024));
     }
-    Some(Volume { dims: [64, 64, 93], spacing_mm: [3.2, 3.2, 1.5], origin_mm: [0.0; 3], data: VoxelData::I16(data) })
+    Volume { dims: [64, 64, 93], spacing_mm: [3.2, 3.2, 1.5], origin_mm: [0.0; 3], data: VoxelData::I16(data) }
 }
 
 #[test]
-fn warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
-    let Some(ct) = headsq() else { return };
+#[ignore = "needs ../shared/data"]
+fn shared_data_warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
+    let ct = headsq();
     let shift = Transform::translation([2.0 * 3.2, -3.2, 3.0 * 1.5]);
     let out = warp_volume(&ct, &shift, (ct.dims, ct.spacing_mm, ct.origin_mm), -1024.0).unwrap();
     assert!(matches!(out.data, VoxelData::I16(_)));
@@ -336,8 +338,9 @@ fn warping_real_ct_by_a_whole_voxel_shift_reproduces_the_shifted_samples() {
 }
 
 #[test]
-fn icp_rejects_far_outliers() {
-    let Some(face) = fran_face() else { return };
+#[ignore = "needs ../shared/data"]
+fn shared_data_icp_rejects_far_outliers() {
+    let face = fran_face();
     let perturb = rigid([0.01, 0.0, -0.01], [0.5, 0.5, -0.5]);
     let mut moved = transform_mesh(&perturb, &face).unwrap();
     // 200 stray points 150–200 mm in front of the face, > 25 mm from any vertex (no triangles).

@@ -255,11 +255,9 @@ fn default_tissue_table_ron_is_table_5_5() {
 }
 
 #[test]
-fn real_headsq_histogram_has_air_soft_tissue_peaks_and_a_bone_tail() {
-    let Some(data) = crate::volume_io::tests::data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
+#[ignore = "needs ../shared/data"]
+fn shared_data_real_headsq_histogram_has_air_soft_tissue_peaks_and_a_bone_tail() {
+    let data = crate::shared_data::dir_with(&["headsq/dicom"]);
     let ct = crate::volume_io::read_volume(&data.join("headsq/dicom"), None).unwrap();
     let h = histogram(&ct, &HistogramParams::default()).unwrap();
     eprintln!("headsq maxima {:?} minima {:?}", h.maxima_hu, h.minima_hu);
@@ -295,9 +293,7 @@ fn real_headsq_histogram_has_air_soft_tissue_peaks_and_a_bone_tail() {
 #[test]
 #[ignore = "prints timings on the 7.4 M-voxel cthead, asserts nothing; run with --ignored --nocapture"]
 fn timing_cthead_read_histogram_segment() {
-    let Some(data) = crate::volume_io::tests::data_dir() else {
-        return;
-    };
+    let data = crate::shared_data::dir_with(&["cthead/cthead_hu.nii.gz"]);
     let t0 = std::time::Instant::now();
     let ct = crate::volume_io::read_volume(&data.join("cthead/cthead_hu.nii.gz"), None).unwrap();
     let t1 = std::time::Instant::now();

@@ -368,11 +368,6 @@ fn dicom_inconsistent_series_are_format_errors() {
 
 // --- real data ---------------------------------------------------------------------------
 
-pub(crate) fn data_dir() -> Option<PathBuf> {
-    let rel = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"));
-    [rel, PathBuf::from("/work/shared/data")].into_iter().find(|p| p.join("README.md").exists())
-}
-
 fn hu_range(v: &Volume) -> (f64, f64) {
     (0..v.n_voxels()).map(|i| v.data.get_f64(i)).fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)))
 }
@@ -383,11 +378,9 @@ pub(crate) fn headsq_raw_params() -> RawParams {
 }
 
 #[test]
-fn real_headsq_formats_load_and_agree_voxel_for_voxel() {
-    let Some(data) = data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
+#[ignore = "needs ../shared/data"]
+fn shared_data_real_headsq_formats_load_and_agree_voxel_for_voxel() {
+    let data = crate::shared_data::dir_with(&["headsq/raw", "headsq/dicom", "headsq/headsq_hu.nii.gz"]);
     let raw = read_volume(&data.join("headsq/raw"), Some(&headsq_raw_params())).unwrap();
     let dcm = read_volume(&data.join("headsq/dicom"), None).unwrap();
     let nii = read_volume(&data.join("headsq/headsq_hu.nii.gz"), None).unwrap();
@@ -409,11 +402,9 @@ fn real_headsq_formats_load_and_agree_voxel_for_voxel() {
 }
 
 #[test]
-fn real_cthead_big_endian_slices_match_nifti() {
-    let Some(data) = data_dir() else {
-        eprintln!("skipping: shared data not found");
-        return;
-    };
+#[ignore = "needs ../shared/data"]
+fn shared_data_real_cthead_big_endian_slices_match_nifti() {
+    let data = crate::shared_data::dir_with(&["cthead/raw", "cthead/cthead_hu.nii.gz"]);
     let params = RawParams {
         dims: [256, 256, 113],
         spacing_mm: [1.0, 1.0, 2.0],

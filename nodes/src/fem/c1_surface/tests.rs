@@ -314,9 +314,10 @@ fn missing_inputs_and_bad_levels_are_clear_errors() {
 }
 
 #[test]
-fn the_real_face_scan_subsamples_watertight_with_continuous_normals() {
+#[ignore = "needs ../shared/data"]
+fn shared_data_the_real_face_scan_subsamples_watertight_with_continuous_normals() {
     use crate::derivatives::{one_ring_derivatives, OneRingParams};
-    let Some(mut face) = crate::registration::test_obj::fran_face() else { return };
+    let mut face = crate::registration::test_obj::fran_face();
     // File: y up, face along +z; into LPS (face along −y), chart about the centroid's vertical axis.
     for p in &mut face.positions {
         *p = [p[0], -p[2], p[1]];
