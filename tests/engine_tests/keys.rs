@@ -241,3 +241,31 @@ fn nodes_json_lists_typed_ranges_defaults_and_record_schemas() {
         assert!(param(k, p)["accepts"]["schema"].is_object(), "{k}.{p} has no schema");
     }
 }
+
+#[test]
+fn a_hand_edited_face_predicted_ply_is_restored() {
+    let dir = tempfile::tempdir().unwrap();
+    let range = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(16, 12, |x, _| image::Luma([30000 + 500 * x as u16]));
+    range.save(dir.path().join("range.png")).unwrap();
+    std::fs::write(
+        dir.path().join("face.ron"),
+        r#"Graph(version: 1, nodes: {
+    "scan": (kind: "ReadRangeImage", params: { path: "range.png", r_min_mm: 60.0, r_max_mm: 100.0, phi0_deg: -90.0, phi_span_deg: 180.0, z0_mm: 0.0, dz_mm: 2.0 }),
+    "write_face": (kind: "WriteMesh", inputs: { mesh: "scan.mesh" }, params: { path: "out/face_predicted.ply" }),
+})"#,
+    )
+    .unwrap();
+    let g = dir.path().join("face.ron");
+    let cache = dir.path().join("cache");
+    let (first, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert!(first.ok(), "{:?}", first.failures());
+    let ply = dir.path().join("out/face_predicted.ply");
+    let written = std::fs::read(&ply).unwrap();
+    std::fs::write(&ply, b"ply\nformat ascii 1.0\nend_header\n").unwrap();
+    let (o, _) = text(&faceflow_in(dir.path(), &["explain", "face.ron", "--cache-dir", "cache"]));
+    assert!(o.contains("will run  write_face") && o.contains("face_predicted.ply changed on disk"), "{o}");
+    assert!(o.contains("cached    scan"), "{o}");
+    let (second, _) = run_graph(&load_graph(&g), &mut engine(&cache), 1);
+    assert_eq!(executed(&second), names(&["write_face"]));
+    assert_eq!(std::fs::read(&ply).unwrap(), written, "the PLY is restored");
+}
