@@ -245,7 +245,8 @@ fn nodes_json_lists_typed_ranges_defaults_and_record_schemas() {
 #[test]
 fn a_hand_edited_face_predicted_ply_is_restored() {
     let dir = tempfile::tempdir().unwrap();
-    let range = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(16, 12, |x, _| image::Luma([30000 + 500 * x as u16]));
+    let range =
+        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(16, 12, |x, _| image::Luma([30000 + 500 * x as u16]));
     range.save(dir.path().join("range.png")).unwrap();
     std::fs::write(
         dir.path().join("face.ron"),
