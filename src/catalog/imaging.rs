@@ -191,7 +191,7 @@ fn run_range_scan(ctx: &Ctx<'_>, p: &RangeScanNodeParams) -> Result<Outputs, Nod
 }
 
 fn run_range_image(_: &Ctx<'_>, p: &ReadRangeImageParams) -> Result<Outputs, NodeError> {
-    let hf = checked(rangescan::read_range_image(&p.path, &p.placement()))?;
+    let hf = checked(rangescan::read_range_image(&p.path, &p.placement))?;
     let mut mesh = checked(rangescan::heightfield_to_mesh(&hf, &rangescan::HeightFieldMeshParams::default()))?;
     if let Some(path) = &p.texture {
         let img = image::open(path)

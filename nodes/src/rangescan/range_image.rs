@@ -47,48 +47,16 @@ impl Default for RangeImageParams {
 }
 
 /// The range-image reader node's parameters: the file, its placement on the cylinder
-/// ([`RangeImageParams`]) and an optional texture.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// ([`RangeImageParams`], its fields flattened into the node's) and an optional texture.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ReadRangeImageParams {
     /// The range image (16-bit PNG or raw f32).
     pub path: PathBuf,
-    /// See [`RangeImageParams::r_min_mm`]. Default 0.
-    pub r_min_mm: f64,
-    /// See [`RangeImageParams::r_max_mm`]; must exceed `r_min_mm`. Default 200.
-    pub r_max_mm: f64,
-    /// See [`RangeImageParams::phi0_deg`]. Default −180.
-    pub phi0_deg: f64,
-    /// See [`RangeImageParams::phi_span_deg`]. Default 360.
-    pub phi_span_deg: f64,
-    /// See [`RangeImageParams::z0_mm`]. Default 0.
-    pub z0_mm: f64,
-    /// See [`RangeImageParams::dz_mm`]. Default 1.
-    pub dz_mm: f64,
-    /// See [`RangeImageParams::axis_xy_mm`]. Default (0, 0).
-    pub axis_xy_mm: [f64; 2],
-    /// See [`RangeImageParams::raw_n_phi`]. Default 0.
-    pub raw_n_phi: usize,
+    /// Where the image lies on the cylinder.
+    #[serde(flatten)]
+    pub placement: RangeImageParams,
     /// Texture image colouring the mesh's vertices through their uv; `None` = no colours.
     pub texture: Option<PathBuf>,
-}
-
-impl Default for ReadRangeImageParams {
-    fn default() -> Self {
-        let d = RangeImageParams::default();
-        Self {
-            path: PathBuf::new(),
-            r_min_mm: d.r_min_mm,
-            r_max_mm: d.r_max_mm,
-            phi0_deg: d.phi0_deg,
-            phi_span_deg: d.phi_span_deg,
-            z0_mm: d.z0_mm,
-            dz_mm: d.dz_mm,
-            axis_xy_mm: d.axis_xy_mm,
-            raw_n_phi: d.raw_n_phi,
-            texture: None,
-        }
-    }
 }
 
 impl Declared for ReadRangeImageParams {
@@ -108,26 +76,11 @@ impl Declared for ReadRangeImageParams {
     }
 
     fn validate(&self) -> Result<()> {
-        if self.r_max_mm <= self.r_min_mm {
-            return Err(Error::invalid(format!("`r_max_mm` must exceed r_min_mm ({})", self.r_min_mm)));
+        let p = &self.placement;
+        if p.r_max_mm <= p.r_min_mm {
+            return Err(Error::invalid(format!("`r_max_mm` must exceed r_min_mm ({})", p.r_min_mm)));
         }
         Ok(())
-    }
-}
-
-impl ReadRangeImageParams {
-    /// The placement of the image on the cylinder.
-    pub fn placement(&self) -> RangeImageParams {
-        RangeImageParams {
-            r_min_mm: self.r_min_mm,
-            r_max_mm: self.r_max_mm,
-            phi0_deg: self.phi0_deg,
-            phi_span_deg: self.phi_span_deg,
-            z0_mm: self.z0_mm,
-            dz_mm: self.dz_mm,
-            axis_xy_mm: self.axis_xy_mm,
-            raw_n_phi: self.raw_n_phi,
-        }
     }
 }
 
@@ -301,7 +254,10 @@ mod decl_tests {
         keys.sort();
         names.sort();
         assert_eq!(keys, names);
-        assert_eq!(ReadRangeImageParams::default().placement(), RangeImageParams::default());
+        assert_eq!(ReadRangeImageParams::default().placement, RangeImageParams::default());
+        // The engine's path: the flat JSON object of every field back into the struct.
+        let flat = serde_json::Value::Object(crate::decl::defaults::<ReadRangeImageParams>());
+        assert_eq!(serde_json::from_value::<ReadRangeImageParams>(flat).unwrap(), ReadRangeImageParams::default());
         let texture = ReadRangeImageParams::fields().pop().unwrap();
         assert!(texture.optional && !texture.required);
         assert_eq!(crate::decl::defaults::<ReadRangeImageParams>()["texture"], serde_json::Value::Null);
@@ -311,7 +267,13 @@ mod decl_tests {
     fn radii_must_increase_and_the_message_names_r_max_mm() {
         assert!(ReadRangeImageParams::default().validate().is_ok());
         for hi in [0.0, -5.0] {
-            let e = ReadRangeImageParams { r_max_mm: hi, ..Default::default() }.validate().unwrap_err().to_string();
+            let e = ReadRangeImageParams {
+                placement: RangeImageParams { r_max_mm: hi, ..Default::default() },
+                ..Default::default()
+            }
+            .validate()
+            .unwrap_err()
+            .to_string();
             assert!(e.contains("`r_max_mm` must exceed r_min_mm (0)"), "{e}");
             assert!(!e.contains("`r_min_mm`"), "{e}");
         }
