@@ -30,6 +30,7 @@ pub(super) fn bind_all(c: &mut Catalog) {
     c.bind("HeadPhantom", imaging::run_phantom);
     c.bind("ReadVolume", imaging::run_read_volume);
     c.bind("Resample", imaging::run_resample);
+    c.bind("AlignHead", imaging::run_align_head);
     c.bind("CleanCt", imaging::run_clean);
     c.bind("WriteVolume", imaging::run_write_volume);
     c.bind("Histogram", imaging::run_histogram);

@@ -5,6 +5,7 @@ use super::helpers::{checked, create_parent_dir};
 use crate::node::{outputs, Ctx, NodeError, Outputs};
 use crate::port::{Data, Scalar};
 use faceflow_nodes::isosurface::IsoSurfaceParams;
+use faceflow_nodes::landmarks_auto::{self, HeadPoseParams};
 use faceflow_nodes::phantom::PhantomParams;
 use faceflow_nodes::rangescan::{RangeScanNodeParams, ReadRangeImageParams};
 use faceflow_nodes::segmentation::{self as seg, HistogramParams, SegmentParams};
@@ -32,6 +33,41 @@ pub(super) fn run_read_volume(ctx: &Ctx<'_>, p: &ReadVolumeParams) -> Result<Out
 pub(super) fn run_resample(ctx: &Ctx<'_>, p: &ResampleParams) -> Result<Outputs, NodeError> {
     let v: &Volume = ctx.input("volume")?;
     Ok(outputs([("volume", Data::Volume(checked(volume_io::resample(v, p))?))]))
+}
+
+pub(super) fn run_align_head(ctx: &Ctx<'_>, p: &HeadPoseParams) -> Result<Outputs, NodeError> {
+    let v: &Volume = ctx.input("volume")?;
+    (ctx.progress)(0.05, "estimating the head's pitch");
+    let pose = checked(landmarks_auto::estimate_pose(v, p))?;
+    let level = if pose.estimated || p.pitch_deg.is_some() { "note" } else { "warning" };
+    (ctx.progress)(0.3, &format!("{level}: head pitch {:.1}° (nose-up positive), {}", pose.pitch_deg, pose.rule));
+    let (aligned, fwd) = checked(landmarks_auto::align_volume(v, &pose))?;
+    let mut t = Table::new(&["measure", "value", "x_mm", "y_mm", "z_mm"]);
+    let nan = || Cell::Num(f64::NAN);
+    t.push(vec![Cell::Text("pitch_deg".into()), Cell::Num(pose.pitch_deg), nan(), nan(), nan()]);
+    t.push(vec![Cell::Text("rule".into()), Cell::Text(pose.rule.clone()), nan(), nan(), nan()]);
+    t.push(vec![
+        Cell::Text("centre".into()),
+        Cell::Text("turned about".into()),
+        Cell::Num(pose.centre_mm[0]),
+        Cell::Num(pose.centre_mm[1]),
+        Cell::Num(pose.centre_mm[2]),
+    ]);
+    for (name, x) in &pose.points {
+        t.push(vec![
+            Cell::Text((*name).into()),
+            Cell::Text("profile point".into()),
+            Cell::Num(x[0]),
+            Cell::Num(x[1]),
+            Cell::Num(x[2]),
+        ]);
+    }
+    ctx.stat("pitch_deg", pose.pitch_deg, "deg");
+    Ok(outputs([
+        ("volume", Data::Volume(aligned)),
+        ("head_from_scanner", Data::Transform(fwd)),
+        ("pose", Data::Table(t)),
+    ]))
 }
 
 pub(super) fn run_clean(ctx: &Ctx<'_>, p: &seg::CleanCtParams) -> Result<Outputs, NodeError> {

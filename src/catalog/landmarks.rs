@@ -4,12 +4,22 @@ use super::helpers::{checked, create_parent_dir};
 use crate::node::{outputs, Ctx, NodeError, Outputs};
 use crate::port::Data;
 use faceflow_nodes::landmarks_auto::{auto_landmarks, write_profile_png, AutoLandmarkParams};
-use faceflow_nodes::{Cell, HeightField, Landmarks, Table, Volume};
+use faceflow_nodes::{Cell, HeightField, Landmarks, Table, Transform, Volume};
 
 pub(super) fn run_auto_landmarks(ctx: &Ctx<'_>, p: &AutoLandmarkParams) -> Result<Outputs, NodeError> {
     let face: &HeightField = ctx.input("face")?;
     let ct: &Volume = ctx.input("volume")?;
-    let overrides = ctx.input_opt::<Landmarks>("overrides")?;
+    let to_head = ctx.input_opt::<Transform>("head_from_scanner")?;
+    let overrides: Option<Landmarks> = ctx.input_opt::<Landmarks>("overrides")?.map(|o| {
+        let mut o = o.clone();
+        if let Some(t) = to_head {
+            for l in &mut o.points {
+                l.position_mm = t.apply(l.position_mm);
+            }
+        }
+        o
+    });
+    let overrides = overrides.as_ref();
     let auto = checked(auto_landmarks(face, ct, p))?;
     if let Some(path) = &p.picture_path {
         create_parent_dir(path)?;

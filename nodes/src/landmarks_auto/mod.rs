@@ -11,13 +11,21 @@
 //! incisal point (i_point: where the profile running down from subnasale breaks), B point, bony
 //! pogonion (`pogonion_bone`), menton (bony, as the masks use it), bony nasion (`nasion_bone`). Written by hand: no crate finds cephalometric landmarks.
 
+pub mod align;
 mod picture;
+pub mod pose;
+#[cfg(test)]
+mod pose_tests;
 mod profile;
 #[cfg(test)]
 mod tests;
 
+pub use self::align::{align_volume, head_from_scanner};
 pub use self::picture::write_profile_png;
-use self::profile::{bone_profile, deepest_below_chord, midline, skin_profile, turns, upper_hull, walk_step_mm, Turn};
+pub use self::pose::{estimate_pose, HeadPose, HeadPoseParams};
+use self::profile::{
+    bone_profile, deepest_below_chord, midline, nose_on_profile, skin_profile, turns, upper_hull, walk_step_mm, Turn,
+};
 use crate::decl::{Declared, Field};
 use crate::error::{Error, Result};
 use crate::{HeightField, Landmarks, Volume};
@@ -113,6 +121,10 @@ const BONE_WINDOW_DEG: f64 = 4.0;
 /// 15–30 mm in adults, so a dip shallower than this next to the tip is on the nose.
 const NOSE_DEPTH_MM: f64 = 5.0;
 
+/// The longest stretch of z over which a nose tip's profile stays within 0.5 mm of its front, mm
+/// (a rounded tip of 6 mm radius: 5 mm; longer is a cut).
+const MAX_TIP_PLATEAU_MM: f64 = 20.0;
+
 /// Landmarks lateral to the midline that this node does not find (reported absent, so a plan
 /// that needs one says so instead of using a guess).
 const NOT_ON_THE_MIDLINE: [&str; 4] = ["gonion_r", "gonion_l", "condylion_r", "condylion_l"];
@@ -149,12 +161,18 @@ pub fn auto_landmarks(face: &HeightField, ct: &Volume, p: &AutoLandmarkParams) -
     let skin_turn = |t: Option<&Turn>| t.map(|t| (at(t.s, r[t.s]), conf(t)));
     let absent = "absent: the scan ends before the profile confirms it";
 
-    // The nose tip: the most anterior slice of the (smoothed) profile near the raw maximum, and
-    // the middle of the plateau within 0.5 mm of it (a flat tip has no single most anterior row).
+    // The nose tip: the most anterior slice of the (smoothed) profile near the nose the head-pose
+    // rule finds (a bite block standing out of the mouth can be more anterior), else near the raw
+    // maximum; and the middle of the plateau within 0.5 mm of it (a flat tip has no single most
+    // anterior row).
+    let (seed, reach_mm) = match nose_on_profile(face, &r) {
+        Some(s) => (s, 0.5 * pose::THIN_MM),
+        None => (s_prn, 10.0),
+    };
     let s_top = (0..face.n_z)
-        .filter(|&s| r[s].is_finite() && (face.z(s) - face.z(s_prn)).abs() <= 10.0)
+        .filter(|&s| r[s].is_finite() && (face.z(s) - face.z(seed)).abs() <= reach_mm)
         .max_by(|&a, &b| r[a].total_cmp(&r[b]))
-        .unwrap_or(s_prn);
+        .unwrap_or(seed);
     let on_tip = |s: usize| r[s].is_finite() && r[s] >= r[s_top] - 0.5;
     let (mut lo, mut hi) = (s_top, s_top);
     while lo > 0 && on_tip(lo - 1) {
@@ -164,7 +182,16 @@ pub fn auto_landmarks(face: &HeightField, ct: &Volume, p: &AutoLandmarkParams) -
         hi += 1;
     }
     let s_prn = (lo + hi) / 2;
-    put("pronasale", Some((at(s_prn, r[s_prn]), 1.0)), "most anterior skin point (sets the midline)");
+    // A "tip" flat over more of z than a nose is the front of the field of view cutting it off.
+    let plateau_mm = (hi - lo) as f64 * face.dz_mm.abs();
+    if plateau_mm > MAX_TIP_PLATEAU_MM {
+        let why = format!(
+            "absent: the front of the field of view cuts the nose off (the profile is flat at its front over {plateau_mm:.0} mm)"
+        );
+        put("pronasale", None, &why);
+    } else {
+        put("pronasale", Some((at(s_prn, r[s_prn]), 1.0)), "most anterior skin point of the nose (sets the midline)");
+    }
     let down = turns(&r, s_prn, -1, p.min_prominence_mm, NOSE_DEPTH_MM);
     for (k, name) in ["subnasale", "labrale_superius", "stomion", "labrale_inferius"].iter().enumerate() {
         let t = down.get(k);

@@ -1,6 +1,7 @@
 //! The mid-sagittal profiles the automatic landmarks are read from: the skin's most anterior
 //! radius per slice near the midline, and the bone's first hit behind it.
 
+use super::pose::{profile_features, Cut, FLAT_FRONT_MM, THIN_MM};
 use crate::{HeightField, Volume};
 
 /// One slice of the midline skin profile.
@@ -234,4 +235,37 @@ mod tests {
         let t = turns(&r, 3, -1, 0.5, 0.0);
         assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(2, false), (1, true)]);
     }
+}
+
+/// The nose tip's slice on the skin profile by the head-pose rule (the highest convex point with
+/// a concavity below it and one above it or the scan's top edge, a chin below it), on the profile
+/// opened along z by [`THIN_MM`] so that a bite block or tube standing out of the mouth is not a
+/// tip; `None` when the profile shows no such nose (then the most anterior point stands in).
+pub(super) fn nose_on_profile(face: &HeightField, r: &[f64]) -> Option<usize> {
+    let mut order: Vec<usize> = (0..r.len()).filter(|&s| r[s].is_finite()).collect();
+    order.sort_by(|&a, &b| face.z(a).total_cmp(&face.z(b)));
+    let dz = face.dz_mm.abs();
+    let half = (0.5 * THIN_MM / dz).round() as usize;
+    let n = order.len();
+    let window = |i: usize| i.saturating_sub(half)..(i + half + 1).min(n);
+    let eroded: Vec<f64> = (0..n).map(|i| window(i).map(|t| r[order[t]]).fold(f64::INFINITY, f64::min)).collect();
+    let env: Vec<[f64; 2]> =
+        (0..n).map(|i| [face.z(order[i]), window(i).map(|t| eroded[t]).fold(f64::NEG_INFINITY, f64::max)]).collect();
+    let r_max = env.iter().map(|e| e[1]).fold(f64::NEG_INFINITY, f64::max);
+    let flat = env.iter().filter(|e| e[1] >= r_max - 0.5).count() as f64 * dz > FLAT_FRONT_MM;
+    let z_lo = env.first()?[0];
+    let z_hi = env.last()?[0];
+    let cut: Vec<Cut> = env
+        .iter()
+        .map(|e| {
+            if flat && e[1] >= r_max - 0.5 {
+                Cut::Front
+            } else if e[0] - z_lo < 0.5 * THIN_MM || z_hi - e[0] < 0.5 * THIN_MM {
+                Cut::Slice
+            } else {
+                Cut::None
+            }
+        })
+        .collect();
+    profile_features(&env, &cut).map(|f| order[f.nose])
 }

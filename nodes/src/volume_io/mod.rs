@@ -31,7 +31,7 @@ pub mod orient;
 mod params;
 pub mod raw;
 mod resample;
-mod samples;
+pub(crate) mod samples;
 
 #[cfg(test)]
 mod dicom_folder_tests;
