@@ -48,6 +48,47 @@ fn shared_data_patient_graph_predicts_cthead_with_no_folded_prism() {
     assert!(dir.path().join("out/patient/landmarks.png").is_file());
 }
 
+/// headsq (VTK's quarter-resolution head, orbits to neck), whose reconstructed field of view cuts
+/// the nose off flat at its front: the head pose is not estimated there (the scanner's axes kept,
+/// with a warning), pronasale is reported absent with that reason instead of being put on the
+/// cut, and the shipped combined plan still solves fold-free with the soft chin following the
+/// bony chin (measured 0.85 of its 12 mm; the bound is the cthead test's 0.8–1.1).
+#[test]
+#[ignore = "needs ../shared/data"]
+fn shared_data_patient_graph_predicts_headsq_whose_field_of_view_cuts_the_nose() {
+    use faceflow::exec::Event;
+    let data = shared_data(&["headsq/dicom"]);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    std::fs::copy(src.join("data/no_landmarks.ron"), dir.path().join("data/no_landmarks.ron")).unwrap();
+    let g = copy_shipped_graph(dir.path(), "patient.ron", &["tissues_phantom.ron", "plan_patient.ron"]);
+    let path = data.join("headsq/dicom").display().to_string();
+    edit(
+        &g,
+        "\"../../shared/data/cthead/cthead_hu.nii.gz\", flip: [\"x\", \"y\", \"z\"]",
+        &format!("{path:?}, flip: []"),
+    );
+    let mut e = Engine::new(None);
+    let (r, events) = run_graph(&load_graph(&g), &mut e, 2);
+    assert!(r.ok(), "{:?}", r.failures());
+    let warned = events.iter().any(|ev| {
+        matches!(ev, Event::Progress { node, message, .. } if node == "align" && message.starts_with("warning:") && message.contains("not estimated"))
+    });
+    assert!(warned, "the pose is not estimated on a cut-off nose, and says so");
+    let Data::Table(lm) = &*output_of(&e, &r, "landmarks", "table") else { panic!("landmarks") };
+    let prn = lm.rows.iter().find(|row| matches!(&row[0], Cell::Text(n) if n == "pronasale")).unwrap();
+    assert!(matches!(&prn[1], Cell::Text(s) if s == "absent"), "{prn:?}");
+    assert!(matches!(&prn[6], Cell::Text(s) if s.contains("field of view")), "{prn:?}");
+    let Data::Table(stats) = &*output_of(&e, &r, "solve", "stats") else { panic!("solve stats") };
+    assert_eq!(measure(stats, "inverted_prisms"), 0.0);
+    let Data::Table(t) = &*output_of(&e, &r, "response", "table") else { panic!("response") };
+    let row = t.rows.iter().find(|row| matches!(&row[0], Cell::Text(n) if n == "pogonion")).unwrap();
+    let Cell::Num(uy) = row[2] else { panic!("uy") };
+    let chin = -uy / 12.0;
+    assert!((0.8..=1.1).contains(&chin), "soft/hard chin ratio {chin:.2}");
+}
+
 /// The clinical-quirk kit: cthead written as DICOM series the ways scanners and exports write
 /// them (a missing slice, a tilted gantry, feet first, a scout beside the CT, a loose meta
 /// header), each read by patient.ron to a fold-free prediction with the reader's note saying

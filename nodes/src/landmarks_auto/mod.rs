@@ -121,6 +121,10 @@ const BONE_WINDOW_DEG: f64 = 4.0;
 /// 15–30 mm in adults, so a dip shallower than this next to the tip is on the nose.
 const NOSE_DEPTH_MM: f64 = 5.0;
 
+/// Where bony pogonion lies below the upper incisal point, mm: below the lower incisors' crowns and
+/// their alveolus (about 20 mm) and above the lower border (symphysis height 30–35 mm).
+const CHIN_BELOW_INCISORS_MM: (f64, f64) = (15.0, 40.0);
+
 /// The longest stretch of z over which a nose tip's profile stays within 0.5 mm of its front, mm
 /// (a rounded tip of 6 mm radius: 5 mm; longer is a cut).
 const MAX_TIP_PLATEAU_MM: f64 = 20.0;
@@ -296,18 +300,32 @@ pub fn auto_landmarks(face: &HeightField, ct: &Volume, p: &AutoLandmarkParams) -
     // The bony chin: the most anterior bone below the soft labiomental fold (above it the lower
     // incisors can stand further forward).
     let s_fold = fold.map(|(s, _)| s);
-    let pog_bone = ip.zip(s_fold).and_then(|(ip, f)| {
-        (0..=f.min(ip.saturating_sub(1))).filter(|&s| bone[s].is_finite()).max_by(|&a, &b| bone[a].total_cmp(&bone[b]))
-    });
-    put(
-        "pogonion_bone",
-        pog_bone.map(|s| (at(s, bone[s]), 1.0)),
-        if pog_bone.is_some() {
-            "most anterior bone below the labiomental fold"
-        } else {
-            "absent: no chin on the profile"
+    let most_anterior =
+        |lo: usize, hi: usize| (lo..=hi).filter(|&s| bone[s].is_finite()).max_by(|&a, &b| bone[a].total_cmp(&bone[b]));
+    let by_fold = ip.zip(s_fold).and_then(|(ip, f)| most_anterior(0, f.min(ip.saturating_sub(1))));
+    // Without a fold on the skin (a lip pressed flat by a mask or held open by a bite block) the
+    // symphysis itself: below the lower incisors' crowns and alveolus, within the chin's height.
+    let slices = |mm: f64| (mm / dz).round() as usize;
+    let by_incisors = || {
+        let ip = ip?;
+        let hi = ip.checked_sub(slices(CHIN_BELOW_INCISORS_MM.0))?;
+        most_anterior(ip.saturating_sub(slices(CHIN_BELOW_INCISORS_MM.1)), hi)
+    };
+    let (pog_bone, pog_rule, pog_conf) = match by_fold {
+        Some(s) => (Some(s), "most anterior bone below the labiomental fold".to_string(), 1.0),
+        None => match by_incisors() {
+            Some(s) => (
+                Some(s),
+                format!(
+                    "no labiomental fold on the skin: most anterior bone {}–{} mm below the incisal point",
+                    CHIN_BELOW_INCISORS_MM.0, CHIN_BELOW_INCISORS_MM.1
+                ),
+                0.5,
+            ),
+            None => (None, "absent: no chin on the profile".to_string(), 0.0),
         },
-    );
+    };
+    put("pogonion_bone", pog_bone.map(|s| (at(s, bone[s]), pog_conf)), &pog_rule);
     let b_point = ip.zip(pog_bone).and_then(|(ip, pog)| deepest(pog, ip.saturating_sub(1)));
     put("b_point", b_point.map(|s| (at(s, bone[s]), 0.8)), "deepest bone between the lower incisors and pogonion");
     // Menton: the lowest bone of the symphysis (the run of the profile down from the bony chin),

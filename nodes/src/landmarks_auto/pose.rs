@@ -29,6 +29,10 @@ const POCKET_MM: f64 = 5.0;
 /// and chin of a nodded head lie within it; the top of the head and a holder behind it do not), mm.
 const FACE_DEPTH_MM: f64 = 80.0;
 
+/// The nose tip lies at most this far behind the face's most anterior point (a head nodded by 30°
+/// brings the brow about 10 mm before it, a raised one the chin), mm.
+const NOSE_BEHIND_FRONT_MM: f64 = 30.0;
+
 /// A cut of the scan within this far behind a convex point runs through the face (the brow and the
 /// nasal dorsum of a scan that starts at the orbits lie 10–20 mm behind the nose tip), mm.
 const CUT_IN_FACE_MM: f64 = 25.0;
@@ -81,6 +85,9 @@ impl Declared for HeadPoseParams {
     }
 }
 
+/// A named point of the profile, mm (LPS).
+pub type ProfilePoint = (&'static str, [f64; 3]);
+
 /// The estimated (or given) pose.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeadPose {
@@ -90,7 +97,7 @@ pub struct HeadPose {
     pub centre_mm: [f64; 3],
     /// The profile points the estimate used, in the scanner (LPS, mm): pronasale, nasion′ (if the
     /// forehead is in the scan), pogonion′.
-    pub points: Vec<(&'static str, [f64; 3])>,
+    pub points: Vec<ProfilePoint>,
     /// How the pitch was found.
     pub rule: String,
     /// Whether it was read off the profile (not given, not the scanner's axes for want of a profile).
@@ -358,7 +365,10 @@ pub(super) fn profile_features(env: &[[f64; 2]], on_cut: &[Cut]) -> Option<Profi
         let near_front = (0..face.len()).any(|s| {
             on_cut[s + lo] == Cut::Front && (face[s][0] - tip[0]).hypot(face[s][1] - tip[1]) <= SAME_FEATURE_MM
         });
-        if on_cut[hull[v] + lo] != Cut::None || near_front {
+        // The nose stands near the front of the face in any pose within the search's range (a
+        // receding forehead's convexity does not).
+        let behind = face[peak - lo][1] - tip[1];
+        if on_cut[hull[v] + lo] != Cut::None || near_front || behind > NOSE_BEHIND_FRONT_MM {
             return false;
         }
         depth(v - 1).0 >= POCKET_MM && (depth(v).0 >= POCKET_MM || open_above)
@@ -411,7 +421,7 @@ pub fn estimate_pose(vol: &Volume, p: &HeadPoseParams) -> Result<HeadPose> {
         let mut theta = f64::to_radians(start);
         // The features of the last turn, in the scanner's frame: a turn that makes other points
         // of the face the nose or the chin has left the fixed point's basin, and stops there.
-        let mut last: Option<(f64, Vec<(&'static str, [f64; 3])>)> = None;
+        let mut last: Option<(f64, Vec<ProfilePoint>)> = None;
         for _ in 0..12 {
             let (env, cut) = envelope(&sil, theta, bin);
             let Some(f) = profile_features(&env, &cut) else { break };

@@ -93,31 +93,3 @@ fn the_aligned_volume_is_the_input_turned_about_the_nose() {
     let tilt = (a[1] - b[1]).atan2(b[2] - a[2]).to_degrees();
     assert!((tilt - 15.0).abs() < 1e-9, "{tilt}");
 }
-
-#[test]
-#[ignore = "debug"]
-fn debug_dump() {
-    let path = std::env::var("POSE_CT").unwrap();
-    let p = crate::volume_io::ReadVolumeParams { path: path.clone().into(), ..Default::default() };
-    let ct = match path.as_str() {
-        "phantom" => phantom(),
-        "phantom25" => {
-            let ct = phantom();
-            let own = estimate_pose(&ct, &HeadPoseParams::default()).unwrap();
-            pitched(&ct, 25.0, own.centre_mm)
-        }
-        _ => p.read_noted().unwrap().0,
-    };
-    let hp = HeadPoseParams::default();
-    let sil = super::pose::silhouette(&ct, &hp).unwrap();
-    let mut out = String::new();
-    for th in [0.0f64, -20.0, 20.0] {
-        let (env, cut) = super::pose::envelope(&sil, th.to_radians(), ct.spacing_mm[1].max(ct.spacing_mm[2]));
-        for (e, c) in env.iter().zip(&cut) {
-            out += &format!("{th} {} {} {}\n", e[0], e[1], *c as u8);
-        }
-        eprintln!("{th}: {:?}", super::pose::profile_features(&env, &cut));
-    }
-    std::fs::write("/tmp/g/env.txt", out).unwrap();
-    eprintln!("{:?}", estimate_pose(&ct, &hp));
-}

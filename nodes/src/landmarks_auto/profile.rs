@@ -245,12 +245,18 @@ pub(super) fn nose_on_profile(face: &HeightField, r: &[f64]) -> Option<usize> {
     let mut order: Vec<usize> = (0..r.len()).filter(|&s| r[s].is_finite()).collect();
     order.sort_by(|&a, &b| face.z(a).total_cmp(&face.z(b)));
     let dz = face.dz_mm.abs();
-    let half = (0.5 * THIN_MM / dz).round() as usize;
+    // Opened by a disc of THIN_MM's diameter rolled under the profile (as the head pose's side
+    // view is): features thinner than it go, broad ones keep their shape.
+    let radius = 0.5 * THIN_MM;
+    let half = (radius / dz).floor() as usize;
     let n = order.len();
+    let z = |i: usize| face.z(order[i]);
+    let cap = |i: usize, t: usize| (radius * radius - (z(i) - z(t)).powi(2)).max(0.0).sqrt();
     let window = |i: usize| i.saturating_sub(half)..(i + half + 1).min(n);
-    let eroded: Vec<f64> = (0..n).map(|i| window(i).map(|t| r[order[t]]).fold(f64::INFINITY, f64::min)).collect();
+    let eroded: Vec<f64> =
+        (0..n).map(|i| window(i).map(|t| r[order[t]] - cap(i, t)).fold(f64::INFINITY, f64::min)).collect();
     let env: Vec<[f64; 2]> =
-        (0..n).map(|i| [face.z(order[i]), window(i).map(|t| eroded[t]).fold(f64::NEG_INFINITY, f64::max)]).collect();
+        (0..n).map(|i| [z(i), window(i).map(|t| eroded[t] + cap(i, t)).fold(f64::NEG_INFINITY, f64::max)]).collect();
     let r_max = env.iter().map(|e| e[1]).fold(f64::NEG_INFINITY, f64::max);
     let flat = env.iter().filter(|e| e[1] >= r_max - 0.5).count() as f64 * dz > FLAT_FRONT_MM;
     let z_lo = env.first()?[0];
