@@ -209,34 +209,6 @@ pub(super) fn bone_profile(
         .collect()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn turns_alternate_and_need_the_profile_to_come_back() {
-        // Down from a peak at index 0: a dip at 3, a bump at 6, then the data ends rising, so the
-        // dip at 9 is never confirmed.
-        let r = [10.0, 8.0, 6.0, 5.0, 6.5, 7.5, 8.0, 7.0, 6.0, 4.0, 4.5];
-        let t = turns(&r, 0, 1, 1.0, 0.0);
-        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(3, false), (6, true)]);
-        assert!((t[0].prominence - 1.5).abs() < 1e-12);
-        // A wiggle below the prominence is not a turn; NaN slices are stepped over.
-        let r = [10.0, 9.0, 9.4, f64::NAN, 8.0, 7.0, 9.5];
-        let t = turns(&r, 0, 1, 1.0, 0.0);
-        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(5, false)]);
-        // A dip of 1.5 mm right below the start is on the nose when the first turn must lie 3 mm
-        // deep: the first minimum is the later, deeper one.
-        let r = [10.0, 8.5, 10.0, 9.0, 6.0, 5.0, 8.0];
-        let t = turns(&r, 0, 1, 1.0, 3.0);
-        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(5, false)]);
-        // Walking the other way.
-        let r = [5.0, 7.0, 6.0, 9.0];
-        let t = turns(&r, 3, -1, 0.5, 0.0);
-        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(2, false), (1, true)]);
-    }
-}
-
 /// The nose tip's slice on the skin profile by the head-pose rule (the highest convex point with
 /// a concavity below it and one above it or the scan's top edge, a chin below it), on the profile
 /// opened along z by [`THIN_MM`] so that a bite block or tube standing out of the mouth is not a
@@ -274,4 +246,32 @@ pub(super) fn nose_on_profile(face: &HeightField, r: &[f64]) -> Option<usize> {
         })
         .collect();
     profile_features(&env, &cut).map(|f| order[f.nose])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn turns_alternate_and_need_the_profile_to_come_back() {
+        // Down from a peak at index 0: a dip at 3, a bump at 6, then the data ends rising, so the
+        // dip at 9 is never confirmed.
+        let r = [10.0, 8.0, 6.0, 5.0, 6.5, 7.5, 8.0, 7.0, 6.0, 4.0, 4.5];
+        let t = turns(&r, 0, 1, 1.0, 0.0);
+        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(3, false), (6, true)]);
+        assert!((t[0].prominence - 1.5).abs() < 1e-12);
+        // A wiggle below the prominence is not a turn; NaN slices are stepped over.
+        let r = [10.0, 9.0, 9.4, f64::NAN, 8.0, 7.0, 9.5];
+        let t = turns(&r, 0, 1, 1.0, 0.0);
+        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(5, false)]);
+        // A dip of 1.5 mm right below the start is on the nose when the first turn must lie 3 mm
+        // deep: the first minimum is the later, deeper one.
+        let r = [10.0, 8.5, 10.0, 9.0, 6.0, 5.0, 8.0];
+        let t = turns(&r, 0, 1, 1.0, 3.0);
+        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(5, false)]);
+        // Walking the other way.
+        let r = [5.0, 7.0, 6.0, 9.0];
+        let t = turns(&r, 3, -1, 0.5, 0.0);
+        assert_eq!(t.iter().map(|t| (t.s, t.max)).collect::<Vec<_>>(), vec![(2, false), (1, true)]);
+    }
 }
