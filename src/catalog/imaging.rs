@@ -10,7 +10,7 @@ use faceflow_nodes::phantom::PhantomParams;
 use faceflow_nodes::rangescan::{RangeScanNodeParams, ReadRangeImageParams};
 use faceflow_nodes::segmentation::{self as seg, HistogramParams, SegmentParams};
 use faceflow_nodes::volume_io::{ReadVolumeParams, ResampleParams, WriteVolumeParams};
-use faceflow_nodes::{isosurface, phantom, rangescan, volume_io, Cell, Table, Volume};
+use faceflow_nodes::{isosurface, phantom, rangescan, volume_io, Cell, Landmarks, Table, Volume};
 
 pub(super) fn run_phantom(ctx: &Ctx<'_>, p: &PhantomParams) -> Result<Outputs, NodeError> {
     (ctx.progress)(0.05, "voxelising");
@@ -63,10 +63,15 @@ pub(super) fn run_align_head(ctx: &Ctx<'_>, p: &HeadPoseParams) -> Result<Output
         ]);
     }
     ctx.stat("pitch_deg", pose.pitch_deg, "deg");
+    let mut profile = Landmarks::default();
+    for (name, x) in &pose.points {
+        profile.set(name, fwd.apply(*x));
+    }
     Ok(outputs([
         ("volume", Data::Volume(aligned)),
         ("head_from_scanner", Data::Transform(fwd)),
         ("pose", Data::Table(t)),
+        ("profile", Data::Landmarks(profile)),
     ]))
 }
 
@@ -80,12 +85,22 @@ pub(super) fn run_clean(ctx: &Ctx<'_>, p: &seg::CleanCtParams) -> Result<Outputs
         );
         (ctx.progress)(0.0, &w);
     }
+    if r.dense_objects > 0 {
+        let w = format!(
+            "note: of them {} dense object(s) touching the body, {:.1} ml, bared to the outside air over more than a \
+             quarter of their surface (a head holder, a bite block; bone is wrapped in soft tissue)",
+            r.dense_objects, r.dense_ml
+        );
+        (ctx.progress)(0.0, &w);
+    }
     let mut t = Table::new(&["measure", "value"]);
     for (k, v) in [
         ("removed_voxels", r.removed_voxels as f64),
         ("removed_ml", r.removed_ml),
         ("removed_pieces", r.removed_pieces as f64),
         ("body_voxels", r.body_voxels as f64),
+        ("dense_objects", r.dense_objects as f64),
+        ("dense_ml", r.dense_ml),
     ] {
         t.push(vec![Cell::Text(k.into()), Cell::Num(v)]);
     }
@@ -143,8 +158,19 @@ pub(super) fn run_iso(ctx: &Ctx<'_>, p: &IsoSurfaceParams) -> Result<Outputs, No
     Ok(outputs([("mesh", Data::TriMesh(m))]))
 }
 
+/// The slices that place the range scan's axis, from below to above the nose tip, mm: the mid-face
+/// from the upper lip to the orbits (on a whole head about the middle third of the slices, which
+/// the masks' angles were drawn for), whatever else the scan holds.
+const AXIS_SLICES_ABOUT_NOSE_MM: (f64, f64) = (30.0, 40.0);
+
 pub(super) fn run_range_scan(ctx: &Ctx<'_>, p: &RangeScanNodeParams) -> Result<Outputs, NodeError> {
-    let scan = checked(rangescan::range_scan(ctx.input("volume")?, &p.scan()))?;
+    let vol: &Volume = ctx.input("volume")?;
+    let mut sp = p.scan();
+    if let (None, Some(prn)) = (p.axis_xy_mm, ctx.input_opt::<Landmarks>("profile")?.and_then(|l| l.get("pronasale"))) {
+        let ((below, above), z) = (AXIS_SLICES_ABOUT_NOSE_MM, prn[2]);
+        sp.axis_xy_mm = Some(checked(rangescan::tissue_centroid_xy(vol, z - below, z + above, p.skin_threshold_hu))?);
+    }
+    let scan = checked(rangescan::range_scan(vol, &sp))?;
     let (face, n_spikes) =
         if p.spike_mm > 0.0 { checked(rangescan::reject_spikes(&scan.face, p.spike_mm))? } else { (scan.face, 0) };
     let n_face = face.r_mm.iter().filter(|r| r.is_finite()).count();

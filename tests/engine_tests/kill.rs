@@ -12,7 +12,13 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
     let mut out = vec![];
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
+        // A run killed right after creating the cache folder has not made `blobs` or `entries`
+        // yet: nothing there to be inconsistent.
+        let listing = match std::fs::read_dir(&d) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && d == dir => continue,
+            r => r.unwrap(),
+        };
+        for e in listing {
             let p = e.unwrap().path();
             if p.is_dir() {
                 stack.push(p);

@@ -168,6 +168,84 @@ fn shared_data_patient_graph_reads_every_dicom_quirk_of_the_kit_to_a_prediction(
     }
 }
 
+/// The clinical-quirk kit's objects and fields of view on cthead, each through patient.ron: a
+/// dense cradle (500 HU, above bone's threshold) pressed on the back of the head with its wings to
+/// the ears and a couch under it; metal fillings in both upper molars with their streaks; a field
+/// of view that stops at the occlusal plane (a Le Fort I plan: the mandible is not scanned); one
+/// that starts on the nasal dorsum 15 mm above the tip (no nasion, no forehead: the pose from the
+/// E-line). Each runs to a fold-free prediction with the
+/// response filled; the cradle is removed (CleanCt's dense objects, within 5 % of its volume) and
+/// the soft chin follows the bony chin within the cthead test's 0.8–1.1 where the chin is scanned.
+#[test]
+#[ignore = "needs ../shared/data"]
+fn shared_data_patient_graph_runs_the_object_and_field_of_view_variants_of_cthead() {
+    use faceflow_nodes::volume_io::ct_kit::{add_couch, add_head_holder, add_metal};
+    use faceflow_nodes::volume_io::{flip_volume_axes, read_volume, resample, write_nifti, ResampleParams};
+    let data = shared_data(&["cthead/cthead_hu.nii.gz"]);
+    let ct = flip_volume_axes(&read_volume(&data.join("cthead/cthead_hu.nii.gz"), None).unwrap(), [true; 3]).unwrap();
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    let bone = faceflow_nodes::landmarks_io::read_landmarks(&src.join("data/cthead_bone.landmarks.ron")).unwrap();
+    let skin = faceflow_nodes::landmarks_io::read_landmarks(&src.join("data/cthead.landmarks.ron")).unwrap();
+    let ip = bone.get("i_point").unwrap();
+    let prn = skin.get("pronasale").unwrap();
+    let voxel_ml = ct.spacing_mm.iter().product::<f64>() / 1000.0;
+    let (held, n_holder) = add_head_holder(&ct, 6.0, 100.0, 500.0);
+    let (held, _) = add_couch(&held, 15.0, 10.0, 200.0);
+    let molars = [[ip[0] - 22.0, ip[1] + 28.0, ip[2] + 3.0], [ip[0] + 22.0, ip[1] + 28.0, ip[2] + 3.0]];
+    let crop = |lo: Option<f64>, hi: Option<f64>| {
+        resample(&ct, &ResampleParams { z_min_mm: lo, z_max_mm: hi, ..Default::default() }).unwrap()
+    };
+    let le_fort_only = "(moves: [(region: \"le_fort_i\", osteotomy: \"Le Fort I\", reference: \"i_point\", movement_mm: 5.0, direction: \"anterior\")], explicit: [])";
+    let variants: Vec<(&str, faceflow_nodes::Volume, Option<&str>)> = vec![
+        ("holder_and_couch", held, None),
+        ("metal", add_metal(&ct, &molars, 2.0, 500.0), None),
+        ("fov_to_the_occlusal_plane", crop(Some(ip[2] - 4.0), None), Some(le_fort_only)),
+        ("fov_from_the_nasal_dorsum", crop(None, Some(prn[2] + 15.0)), None),
+    ];
+    for (name, vol, plan) in variants {
+        let dir = tempfile::tempdir().unwrap();
+        write_nifti(&vol, &dir.path().join("ct.nii.gz")).unwrap();
+        std::fs::create_dir(dir.path().join("data")).unwrap();
+        std::fs::copy(src.join("data/no_landmarks.ron"), dir.path().join("data/no_landmarks.ron")).unwrap();
+        let g = copy_shipped_graph(dir.path(), "patient.ron", &["tissues_phantom.ron", "plan_patient.ron"]);
+        edit(
+            &g,
+            "\"../../shared/data/cthead/cthead_hu.nii.gz\", flip: [\"x\", \"y\", \"z\"]",
+            "\"ct.nii.gz\", flip: []",
+        );
+        if let Some(plan) = plan {
+            std::fs::write(dir.path().join("plan_patient.ron"), plan).unwrap();
+        }
+        let mut e = Engine::new(None);
+        let (r, _) = run_graph(&load_graph(&g), &mut e, 2);
+        assert!(r.ok(), "{name}: {:?}", r.failures());
+        let Data::Table(stats) = &*output_of(&e, &r, "solve", "stats") else { panic!("solve stats") };
+        assert_eq!(measure(stats, "inverted_prisms"), 0.0, "{name}");
+        let Data::Table(clean) = &*output_of(&e, &r, "clean", "stats") else { panic!("clean stats") };
+        if name == "holder_and_couch" {
+            let holder_ml = n_holder as f64 * voxel_ml;
+            let got = measure(clean, "dense_ml");
+            assert!(
+                (got - holder_ml).abs() <= 0.05 * holder_ml,
+                "{name}: removed {got:.1} ml of the {holder_ml:.1} ml cradle"
+            );
+        }
+        let Data::Table(t) = &*output_of(&e, &r, "response", "table") else { panic!("response") };
+        let uy = |n: &str| {
+            t.rows.iter().find(|row| matches!(&row[0], Cell::Text(x) if x == n)).map(|row| match row[2] {
+                Cell::Num(v) => v,
+                _ => f64::NAN,
+            })
+        };
+        assert!(uy("subnasale").is_some_and(|v| v < 0.0), "{name}: subnasale moves forward with the maxilla");
+        if plan.is_none() {
+            let chin = -uy("pogonion").expect("pogonion") / 12.0;
+            eprintln!("{name}: soft/hard chin {chin:.3}");
+            assert!((0.8..=1.1).contains(&chin), "{name}: soft/hard chin ratio {chin:.2}");
+        }
+    }
+}
+
 /// A scan that stops at the upper teeth (the phantom cut 8 mm below its upper incisal point):
 /// patient.ron takes a Le Fort I plan to a fold-free prediction with the domain running to the
 /// scan's lower edge (held there), and refuses a plan that moves the mandible, saying it is

@@ -306,10 +306,12 @@ pub fn auto_landmarks(face: &HeightField, ct: &Volume, p: &AutoLandmarkParams) -
     // Without a fold on the skin (a lip pressed flat by a mask or held open by a bite block) the
     // symphysis itself: below the lower incisors' crowns and alveolus, within the chin's height.
     let slices = |mm: f64| (mm / dz).round() as usize;
+    // Only where the scan holds the chin's whole height: a cut through the symphysis is no chin.
     let by_incisors = || {
         let ip = ip?;
         let hi = ip.checked_sub(slices(CHIN_BELOW_INCISORS_MM.0))?;
-        most_anterior(ip.saturating_sub(slices(CHIN_BELOW_INCISORS_MM.1)), hi)
+        let lo = ip.checked_sub(slices(CHIN_BELOW_INCISORS_MM.1)).filter(|&lo| lo > 0)?;
+        most_anterior(lo, hi).filter(|&s| s > lo)
     };
     let (pog_bone, pog_rule, pog_conf) = match by_fold {
         Some(s) => (Some(s), "most anterior bone below the labiomental fold".to_string(), 1.0),

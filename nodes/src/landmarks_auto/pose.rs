@@ -55,8 +55,8 @@ pub struct HeadPoseParams {
     pub band_mm: f64,
     /// Shells up to this thick with air behind are not skin (a thermoplastic mask), mm. Default 3.
     pub max_shell_mm: f64,
-    /// Largest pitch accepted from the estimate, degrees; a larger one is refused as implausible.
-    /// Default 40.
+    /// Largest pitch accepted from the estimate, degrees; points giving a larger one are not taken
+    /// for a nose and a chin (the scanner's axes are kept, with a warning). Default 40.
     pub max_pitch_deg: f64,
 }
 
@@ -377,7 +377,10 @@ pub(super) fn profile_features(env: &[[f64; 2]], on_cut: &[Cut]) -> Option<Profi
     let tip = face[hull[nose]];
     let chin = (1..nose).rev().find(|&u| {
         let d = (face[hull[u]][0] - tip[0]).hypot(face[hull[u]][1] - tip[1]);
-        d >= CHIN_FROM_NOSE_MM.0 && d <= CHIN_FROM_NOSE_MM.1 && depth(u).0 >= 0.6 * POCKET_MM
+        d >= CHIN_FROM_NOSE_MM.0
+            && d <= CHIN_FROM_NOSE_MM.1
+            && depth(u).0 >= 0.6 * POCKET_MM
+            && on_cut[hull[u] + lo] == Cut::None
     })?;
     Some(ProfileFeatures { nose: hull[nose] + lo, nasion, chin: hull[chin] + lo })
 }
@@ -417,6 +420,7 @@ pub fn estimate_pose(vol: &Volume, p: &HeadPoseParams) -> Result<HeadPose> {
     // Start from the scanner's axes, then from nodded and raised heads if the profile shows no
     // nose and chin there.
     let starts = [0.0, 15.0, -15.0, 30.0, -30.0];
+    let mut implausible: Option<f64> = None;
     for start in starts {
         let mut theta = f64::to_radians(start);
         // The features of the last turn, in the scanner's frame: a turn that makes other points
@@ -453,10 +457,9 @@ pub fn estimate_pose(vol: &Volume, p: &HeadPoseParams) -> Result<HeadPose> {
         // θ turns the profile into the canonical frame: a nose-up head needs a nose-down turn.
         let pitch_deg = -theta.to_degrees();
         if pitch_deg.abs() > p.max_pitch_deg {
-            return Err(Error::invalid(format!(
-                "the estimated head pitch {pitch_deg:.1}° exceeds max_pitch_deg = {}°: give `pitch_deg`",
-                p.max_pitch_deg
-            )));
+            // Points that make a head this nodded are not a nose and a chin.
+            implausible.get_or_insert(pitch_deg);
+            continue;
         }
         let rule = if points.len() == 3 {
             "soft nasion′ above pogonion′ (the facial line vertical)".to_string()
@@ -471,9 +474,17 @@ pub fn estimate_pose(vol: &Volume, p: &HeadPoseParams) -> Result<HeadPose> {
         pitch_deg: 0.0,
         centre_mm: [sil.x_mid, centre[1], centre[2]],
         points: vec![],
-        rule: "not estimated: no nose with a chin below it on the face's side silhouette (cut off by the field of \
-               view?); the scanner's axes are kept — give `pitch_deg` if the head is nodded"
-            .into(),
+        rule: match implausible {
+            None => "not estimated: no nose with a chin below it on the face's side silhouette (cut off by the field \
+                     of view?); the scanner's axes are kept — give `pitch_deg` if the head is nodded"
+                .into(),
+            Some(deg) => format!(
+                "not estimated: the only nose and chin the silhouette shows would nod the head by {deg:.0}°, beyond \
+                 max_pitch_deg = {}° (not a nose and a chin); the scanner's axes are kept — give `pitch_deg` if \
+                 the head is nodded",
+                p.max_pitch_deg
+            ),
+        },
         estimated: false,
     })
 }

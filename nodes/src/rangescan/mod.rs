@@ -34,7 +34,7 @@ pub use self::mesh::{heightfield_to_mesh, HeightFieldMeshParams};
 pub use self::params::{RangeScanNodeParams, RangeScanParams};
 pub use self::preview::{render_mesh_front, write_heightfield_png16, write_shaded_heightfield_png};
 pub use self::range_image::{read_range_image, RangeImageParams, ReadRangeImageParams};
-pub use self::scan::{range_scan, RangeScan};
+pub use self::scan::{range_scan, tissue_centroid_xy, RangeScan};
 pub use self::smooth::{smooth_heightfield, HeightFieldSmoothParams};
 pub use self::spikes::reject_spikes;
 

@@ -206,6 +206,11 @@ pub struct RangeScanNodeParams {
     /// Local smoothing passes on both height fields ([`HeightFieldSmoothParams::iterations`]);
     /// 0 = none. Default 0.
     pub smoothing_iterations: usize,
+    /// See [`RangeScanParams::axis_xy_mm`]: the cylinder axis (x, y), mm; default none: the
+    /// centroid of the tissue in the middle third of the slices (which moves with the field of
+    /// view: a scan that starts at the nose puts it 18 mm further forward on cthead than the
+    /// whole head does).
+    pub axis_xy_mm: Option<[f64; 2]>,
 }
 
 impl Default for RangeScanNodeParams {
@@ -224,6 +229,7 @@ impl Default for RangeScanNodeParams {
             max_shell_mm: d.max_shell_mm,
             spike_mm: 10.0,
             smoothing_iterations: 0,
+            axis_xy_mm: None,
         }
     }
 }
@@ -261,6 +267,8 @@ impl Declared for RangeScanNodeParams {
                 "skin samples this far below (or above) the rays on both sides in their slice are spikes (0: off)",
             ),
             Field::int("smoothing_iterations", 0, 100, "", "local smoothing passes on both height fields (§3.4)"),
+            Field::floats("axis_xy_mm", 2, -1e4, 1e4, "mm", "cylinder axis x, y (default: the tissue centroid of the middle third)")
+                .optional(),
         ]
     }
 
@@ -289,6 +297,7 @@ impl RangeScanNodeParams {
             canny_sigma_px: self.canny_sigma_px,
             max_edge_gap_px: self.max_edge_gap_px,
             max_shell_mm: self.max_shell_mm,
+            axis_xy_mm: self.axis_xy_mm,
             ..Default::default()
         }
     }

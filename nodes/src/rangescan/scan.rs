@@ -46,7 +46,20 @@ fn slices(vol: &Volume, p: &RangeScanParams) -> Result<Vec<usize>> {
 /// Centroid (x, y) in mm of the voxels ≥ `skin_threshold_hu` in the middle third of `ks`.
 fn default_axis(vol: &Volume, ks: &[usize], thr: f64) -> Result<[f64; 2]> {
     let n = ks.len();
-    let mid = &ks[n / 3..(2 * n).div_ceil(3).max(n / 3 + 1)];
+    centroid_xy(vol, &ks[n / 3..(2 * n).div_ceil(3).max(n / 3 + 1)], thr)
+}
+
+/// Centroid (x, y) in mm of the voxels ≥ `thr` HU in the slices with z in [`z_lo`, `z_hi`] mm: an
+/// axis placed by anatomy (e.g. the face from the chin to the nose tip) rather than by how much of
+/// the head the scan holds.
+pub fn tissue_centroid_xy(vol: &Volume, z_lo: f64, z_hi: f64, thr: f64) -> Result<[f64; 2]> {
+    let ks: Vec<usize> = (0..vol.dims[2])
+        .filter(|&k| (z_lo..=z_hi).contains(&(vol.origin_mm[2] + vol.spacing_mm[2] * k as f64)))
+        .collect();
+    centroid_xy(vol, &ks, thr)
+}
+
+fn centroid_xy(vol: &Volume, mid: &[usize], thr: f64) -> Result<[f64; 2]> {
     let (mut sx, mut sy, mut c) = (0.0, 0.0, 0usize);
     for &k in mid {
         for j in 0..vol.dims[1] {
@@ -62,7 +75,7 @@ fn default_axis(vol: &Volume, ks: &[usize], thr: f64) -> Result<[f64; 2]> {
     }
     if c == 0 {
         return Err(Error::invalid(format!(
-            "no voxel ≥ skin_threshold_hu {thr} in the middle slices, so the axis cannot be placed; \
+            "no voxel ≥ skin_threshold_hu {thr} in the slices that place the axis, so it cannot be placed; \
              lower the threshold or set axis_xy_mm"
         )));
     }

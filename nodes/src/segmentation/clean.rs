@@ -22,11 +22,23 @@ pub struct CleanCtParams {
     pub opening_mm: f64,
     /// Value given to removed voxels, HU. Default −1000 (air).
     pub fill_hu: f64,
+    /// Dense objects start here, HU: a piece at or above it whose surface meets the air around
+    /// the patient over more than a quarter of it is an object (a head holder, a bite block,
+    /// jewellery), bone is wrapped in soft tissue. Default 300. None: keep dense pieces.
+    pub dense_threshold_hu: Option<f64>,
+    /// Dense exposed pieces smaller than this stay, ml (a crown bared by parted lips). Default 2.
+    pub min_object_ml: f64,
 }
 
 impl Default for CleanCtParams {
     fn default() -> Self {
-        Self { tissue_threshold_hu: -300.0, opening_mm: 0.0, fill_hu: -1000.0 }
+        Self {
+            tissue_threshold_hu: -300.0,
+            opening_mm: 0.0,
+            fill_hu: -1000.0,
+            dense_threshold_hu: Some(300.0),
+            min_object_ml: 2.0,
+        }
     }
 }
 
@@ -36,6 +48,15 @@ impl Declared for CleanCtParams {
             Field::float("tissue_threshold_hu", -1000.0, 1000.0, "HU", "tissue starts here (body and objects)"),
             Field::float("opening_mm", 0.0, 20.0, "mm", "contacts thinner than this between body and object are cut"),
             Field::float("fill_hu", -2000.0, 4000.0, "HU", "value of removed voxels"),
+            Field::float(
+                "dense_threshold_hu",
+                0.0,
+                4000.0,
+                "HU",
+                "dense pieces bared to the outside air over a quarter of their surface are objects",
+            )
+            .optional(),
+            Field::float("min_object_ml", 0.0, 1000.0, "ml", "smaller dense exposed pieces stay"),
         ]
     }
 }
@@ -51,6 +72,10 @@ pub struct CleanReport {
     pub removed_pieces: usize,
     /// The body's tissue voxels kept.
     pub body_voxels: usize,
+    /// Dense objects touching the body removed (holders, bite blocks), and their volume, ml.
+    pub dense_objects: usize,
+    /// Their volume, ml.
+    pub dense_ml: f64,
 }
 
 /// The CT with every tissue voxel outside the body set to `fill_hu`: the body's core is the
@@ -82,12 +107,24 @@ pub fn remove_objects(vol: &Volume, p: &CleanCtParams) -> Result<(Volume, CleanR
     let keep: Vec<bool> = near.iter().zip(&tissue).map(|(g, t)| *g && *t).collect();
     let (kl, ks) = voxel_components(&keep, dims);
     let main = (0..ks.len()).max_by_key(|&c| ks[c]).map_or(0, |c| c as u32 + 1);
-    let removed_tissue: Vec<bool> = (0..n).map(|i| tissue[i] && kl[i] != main).collect();
+    let mut removed_tissue: Vec<bool> = (0..n).map(|i| tissue[i] && kl[i] != main).collect();
+    let voxel_ml = vol.spacing_mm.iter().product::<f64>() / 1000.0;
+    let (mut dense_objects, mut dense_voxels) = (0, 0);
+    if let Some(thr) = p.dense_threshold_hu {
+        let kept: Vec<bool> = (0..n).map(|i| tissue[i] && !removed_tissue[i]).collect();
+        let objects = exposed_dense_pieces(vol, &kept, thr, p.min_object_ml / voxel_ml);
+        for (i, o) in objects.iter().enumerate() {
+            if *o {
+                removed_tissue[i] = true;
+                dense_voxels += 1;
+            }
+        }
+        dense_objects = voxel_components(&objects, dims).1.len();
+    }
     let out: Vec<f32> =
         (0..n).map(|i| if removed_tissue[i] { p.fill_hu as f32 } else { vol.data.get_f64(i) as f32 }).collect();
     let removed = removed_tissue.iter().filter(|r| **r).count();
     let removed_pieces = voxel_components(&removed_tissue, dims).1.len();
-    let voxel_ml = vol.spacing_mm.iter().product::<f64>() / 1000.0;
     let data = match &vol.data {
         VoxelData::I16(_) if p.fill_hu.fract() == 0.0 && p.fill_hu.abs() <= i16::MAX as f64 => {
             VoxelData::I16(out.iter().map(|&v| v as i16).collect())
@@ -99,8 +136,69 @@ pub fn remove_objects(vol: &Volume, p: &CleanCtParams) -> Result<(Volume, CleanR
         removed_ml: removed as f64 * voxel_ml,
         removed_pieces,
         body_voxels: ks.get(main as usize - 1).copied().unwrap_or(0),
+        dense_objects,
+        dense_ml: dense_voxels as f64 * voxel_ml,
     };
     Ok((Volume { data, ..vol.clone() }, report))
+}
+
+/// How much of a dense piece's surface may meet the outside air for it to be anatomy: bone is
+/// wrapped in soft tissue (teeth bared by parted lips are a few per cent of the skull's surface);
+/// a holder meets the air on its whole outer side, about half its surface.
+const MAX_EXPOSED_FRACTION: f64 = 0.25;
+
+/// The dense (≥ `threshold` HU) pieces of `kept` (6-connected) of at least `min_voxels` whose
+/// surface meets the air connected to the volume's border over more than
+/// [`MAX_EXPOSED_FRACTION`] of its faces. (An object's partial-volume rim of lighter values stays:
+/// a thin shell with air behind, which the range scan passes.)
+fn exposed_dense_pieces(vol: &Volume, kept: &[bool], threshold: f64, min_voxels: f64) -> Vec<bool> {
+    let dims = vol.dims;
+    let n = kept.len();
+    let dense: Vec<bool> = (0..n).map(|i| kept[i] && vol.data.get_f64(i) >= threshold).collect();
+    let air: Vec<bool> = kept.iter().map(|k| !k).collect();
+    let (air_label, air_sizes) = voxel_components(&air, dims);
+    let mut outside = vec![false; air_sizes.len() + 1];
+    let on_border = |v: usize| {
+        let (i, j, k) = (v % dims[0], (v / dims[0]) % dims[1], v / (dims[0] * dims[1]));
+        i == 0 || j == 0 || k == 0 || i + 1 == dims[0] || j + 1 == dims[1] || k + 1 == dims[2]
+    };
+    for v in (0..n).filter(|&v| air[v] && on_border(v)) {
+        outside[air_label[v] as usize] = true;
+    }
+    let out_air = |v: usize| air[v] && outside[air_label[v] as usize];
+    let (label, sizes) = voxel_components(&dense, dims);
+    let (mut faces, mut bare) = (vec![0usize; sizes.len() + 1], vec![0usize; sizes.len() + 1]);
+    for v in (0..n).filter(|&v| dense[v]) {
+        for w in neighbours(v, dims) {
+            if !dense[w] {
+                faces[label[v] as usize] += 1;
+                bare[label[v] as usize] += usize::from(out_air(w));
+            }
+        }
+    }
+    let object: Vec<bool> = (0..=sizes.len())
+        .map(|c| {
+            c > 0 && sizes[c - 1] as f64 >= min_voxels && bare[c] as f64 > MAX_EXPOSED_FRACTION * faces[c].max(1) as f64
+        })
+        .collect();
+    (0..n).map(|v| dense[v] && object[label[v] as usize]).collect()
+}
+
+/// The 6-neighbours of voxel `v` inside the grid.
+fn neighbours(v: usize, dims: [usize; 3]) -> impl Iterator<Item = usize> {
+    let (i, j, k) = (v % dims[0], (v / dims[0]) % dims[1], v / (dims[0] * dims[1]));
+    let (sx, sy) = (1, dims[0]);
+    let sz = dims[0] * dims[1];
+    [
+        (i > 0).then(|| v - sx),
+        (i + 1 < dims[0]).then(|| v + sx),
+        (j > 0).then(|| v - sy),
+        (j + 1 < dims[1]).then(|| v + sy),
+        (k > 0).then(|| v - sz),
+        (k + 1 < dims[2]).then(|| v + sz),
+    ]
+    .into_iter()
+    .flatten()
 }
 
 /// Separable box erosion (`dilate` false: all within the box) or dilation (any within it).
@@ -226,7 +324,8 @@ mod tests {
     #[test]
     fn a_holder_touching_the_head_and_a_separate_couch_are_removed_and_the_head_is_kept() {
         let (v, head) = scene();
-        let (c, rep) = remove_objects(&v, &CleanCtParams { opening_mm: 4.0, ..Default::default() }).unwrap();
+        let p = CleanCtParams { opening_mm: 4.0, dense_threshold_hu: None, ..Default::default() };
+        let (c, rep) = remove_objects(&v, &p).unwrap();
         for (i, &h) in head.iter().enumerate() {
             let bridge = i % 40 == 20 && (i / 1600) == 10 && (30..33).contains(&((i / 40) % 40));
             if h || bridge {
@@ -244,11 +343,69 @@ mod tests {
     }
 
     #[test]
-    fn by_default_a_touching_holder_stays_and_empty_tissue_is_refused() {
+    fn without_the_dense_test_a_touching_holder_stays_and_empty_tissue_is_refused() {
         let (v, _) = scene();
-        let (_, rep) = remove_objects(&v, &CleanCtParams::default()).unwrap();
+        let p = CleanCtParams { dense_threshold_hu: None, ..Default::default() };
+        let (_, rep) = remove_objects(&v, &p).unwrap();
         assert_eq!(rep.removed_pieces, 1, "only the couch is apart from the head");
         let air = Volume { data: VoxelData::I16(vec![-1000; 8]), dims: [2, 2, 2], ..v };
         assert!(remove_objects(&air, &CleanCtParams::default()).unwrap_err().to_string().contains("no tissue"));
+    }
+
+    /// A skull (a 700 HU shell) wrapped in 3 mm of scalp, resting in a 500 HU cradle that touches
+    /// the scalp over its whole inner side (no opening separates them), with a 1 ml dense bead
+    /// bared beside the face (a crown between parted lips): the cradle goes, the skull, the scalp
+    /// and the bead stay.
+    #[test]
+    fn a_dense_holder_pressed_on_the_scalp_goes_and_bone_and_a_small_bared_piece_stay() {
+        let dims = [60, 60, 30];
+        let (c0, c1) = (30.0, 28.0);
+        let mut data = vec![-1000i16; dims[0] * dims[1] * dims[2]];
+        let mut truth = vec![0u8; data.len()]; // 1 anatomy, 2 holder
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    let idx = i + dims[0] * (j + dims[1] * k);
+                    let r = (i as f64 - c0).hypot(j as f64 - c1);
+                    if r <= 20.0 {
+                        data[idx] = if r < 14.0 {
+                            40
+                        } else if r < 17.0 {
+                            700
+                        } else {
+                            30
+                        };
+                        truth[idx] = 1;
+                    } else if r <= 24.0 && (j as f64) > c1 + 4.0 {
+                        data[idx] = 500;
+                        truth[idx] = 2;
+                    }
+                }
+            }
+        }
+        // The bead: 1 mm³ voxels, 10 × 10 × 10 = 1 ml, standing on the face's front (y = 8..10).
+        for k in 10..20 {
+            for j in 0..10 {
+                for i in 25..35 {
+                    let idx = i + dims[0] * (j + dims[1] * k);
+                    if truth[idx] == 0 {
+                        data[idx] = 900;
+                        truth[idx] = 1;
+                    }
+                }
+            }
+        }
+        let v = Volume { dims, spacing_mm: [1.0; 3], origin_mm: [0.0; 3], data: VoxelData::I16(data) };
+        let (c, rep) = remove_objects(&v, &CleanCtParams::default()).unwrap();
+        for (i, &t) in truth.iter().enumerate() {
+            match t {
+                1 => assert_eq!(c.data.get_f64(i), v.data.get_f64(i), "anatomy voxel {i} changed"),
+                2 => assert_eq!(c.data.get_f64(i), -1000.0, "holder voxel {i} left"),
+                _ => {}
+            }
+        }
+        assert_eq!(rep.dense_objects, 1);
+        let holder = truth.iter().filter(|&&t| t == 2).count() as f64 / 1000.0;
+        assert!((rep.dense_ml - holder).abs() < 1e-9, "{} ml vs the cradle's {holder} ml", rep.dense_ml);
     }
 }

@@ -22,6 +22,7 @@
 //! series: `nifti[i, j, k] = dicom[nx−1−i, ny−1−j, nz−1−k]`. Use [`flip_volume_axes`] with
 //! `[true, true, true]` to correct them.
 
+pub mod ct_kit;
 mod dicom_assemble;
 pub mod dicom_kit;
 pub mod dicom_series;
