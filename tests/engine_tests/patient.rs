@@ -172,8 +172,8 @@ fn shared_data_patient_graph_reads_every_dicom_quirk_of_the_kit_to_a_prediction(
 /// dense cradle (500 HU, above bone's threshold) pressed on the back of the head with its wings to
 /// the ears and a couch under it; metal fillings in both upper molars with their streaks; a field
 /// of view that stops at the occlusal plane (a Le Fort I plan: the mandible is not scanned); one
-/// that starts on the nasal dorsum 15 mm above the tip (no nasion, no forehead: the pose from the
-/// E-line). Each runs to a fold-free prediction with the
+/// that starts on the nasal dorsum 15 mm above the tip, and one 4 mm above it (no nasion, no
+/// forehead: the pose from the E-line). Each runs to a fold-free prediction with the
 /// response filled; the cradle is removed (CleanCt's dense objects, within 5 % of its volume) and
 /// the soft chin follows the bony chin within the cthead test's 0.8–1.1 where the chin is scanned.
 #[test]
@@ -201,6 +201,7 @@ fn shared_data_patient_graph_runs_the_object_and_field_of_view_variants_of_cthea
         ("metal", add_metal(&ct, &molars, 2.0, 500.0), None),
         ("fov_to_the_occlusal_plane", crop(Some(ip[2] - 4.0), None), Some(le_fort_only)),
         ("fov_from_the_nasal_dorsum", crop(None, Some(prn[2] + 15.0)), None),
+        ("fov_from_the_nose_tip", crop(None, Some(prn[2] + 4.0)), None),
     ];
     for (name, vol, plan) in variants {
         let dir = tempfile::tempdir().unwrap();

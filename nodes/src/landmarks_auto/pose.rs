@@ -168,12 +168,12 @@ pub(super) fn silhouette(vol: &Volume, p: &HeadPoseParams) -> Result<Silhouette>
         for j in 0..ny {
             if side[j + ny * k] {
                 points.push([-(vol.origin_mm[1] + dy * j as f64), vol.origin_mm[2] + dz * k as f64]);
-                // Within the opening's reach of the first or last slice, or of the front of the
+                // On the first or last slice, or within the opening's reach of the front of the
                 // field of view (a nose the reconstruction box cuts off): a cut, not skin.
                 let near = |n: usize, step: f64| n as f64 * step < 0.5 * THIN_MM;
                 on_cut.push(if j < front_row || near(j - front_row, dy) {
                     Cut::Front
-                } else if near(k, dz) || near(nz - 1 - k, dz) {
+                } else if k == 0 || k + 1 == nz {
                     Cut::Slice
                 } else {
                     Cut::None
@@ -203,8 +203,11 @@ fn disc_opening(m: &[bool], dims: [usize; 2], r: [f64; 2]) -> Vec<bool> {
         .flat_map(|b| (-h0..=h0).map(move |a| (a, b)))
         .filter(|&(a, b)| (a as f64 / r[0].max(1e-9)).powi(2) + (b as f64 / r[1].max(1e-9)).powi(2) <= 1.0)
         .collect();
+    // Beyond the first and last slice the tissue goes on (the scan's cut is no edge of it), so the
+    // disc does not round the face off there; beyond the grid's front is air.
     let at = |v: &[bool], a: isize, b: isize| {
-        a >= 0 && b >= 0 && (a as usize) < dims[0] && (b as usize) < dims[1] && v[a as usize + dims[0] * b as usize]
+        let b = b.clamp(0, dims[1] as isize - 1) as usize;
+        a >= 0 && (a as usize) < dims[0] && v[a as usize + dims[0] * b]
     };
     let filter = |v: &[bool], all: bool| -> Vec<bool> {
         (0..dims[0] * dims[1])
@@ -375,12 +378,15 @@ pub(super) fn profile_features(env: &[[f64; 2]], on_cut: &[Cut]) -> Option<Profi
     })?;
     let nasion = (depth(nose).0 >= POCKET_MM).then(|| depth(nose).1 + lo);
     let tip = face[hull[nose]];
+    // The chin: not where the scan's cut makes a corner (a scan that stops at the teeth).
+    let near_cut = |v: usize| {
+        let c = face[v];
+        (0..face.len())
+            .any(|s| on_cut[s + lo] != Cut::None && (face[s][0] - c[0]).hypot(face[s][1] - c[1]) <= SAME_FEATURE_MM)
+    };
     let chin = (1..nose).rev().find(|&u| {
         let d = (face[hull[u]][0] - tip[0]).hypot(face[hull[u]][1] - tip[1]);
-        d >= CHIN_FROM_NOSE_MM.0
-            && d <= CHIN_FROM_NOSE_MM.1
-            && depth(u).0 >= 0.6 * POCKET_MM
-            && on_cut[hull[u] + lo] == Cut::None
+        d >= CHIN_FROM_NOSE_MM.0 && d <= CHIN_FROM_NOSE_MM.1 && depth(u).0 >= 0.6 * POCKET_MM && !near_cut(hull[u])
     })?;
     Some(ProfileFeatures { nose: hull[nose] + lo, nasion, chin: hull[chin] + lo })
 }
