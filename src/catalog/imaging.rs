@@ -41,6 +41,10 @@ pub(super) fn run_align_head(ctx: &Ctx<'_>, p: &HeadPoseParams) -> Result<Output
     let pose = checked(landmarks_auto::estimate_pose(v, p))?;
     let level = if pose.estimated || p.pitch_deg.is_some() { "note" } else { "warning" };
     (ctx.progress)(0.3, &format!("{level}: head pitch {:.1}° (nose-up positive), {}", pose.pitch_deg, pose.rule));
+    if let Some(path) = &p.picture_path {
+        create_parent_dir(path)?;
+        checked(landmarks_auto::write_pose_png(v, &pose, p, path))?;
+    }
     let (aligned, fwd) = checked(landmarks_auto::align_volume(v, &pose))?;
     let mut t = Table::new(&["measure", "value", "x_mm", "y_mm", "z_mm"]);
     let nan = || Cell::Num(f64::NAN);

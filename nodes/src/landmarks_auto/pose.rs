@@ -58,11 +58,21 @@ pub struct HeadPoseParams {
     /// Largest pitch accepted from the estimate, degrees; points giving a larger one are not taken
     /// for a nose and a chin (the scanner's axes are kept, with a warning). Default 40.
     pub max_pitch_deg: f64,
+    /// Where to write the picture of the side silhouette with the profile points and the facial
+    /// line (PNG); none by default.
+    pub picture_path: Option<std::path::PathBuf>,
 }
 
 impl Default for HeadPoseParams {
     fn default() -> Self {
-        Self { pitch_deg: None, body_threshold_hu: -300.0, band_mm: 20.0, max_shell_mm: 3.0, max_pitch_deg: 40.0 }
+        Self {
+            pitch_deg: None,
+            body_threshold_hu: -300.0,
+            band_mm: 20.0,
+            max_shell_mm: 3.0,
+            max_pitch_deg: 40.0,
+            picture_path: None,
+        }
     }
 }
 
@@ -81,6 +91,8 @@ impl Declared for HeadPoseParams {
             ),
             Field::float("max_shell_mm", 0.0, 10.0, "mm", "thinner shells with air behind are not skin (a mask)"),
             Field::float("max_pitch_deg", 1.0, 60.0, "deg", "largest estimated pitch accepted"),
+            Field::out_file("picture_path", "PNG of the side silhouette with the profile points and the facial line")
+                .optional(),
         ]
     }
 }

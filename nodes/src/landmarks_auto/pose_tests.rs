@@ -93,3 +93,20 @@ fn the_aligned_volume_is_the_input_turned_about_the_nose() {
     let tilt = (a[1] - b[1]).atan2(b[2] - a[2]).to_degrees();
     assert!((tilt - 15.0).abs() < 1e-9, "{tilt}");
 }
+
+/// The pose picture: the phantom's silhouette drawn with its three profile points (red) and the
+/// facial line (blue), as a PNG that decodes.
+#[test]
+fn the_pose_picture_shows_the_silhouette_the_points_and_the_line() {
+    let ct = phantom();
+    let p = HeadPoseParams::default();
+    let pose = estimate_pose(&ct, &p).unwrap();
+    let path = std::env::temp_dir().join(format!("faceflow_pose_picture_{}.png", std::process::id()));
+    super::write_pose_png(&ct, &pose, &p, &path).unwrap();
+    let img = image::open(&path).unwrap().to_rgb8();
+    std::fs::remove_file(&path).unwrap();
+    let count = |c: [u8; 3]| img.pixels().filter(|px| px.0 == c).count();
+    assert!(count([220, 30, 30]) >= 3 * 81 - 20, "three 9 × 9 point marks");
+    assert!(count([30, 90, 220]) > 100, "the facial line");
+    assert!(count([170, 170, 170]) > 1000, "the silhouette");
+}
