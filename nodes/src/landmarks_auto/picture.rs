@@ -28,16 +28,6 @@ pub fn write_profile_png(auto: &AutoLandmarks, face: &HeightField, path: &Path) 
     let px = |r: f64, z: f64| -> (i64, i64) {
         (((r_hi + margin - r) * PX_PER_MM) as i64, ((z_hi + margin - z) * PX_PER_MM) as i64)
     };
-    let dot = |img: &mut RgbImage, (x, y): (i64, i64), half: i64, c: [u8; 3]| {
-        for dy in -half..=half {
-            for dx in -half..=half {
-                let (u, v) = (x + dx, y + dy);
-                if u >= 0 && v >= 0 && (u as u32) < img.width() && (v as u32) < img.height() {
-                    img.put_pixel(u as u32, v as u32, image::Rgb(c));
-                }
-            }
-        }
-    };
     for &(z, r, b) in &auto.profiles {
         if r.is_finite() {
             dot(&mut img, px(r, z), 1, [40, 90, 220]);
@@ -53,4 +43,16 @@ pub fn write_profile_png(auto: &AutoLandmarks, face: &HeightField, path: &Path) 
         dot(&mut img, px(r, z), 4, if bony { [20, 160, 40] } else { [220, 30, 30] });
     }
     write_png(&img, path)
+}
+
+/// A square of (2 `half` + 1)² pixels of colour `c` centred on `(x, y)`, clipped to the image.
+pub(super) fn dot(img: &mut RgbImage, (x, y): (i64, i64), half: i64, c: [u8; 3]) {
+    for dy in -half..=half {
+        for dx in -half..=half {
+            let (u, v) = (x + dx, y + dy);
+            if u >= 0 && v >= 0 && (u as u32) < img.width() && (v as u32) < img.height() {
+                img.put_pixel(u as u32, v as u32, image::Rgb(c));
+            }
+        }
+    }
 }

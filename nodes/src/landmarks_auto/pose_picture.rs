@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use super::picture::dot;
 use super::pose::{silhouette, HeadPose, HeadPoseParams};
 use crate::error::Result;
 use crate::render::{write_png, RgbImage};
@@ -24,18 +25,8 @@ pub fn write_pose_png(vol: &Volume, pose: &HeadPose, p: &HeadPoseParams, path: &
     let mut img = RgbImage::from_pixel(w.max(1), h.max(1), image::Rgb([255, 255, 255]));
     // Anterior (a = −y) to the left, superior up.
     let px = |a: f64, z: f64| (((a_hi + margin - a) * PX_PER_MM) as i64, ((z_hi + margin - z) * PX_PER_MM) as i64);
-    let put = |img: &mut RgbImage, (x, y): (i64, i64), half: i64, c: [u8; 3]| {
-        for dy in -half..=half {
-            for dx in -half..=half {
-                let (u, v) = (x + dx, y + dy);
-                if u >= 0 && v >= 0 && (u as u32) < img.width() && (v as u32) < img.height() {
-                    img.put_pixel(u as u32, v as u32, image::Rgb(c));
-                }
-            }
-        }
-    };
     for q in &sil.points {
-        put(&mut img, px(q[0], q[1]), 0, [170, 170, 170]);
+        dot(&mut img, px(q[0], q[1]), 0, [170, 170, 170]);
     }
     let side = |x: [f64; 3]| (-x[1], x[2]);
     let top = pose.points.iter().find(|(n, _)| *n == "nasion").or(pose.points.first()).map(|(_, x)| side(*x));
@@ -44,12 +35,12 @@ pub fn write_pose_png(vol: &Volume, pose: &HeadPose, p: &HeadPoseParams, path: &
         let n = 200;
         for i in 0..=n {
             let f = i as f64 / n as f64;
-            put(&mut img, px(c.0 + f * (t.0 - c.0), c.1 + f * (t.1 - c.1)), 1, [30, 90, 220]);
+            dot(&mut img, px(c.0 + f * (t.0 - c.0), c.1 + f * (t.1 - c.1)), 1, [30, 90, 220]);
         }
     }
     for (_, x) in &pose.points {
         let (a, z) = side(*x);
-        put(&mut img, px(a, z), 4, [220, 30, 30]);
+        dot(&mut img, px(a, z), 4, [220, 30, 30]);
     }
     write_png(&img, path)
 }
