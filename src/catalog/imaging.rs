@@ -38,12 +38,13 @@ pub(super) fn run_resample(ctx: &Ctx<'_>, p: &ResampleParams) -> Result<Outputs,
 pub(super) fn run_align_head(ctx: &Ctx<'_>, p: &HeadPoseParams) -> Result<Outputs, NodeError> {
     let v: &Volume = ctx.input("volume")?;
     (ctx.progress)(0.05, "estimating the head's pitch");
-    let pose = checked(landmarks_auto::estimate_pose(v, p))?;
+    let silhouette = checked(landmarks_auto::silhouette(v, p))?;
+    let pose = checked(landmarks_auto::estimate_pose_from(v, &silhouette, p))?;
     let level = if pose.estimated || p.pitch_deg.is_some() { "note" } else { "warning" };
     (ctx.progress)(0.3, &format!("{level}: head pitch {:.1}° (nose-up positive), {}", pose.pitch_deg, pose.rule));
     if let Some(path) = &p.picture_path {
         create_parent_dir(path)?;
-        checked(landmarks_auto::write_pose_png(v, &pose, p, path))?;
+        checked(landmarks_auto::write_pose_png(&silhouette, &pose, path))?;
     }
     let (aligned, fwd) = checked(landmarks_auto::align_volume(v, &pose))?;
     let mut t = Table::new(&["measure", "value", "x_mm", "y_mm", "z_mm"]);

@@ -23,7 +23,7 @@ mod tests;
 
 pub use self::align::{align_volume, head_from_scanner};
 pub use self::picture::write_profile_png;
-pub use self::pose::{estimate_pose, HeadPose, HeadPoseParams};
+pub use self::pose::{estimate_pose, estimate_pose_from, silhouette, HeadPose, HeadPoseParams, Silhouette};
 pub use self::pose_picture::write_pose_png;
 use self::profile::{
     bone_profile, deepest_below_chord, midline, nose_on_profile, skin_profile, turns, upper_hull, walk_step_mm, Turn,

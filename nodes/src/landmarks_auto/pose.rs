@@ -119,10 +119,13 @@ pub struct HeadPose {
 /// The side silhouette of the face: points (anterior a = −y, z) in mm of the body within the
 /// mid-plane band, from its front back as far as tissue continues; whether each lies on the scan's
 /// first or last slice (a cut, not skin); and the band's mid x.
-pub(super) struct Silhouette {
-    pub points: Vec<[f64; 2]>,
-    pub on_cut: Vec<Cut>,
-    pub x_mid: f64,
+pub struct Silhouette {
+    /// The points, (anterior mm, z mm).
+    pub(super) points: Vec<[f64; 2]>,
+    /// Per point: skin, or a cut of the scan.
+    pub(super) on_cut: Vec<Cut>,
+    /// The band's mid x, mm.
+    pub(super) x_mid: f64,
 }
 
 /// The body's mid-plane x: the mean x of the voxels at or above `threshold`.
@@ -142,7 +145,10 @@ fn mid_x(vol: &Volume, threshold: f64) -> Option<f64> {
     (n > 0).then(|| vol.origin_mm[0] + vol.spacing_mm[0] * sum / n as f64)
 }
 
-pub(super) fn silhouette(vol: &Volume, p: &HeadPoseParams) -> Result<Silhouette> {
+/// The side silhouette of the face in `vol` that [`estimate_pose_from`] reads and the pose
+/// picture draws.
+pub fn silhouette(vol: &Volume, p: &HeadPoseParams) -> Result<Silhouette> {
+    vol.sanity_check().map_err(Error::invalid)?;
     let thr = p.body_threshold_hu;
     let x_mid = mid_x(vol, thr)
         .ok_or_else(|| Error::invalid(format!("no voxel reaches the body threshold {thr} HU: is it a CT in HU?")))?;
@@ -373,32 +379,31 @@ pub(super) fn profile_features(env: &[[f64; 2]], on_cut: &[Cut]) -> Option<Profi
             .or((hi + 1 == env.len()).then_some(face.len() - 1));
         top.is_some_and(|t| face[t][1] >= face[hull[v]][1] - CUT_IN_FACE_MM && pocket(face, hull[v], t).0 < POCKET_MM)
     };
+    // A cut of the kind `hit` within SAME_FEATURE_MM of bin `v`.
+    let dist = |x: [f64; 2], y: [f64; 2]| (x[0] - y[0]).hypot(x[1] - y[1]);
+    let cut_near = |v: usize, hit: &dyn Fn(Cut) -> bool| {
+        (0..face.len()).any(|s| hit(on_cut[s + lo]) && dist(face[s], face[v]) <= SAME_FEATURE_MM)
+    };
     let nose = (1..end).rev().find(|&v| {
-        let open_above = cut_above(v);
-        // A "tip" at the front of the field of view is where the box cut the nose off.
-        let tip = face[hull[v]];
-        let near_front = (0..face.len()).any(|s| {
-            on_cut[s + lo] == Cut::Front && (face[s][0] - tip[0]).hypot(face[s][1] - tip[1]) <= SAME_FEATURE_MM
-        });
-        // The nose stands near the front of the face in any pose within the search's range (a
-        // receding forehead's convexity does not).
-        let behind = face[peak - lo][1] - tip[1];
-        if on_cut[hull[v] + lo] != Cut::None || near_front || behind > NOSE_BEHIND_FRONT_MM {
+        // A "tip" at the front of the field of view is where the box cut the nose off; the nose
+        // stands near the front of the face in any pose within the search's range (a receding
+        // forehead's convexity does not).
+        let behind = face[peak - lo][1] - face[hull[v]][1];
+        if on_cut[hull[v] + lo] != Cut::None || cut_near(hull[v], &|c| c == Cut::Front) || behind > NOSE_BEHIND_FRONT_MM
+        {
             return false;
         }
-        depth(v - 1).0 >= POCKET_MM && (depth(v).0 >= POCKET_MM || open_above)
+        depth(v - 1).0 >= POCKET_MM && (depth(v).0 >= POCKET_MM || cut_above(v))
     })?;
     let nasion = (depth(nose).0 >= POCKET_MM).then(|| depth(nose).1 + lo);
     let tip = face[hull[nose]];
     // The chin: not where the scan's cut makes a corner (a scan that stops at the teeth).
-    let near_cut = |v: usize| {
-        let c = face[v];
-        (0..face.len())
-            .any(|s| on_cut[s + lo] != Cut::None && (face[s][0] - c[0]).hypot(face[s][1] - c[1]) <= SAME_FEATURE_MM)
-    };
     let chin = (1..nose).rev().find(|&u| {
-        let d = (face[hull[u]][0] - tip[0]).hypot(face[hull[u]][1] - tip[1]);
-        d >= CHIN_FROM_NOSE_MM.0 && d <= CHIN_FROM_NOSE_MM.1 && depth(u).0 >= 0.6 * POCKET_MM && !near_cut(hull[u])
+        let d = dist(face[hull[u]], tip);
+        d >= CHIN_FROM_NOSE_MM.0
+            && d <= CHIN_FROM_NOSE_MM.1
+            && depth(u).0 >= 0.6 * POCKET_MM
+            && !cut_near(hull[u], &|c| c != Cut::None)
     })?;
     Some(ProfileFeatures { nose: hull[nose] + lo, nasion, chin: hull[chin] + lo })
 }
@@ -417,8 +422,11 @@ pub(super) fn lean(env: &[[f64; 2]], f: &ProfileFeatures) -> f64 {
 /// The head's pitch in `vol`: the turn that makes its facial line canonical, found by turning the
 /// silhouette until the line's lean vanishes.
 pub fn estimate_pose(vol: &Volume, p: &HeadPoseParams) -> Result<HeadPose> {
-    vol.sanity_check().map_err(Error::invalid)?;
-    let sil = silhouette(vol, p)?;
+    estimate_pose_from(vol, &silhouette(vol, p)?, p)
+}
+
+/// [`estimate_pose`] on the silhouette `sil` of `vol` already taken.
+pub fn estimate_pose_from(vol: &Volume, sil: &Silhouette, p: &HeadPoseParams) -> Result<HeadPose> {
     let bin = vol.spacing_mm[1].max(vol.spacing_mm[2]);
     // Envelope entries are (z′, a′); back to the scanner's (x, y = −a, z).
     let unrotate = |q: [f64; 2], theta: f64| {
@@ -445,7 +453,7 @@ pub fn estimate_pose(vol: &Volume, p: &HeadPoseParams) -> Result<HeadPose> {
         // of the face the nose or the chin has left the fixed point's basin, and stops there.
         let mut last: Option<(f64, Vec<ProfilePoint>)> = None;
         for _ in 0..12 {
-            let (env, cut) = envelope(&sil, theta, bin);
+            let (env, cut) = envelope(sil, theta, bin);
             let Some(f) = profile_features(&env, &cut) else { break };
             let mut points = vec![("pronasale", unrotate(env[f.nose], theta))];
             if let Some(n) = f.nasion {

@@ -5,17 +5,15 @@
 use std::path::Path;
 
 use super::picture::dot;
-use super::pose::{silhouette, HeadPose, HeadPoseParams};
+use super::pose::{HeadPose, Silhouette};
 use crate::error::Result;
 use crate::render::{write_png, RgbImage};
-use crate::Volume;
 
 /// Pixels per mm of the picture.
 const PX_PER_MM: f64 = 2.0;
 
-/// Writes the pose picture of `vol` and its `pose` to `path` (PNG).
-pub fn write_pose_png(vol: &Volume, pose: &HeadPose, p: &HeadPoseParams, path: &Path) -> Result<()> {
-    let sil = silhouette(vol, p)?;
+/// Writes the pose picture of a CT's side silhouette `sil` and its `pose` to `path` (PNG).
+pub fn write_pose_png(sil: &Silhouette, pose: &HeadPose, path: &Path) -> Result<()> {
     let (mut a_lo, mut a_hi, mut z_lo, mut z_hi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for q in &sil.points {
         (a_lo, a_hi, z_lo, z_hi) = (a_lo.min(q[0]), a_hi.max(q[0]), z_lo.min(q[1]), z_hi.max(q[1]));

@@ -102,7 +102,7 @@ fn the_pose_picture_shows_the_silhouette_the_points_and_the_line() {
     let p = HeadPoseParams::default();
     let pose = estimate_pose(&ct, &p).unwrap();
     let path = std::env::temp_dir().join(format!("faceflow_pose_picture_{}.png", std::process::id()));
-    super::write_pose_png(&ct, &pose, &p, &path).unwrap();
+    super::write_pose_png(&super::silhouette(&ct, &p).unwrap(), &pose, &path).unwrap();
     let img = image::open(&path).unwrap().to_rgb8();
     std::fs::remove_file(&path).unwrap();
     let count = |c: [u8; 3]| img.pixels().filter(|px| px.0 == c).count();

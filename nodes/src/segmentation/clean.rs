@@ -112,14 +112,14 @@ pub fn remove_objects(vol: &Volume, p: &CleanCtParams) -> Result<(Volume, CleanR
     let (mut dense_objects, mut dense_voxels) = (0, 0);
     if let Some(thr) = p.dense_threshold_hu {
         let kept: Vec<bool> = (0..n).map(|i| tissue[i] && !removed_tissue[i]).collect();
-        let objects = exposed_dense_pieces(vol, &kept, thr, p.min_object_ml / voxel_ml);
+        let objects;
+        (objects, dense_objects) = exposed_dense_pieces(vol, &kept, thr, p.min_object_ml / voxel_ml);
         for (i, o) in objects.iter().enumerate() {
             if *o {
                 removed_tissue[i] = true;
                 dense_voxels += 1;
             }
         }
-        dense_objects = voxel_components(&objects, dims).1.len();
     }
     let out: Vec<f32> =
         (0..n).map(|i| if removed_tissue[i] { p.fill_hu as f32 } else { vol.data.get_f64(i) as f32 }).collect();
@@ -149,9 +149,9 @@ const MAX_EXPOSED_FRACTION: f64 = 0.25;
 
 /// The dense (≥ `threshold` HU) pieces of `kept` (6-connected) of at least `min_voxels` whose
 /// surface meets the air connected to the volume's border over more than
-/// [`MAX_EXPOSED_FRACTION`] of its faces. (An object's partial-volume rim of lighter values stays:
+/// [`MAX_EXPOSED_FRACTION`] of its faces, and how many such pieces. (An object's partial-volume rim of lighter values stays:
 /// a thin shell with air behind, which the range scan passes.)
-fn exposed_dense_pieces(vol: &Volume, kept: &[bool], threshold: f64, min_voxels: f64) -> Vec<bool> {
+fn exposed_dense_pieces(vol: &Volume, kept: &[bool], threshold: f64, min_voxels: f64) -> (Vec<bool>, usize) {
     let dims = vol.dims;
     let n = kept.len();
     let dense: Vec<bool> = (0..n).map(|i| kept[i] && vol.data.get_f64(i) >= threshold).collect();
@@ -181,7 +181,8 @@ fn exposed_dense_pieces(vol: &Volume, kept: &[bool], threshold: f64, min_voxels:
             c > 0 && sizes[c - 1] as f64 >= min_voxels && bare[c] as f64 > MAX_EXPOSED_FRACTION * faces[c].max(1) as f64
         })
         .collect();
-    (0..n).map(|v| dense[v] && object[label[v] as usize]).collect()
+    let pieces = object.iter().filter(|o| **o).count();
+    ((0..n).map(|v| dense[v] && object[label[v] as usize]).collect(), pieces)
 }
 
 /// The 6-neighbours of voxel `v` inside the grid.
@@ -256,30 +257,11 @@ pub(crate) fn voxel_components(m: &[bool], dims: [usize; 3]) -> (Vec<u32>, Vec<u
         let mut size = 0;
         while let Some(v) = stack.pop() {
             size += 1;
-            let (i, j, k) = (v % dims[0], (v / dims[0]) % dims[1], v / (dims[0] * dims[1]));
-            let mut visit = |w: usize| {
+            for w in neighbours(v, dims) {
                 if m[w] && label[w] == 0 {
                     label[w] = id;
                     stack.push(w);
                 }
-            };
-            if i > 0 {
-                visit(v - 1);
-            }
-            if i + 1 < dims[0] {
-                visit(v + 1);
-            }
-            if j > 0 {
-                visit(v - dims[0]);
-            }
-            if j + 1 < dims[1] {
-                visit(v + dims[0]);
-            }
-            if k > 0 {
-                visit(v - dims[0] * dims[1]);
-            }
-            if k + 1 < dims[2] {
-                visit(v + dims[0] * dims[1]);
             }
         }
         sizes.push(size);
