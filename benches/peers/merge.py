@@ -54,13 +54,20 @@ def iso_section(out, md):
         return dict(ours=ours, peers=peers)
     tools = [t for t in peers.get("tools", []) if "cases" in t]
     md.append("### Iso-surface (CT head 256×256×113, median of 3)\n")
+    md.append("\"ours / tool\" is faceflow's default (marching cubes, all cores) over that row.\n")
     md.append("| iso (HU) | tool | threads | time (s) | ours / tool | triangles | vertices | area (mm²) |")
     md.append("|---|---|---|---|---|---|---|---|")
-    for oc in ours["cases"]:
-        iso = oc["iso_hu"]
-        row = dict(iso_hu=iso, ours=oc, peers=[])
-        md.append(f"| {iso:g} | faceflow (marching tetrahedra) | 1 | {fmt(oc['median_s'])} | 1 | "
-                  f"{fmt(oc['n_triangles'])} | {fmt(oc['n_vertices'])} | {fmt(oc['area_mm2'], 0)} |")
+    isos = sorted({c["iso_hu"] for c in ours["cases"]}, reverse=True)
+    for iso in isos:
+        mine = [c for c in ours["cases"] if c["iso_hu"] == iso]
+        # Ratios are of the default method on all cores (the node as shipped).
+        oc = next((c for c in mine if c.get("default") and c.get("threads", 1) > 1), mine[0])
+        row = dict(iso_hu=iso, ours=mine, peers=[])
+        for c in mine:
+            r = ratio(oc["median_s"], c["median_s"])
+            md.append(f"| {iso:g} | faceflow ({c['method'].split(' (')[0]}) | {c.get('threads', 1)} | "
+                      f"{fmt(c['median_s'])} | {fmt(r, 2)} | "
+                      f"{fmt(c['n_triangles'])} | {fmt(c['n_vertices'])} | {fmt(c['area_mm2'], 0)} |")
         for t in tools:
             pc = next(c for c in t["cases"] if c["iso_hu"] == iso)
             r = ratio(oc["median_s"], pc["median_s"])

@@ -128,6 +128,14 @@ pub struct Stats {
     pub tmp_files: usize,
 }
 
+/// Whether `root` holds anything besides the cache's own sub-folders.
+fn has_foreign_entries(root: &Path) -> Result<bool, CacheError> {
+    Ok(std::fs::read_dir(root)
+        .map_err(io(root))?
+        .flatten()
+        .any(|e| !SUBDIRS.contains(&e.file_name().to_string_lossy().as_ref())))
+}
+
 impl DiskCache {
     /// Opens (creating if needed) a cache folder for a run; fails clearly if it is not writable
     /// or is a folder that is not a Faceflow cache.
@@ -147,8 +155,12 @@ impl DiskCache {
 
     /// Opens an existing cache for maintenance (`stats`, `gc`, `clear`): writes nothing, so it
     /// works on a full disk, and refuses a folder without the cache's marker file.
+    ///
+    /// An empty folder is an empty cache: a run killed between creating the folder and
+    /// writing its marker (the first thing written in it) leaves exactly that.
     pub fn open_existing(root: &Path) -> Result<Self, CacheError> {
-        if !root.join(MARKER).is_file() {
+        let empty = || std::fs::read_dir(root).map(|mut d| d.next().is_none()).unwrap_or(false);
+        if !root.join(MARKER).is_file() && !empty() {
             return Err(CacheError::NotACache(root.to_path_buf()));
         }
         Ok(Self { root: root.to_path_buf() })
@@ -161,11 +173,7 @@ impl DiskCache {
         if marker.is_file() {
             return Ok(());
         }
-        let foreign = std::fs::read_dir(root)
-            .map_err(io(root))?
-            .flatten()
-            .any(|e| !SUBDIRS.contains(&e.file_name().to_string_lossy().as_ref()));
-        if foreign {
+        if has_foreign_entries(root)? {
             return Err(CacheError::NotACache(root.to_path_buf()));
         }
         std::fs::write(&marker, MARKER_TEXT).map_err(io(&marker))

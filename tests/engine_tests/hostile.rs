@@ -65,6 +65,19 @@ fn item_1_cache_gc_and_clear_never_delete_outside_the_cache() {
 }
 
 #[test]
+fn a_cache_folder_a_run_was_killed_in_before_its_marker_is_an_empty_cache() {
+    // What a run killed between creating the folder and writing the marker leaves.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("cache")).unwrap();
+    for action in ["stats", "gc", "clear"] {
+        let out = faceflow_in(dir.path(), &["cache", action, "--cache-dir", "cache"]);
+        assert!(out.status.success(), "{action}: {}", text(&out).1);
+    }
+    let out = faceflow_in(dir.path(), &["cache", "stats", "--cache-dir", "cache"]);
+    assert!(text(&out).0.contains("0 entries, 0 blobs"), "{}", text(&out).0);
+}
+
+#[test]
 fn item_2_outputs_that_overwrite_inputs_or_each_other_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     copy_fixture(dir.path(), "diamond.ron");

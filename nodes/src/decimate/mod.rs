@@ -271,35 +271,38 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         n_flips: 0,
         angle_threshold_rad: theta,
     }];
+    // Each vertex's deviation (None: never a candidate as its star stands), recomputed only
+    // where a removal or a flip changed the star.
+    let deviation = |dm: &DynMesh, v: u32| -> Option<f64> {
+        let ring = dm.ring(v)?;
+        let db = normal_deviation_rad(dm, pos, v)?;
+        if !ring.boundary {
+            return Some(db);
+        }
+        if !params.remove_boundary || ring.verts.len() < 3 {
+            return None;
+        }
+        Some(db.max(boundary_deviation_rad(pos, v, &ring)?))
+    };
+    let mut dev: Vec<Option<f64>> =
+        (0..n as u32).map(|v| if alive[v as usize] { deviation(&dm, v) } else { None }).collect();
     for it in 0..params.max_iterations {
         if target > 0 && n_alive + isolated <= target {
             break;
         }
-        // 1. Candidates with their deviation.
-        let mut cands: Vec<(f64, u32)> = vec![];
-        for v in 0..n as u32 {
-            if !alive[v as usize] {
-                continue;
-            }
-            let Some(ring) = dm.ring(v) else { continue };
-            let Some(db) = normal_deviation_rad(&dm, pos, v) else {
-                continue;
-            };
-            let dev = if ring.boundary {
-                if !params.remove_boundary || ring.verts.len() < 3 {
-                    continue;
-                }
-                let Some(da) = boundary_deviation_rad(pos, v, &ring) else {
-                    continue;
-                };
-                db.max(da)
-            } else {
-                db
-            };
-            if dev < theta {
-                cands.push((dev, v));
+        let mut touched = dm.take_touched();
+        touched.sort_unstable();
+        touched.dedup();
+        for v in touched {
+            if alive[v as usize] {
+                dev[v as usize] = deviation(&dm, v);
             }
         }
+        // 1. Candidates with their deviation.
+        let mut cands: Vec<(f64, u32)> = (0..n as u32)
+            .filter(|&v| alive[v as usize])
+            .filter_map(|v| dev[v as usize].filter(|&d| d < theta).map(|d| (d, v)))
+            .collect();
         cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         // 2. Independent set.
         let budget = if target > 0 { (n_alive + isolated).saturating_sub(target) } else { usize::MAX };
@@ -327,6 +330,7 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
                 n_tris = n_tris + new_tris.len() - dm.vtris[v as usize].len();
                 dm.replace_star(v, &new_tris);
                 alive[v as usize] = false;
+                dev[v as usize] = None;
                 removed += 1;
             }
         }

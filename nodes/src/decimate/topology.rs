@@ -16,6 +16,8 @@ pub(super) struct DynMesh {
     pub tri_alive: Vec<bool>,
     /// Alive triangles incident on each vertex.
     pub vtris: Vec<Vec<u32>>,
+    /// Vertices whose star changed since the last [`DynMesh::take_touched`].
+    touched: Vec<u32>,
 }
 
 impl DynMesh {
@@ -26,7 +28,12 @@ impl DynMesh {
                 vtris[v as usize].push(t as u32);
             }
         }
-        Self { tris: triangles.to_vec(), tri_alive: vec![true; triangles.len()], vtris }
+        Self { tris: triangles.to_vec(), tri_alive: vec![true; triangles.len()], vtris, touched: vec![] }
+    }
+
+    /// The vertices whose star changed since the last call (with repeats).
+    pub fn take_touched(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.touched)
     }
 
     /// Ordered one-ring, or `None` when the star is not a single fan (non-manifold vertex) or empty.
@@ -103,6 +110,7 @@ impl DynMesh {
             self.tri_alive.push(true);
             for &w in nt {
                 self.vtris[w as usize].push(id);
+                self.touched.push(w);
             }
         }
     }
@@ -121,6 +129,7 @@ impl DynMesh {
             self.tri_alive.push(true);
             for &w in &nt {
                 self.vtris[w as usize].push(id);
+                self.touched.push(w);
             }
         }
     }

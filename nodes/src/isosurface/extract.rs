@@ -1,8 +1,8 @@
 //! Marching-tetrahedra extraction with welded vertices and gradient normals.
 
-use super::IsoParams;
+use super::grid::{finish, region};
+use super::{IsoMethod, IsoParams};
 use crate::error::{Error, Result};
-use crate::mesh_ops::{largest_component, taubin_smooth_in_place};
 use crate::{LabelVolume, TriMesh, Volume, VoxelData};
 use std::sync::OnceLock;
 
@@ -78,80 +78,6 @@ fn cut_table() -> &'static CutTable {
     })
 }
 
-/// The grid actually triangulated: ROI crop plus optional one-voxel padding.
-struct Grid {
-    n: [usize; 3],
-    /// Voxel index of grid point (0, 0, 0) (may be −1 with padding).
-    first_voxel: [i64; 3],
-    f: Vec<f64>,
-}
-
-impl Grid {
-    #[inline]
-    fn idx(&self, a: usize, b: usize, c: usize) -> usize {
-        a + self.n[0] * (b + self.n[1] * c)
-    }
-}
-
-fn build_grid(vol: &Volume, p: &IsoParams) -> Result<Grid> {
-    vol.sanity_check().map_err(Error::invalid)?;
-    let mut lo = [0i64; 3];
-    let mut hi = vol.dims.map(|d| d as i64 - 1);
-    if let Some(r) = p.roi_mm {
-        for k in 0..3 {
-            let a = ((r[k] - vol.origin_mm[k]) / vol.spacing_mm[k]).ceil() as i64;
-            let b = ((r[k + 3] - vol.origin_mm[k]) / vol.spacing_mm[k]).floor() as i64;
-            lo[k] = lo[k].max(a);
-            hi[k] = hi[k].min(b);
-        }
-    }
-    let pad = i64::from(p.close_borders);
-    let mut n = [0usize; 3];
-    for k in 0..3 {
-        let len = hi[k] - lo[k] + 1;
-        if len < 1 || len + 2 * pad < 2 {
-            return Err(Error::invalid(format!(
-                "iso-surface region has {len} voxel(s) along axis {k} (roi_mm {:?}, dims {:?}); \
-                 it needs at least 2, or 1 with close_borders",
-                p.roi_mm, vol.dims
-            )));
-        }
-        n[k] = (len + 2 * pad) as usize;
-    }
-    let mut vmin = f64::INFINITY;
-    let mut vmax = f64::NEG_INFINITY;
-    for z in lo[2]..=hi[2] {
-        for y in lo[1]..=hi[1] {
-            for x in lo[0]..=hi[0] {
-                let v = vol.at(x as usize, y as usize, z as usize);
-                if !v.is_finite() {
-                    return Err(Error::invalid(format!(
-                        "volume sample at voxel ({x}, {y}, {z}) is {v}; replace non-finite values first"
-                    )));
-                }
-                vmin = vmin.min(v);
-                vmax = vmax.max(v);
-            }
-        }
-    }
-    let iso = p.iso_value_hu;
-    // Padding value: the darkest sample, or one "contrast" below iso if everything is inside.
-    let pad_value = if vmin < iso { vmin } else { iso - (vmax - iso).max(1.0) };
-    let first_voxel = [lo[0] - pad, lo[1] - pad, lo[2] - pad];
-    let mut f = vec![pad_value; n[0] * n[1] * n[2]];
-    for c in 0..n[2] {
-        for b in 0..n[1] {
-            for a in 0..n[0] {
-                let v = [a as i64 + first_voxel[0], b as i64 + first_voxel[1], c as i64 + first_voxel[2]];
-                if (0..3).all(|k| v[k] >= lo[k] && v[k] <= hi[k]) {
-                    f[a + n[0] * (b + n[1] * c)] = vol.at(v[0] as usize, v[1] as usize, v[2] as usize);
-                }
-            }
-        }
-    }
-    Ok(Grid { n, first_voxel, f })
-}
-
 /// Extracts the iso-surface `value = p.iso_value_hu` of `vol` (see the [module docs](super)).
 ///
 /// Returns a welded, outward-oriented mesh (positions in mm) with unit vertex normals. Errors on
@@ -159,25 +85,31 @@ fn build_grid(vol: &Volume, p: &IsoParams) -> Result<Grid> {
 /// iso value that no voxel crosses gives an empty mesh (not an error).
 pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
     p.validate()?;
-    let g = build_grid(vol, p)?;
+    match p.method {
+        IsoMethod::MarchingCubes => super::cubes::marching_cubes(vol, p),
+        IsoMethod::MarchingTetrahedra => marching_tetrahedra(vol, p),
+    }
+}
+
+/// Marching tetrahedra on the Freudenthal decomposition (see the [module docs](super)).
+fn marching_tetrahedra(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
+    let g = region(vol, p)?;
+    let f = match &vol.data {
+        VoxelData::I16(d) => g.dense(d),
+        VoxelData::F32(d) => g.dense(d),
+    };
+    let n = g.n;
+    let grad = |a: usize, b: usize, c: usize| {
+        let ijk = [a, b, c];
+        [0, 1, 2].map(|k| {
+            let (mut m, mut q) = (ijk, ijk);
+            m[k] = ijk[k].saturating_sub(1);
+            q[k] = (ijk[k] + 1).min(n[k] - 1);
+            (f[g.idx(q[0], q[1], q[2])] - f[g.idx(m[0], m[1], m[2])]) / ((q[k] - m[k]) as f64 * vol.spacing_mm[k])
+        })
+    };
     let iso = p.iso_value_hu;
     let table = cut_table();
-    let n = g.n;
-    let world = |a: i64, b: i64, c: i64| {
-        vol.world_mm([(a + g.first_voxel[0]) as f64, (b + g.first_voxel[1]) as f64, (c + g.first_voxel[2]) as f64])
-    };
-    let grad = |a: usize, b: usize, c: usize| {
-        let mut out = [0.0; 3];
-        let ijk = [a, b, c];
-        for k in 0..3 {
-            let (mut m, mut p1) = (ijk, ijk);
-            m[k] = ijk[k].saturating_sub(1);
-            p1[k] = (ijk[k] + 1).min(n[k] - 1);
-            let h = (p1[k] - m[k]) as f64 * vol.spacing_mm[k];
-            out[k] = (g.f[g.idx(p1[0], p1[1], p1[2])] - g.f[g.idx(m[0], m[1], m[2])]) / h;
-        }
-        out
-    };
     let mut positions: Vec<[f64; 3]> = vec![];
     let mut normals: Vec<[f64; 3]> = vec![];
     let mut triangles: Vec<[u32; 3]> = vec![];
@@ -197,7 +129,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                 let mut mask = 0u8;
                 for q in 0..8u8 {
                     let o = corner_offset(q);
-                    val[q as usize] = g.f[g.idx(a + o[0] as usize, b + o[1] as usize, c + o[2] as usize)];
+                    val[q as usize] = f[g.idx(a + o[0] as usize, b + o[1] as usize, c + o[2] as usize)];
                     if val[q as usize] >= iso {
                         mask |= 1 << q;
                     }
@@ -223,10 +155,11 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
                             let ov = corner_offset(v);
                             let (fu, fv) = (val[u as usize], val[v as usize]);
                             let t = (iso - fu) / (fv - fu);
-                            let pu = world(ua as i64, ub as i64, uc as i64);
-                            let pv = world(a as i64 + ov[0], b as i64 + ov[1], c as i64 + ov[2]);
+                            let (va, vb, vc) = (a + ov[0] as usize, b + ov[1] as usize, c + ov[2] as usize);
+                            let pu = g.world(vol, ua, ub, uc);
+                            let pv = g.world(vol, va, vb, vc);
                             let gu = grad(ua, ub, uc);
-                            let gv = grad(a + ov[0] as usize, b + ov[1] as usize, c + ov[2] as usize);
+                            let gv = grad(va, vb, vc);
                             let mut pos = [0.0; 3];
                             let mut nrm = [0.0; 3];
                             for k in 0..3 {
@@ -259,21 +192,7 @@ pub fn isosurface(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
             }
         }
     }
-    let mut mesh = TriMesh::new(positions, triangles);
-    // Gradient normals; where the gradient vanishes, the area-weighted mesh normal.
-    let fallback = mesh.compute_normals();
-    for (nv, fb) in normals.iter_mut().zip(&fallback) {
-        let l = (nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]).sqrt();
-        *nv = if l > 1e-12 { [nv[0] / l, nv[1] / l, nv[2] / l] } else { *fb };
-    }
-    mesh.normals = Some(normals);
-    if p.largest_component_only {
-        mesh = largest_component(&mesh);
-    }
-    if p.smoothing_iterations > 0 {
-        taubin_smooth_in_place(&mut mesh, &p.taubin())?;
-    }
-    Ok(mesh)
+    finish(positions, normals, triangles, p)
 }
 
 /// Surface of the union of the labels in `label_set`: the 0/1 mask extracted at 0.5

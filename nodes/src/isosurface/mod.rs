@@ -1,7 +1,11 @@
 //! Iso-surface extraction from voxel volumes (THESIS §3.3): the face (air/skin threshold) and
 //! skull (bone threshold) surfaces.
 //!
-//! **Method: marching tetrahedra** on the Freudenthal (Kuhn) decomposition of every voxel cube
+//! **Default: marching cubes** with a face-consistent case table generated in code (see
+//! `cubes.rs`): watertight and edge-manifold, with marching cubes' triangle counts, parallel
+//! over slabs of z-layers (the output does not depend on the number of threads).
+//!
+//! **Option: marching tetrahedra** on the Freudenthal (Kuhn) decomposition of every voxel cube
 //! into six tetrahedra around the main diagonal. Each tetrahedron is cut by the zero set of the
 //! linear interpolant of its four corner values, so the output is the exact level set of one
 //! continuous piecewise-linear field. That makes it topologically consistent (no ambiguous
@@ -17,11 +21,13 @@
 //! See also: [`crate::mesh_ops`] (components, smoothing, checks), [`crate::rangescan`] (the
 //! thesis's manifold alternative for face and skull).
 
+mod cubes;
 mod extract;
+mod grid;
 mod params;
 
 pub use self::extract::{isosurface, isosurface_labels};
-pub use self::params::{IsoParams, IsoSurfaceParams};
+pub use self::params::{IsoMethod, IsoParams, IsoSurfaceParams};
 
 #[cfg(test)]
 mod tests;

@@ -4,10 +4,24 @@ use crate::decl::{Declared, Field};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
+/// How the iso-surface is triangulated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IsoMethod {
+    /// Marching cubes with a face-consistent generated table (watertight; the default).
+    #[default]
+    MarchingCubes,
+    /// Marching tetrahedra, six per voxel (the exact level set of a piecewise-linear field;
+    /// about twice the triangles).
+    MarchingTetrahedra,
+}
+
 /// Parameters of [`isosurface`](super::isosurface).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IsoParams {
+    /// Triangulation method. Default marching cubes.
+    pub method: IsoMethod,
     /// Iso value in the volume's unit (HU for CT); inside is `value ≥ iso`. Default −300 HU
     /// (air/skin); use ≈ 300 HU for bone. Any finite value.
     pub iso_value_hu: f64,
@@ -31,6 +45,7 @@ pub struct IsoParams {
 impl Default for IsoParams {
     fn default() -> Self {
         Self {
+            method: IsoMethod::MarchingCubes,
             iso_value_hu: -300.0,
             close_borders: true,
             largest_component_only: false,
@@ -80,6 +95,9 @@ impl IsoParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IsoSurfaceParams {
+    /// See [`IsoParams::method`]. Default marching cubes.
+    #[serde(default)]
+    pub method: IsoMethod,
     /// See [`IsoParams::iso_value_hu`]. Default −300 HU.
     pub iso_value_hu: f64,
     /// See [`IsoParams::close_borders`]. Default true.
@@ -98,6 +116,7 @@ impl Default for IsoSurfaceParams {
     fn default() -> Self {
         let d = IsoParams::default();
         Self {
+            method: d.method,
             iso_value_hu: d.iso_value_hu,
             close_borders: d.close_borders,
             largest_component_only: d.largest_component_only,
@@ -111,6 +130,7 @@ impl Default for IsoSurfaceParams {
 impl Declared for IsoSurfaceParams {
     fn fields() -> Vec<Field> {
         vec![
+            Field::choice("method", &["marching_cubes", "marching_tetrahedra"], "triangulation"),
             Field::float("iso_value_hu", -1e5, 1e5, "HU", "threshold; inside is value ≥ iso"),
             Field::bool("close_borders", "close surfaces cut by the volume border"),
             Field::bool("largest_component_only", "keep only the largest connected piece"),
@@ -125,6 +145,7 @@ impl IsoSurfaceParams {
     /// The extraction parameters (whole volume).
     pub fn iso(&self) -> IsoParams {
         IsoParams {
+            method: self.method,
             iso_value_hu: self.iso_value_hu,
             close_borders: self.close_borders,
             largest_component_only: self.largest_component_only,
