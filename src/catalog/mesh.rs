@@ -33,7 +33,7 @@ pub(super) fn run_read(_: &Ctx<'_>, p: &ReadMeshParams) -> Result<Outputs, NodeE
 pub(super) fn run_write(ctx: &Ctx<'_>, p: &WriteMeshParams) -> Result<Outputs, NodeError> {
     let m: &TriMesh = ctx.input("mesh")?;
     create_parent_dir(&p.path)?;
-    checked(mesh_io::write_mesh(&p.path, m))?;
+    checked(mesh_io::write_mesh_with(&p.path, m, p.chart_data))?;
     Ok(outputs([("triangles", Data::Scalar(Scalar { value: m.n_triangles() as f64, unit: "triangles".into() }))]))
 }
 

@@ -5,7 +5,7 @@
 use super::helpers::checked;
 use crate::node::{outputs, Ctx, NodeError, Outputs};
 use crate::port::Data;
-use faceflow_nodes::fem::c1_surface::{subsample_c1, C1SubsampleParams};
+use faceflow_nodes::fem::c1_surface::{C1Plan, C1SubsampleParams};
 use faceflow_nodes::fem::layered_prisms::{layered_prisms_from_meshes, LayeredPrismParams};
 use faceflow_nodes::fem::scan_prisms::{scan_convert_materials, MaterialStats};
 use faceflow_nodes::surgery::project::{project_to_skull, ProjectParams};
@@ -85,6 +85,16 @@ pub(super) fn run_c1(ctx: &Ctx<'_>, p: &C1SubsampleParams) -> Result<Outputs, No
         Some(f) => Some(field_at_vertices(face, f)?),
         None => None,
     };
-    let dense = checked(subsample_c1(face, u.as_deref(), p))?;
+    // The displacement-independent plan stays in the engine's memo: a what-if re-run with a
+    // new displacement on the same face costs only the weighted sums.
+    let key = {
+        let mut h = blake3::Hasher::new();
+        h.update(b"SubsampleC1 plan");
+        h.update(&bincode::serialize(face).expect("mesh serialises"));
+        h.update(&bincode::serialize(p).expect("params serialise"));
+        *h.finalize().as_bytes()
+    };
+    let (plan, _) = ctx.memo.get_or_try_insert::<C1Plan, NodeError>(key, || checked(C1Plan::new(face, p)))?;
+    let dense = checked(plan.evaluate(face, u.as_deref()))?;
     Ok(outputs([("mesh", Data::TriMesh(dense))]))
 }

@@ -27,6 +27,32 @@ pub(super) fn angle_between(u: [f64; 3], v: [f64; 3]) -> Option<f64> {
     Some((dot(u, v) / (a * b)).clamp(-1.0, 1.0).acos())
 }
 
+/// Unit normal of triangle `t` (positions `pos`), `None` when degenerate.
+pub(super) fn unit_normal(pos: &[[f64; 3]], t: [u32; 3]) -> Option<[f64; 3]> {
+    let [a, b, c] = t.map(|i| pos[i as usize]);
+    let n = cross(sub(b, a), sub(c, a));
+    let l = norm(n);
+    (l > 0.0).then(|| [n[0] / l, n[1] / l, n[2] / l])
+}
+
+/// $n_v$: the normalised area-weighted mean of the star's triangle normals.
+pub(super) fn star_normal(mesh: &DynMesh, pos: &[[f64; 3]], v: u32) -> Option<[f64; 3]> {
+    let mut sum = [0.0; 3];
+    for &t in &mesh.vtris[v as usize] {
+        let [a, b, c] = mesh.tris[t as usize].map(|i| pos[i as usize]);
+        let n = cross(sub(b, a), sub(c, a));
+        (0..3).for_each(|k| sum[k] += n[k]);
+    }
+    let l = norm(sum);
+    (l > 0.0).then(|| [sum[0] / l, sum[1] / l, sum[2] / l])
+}
+
+/// Whether every triangle of `tris` is within `theta` of the direction `n` (unit).
+pub(super) fn within_angle(pos: &[[f64; 3]], tris: &[[u32; 3]], n: [f64; 3], theta: f64) -> bool {
+    let min_cos = theta.cos();
+    tris.iter().all(|&t| unit_normal(pos, t).is_some_and(|m| dot(m, n) >= min_cos))
+}
+
 /// $d_b(v) = \arccos\min_f n_v\cdot n_f$ with $n_v$ the area-weighted mean of the star's unit
 /// triangle normals $n_f$; `None` if a star triangle is degenerate.
 pub(super) fn normal_deviation_rad(mesh: &DynMesh, pos: &[[f64; 3]], v: u32) -> Option<f64> {

@@ -55,7 +55,7 @@ pub use self::quality::{
     surface_distance, vertex_to_surface_mm, ChartOrientation, SurfaceDistance,
 };
 
-use self::criteria::{boundary_deviation_rad, normal_deviation_rad};
+use self::criteria::{boundary_deviation_rad, normal_deviation_rad, star_normal, within_angle};
 use self::retriangulate::{local_chart, triangulate_polygon};
 use self::topology::DynMesh;
 use crate::{Cell, Error, Result, Table, TriMesh};
@@ -284,6 +284,9 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         }
         Some(db.max(boundary_deviation_rad(pos, v, &ring)?))
     };
+    // Past the thesis's threshold: the threshold at which a vertex's removal was refused (its
+    // star unchanged since), so that the passes before the next relaxation do not plan it again.
+    let mut refused_at = vec![f64::NAN; n];
     let mut dev: Vec<Option<f64>> =
         (0..n as u32).map(|v| if alive[v as usize] { deviation(&dm, v) } else { None }).collect();
     for it in 0..params.max_iterations {
@@ -296,11 +299,13 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         for v in touched {
             if alive[v as usize] {
                 dev[v as usize] = deviation(&dm, v);
+                refused_at[v as usize] = f64::NAN;
             }
         }
         // 1. Candidates with their deviation.
         let mut cands: Vec<(f64, u32)> = (0..n as u32)
             .filter(|&v| alive[v as usize])
+            .filter(|&v| refused_at[v as usize] != theta)
             .filter_map(|v| dev[v as usize].filter(|&d| d < theta).map(|d| (d, v)))
             .collect();
         cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -323,7 +328,14 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         let mut removed = 0;
         let mut seeds = vec![];
         for &v in &order {
-            if let Some(new_tris) = plan_removal(&dm, chart, phi_scale, sign, v) {
+            // At the thesis's threshold its criterion stands as published; once target mode
+            // relaxes it, the fill must also keep to the star's plane (see `plan_removal`).
+            let fill_limit = (theta > params.max_angle_rad).then_some(theta);
+            let planned = plan_removal(&dm, chart, phi_scale, sign, v, pos, fill_limit);
+            if planned.is_none() && fill_limit.is_some() {
+                refused_at[v as usize] = theta;
+            }
+            if let Some(new_tris) = planned {
                 for t in &new_tris {
                     seeds.extend((0..3).map(|k| (t[k], t[(k + 1) % 3])));
                 }
@@ -379,30 +391,50 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
 }
 
 /// New triangles (global ids) filling `v`'s hole, or `None` if removal must be skipped.
-fn plan_removal(dm: &DynMesh, chart: &[[f64; 2]], phi_scale: f64, sign: f64, v: u32) -> Option<Vec<[u32; 3]>> {
+///
+/// The hole is filled in the chart, which knows nothing of depth: where the ring's vertices lie
+/// at different depths (a terraced or creased scan) a chart triangulation can zigzag between
+/// them (at a 10,000-vertex target on the phantom face the area grew 19 %, with 5,221 edges
+/// folded past 90°). With `fill_limit` (target mode, past the thesis's threshold) the fill
+/// must also pass the criterion itself: every new triangle within `fill_limit` of the removed
+/// star's normal, or the vertex stays. (Choosing instead the fill that best keeps the star's
+/// plane, by dynamic programming over the polygon, still zigzagged: each triangle may lean
+/// `fill_limit` the other way from its neighbour.)
+fn plan_removal(
+    dm: &DynMesh,
+    chart: &[[f64; 2]],
+    phi_scale: f64,
+    sign: f64,
+    v: u32,
+    pos: &[[f64; 3]],
+    fill_limit: Option<f64>,
+) -> Option<Vec<[u32; 3]>> {
     let ring = dm.ring(v)?;
     let ids = &ring.verts;
     let poly = local_chart(chart, phi_scale, v, ids);
-    let local = triangulate_polygon(&poly, sign)?;
     let k = ids.len();
-    let new: Vec<[u32; 3]> = local.iter().map(|t| t.map(|i| ids[i])).collect();
     // Polygon edges already exist, except the boundary chord last → first.
     let is_ring_edge = |a: usize, b: usize| {
         let d = (a + k - b) % k;
         (d == 1 || d == k - 1) && !(ring.boundary && ((a == 0 && b == k - 1) || (a == k - 1 && b == 0)))
     };
-    for t in &local {
-        for e in 0..3 {
-            let (a, b) = (t[e], t[(e + 1) % 3]);
-            if !is_ring_edge(a, b) && dm.has_edge(ids[a], ids[b]) {
-                return None;
-            }
-        }
-    }
+    let edges_free = |local: &[[usize; 3]]| {
+        local.iter().all(|t| {
+            (0..3).all(|e| {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                is_ring_edge(a, b) || !dm.has_edge(ids[a], ids[b])
+            })
+        })
+    };
+    let local = triangulate_polygon(&poly, sign).filter(|l| edges_free(l))?;
+    let new: Vec<[u32; 3]> = local.iter().map(|t| t.map(|i| ids[i])).collect();
     if new.iter().any(|t| dm.has_triangle(*t)) {
         return None;
     }
-    Some(new)
+    match fill_limit {
+        Some(theta) => within_angle(pos, &new, star_normal(dm, pos, v)?, theta).then_some(new),
+        None => Some(new),
+    }
 }
 
 /// Output mesh of surviving vertices (with all per-vertex data) and their input indices.

@@ -114,6 +114,60 @@ fn target_mode_reaches_the_requested_vertex_count_by_relaxing_the_threshold() {
     assert_eq!(chart_orientation(&out.mesh, out.phi_scale_mm).unwrap().n_flipped(), 0);
 }
 
+/// Edges whose two triangles' normals are more than 90° apart (folds of the surface).
+fn folded_edges(m: &TriMesh) -> usize {
+    let normal = |t: [u32; 3]| {
+        let [a, b, c] = t.map(|i| m.positions[i as usize]);
+        let (u, w) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
+        [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]]
+    };
+    let mut by_edge: std::collections::HashMap<(u32, u32), Vec<usize>> = Default::default();
+    for (i, t) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            by_edge.entry((a.min(b), a.max(b))).or_default().push(i);
+        }
+    }
+    by_edge
+        .values()
+        .filter(|ts| {
+            ts.len() == 2 && {
+                let (p, q) = (normal(m.triangles[ts[0]]), normal(m.triangles[ts[1]]));
+                p[0] * q[0] + p[1] * q[1] + p[2] * q[2] < 0.0
+            }
+        })
+        .count()
+}
+
+#[test]
+fn a_high_reduction_of_the_phantom_face_keeps_its_area_and_does_not_fold_it() {
+    // The phantom's face scan (as benches/peers decimates it) to 10,000 vertices: the relaxed
+    // threshold admits the scan's steps and creases, where a fill made in the chart alone
+    // zigzagged (area +19 %, 5,221 edges folded past 90°, before the fill check).
+    use crate::phantom::{head_phantom, PhantomParams};
+    use crate::rangescan::{heightfield_to_mesh, range_scan, HeightFieldMeshParams, RangeScanParams};
+    let ph = head_phantom(&PhantomParams { dims: [96, 112, 120], spacing_mm: [2.0; 3], ..Default::default() }).unwrap();
+    let scan =
+        range_scan(&ph.ct, &RangeScanParams { phi_min_deg: -100.0, phi_max_deg: 100.0, ..Default::default() }).unwrap();
+    let full = heightfield_to_mesh(&scan.face, &HeightFieldMeshParams::default()).unwrap();
+    let mesh = crate::mesh_ops::submesh(&full, &vec![true; full.n_triangles()]);
+    let area = crate::mesh_ops::surface_area;
+    let p = DecimateParams { target_vertex_count: 10_000, max_iterations: 500, ..Default::default() };
+    let out = decimate(&mesh, &p).unwrap();
+    let ratio = area(&out.mesh) / area(&mesh);
+    let (folded_in, folded_out) = (folded_edges(&mesh), folded_edges(&out.mesh));
+    eprintln!(
+        "{} → {} vertices, area ratio {ratio:.4}, edges folded past 90°: {folded_out} (input {folded_in})",
+        mesh.n_vertices(),
+        out.mesh.n_vertices()
+    );
+    assert!(out.mesh.n_vertices() <= 10_500, "{} vertices", out.mesh.n_vertices());
+    assert!((ratio - 1.0).abs() < 0.02, "area ratio {ratio}");
+    // The scan's own steps fold some edges; decimation may merge or keep them, not multiply them.
+    assert!(folded_out <= 3 * folded_in, "{folded_out} folded edges (input {folded_in})");
+    check_manifold(&out.mesh).unwrap();
+}
+
 #[test]
 fn bad_inputs_are_rejected() {
     let mut mesh = sector_mesh(5, 5);

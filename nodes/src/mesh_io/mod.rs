@@ -20,7 +20,7 @@ mod vtu;
 
 pub use self::obj::{obj_from_bytes, read_obj, write_obj, ObjInfo};
 pub use self::params::{ReadMeshParams, WriteMeshParams};
-pub use self::ply::{ply_from_bytes, read_ply, write_ply, PlyFormat};
+pub use self::ply::{ply_from_bytes, read_ply, write_ply, write_ply_with, PlyFormat};
 pub use self::stl::{read_stl, stl_from_bytes, write_stl};
 pub use self::vtu::{vtk_cell, write_vtu, VtuCounts, WriteModelParams};
 
@@ -46,9 +46,15 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh> {
 /// Writes a mesh, choosing the format by extension: `.ply` (binary little endian), `.obj`,
 /// `.stl` (binary).
 pub fn write_mesh(path: impl AsRef<Path>, mesh: &TriMesh) -> Result<()> {
+    write_mesh_with(path, mesh, true)
+}
+
+/// [`write_mesh`]; a PLY leaves out the chart and the nodal chart derivatives unless
+/// `chart_data` (see [`write_ply_with`]).
+pub fn write_mesh_with(path: impl AsRef<Path>, mesh: &TriMesh, chart_data: bool) -> Result<()> {
     let path = path.as_ref();
     match extension(path).as_str() {
-        "ply" => write_ply(path, mesh, PlyFormat::BinaryLittleEndian),
+        "ply" => write_ply_with(path, mesh, PlyFormat::BinaryLittleEndian, chart_data),
         "obj" => write_obj(path, mesh, None),
         "stl" => write_stl(path, mesh, false),
         e => Err(Error::format(path, format!("unknown mesh extension '.{e}'; use .ply, .obj or .stl"))),

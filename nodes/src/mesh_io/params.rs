@@ -57,17 +57,24 @@ impl ReadMeshParams {
 pub struct WriteMeshParams {
     /// Output file (`.ply`, `.obj`, `.stl`). Default `out/mesh.ply`.
     pub path: PathBuf,
+    /// PLY: also write the (φ, z) chart and the nodal chart derivatives (to read the mesh back
+    /// into Faceflow for C¹ work). Default false: viewers do not use them.
+    #[serde(default)]
+    pub chart_data: bool,
 }
 
 impl Default for WriteMeshParams {
     fn default() -> Self {
-        Self { path: PathBuf::from("out/mesh.ply") }
+        Self { path: PathBuf::from("out/mesh.ply"), chart_data: false }
     }
 }
 
 impl Declared for WriteMeshParams {
     fn fields() -> Vec<Field> {
-        vec![Field::out_file("path", "output file")]
+        vec![
+            Field::out_file("path", "output file"),
+            Field::bool("chart_data", "PLY: also write the (φ, z) chart and its derivatives"),
+        ]
     }
 }
 

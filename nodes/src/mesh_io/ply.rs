@@ -357,9 +357,21 @@ fn read_faces(b: &mut Body, e: &Element, mesh: &mut TriMesh) -> Result<()> {
 /// `float s t`, `double chart_phi chart_z`, one `double` per named attribute, and
 /// `list uchar uint vertex_indices` faces.
 pub fn write_ply(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat) -> Result<()> {
+    write_ply_with(path, mesh, format, true)
+}
+
+/// [`write_ply`], leaving out the (φ, z) chart and the nodal chart derivatives unless
+/// `chart_data`: viewers have no use for them, and on a dense C¹ face they are half the file.
+pub fn write_ply_with(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat, chart_data: bool) -> Result<()> {
     let path = path.as_ref();
+    let derivative = |name: &str| {
+        crate::derivatives::DPOS_DPHI_ATTRS.contains(&name) || crate::derivatives::DPOS_DZ_ATTRS.contains(&name)
+    };
+    let attributes: Vec<(&String, &Vec<f64>)> =
+        mesh.attributes.iter().filter(|(name, _)| chart_data || !derivative(name)).collect();
+    let chart = if chart_data { mesh.chart.as_deref() } else { None };
     mesh.sanity_check().map_err(Error::invalid)?;
-    for name in mesh.attributes.keys() {
+    for (name, _) in &attributes {
         if name.is_empty() || name.chars().any(|c| c.is_whitespace()) {
             return Err(Error::invalid(format!(
                 "attribute name '{name}' cannot be a PLY property name (empty or with spaces); rename it"
@@ -382,10 +394,10 @@ pub fn write_ply(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat) -> R
     if mesh.uv.is_some() {
         h += "property float s\nproperty float t\n";
     }
-    if mesh.chart.is_some() {
+    if chart.is_some() {
         h += "property double chart_phi\nproperty double chart_z\n";
     }
-    for name in mesh.attributes.keys() {
+    for (name, _) in &attributes {
         h += &format!("property double {name}\n");
     }
     h += &format!("element face {}\nproperty list uchar uint vertex_indices\nend_header\n", mesh.n_triangles());
@@ -426,10 +438,10 @@ pub fn write_ply(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat) -> R
             }
         }
         let mut rest: Vec<f64> = vec![];
-        if let Some(c) = &mesh.chart {
+        if let Some(c) = chart {
             rest.extend(c[i]);
         }
-        rest.extend(mesh.attributes.values().map(|a| a[i]));
+        rest.extend(attributes.iter().map(|(_, a)| a[i]));
         push_f64s(&mut out, &mut line, &rest);
         if ascii {
             line.pop();

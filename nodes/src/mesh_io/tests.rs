@@ -209,3 +209,23 @@ fn mutated_files_never_panic() {
         };
     }
 }
+
+#[test]
+fn a_lean_ply_leaves_out_the_chart_and_its_derivatives_only() {
+    let mut m = TriMesh::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]);
+    m.chart = Some(vec![[0.0, 0.0], [0.1, 0.0], [0.0, 1.0]]);
+    for name in crate::derivatives::DPOS_DPHI_ATTRS.iter().chain(&crate::derivatives::DPOS_DZ_ATTRS) {
+        m.attributes.insert(name.to_string(), vec![1.0; 3]);
+    }
+    m.attributes.insert("displacement_mm".into(), vec![0.5, 1.5, 2.5]);
+    let (lean, full) = (tmp("lean.ply"), tmp("full.ply"));
+    write_mesh_with(&lean, &m, false).unwrap();
+    write_mesh_with(&full, &m, true).unwrap();
+    let (l, f) = (read_mesh(&lean).unwrap(), read_mesh(&full).unwrap());
+    assert_eq!(l.positions, m.positions);
+    assert!(l.chart.is_none());
+    assert_eq!(l.attributes.keys().collect::<Vec<_>>(), vec!["displacement_mm"]);
+    assert_eq!(l.attributes["displacement_mm"], m.attributes["displacement_mm"]);
+    assert_eq!(f.chart, m.chart);
+    assert_eq!(f.attributes, m.attributes);
+}

@@ -70,38 +70,12 @@ impl TriangleInterpolant {
     /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` at local barycentric coordinates `rst`.
     #[cfg(test)]
     pub fn eval(&self, field: &NodalField, rst: [f64; 3]) -> [[f64; 3]; 3] {
-        self.combine(&self.star.eval(rst), field)
+        super::combine(&self.star.eval(rst).map(|j| [j.v, j.du, j.dv]), self.local, self.phi_scale, field)
     }
 
     /// The nine N9* jets at local barycentric coordinates `rst`.
     pub fn jets(&self, rst: [f64; 3]) -> [Jet2; 9] {
         self.star.eval(rst)
-    }
-
-    /// `(x, ∂x/∂φ, ∂x/∂z)` of `field` from the nine N9* jets at one point.
-    pub fn combine(&self, jets: &[Jet2; 9], field: &NodalField) -> [[f64; 3]; 3] {
-        let mut out = [[0.0; 3]; 3];
-        let s = self.phi_scale;
-        for (k, &v) in self.local.iter().enumerate() {
-            // DOFs in the interpolation chart (s·φ, z): ∂/∂(sφ) = (1/s) ∂/∂φ.
-            let dofs = [field.value[v], field.d_phi[v].map(|x| x / s), field.d_z[v]];
-            for (d, dof) in dofs.iter().enumerate() {
-                let j = jets[3 * k + d];
-                for c in 0..3 {
-                    out[0][c] += j.v * dof[c];
-                    out[1][c] += j.du * dof[c] * s;
-                    out[2][c] += j.dv * dof[c];
-                }
-            }
-        }
-        out
-    }
-
-    /// The unit normal `±∂x/∂φ × ∂x/∂z`, signed to agree with the mesh triangle's orientation.
-    pub fn normal(&self, d_phi: [f64; 3], d_z: [f64; 3]) -> [f64; 3] {
-        let n = cross(d_phi, d_z);
-        let s = if self.swapped { -1.0 } else { 1.0 } / norm(n);
-        n.map(|x| x * s)
     }
 }
 

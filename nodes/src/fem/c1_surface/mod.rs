@@ -42,9 +42,10 @@ mod interpolant;
 pub use self::interpolant::phi_scale_mm_per_rad;
 
 use self::chart_fit::field_chart_derivatives;
-use self::interpolant::{norm, NodalField, TriangleInterpolant};
+use self::interpolant::{cross, norm, NodalField, TriangleInterpolant};
 use crate::derivatives::{MeshDerivatives, DPOS_DPHI_ATTRS, DPOS_DZ_ATTRS};
 use crate::{Error, Result, TriMesh};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::f64::consts::TAU;
@@ -97,6 +98,15 @@ impl C1SubsampleParams {
     }
 }
 
+/// The interpolant at one lattice point of one triangle.
+struct LatticeValue {
+    x: [f64; 3],
+    xp: [f64; 3],
+    xz: [f64; 3],
+    normal: [f64; 3],
+    u: Option<[f64; 3]>,
+}
+
 /// Per-output-vertex accumulators (sums over the triangles sharing it).
 struct Accum {
     pos: Vec<[f64; 3]>,
@@ -113,162 +123,304 @@ struct Accum {
 ///
 /// Needs `mesh.chart` and the position derivatives as attributes ([`MeshDerivatives`]).
 pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1SubsampleParams) -> Result<TriMesh> {
-    p.validate()?;
-    mesh.sanity_check().map_err(|e| Error::invalid(format!("C¹ subsampling input mesh: {e}")))?;
-    if mesh.triangles.is_empty() {
-        return Err(Error::invalid("C¹ subsampling needs a mesh with at least one triangle"));
-    }
-    let chart = mesh.chart.as_deref().ok_or_else(|| {
-        Error::invalid("C¹ subsampling needs the mesh's (φ, z) chart; build the mesh from a height field or set it")
-    })?;
-    if let Some(i) = chart.iter().position(|c| !(c[0].is_finite() && c[1].is_finite())) {
-        return Err(Error::invalid(format!("chart of vertex {i} is not finite: {:?}", chart[i])));
-    }
-    let derivs = MeshDerivatives::from_attributes(mesh).ok_or_else(|| {
-        Error::invalid(format!(
-            "C¹ subsampling needs the nodal chart derivatives ∂x/∂φ, ∂x/∂z as attributes {DPOS_DPHI_ATTRS:?} and \
-             {DPOS_DZ_ATTRS:?}; compute them with derivatives::one_ring_derivatives or \
-             mesh_derivatives_from_heightfield and store them with MeshDerivatives::attach_to"
-        ))
-    })?;
-    let n = mesh.n_vertices();
-    let mut field =
-        NodalField { value: mesh.positions.clone(), d_phi: derivs.dpos_dphi_mm_per_rad, d_z: derivs.dpos_dz };
-    // From the undisplaced surface, so that the interpolant stays linear in the displacement.
-    let phi_scale = if p.phi_scale_mm > 0.0 { p.phi_scale_mm } else { phi_scale_mm_per_rad(&field.d_phi, &field.d_z) };
-    if let Some(i) = (0..n).find(|&i| field.d_phi[i].iter().chain(&field.d_z[i]).any(|x| !x.is_finite())) {
-        return Err(Error::invalid(format!("vertex {i} has a non-finite chart derivative")));
-    }
-    let disp = match displacement_mm {
-        None => None,
-        Some(u) => {
-            if u.len() != n {
-                return Err(Error::invalid(format!(
-                    "displacement has {} vectors for a mesh of {n} vertices; give one per vertex",
-                    u.len()
-                )));
-            }
-            if let Some(i) = u.iter().position(|d| d.iter().any(|x| !x.is_finite())) {
-                return Err(Error::invalid(format!("displacement of vertex {i} is not finite: {:?}", u[i])));
-            }
-            Some(field_chart_derivatives(mesh, chart, u)?)
+    C1Plan::new(mesh, p)?.evaluate(mesh, displacement_mm)
+}
+
+/// The part of [`subsample_c1`] that does not depend on the displacement: the output's vertex
+/// numbering, triangles and chart, and the N9* jets at every lattice point. The interpolant is
+/// linear in the nodal DOFs, so with a plan a new displacement costs one weighted sum per
+/// output vertex (keep the plan while the mesh stays, e.g. in a what-if loop).
+pub struct C1Plan {
+    n: usize,
+    per_tri: usize,
+    level: usize,
+    /// Output vertex of each lattice point, triangle by triangle.
+    ids: Vec<u32>,
+    /// Value and chart derivatives of the nine N9* shape functions at each lattice point.
+    jets: Vec<[[f64; 3]; 9]>,
+    /// Per input triangle: the mesh vertex of each local vertex, and whether the local order
+    /// is the mesh's with vertices 1 and 2 swapped.
+    locals: Vec<([usize; 3], bool)>,
+    triangles: Vec<[u32; 3]>,
+    chart: Vec<[f64; 2]>,
+    base: NodalField,
+    phi_scale: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+impl C1Plan {
+    /// Validates `mesh` and `p` and builds the plan.
+    pub fn new(mesh: &TriMesh, p: &C1SubsampleParams) -> Result<Self> {
+        p.validate()?;
+        mesh.sanity_check().map_err(|e| Error::invalid(format!("C¹ subsampling input mesh: {e}")))?;
+        if mesh.triangles.is_empty() {
+            return Err(Error::invalid("C¹ subsampling needs a mesh with at least one triangle"));
         }
-    };
-    if let Some(d) = &disp {
-        for i in 0..n {
-            for c in 0..3 {
-                field.value[i][c] += d.value[i][c];
-                field.d_phi[i][c] += d.d_phi[i][c];
-                field.d_z[i][c] += d.d_z[i][c];
+        let chart = mesh.chart.as_deref().ok_or_else(|| {
+            Error::invalid("C¹ subsampling needs the mesh's (φ, z) chart; build the mesh from a height field or set it")
+        })?;
+        if let Some(i) = chart.iter().position(|c| !(c[0].is_finite() && c[1].is_finite())) {
+            return Err(Error::invalid(format!("chart of vertex {i} is not finite: {:?}", chart[i])));
+        }
+        let derivs = MeshDerivatives::from_attributes(mesh).ok_or_else(|| {
+            Error::invalid(format!(
+                "C¹ subsampling needs the nodal chart derivatives ∂x/∂φ, ∂x/∂z as attributes {DPOS_DPHI_ATTRS:?} and \
+                 {DPOS_DZ_ATTRS:?}; compute them with derivatives::one_ring_derivatives or \
+                 mesh_derivatives_from_heightfield and store them with MeshDerivatives::attach_to"
+            ))
+        })?;
+        let n = mesh.n_vertices();
+        let base =
+            NodalField { value: mesh.positions.clone(), d_phi: derivs.dpos_dphi_mm_per_rad, d_z: derivs.dpos_dz };
+        // From the undisplaced surface, so that the interpolant stays linear in the displacement.
+        let phi_scale =
+            if p.phi_scale_mm > 0.0 { p.phi_scale_mm } else { phi_scale_mm_per_rad(&base.d_phi, &base.d_z) };
+        if let Some(i) = (0..n).find(|&i| base.d_phi[i].iter().chain(&base.d_z[i]).any(|x| !x.is_finite())) {
+            return Err(Error::invalid(format!("vertex {i} has a non-finite chart derivative")));
+        }
+        let (lo, hi) = chart.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), c| {
+            ([lo[0].min(c[0]), lo[1].min(c[1])], [hi[0].max(c[0]), hi[1].max(c[1])])
+        });
+        if !(hi[0] > lo[0] && hi[1] > lo[1]) {
+            return Err(Error::invalid(format!(
+                "the chart spans no area (φ in [{}, {}], z in [{}, {}])",
+                lo[0], hi[0], lo[1], hi[1]
+            )));
+        }
+        let l = p.level;
+        let per_tri = (l + 1) * (l + 2) / 2;
+        let (ids, m) = lattice_ids(mesh, l);
+        // The jets and chart points, triangles in parallel.
+        let per_triangle: Vec<Result<TriangleLattice>> = (0..mesh.n_triangles())
+            .into_par_iter()
+            .map(|t| {
+                let ti = TriangleInterpolant::new(t, mesh.triangles[t], chart, phi_scale)?;
+                let mut jets = Vec::with_capacity(per_tri);
+                let mut points = Vec::with_capacity(per_tri);
+                for i in 0..=l {
+                    for j in 0..=(l - i) {
+                        let bary = [(l - i - j) as f64 / l as f64, i as f64 / l as f64, j as f64 / l as f64];
+                        let rst = if ti.swapped { [bary[0], bary[2], bary[1]] } else { bary };
+                        jets.push(ti.jets(rst).map(|j| [j.v, j.du, j.dv]));
+                        let mut cp = ti.chart_point(rst);
+                        if ti.unwrapped {
+                            cp[0] = lo[0] + (cp[0] - lo[0]).rem_euclid(TAU);
+                        }
+                        points.push(cp);
+                    }
+                }
+                Ok(TriangleLattice { jets, points, local: (ti.local, ti.swapped) })
+            })
+            .collect();
+        let mut plan = C1Plan {
+            n,
+            per_tri,
+            level: l,
+            jets: Vec::with_capacity(mesh.n_triangles() * per_tri),
+            locals: Vec::with_capacity(mesh.n_triangles()),
+            triangles: Vec::with_capacity(mesh.n_triangles() * l * l),
+            chart: chart.iter().copied().chain(std::iter::repeat_n([f64::NAN; 2], m - n)).collect(),
+            ids,
+            base,
+            phi_scale,
+            lo,
+            hi,
+        };
+        let at = |i: usize, j: usize| i * (l + 1) - i * i.saturating_sub(1) / 2 + j;
+        let mut charted = vec![false; m];
+        for (t, tl) in per_triangle.into_iter().enumerate() {
+            let tl = tl?;
+            let lat = &plan.ids[t * per_tri..(t + 1) * per_tri];
+            // An output vertex's chart point is the first triangle's that reaches it.
+            for (&id, cp) in lat.iter().zip(&tl.points) {
+                let k = id as usize;
+                if k >= n && !charted[k] {
+                    plan.chart[k] = *cp;
+                    charted[k] = true;
+                }
+            }
+            for i in 0..l {
+                for j in 0..(l - i) {
+                    plan.triangles.push([lat[at(i, j)], lat[at(i + 1, j)], lat[at(i, j + 1)]]);
+                    if i + j + 1 < l {
+                        plan.triangles.push([lat[at(i + 1, j)], lat[at(i + 1, j + 1)], lat[at(i, j + 1)]]);
+                    }
+                }
+            }
+            plan.jets.extend(tl.jets);
+            plan.locals.push(tl.local);
+        }
+        Ok(plan)
+    }
+
+    /// The subsampled surface of `mesh` (the mesh the plan was built from) displaced by
+    /// `displacement_mm` (per vertex), or undisplaced.
+    pub fn evaluate(&self, mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>) -> Result<TriMesh> {
+        let n = self.n;
+        if mesh.n_vertices() != n || mesh.n_triangles() != self.locals.len() {
+            return Err(Error::invalid(format!(
+                "C¹ plan built for {n} vertices and {} triangles, asked for a mesh of {} and {}",
+                self.locals.len(),
+                mesh.n_vertices(),
+                mesh.n_triangles()
+            )));
+        }
+        let chart = mesh.chart.as_deref().unwrap_or_default();
+        let disp = match displacement_mm {
+            None => None,
+            Some(u) => {
+                if u.len() != n {
+                    return Err(Error::invalid(format!(
+                        "displacement has {} vectors for a mesh of {n} vertices; give one per vertex",
+                        u.len()
+                    )));
+                }
+                if let Some(i) = u.iter().position(|d| d.iter().any(|x| !x.is_finite())) {
+                    return Err(Error::invalid(format!("displacement of vertex {i} is not finite: {:?}", u[i])));
+                }
+                Some(field_chart_derivatives(mesh, chart, u)?)
+            }
+        };
+        let mut field = self.base.clone();
+        if let Some(d) = &disp {
+            for i in 0..n {
+                for c in 0..3 {
+                    field.value[i][c] += d.value[i][c];
+                    field.d_phi[i][c] += d.d_phi[i][c];
+                    field.d_z[i][c] += d.d_z[i][c];
+                }
             }
         }
+        let m = self.chart.len();
+        let mut acc = Accum {
+            pos: vec![[0.0; 3]; m],
+            d_phi: vec![[0.0; 3]; m],
+            d_z: vec![[0.0; 3]; m],
+            normal: vec![[0.0; 3]; m],
+            disp: vec![[0.0; 3]; m],
+            count: vec![0; m],
+            chart: self.chart.clone(),
+        };
+        // Weighted sums per lattice point, triangles in parallel (in blocks, to bound memory),
+        // then summed per output vertex in triangle order (the same sums on any thread count).
+        const BLOCK: usize = 4096;
+        let n_tri = self.locals.len();
+        for block in (0..n_tri).step_by(BLOCK).map(|s| s..(s + BLOCK).min(n_tri)) {
+            let values: Vec<Vec<LatticeValue>> = block
+                .clone()
+                .into_par_iter()
+                .map(|t| {
+                    let (local, swapped) = self.locals[t];
+                    (0..self.per_tri)
+                        .map(|q| {
+                            let jets = &self.jets[t * self.per_tri + q];
+                            let [x, xp, xz] = combine(jets, local, self.phi_scale, &field);
+                            let u = disp.as_ref().map(|d| combine(jets, local, self.phi_scale, d)[0]);
+                            LatticeValue { x, xp, xz, normal: oriented_normal(xp, xz, swapped), u }
+                        })
+                        .collect()
+                })
+                .collect();
+            for (t, vals) in block.zip(values) {
+                for (&id, v) in self.ids[t * self.per_tri..(t + 1) * self.per_tri].iter().zip(vals) {
+                    let k = id as usize;
+                    for (dst, src) in
+                        [(&mut acc.pos, v.x), (&mut acc.d_phi, v.xp), (&mut acc.d_z, v.xz), (&mut acc.normal, v.normal)]
+                    {
+                        for c in 0..3 {
+                            dst[k][c] += src[c];
+                        }
+                    }
+                    if let Some(u) = v.u {
+                        for c in 0..3 {
+                            acc.disp[k][c] += u[c];
+                        }
+                    }
+                    acc.count[k] += 1;
+                }
+            }
+        }
+        finish(acc, self.triangles.clone(), &field, disp.as_ref(), self.lo, self.hi)
     }
-    let (lo, hi) = chart.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), c| {
-        ([lo[0].min(c[0]), lo[1].min(c[1])], [hi[0].max(c[0]), hi[1].max(c[1])])
-    });
-    if !(hi[0] > lo[0] && hi[1] > lo[1]) {
-        return Err(Error::invalid(format!(
-            "the chart spans no area (φ in [{}, {}], z in [{}, {}])",
-            lo[0], hi[0], lo[1], hi[1]
-        )));
+
+    /// Subdivisions per triangle edge.
+    pub fn level(&self) -> usize {
+        self.level
     }
-    let l = p.level;
-    let mut acc = Accum {
-        pos: vec![[0.0; 3]; n],
-        d_phi: vec![[0.0; 3]; n],
-        d_z: vec![[0.0; 3]; n],
-        normal: vec![[0.0; 3]; n],
-        disp: vec![[0.0; 3]; n],
-        count: vec![0; n],
-        chart: chart.to_vec(),
+}
+
+/// One triangle's lattice: jets, chart points and local vertex order.
+struct TriangleLattice {
+    jets: Vec<[[f64; 3]; 9]>,
+    points: Vec<[f64; 2]>,
+    local: ([usize; 3], bool),
+}
+
+/// Output vertex ids of every lattice point: input vertices keep theirs, each input edge's
+/// interior points are numbered once (consecutively, from the first triangle that reaches
+/// it), then each triangle's interior points. Returns the ids and the output vertex count.
+fn lattice_ids(mesh: &TriMesh, l: usize) -> (Vec<u32>, usize) {
+    let per_tri = (l + 1) * (l + 2) / 2;
+    let at = |i: usize, j: usize| i * (l + 1) - i * i.saturating_sub(1) / 2 + j;
+    let mut ids = vec![0u32; mesh.n_triangles() * per_tri];
+    let mut edge_first: HashMap<(u32, u32), u32> = HashMap::with_capacity(mesh.n_triangles() * 2);
+    let mut next = mesh.n_vertices() as u32;
+    // Step `k` of `l` from p towards q, numbered from the lower vertex id.
+    let mut on_edge = |p: u32, q: u32, k: usize, next: &mut u32| {
+        let (lo, hi, k) = if p < q { (p, q, k) } else { (q, p, l - k) };
+        let base = *edge_first.entry((lo, hi)).or_insert_with(|| {
+            let b = *next;
+            *next += (l - 1) as u32;
+            b
+        });
+        base + (k - 1) as u32
     };
-    let mut edge_ids: HashMap<(u32, u32, usize), u32> = HashMap::new();
-    let mut triangles = Vec::with_capacity(mesh.n_triangles() * l * l);
-    let mut lattice = vec![0u32; (l + 1) * (l + 1)];
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        let ti = TriangleInterpolant::new(t, *tri, chart, phi_scale)?;
         let [a, b, c] = *tri;
         for i in 0..=l {
             for j in 0..=(l - i) {
-                // P(i, j) = a + i/L (b − a) + j/L (c − a).
-                let id = match (i, j) {
+                ids[t * per_tri + at(i, j)] = match (i, j) {
                     (0, 0) => a,
                     (_, 0) if i == l => b,
                     (0, _) if j == l => c,
+                    (_, 0) => on_edge(a, b, i, &mut next),
+                    (0, _) => on_edge(a, c, j, &mut next),
+                    _ if i + j == l => on_edge(b, c, j, &mut next),
                     _ => {
-                        let key = if j == 0 {
-                            Some(edge_key(a, b, i, l))
-                        } else if i == 0 {
-                            Some(edge_key(a, c, j, l))
-                        } else if i + j == l {
-                            Some(edge_key(b, c, j, l))
-                        } else {
-                            None
-                        };
-                        let next = acc.count.len() as u32;
-                        let id = match key {
-                            Some(k) => *edge_ids.entry(k).or_insert(next),
-                            None => next,
-                        };
-                        if id == next {
-                            for v in [&mut acc.pos, &mut acc.d_phi, &mut acc.d_z, &mut acc.normal, &mut acc.disp] {
-                                v.push([0.0; 3]);
-                            }
-                            acc.count.push(0);
-                            acc.chart.push([f64::NAN; 2]);
-                        }
-                        id
+                        next += 1;
+                        next - 1
                     }
                 };
-                lattice[i * (l + 1) + j] = id;
-                let bary = [(l - i - j) as f64 / l as f64, i as f64 / l as f64, j as f64 / l as f64];
-                let rst = if ti.swapped { [bary[0], bary[2], bary[1]] } else { bary };
-                let jets = ti.jets(rst);
-                let [x, xp, xz] = ti.combine(&jets, &field);
-                let k = id as usize;
-                let nrm = ti.normal(xp, xz);
-                for (dst, src) in [(&mut acc.pos, x), (&mut acc.d_phi, xp), (&mut acc.d_z, xz), (&mut acc.normal, nrm)]
-                {
-                    for q in 0..3 {
-                        dst[k][q] += src[q];
-                    }
-                }
-                if let Some(d) = &disp {
-                    let [u, _, _] = ti.combine(&jets, d);
-                    for q in 0..3 {
-                        acc.disp[k][q] += u[q];
-                    }
-                }
-                if acc.count[k] == 0 && k >= n {
-                    let mut cp = ti.chart_point(rst);
-                    if ti.unwrapped {
-                        cp[0] = lo[0] + (cp[0] - lo[0]).rem_euclid(TAU);
-                    }
-                    acc.chart[k] = cp;
-                }
-                acc.count[k] += 1;
-            }
-        }
-        let at = |i: usize, j: usize| lattice[i * (l + 1) + j];
-        for i in 0..l {
-            for j in 0..(l - i) {
-                triangles.push([at(i, j), at(i + 1, j), at(i, j + 1)]);
-                if i + j + 1 < l {
-                    triangles.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
-                }
             }
         }
     }
-    finish(acc, triangles, &field, disp.as_ref(), lo, hi)
+    (ids, next as usize)
 }
 
-/// Key of the lattice point `step` of `level` from `p` towards `q`, independent of direction.
-fn edge_key(p: u32, q: u32, step: usize, level: usize) -> (u32, u32, usize) {
-    if p < q {
-        (p, q, step)
-    } else {
-        (q, p, level - step)
+/// `(x, ∂x/∂φ, ∂x/∂z)` of `field` at one lattice point from its nine jets (value, ∂/∂(sφ), ∂/∂z)
+/// in the interpolation chart (s·φ, z): ∂/∂(sφ) = (1/s) ∂/∂φ.
+fn combine(jets: &[[f64; 3]; 9], local: [usize; 3], s: f64, field: &NodalField) -> [[f64; 3]; 3] {
+    let mut out = [[0.0; 3]; 3];
+    for (k, &v) in local.iter().enumerate() {
+        let dofs = [field.value[v], field.d_phi[v].map(|x| x / s), field.d_z[v]];
+        for (d, dof) in dofs.iter().enumerate() {
+            let [jv, ju, jz] = jets[3 * k + d];
+            for c in 0..3 {
+                out[0][c] += jv * dof[c];
+                out[1][c] += ju * dof[c] * s;
+                out[2][c] += jz * dof[c];
+            }
+        }
     }
+    out
+}
+
+/// The unit normal `±∂x/∂φ × ∂x/∂z`, signed to agree with the mesh triangle's orientation.
+fn oriented_normal(d_phi: [f64; 3], d_z: [f64; 3], swapped: bool) -> [f64; 3] {
+    let n = cross(d_phi, d_z);
+    let s = if swapped { -1.0 } else { 1.0 } / norm(n);
+    n.map(|x| x * s)
 }
 
 /// Averages the accumulated values and assembles the output mesh.
@@ -297,7 +449,7 @@ fn finish(
     };
     let m = count.len();
     let mut out = TriMesh::new((0..m).map(|i| mean(&pos, i)).collect(), triangles);
-    let flat = out.compute_normals();
+    let flat = if normal.iter().any(|v| norm(*v) <= 1e-12) { out.compute_normals() } else { vec![] };
     let normals = (0..m)
         .map(|i| {
             let v = normal[i];

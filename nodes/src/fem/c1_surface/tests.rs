@@ -173,7 +173,7 @@ fn normal_jumps(mesh: &TriMesh, level: usize) -> (f64, f64) {
                     }
                 });
                 let [_, xp, xz] = ti.eval(&field, rst);
-                ti.normal(xp, xz)
+                super::oriented_normal(xp, xz, ti.swapped)
             });
             c1 = c1.max(angle(normals[0], normals[1]));
         }
