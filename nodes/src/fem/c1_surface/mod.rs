@@ -99,6 +99,7 @@ impl C1SubsampleParams {
 }
 
 /// The interpolant at one lattice point of one triangle.
+#[derive(Clone, Copy, Default)]
 struct LatticeValue {
     x: [f64; 3],
     xp: [f64; 3],
@@ -192,34 +193,40 @@ impl C1Plan {
         let per_tri = (l + 1) * (l + 2) / 2;
         let (ids, m) = lattice_ids(mesh, l);
         // The jets and chart points, triangles in parallel.
-        let per_triangle: Vec<Result<TriangleLattice>> = (0..mesh.n_triangles())
-            .into_par_iter()
-            .map(|t| {
+        // The jets and chart points, triangles in parallel, straight into their slots.
+        let n_tri = mesh.n_triangles();
+        let mut jets = vec![[[0.0; 3]; 9]; n_tri * per_tri];
+        let mut points = vec![[0.0; 2]; n_tri * per_tri];
+        let locals: Vec<([usize; 3], bool)> = jets
+            .par_chunks_mut(per_tri)
+            .zip(points.par_chunks_mut(per_tri))
+            .enumerate()
+            .map(|(t, (jets, points))| {
                 let ti = TriangleInterpolant::new(t, mesh.triangles[t], chart, phi_scale)?;
-                let mut jets = Vec::with_capacity(per_tri);
-                let mut points = Vec::with_capacity(per_tri);
+                let mut q = 0;
                 for i in 0..=l {
                     for j in 0..=(l - i) {
                         let bary = [(l - i - j) as f64 / l as f64, i as f64 / l as f64, j as f64 / l as f64];
                         let rst = if ti.swapped { [bary[0], bary[2], bary[1]] } else { bary };
-                        jets.push(ti.jets(rst).map(|j| [j.v, j.du, j.dv]));
+                        jets[q] = ti.jets(rst).map(|j| [j.v, j.du, j.dv]);
                         let mut cp = ti.chart_point(rst);
                         if ti.unwrapped {
                             cp[0] = lo[0] + (cp[0] - lo[0]).rem_euclid(TAU);
                         }
-                        points.push(cp);
+                        points[q] = cp;
+                        q += 1;
                     }
                 }
-                Ok(TriangleLattice { jets, points, local: (ti.local, ti.swapped) })
+                Ok((ti.local, ti.swapped))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let mut plan = C1Plan {
             n,
             per_tri,
             level: l,
-            jets: Vec::with_capacity(mesh.n_triangles() * per_tri),
-            locals: Vec::with_capacity(mesh.n_triangles()),
-            triangles: Vec::with_capacity(mesh.n_triangles() * l * l),
+            jets,
+            locals,
+            triangles: Vec::with_capacity(n_tri * l * l),
             chart: chart.iter().copied().chain(std::iter::repeat_n([f64::NAN; 2], m - n)).collect(),
             ids,
             base,
@@ -229,11 +236,10 @@ impl C1Plan {
         };
         let at = |i: usize, j: usize| i * (l + 1) - i * i.saturating_sub(1) / 2 + j;
         let mut charted = vec![false; m];
-        for (t, tl) in per_triangle.into_iter().enumerate() {
-            let tl = tl?;
+        for t in 0..n_tri {
             let lat = &plan.ids[t * per_tri..(t + 1) * per_tri];
             // An output vertex's chart point is the first triangle's that reaches it.
-            for (&id, cp) in lat.iter().zip(&tl.points) {
+            for (&id, cp) in lat.iter().zip(&points[t * per_tri..(t + 1) * per_tri]) {
                 let k = id as usize;
                 if k >= n && !charted[k] {
                     plan.chart[k] = *cp;
@@ -248,8 +254,6 @@ impl C1Plan {
                     }
                 }
             }
-            plan.jets.extend(tl.jets);
-            plan.locals.push(tl.local);
         }
         Ok(plan)
     }
@@ -305,40 +309,36 @@ impl C1Plan {
         // Weighted sums per lattice point, triangles in parallel (in blocks, to bound memory),
         // then summed per output vertex in triangle order (the same sums on any thread count).
         const BLOCK: usize = 4096;
-        let n_tri = self.locals.len();
-        for block in (0..n_tri).step_by(BLOCK).map(|s| s..(s + BLOCK).min(n_tri)) {
-            let values: Vec<Vec<LatticeValue>> = block
-                .clone()
-                .into_par_iter()
-                .map(|t| {
-                    let (local, swapped) = self.locals[t];
-                    (0..self.per_tri)
-                        .map(|q| {
-                            let jets = &self.jets[t * self.per_tri + q];
-                            let [x, xp, xz] = combine(jets, local, self.phi_scale, &field);
-                            let u = disp.as_ref().map(|d| combine(jets, local, self.phi_scale, d)[0]);
-                            LatticeValue { x, xp, xz, normal: oriented_normal(xp, xz, swapped), u }
-                        })
-                        .collect()
-                })
-                .collect();
-            for (t, vals) in block.zip(values) {
-                for (&id, v) in self.ids[t * self.per_tri..(t + 1) * self.per_tri].iter().zip(vals) {
-                    let k = id as usize;
-                    for (dst, src) in
-                        [(&mut acc.pos, v.x), (&mut acc.d_phi, v.xp), (&mut acc.d_z, v.xz), (&mut acc.normal, v.normal)]
-                    {
-                        for c in 0..3 {
-                            dst[k][c] += src[c];
-                        }
-                    }
-                    if let Some(u) = v.u {
-                        for c in 0..3 {
-                            acc.disp[k][c] += u[c];
-                        }
-                    }
-                    acc.count[k] += 1;
+        let (n_tri, per_tri) = (self.locals.len(), self.per_tri);
+        let mut values = vec![LatticeValue::default(); BLOCK * per_tri];
+        for start in (0..n_tri).step_by(BLOCK) {
+            let end = (start + BLOCK).min(n_tri);
+            let vals = &mut values[..(end - start) * per_tri];
+            vals.par_chunks_mut(per_tri).enumerate().for_each(|(dt, out)| {
+                let t = start + dt;
+                let (local, swapped) = self.locals[t];
+                for (q, v) in out.iter_mut().enumerate() {
+                    let jets = &self.jets[t * per_tri + q];
+                    let [x, xp, xz] = combine(jets, local, self.phi_scale, &field);
+                    let u = disp.as_ref().map(|d| combine(jets, local, self.phi_scale, d)[0]);
+                    *v = LatticeValue { x, xp, xz, normal: oriented_normal(xp, xz, swapped), u };
                 }
+            });
+            for (&id, v) in self.ids[start * per_tri..end * per_tri].iter().zip(vals.iter()) {
+                let k = id as usize;
+                for (dst, src) in
+                    [(&mut acc.pos, v.x), (&mut acc.d_phi, v.xp), (&mut acc.d_z, v.xz), (&mut acc.normal, v.normal)]
+                {
+                    for c in 0..3 {
+                        dst[k][c] += src[c];
+                    }
+                }
+                if let Some(u) = v.u {
+                    for c in 0..3 {
+                        acc.disp[k][c] += u[c];
+                    }
+                }
+                acc.count[k] += 1;
             }
         }
         finish(acc, self.triangles.clone(), &field, disp.as_ref(), self.lo, self.hi)
@@ -348,13 +348,6 @@ impl C1Plan {
     pub fn level(&self) -> usize {
         self.level
     }
-}
-
-/// One triangle's lattice: jets, chart points and local vertex order.
-struct TriangleLattice {
-    jets: Vec<[[f64; 3]; 9]>,
-    points: Vec<[f64; 2]>,
-    local: ([usize; 3], bool),
 }
 
 /// Output vertex ids of every lattice point: input vertices keep theirs, each input edge's
