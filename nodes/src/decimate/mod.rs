@@ -317,8 +317,8 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
             if order.len() >= budget {
                 break;
             }
-            let ring = dm.ring(v).expect("candidate has a ring");
-            if ring.verts.iter().any(|&w| marked[w as usize]) {
+            // The one-ring's vertices are those of the star's triangles.
+            if dm.vtris[v as usize].iter().any(|&t| dm.tris[t as usize].iter().any(|&w| marked[w as usize])) {
                 continue;
             }
             marked[v as usize] = true;
