@@ -168,6 +168,53 @@ def fem_section(out, md):
                 skfem_version=peers.get("version"), skfem_error=peers.get("error"), rows=rows, shell_30k=big)
 
 
+def goals_section(out, md, iso, dec):
+    """The table of issue #17's goals, every figure from this run (bench-surgery and the peers)."""
+    bs = load(out, "bench-surgery.json")
+    if "cold" not in bs:
+        return dict(error=bs.get("error"))
+    w = bs["what_if"]
+    top = sorted(w["executed"], key=lambda x: -x["secs"])
+    secs = {x["node"]: x["secs"] for x in w["executed"]}
+    sv = bs["solvers"]
+    rows = []
+
+    def row(what, measured, goal, met):
+        rows.append(dict(what=what, measured=measured, goal=goal, met=met))
+        md.append(f"| {what} | {measured} | {goal} | {'yes' if met else 'no'} |")
+
+    md.append("### Goals of issue #17 (all from this run)\n")
+    md.append("| what | measured | goal | met |")
+    md.append("|---|---|---|---|")
+    cold = bs["cold"]["wall_s"]
+    row("surgery.ron cold, one engine", f"{fmt(cold, 2)} s", "< 10 s", cold < 10)
+    row("what-if after a plan edit, one engine (watch)",
+        f"{fmt(w['wall_s'], 2)} s ({fmt(w['ratio_vs_cold'], 3)} × cold; C¹ face {fmt(secs.get('predicted_face'), 2)} s, "
+        f"PLY {fmt(secs.get('write_prediction'), 2)} s, slowest {top[0]['node']})", "< 0.5 s", w["wall_s"] < 0.5)
+    r = sv["mixed_condensed_over_displacement"]
+    row("mixed condensed Cholesky / displacement Cholesky (assemble + factorise)", f"{fmt(r, 2)} ×", "≤ 1.5 ×", r <= 1.5)
+    for case in iso.get("rows", []):
+        ours = next((c for c in case["ours"] if c.get("default") and c.get("threads", 1) > 1), None)
+        fe = next((p for p in case["peers"] if "FlyingEdges" in p["tool"]), None)
+        if ours and fe:
+            t = ours["median_s"] / fe["median_s"]
+            row(f"IsoSurface cthead {case['iso_hu']:g} HU, all cores / vtkFlyingEdges3D",
+                f"{fmt(t, 2)} × time, {fmt(ours['n_triangles'] / fe['n_triangles'], 4)} × triangles", "≤ 1 × time",
+                t <= 1.0)
+    for case in dec.get("rows", []):
+        if case.get("case") != "phantom_face_10k":
+            continue
+        ours = next((t for t in case["tools"] if t["key"] == "ours"), None)
+        vtk = next((t for t in case["tools"] if t["key"] == "vtk_decimatepro"), None)
+        if ours and vtk and ours.get("median_s") and vtk.get("median_s"):
+            t = ours["median_s"] / vtk["median_s"]
+            a = ours.get("area_ratio")
+            row("Decimate phantom face to 10k / vtkDecimatePro", f"{fmt(t, 2)} × time, area ratio {fmt(a, 3)}",
+                "< 1 × time, area within 2 %", t < 1 and a is not None and abs(a - 1) <= 0.02)
+    md.append("")
+    return dict(rows=rows, bench_surgery=dict(cold_s=cold, what_if_s=w["wall_s"], solvers=sv))
+
+
 def main():
     out, install = sys.argv[1], sys.argv[2]
     with open(install) as f:
@@ -176,6 +223,7 @@ def main():
     result = dict(generated_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), machine=machine(),
                   peers_installed=installed,
                   isosurface=iso_section(out, md), decimation=decimate_section(out, md), fem=fem_section(out, md))
+    result["goals"] = goals_section(out, md, result["isosurface"], result["decimation"])
     with open(os.path.join(out, "peers.json"), "w") as f:
         json.dump(result, f, indent=2)
     text = "\n".join(md)

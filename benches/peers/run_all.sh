@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Side-by-side benchmarks of faceflow against peer libraries, measured in ONE run:
 #   iso-surface (scikit-image, VTK), decimation (VTK vtkDecimatePro, fast-simplification),
-#   FEM Lamé cylinder (scikit-fem).
+#   FEM Lamé cylinder (scikit-fem), and `faceflow bench-surgery` (the surgery pipeline cold, the
+#   what-if re-run, the solver paths); peers.md ends with issue #17's goals from this run.
 # Writes OUT/peers.json (ratios against the baselines of this same run) and OUT/peers.md;
 # intermediate files go to OUT/peers/.
 #
@@ -57,6 +58,9 @@ step "decimate: peers" pyrun benches/peers/decimate_peers.py "$WORK" >/dev/null
 step "decimate: distances (one routine for all)" ex bench_decimate "$WORK" measure >/dev/null
 step "fem: faceflow" ex bench_fem "$WORK" 3 >/dev/null
 step "fem: scikit-fem" pyrun benches/peers/fem_peers.py "$WORK" >/dev/null
+# The surgery pipeline's stages, the what-if re-run and the solver paths (issue #17's table).
+step "cargo build faceflow" cargo build -q -p faceflow
+step "surgery: faceflow bench-surgery" cargo run -q -p faceflow -- bench-surgery --out "$WORK/bench-surgery.json" >/dev/null
 
 # 3. Merge.
 step "merge" pyrun benches/peers/merge.py "$WORK" "$STATUS"
