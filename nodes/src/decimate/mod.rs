@@ -327,10 +327,10 @@ pub fn decimate(mesh: &TriMesh, params: &DecimateParams) -> Result<DecimateOutpu
         // 3. Remove and re-triangulate each hole.
         let mut removed = 0;
         let mut seeds = vec![];
+        // At the thesis's threshold its criterion stands as published; once target mode
+        // relaxes it, the fill must also keep to the star's plane (see `plan_removal`).
+        let fill_limit = (theta > params.max_angle_rad).then_some(theta);
         for &v in &order {
-            // At the thesis's threshold its criterion stands as published; once target mode
-            // relaxes it, the fill must also keep to the star's plane (see `plan_removal`).
-            let fill_limit = (theta > params.max_angle_rad).then_some(theta);
             let planned = plan_removal(&dm, chart, phi_scale, sign, v, pos, fill_limit);
             if planned.is_none() && fill_limit.is_some() {
                 refused_at[v as usize] = theta;

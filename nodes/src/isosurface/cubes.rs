@@ -10,7 +10,7 @@
 //! marching cubes (a loop of n cut edges gives n − 2 triangles). Interior ambiguities (the
 //! tunnel cases of the 33-case variant) take the separated reading.
 
-use super::grid::{finish, region, Region, Sample};
+use super::grid::{corner_offset, finish, region, Region, Sample};
 use super::IsoParams;
 use crate::error::Result;
 use crate::{TriMesh, Volume, VoxelData};
@@ -45,7 +45,7 @@ fn edge_between(a: u8, b: u8) -> usize {
 
 /// Doubled position of a cube corner (integers, so that edge midpoints stay exact).
 fn corner2(q: u8) -> [i64; 3] {
-    [2 * (q & 1) as i64, 2 * ((q >> 1) & 1) as i64, 2 * ((q >> 2) & 1) as i64]
+    corner_offset(q).map(|x| 2 * x)
 }
 
 fn triangulate_case(case: u8) -> Vec<[u8; 3]> {
@@ -239,7 +239,8 @@ impl<T: Sample> Job<'_, T> {
                     }
                 }
             }
-            if c == c0 {
+            // The first slab's bottom layer is nobody's top: no copy needed.
+            if c == c0 && c0 > 0 {
                 out.bottom = lower.clone();
             }
             if c + 1 == c1 {
@@ -265,7 +266,7 @@ impl<T: Sample> Job<'_, T> {
     ) -> u32 {
         let [u, _] = EDGES[e as usize];
         let axis = (e / 4) as usize;
-        let o = [(u & 1) as usize, ((u >> 1) & 1) as usize, ((u >> 2) & 1) as usize];
+        let o = corner_offset(u).map(|x| x as usize);
         let pu = [cube[0] + o[0], cube[1] + o[1], cube[2] + o[2]];
         let key = (pu[0] + self.r.n[0] * pu[1]) * 3 + axis;
         let ids = if o[2] == 0 { lower } else { upper };

@@ -1,15 +1,10 @@
 //! Marching-tetrahedra extraction with welded vertices and gradient normals.
 
-use super::grid::{finish, region};
+use super::grid::{corner_offset, finish, lattice_grad, region};
 use super::{IsoMethod, IsoParams};
 use crate::error::{Error, Result};
 use crate::{LabelVolume, TriMesh, Volume, VoxelData};
 use std::sync::OnceLock;
-
-/// Corner `q` of a voxel cube is at offset `(q & 1, (q >> 1) & 1, (q >> 2) & 1)`.
-fn corner_offset(q: u8) -> [i64; 3] {
-    [(q & 1) as i64, ((q >> 1) & 1) as i64, ((q >> 2) & 1) as i64]
-}
 
 /// The six Freudenthal tetrahedra: chains 0 ⊂ e_a ⊂ e_a + e_b ⊂ 7 over the axis permutations.
 const TETS: [[u8; 4]; 6] = [[0, 1, 3, 7], [0, 1, 5, 7], [0, 2, 3, 7], [0, 2, 6, 7], [0, 4, 5, 7], [0, 4, 6, 7]];
@@ -99,15 +94,8 @@ fn marching_tetrahedra(vol: &Volume, p: &IsoParams) -> Result<TriMesh> {
         VoxelData::F32(d) => g.dense(d),
     };
     let n = g.n;
-    let grad = |a: usize, b: usize, c: usize| {
-        let ijk = [a, b, c];
-        [0, 1, 2].map(|k| {
-            let (mut m, mut q) = (ijk, ijk);
-            m[k] = ijk[k].saturating_sub(1);
-            q[k] = (ijk[k] + 1).min(n[k] - 1);
-            (f[g.idx(q[0], q[1], q[2])] - f[g.idx(m[0], m[1], m[2])]) / ((q[k] - m[k]) as f64 * vol.spacing_mm[k])
-        })
-    };
+    let grad =
+        |a: usize, b: usize, c: usize| lattice_grad(n, vol.spacing_mm, [a, b, c], |q| f[g.idx(q[0], q[1], q[2])]);
     let iso = p.iso_value_hu;
     let table = cut_table();
     let mut positions: Vec<[f64; 3]> = vec![];

@@ -7,6 +7,27 @@ use crate::mesh_ops::{largest_component, taubin_smooth_in_place};
 use crate::{TriMesh, Volume, VoxelData};
 use rayon::prelude::*;
 
+/// Corner `q` of a voxel cube is at offset `(q & 1, (q >> 1) & 1, (q >> 2) & 1)`.
+pub(super) fn corner_offset(q: u8) -> [i64; 3] {
+    [(q & 1) as i64, ((q >> 1) & 1) as i64, ((q >> 2) & 1) as i64]
+}
+
+/// Central-difference gradient (one-sided at the lattice's edges), per mm, of the lattice
+/// samples `value` at lattice point `p` of a lattice with `n` points per axis.
+pub(super) fn lattice_grad(
+    n: [usize; 3],
+    spacing_mm: [f64; 3],
+    p: [usize; 3],
+    value: impl Fn([usize; 3]) -> f64,
+) -> [f64; 3] {
+    [0, 1, 2].map(|k| {
+        let (mut m, mut q) = (p, p);
+        m[k] = p[k].saturating_sub(1);
+        q[k] = (p[k] + 1).min(n[k] - 1);
+        (value(q) - value(m)) / ((q[k] - m[k]) as f64 * spacing_mm[k])
+    })
+}
+
 /// A voxel sample type.
 pub(super) trait Sample: Copy + Send + Sync {
     /// The sample in the volume's unit.
@@ -96,12 +117,7 @@ impl Region {
             return [0, 1, 2]
                 .map(|k| (data[i + strides[k]].value() - data[i - strides[k]].value()) / (2.0 * spacing_mm[k]));
         }
-        [0, 1, 2].map(|k| {
-            let (mut m, mut q) = (p, p);
-            m[k] = p[k].saturating_sub(1);
-            q[k] = (p[k] + 1).min(self.n[k] - 1);
-            (self.value(data, q) - self.value(data, m)) / ((q[k] - m[k]) as f64 * spacing_mm[k])
-        })
+        lattice_grad(self.n, spacing_mm, p, |q| self.value(data, q))
     }
 
     /// Per lattice point, 1 where the sample is inside (`≥ iso`), 0 elsewhere and in the padding;
@@ -219,34 +235,11 @@ pub(super) fn finish(
 ) -> Result<TriMesh> {
     let mut mesh = TriMesh::new(positions, triangles);
     let len = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    let mut flat = vec![];
+    // Where the gradient vanishes: the area-weighted mesh normal (computed only if needed).
+    let fallback = if normals.iter().any(|v| len(v) <= 1e-12) { mesh.compute_normals() } else { vec![] };
     for (i, nv) in normals.iter_mut().enumerate() {
         let l = len(nv);
-        if l > 1e-12 {
-            *nv = nv.map(|x| x / l);
-        } else {
-            flat.push(i);
-        }
-    }
-    if !flat.is_empty() {
-        // Where the gradient vanishes: the area-weighted normal of the triangles around.
-        let mut sum = vec![[0.0; 3]; normals.len()];
-        let mut is_flat = vec![false; normals.len()];
-        flat.iter().for_each(|&i| is_flat[i] = true);
-        for t in &mesh.triangles {
-            if t.iter().any(|&v| is_flat[v as usize]) {
-                let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-                let (u, w) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
-                let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
-                for &v in t {
-                    (0..3).for_each(|k| sum[v as usize][k] += n[k]);
-                }
-            }
-        }
-        for i in flat {
-            let l = len(&sum[i]);
-            normals[i] = if l > 0.0 { sum[i].map(|x| x / l) } else { [0.0, 0.0, 1.0] };
-        }
+        *nv = if l > 1e-12 { nv.map(|x| x / l) } else { fallback[i] };
     }
     mesh.normals = Some(normals);
     if p.largest_component_only {

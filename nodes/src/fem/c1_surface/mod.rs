@@ -134,7 +134,6 @@ pub fn subsample_c1(mesh: &TriMesh, displacement_mm: Option<&[[f64; 3]]>, p: &C1
 pub struct C1Plan {
     n: usize,
     per_tri: usize,
-    level: usize,
     /// Output vertex of each lattice point, triangle by triangle.
     ids: Vec<u32>,
     /// Value and chart derivatives of the nine N9* shape functions at each lattice point.
@@ -192,7 +191,6 @@ impl C1Plan {
         let l = p.level;
         let per_tri = (l + 1) * (l + 2) / 2;
         let (ids, m) = lattice_ids(mesh, l);
-        // The jets and chart points, triangles in parallel.
         // The jets and chart points, triangles in parallel, straight into their slots.
         let n_tri = mesh.n_triangles();
         let mut jets = vec![[[0.0; 3]; 9]; n_tri * per_tri];
@@ -223,7 +221,6 @@ impl C1Plan {
         let mut plan = C1Plan {
             n,
             per_tri,
-            level: l,
             jets,
             locals,
             triangles: Vec::with_capacity(n_tri * l * l),
@@ -234,7 +231,7 @@ impl C1Plan {
             lo,
             hi,
         };
-        let at = |i: usize, j: usize| i * (l + 1) - i * i.saturating_sub(1) / 2 + j;
+        let at = |i: usize, j: usize| lattice_index(l, i, j);
         let mut charted = vec![false; m];
         for t in 0..n_tri {
             let lat = &plan.ids[t * per_tri..(t + 1) * per_tri];
@@ -343,11 +340,11 @@ impl C1Plan {
         }
         finish(acc, self.triangles.clone(), &field, disp.as_ref(), self.lo, self.hi)
     }
+}
 
-    /// Subdivisions per triangle edge.
-    pub fn level(&self) -> usize {
-        self.level
-    }
+/// Position of lattice point `(i, j)` (rows of `l + 1 − i` points) in a triangle's lattice.
+fn lattice_index(l: usize, i: usize, j: usize) -> usize {
+    i * (l + 1) - i * i.saturating_sub(1) / 2 + j
 }
 
 /// Output vertex ids of every lattice point: input vertices keep theirs, each input edge's
@@ -355,7 +352,7 @@ impl C1Plan {
 /// it), then each triangle's interior points. Returns the ids and the output vertex count.
 fn lattice_ids(mesh: &TriMesh, l: usize) -> (Vec<u32>, usize) {
     let per_tri = (l + 1) * (l + 2) / 2;
-    let at = |i: usize, j: usize| i * (l + 1) - i * i.saturating_sub(1) / 2 + j;
+    let at = |i: usize, j: usize| lattice_index(l, i, j);
     let mut ids = vec![0u32; mesh.n_triangles() * per_tri];
     let mut edge_first: HashMap<(u32, u32), u32> = HashMap::with_capacity(mesh.n_triangles() * 2);
     let mut next = mesh.n_vertices() as u32;
