@@ -18,7 +18,8 @@ pub fn params_bytes(p: &Params) -> Vec<u8> {
 pub fn node_key(node: &GraphNode, input_hashes: &[Hash]) -> Hash {
     let spec = node.node.spec();
     let mut h = blake3::Hasher::new();
-    h.update(b"faceflow-key-v2\0");
+    // v3: numeric arrays encoded in bulk (nodes/src/types/pod.rs), so v2 blobs do not decode.
+    h.update(b"faceflow-key-v3\0");
     h.update(spec.kind.as_bytes());
     h.update(&[0]);
     h.update(&spec.version.to_le_bytes());

@@ -156,6 +156,8 @@ struct Job {
     idx: usize,
     key: Hash,
     inputs: BTreeMap<String, Arc<Data>>,
+    /// Inputs only on disk: (port, upstream node, hash), read and decoded by the worker.
+    to_load: Vec<(String, usize, Hash)>,
 }
 
 struct JobResult {
@@ -165,12 +167,103 @@ struct JobResult {
     started: SystemTime,
     stats: Vec<RunStat>,
     memo_keys: Vec<Hash>,
-    result: Result<crate::node::Outputs, String>,
+    result: Result<Vec<Prepared>, String>,
+    /// Why the outputs were not stored on disk, if they were not.
+    disk_error: Option<String>,
+    /// Values the worker read from disk, for the memory tier.
+    loaded: Vec<(Hash, Arc<Data>)>,
+    /// An upstream value that could not be read (upstream node, why): the node did not run.
+    corrupt: Option<(usize, String)>,
+}
+
+/// One validated output, encoded and hashed on the worker (so a large value does not hold up
+/// the coordinator, which dispatches the other nodes meanwhile).
+struct Prepared {
+    port: String,
+    data: Data,
+    hash: Hash,
+    size: u64,
+}
+
+/// Checks a node's outputs against its declaration and the voxel limit, encodes and hashes
+/// them, and writes their blobs to the disk tier when the node's policy caches there.
+fn prepare(
+    gn: &crate::graph::GraphNode,
+    outs: crate::node::Outputs,
+    max_voxels: Option<u64>,
+    disk: Option<&DiskCache>,
+) -> (Result<Vec<Prepared>, String>, Option<String>) {
+    let spec = gn.node.spec();
+    for o in &spec.outputs {
+        match outs.get(o.name) {
+            None => return (Err(format!("node produced no `{}` output (catalog bug)", o.name)), None),
+            Some(d) if d.port_type() != o.ty => {
+                let msg = format!("output `{}` is {} but is declared {} (catalog bug)", o.name, d.port_type(), o.ty);
+                return (Err(msg), None);
+            }
+            _ => {}
+        }
+    }
+    if let Some(limit) = max_voxels {
+        for (port, d) in &outs {
+            if let Some(n) = voxel_count(d).filter(|&n| n > limit) {
+                return (Err(voxel_limit_error(port, n, limit)), None);
+            }
+        }
+    }
+    let mut prepared = vec![];
+    let mut disk_error = None;
+    for (port, data) in outs {
+        let bytes = data.encode();
+        let hash = *blake3::hash(&bytes).as_bytes();
+        if let Some(disk) = disk.filter(|_| gn.cache == CachePolicy::Default && disk_error.is_none()) {
+            if let Err(e) = disk.put_blob(&hex(&hash), &bytes) {
+                disk_error = Some(e.to_string());
+            }
+        }
+        prepared.push(Prepared { port, data, hash, size: bytes.len() as u64 });
+    }
+    (Ok(prepared), disk_error)
 }
 
 /// Runs one job on a worker thread; a panicking node becomes that node's failure.
-fn work(graph: &Graph, job: Job, events: &Sender<Event>, memo: &Memo) -> JobResult {
+fn work(
+    graph: &Graph,
+    job: Job,
+    events: &Sender<Event>,
+    memo: &Memo,
+    max_voxels: Option<u64>,
+    disk: Option<&DiskCache>,
+) -> JobResult {
     let gn = &graph.nodes[job.idx];
+    let mut job = job;
+    let mut loaded = vec![];
+    for (port, up, hash) in std::mem::take(&mut job.to_load) {
+        let read = disk
+            .ok_or_else(|| "value is not in memory and there is no disk cache".to_string())
+            .and_then(|d| d.read_blob(&hex(&hash)).map_err(|e| e.to_string()));
+        match read {
+            Ok(v) => {
+                let v = Arc::new(v);
+                loaded.push((hash, v.clone()));
+                job.inputs.insert(port, v);
+            }
+            Err(why) => {
+                return JobResult {
+                    idx: job.idx,
+                    key: job.key,
+                    secs: 0.0,
+                    started: SystemTime::now(),
+                    stats: vec![],
+                    memo_keys: vec![],
+                    result: Err(why.clone()),
+                    disk_error: None,
+                    loaded,
+                    corrupt: Some((up, why)),
+                }
+            }
+        }
+    }
     let progress = |fraction: f64, message: &str| {
         let _ = events.try_send(Event::Progress { node: gn.name.clone(), fraction, message: message.into() });
     };
@@ -193,14 +286,22 @@ fn work(graph: &Graph, job: Job, events: &Sender<Event>, memo: &Memo) -> JobResu
             Err(crate::node::NodeError::Other(format!("internal error (panic): {}", msg.unwrap_or_default())))
         })
         .map_err(|e| e.to_string());
+    let secs = t.elapsed().as_secs_f64();
+    let (result, disk_error) = match result {
+        Ok(outs) => prepare(gn, outs, max_voxels, disk),
+        Err(e) => (Err(e), None),
+    };
     JobResult {
         idx: job.idx,
         key: job.key,
-        secs: t.elapsed().as_secs_f64(),
+        secs,
         started,
         stats: stats.into_inner().unwrap_or_default(),
         memo_keys: used.into_inner().unwrap_or_default(),
         result,
+        disk_error,
+        loaded,
+        corrupt: None,
     }
 }
 
@@ -409,32 +510,41 @@ impl<'g> Run<'g> {
                 }
             }
             match self.gather_inputs(engine, i) {
-                Ok(inputs) => {
+                Ok((inputs, to_load)) => {
                     let gn = &self.graph.nodes[i];
                     self.used += self.weight(i);
                     self.running += 1;
                     self.started.push(i);
                     let _ = self.events.send(Event::Start { node: gn.name.clone(), kind: gn.node.spec().kind.into() });
                     self.state[i] = State::Running;
-                    job_tx.send(Job { idx: i, key, inputs }).expect("workers alive while the scope runs");
+                    job_tx.send(Job { idx: i, key, inputs, to_load }).expect("workers alive while the scope runs");
                 }
                 Err((up, msg)) => self.recompute_corrupt(engine, i, up, &msg),
             }
         }
     }
 
-    fn gather_inputs(&self, engine: &mut Engine, i: usize) -> Result<BTreeMap<String, Arc<Data>>, (usize, String)> {
+    /// A node's inputs: those in memory, and those the worker is to read from disk.
+    #[allow(clippy::type_complexity)]
+    fn gather_inputs(
+        &self,
+        engine: &mut Engine,
+        i: usize,
+    ) -> Result<(BTreeMap<String, Arc<Data>>, Vec<(String, usize, Hash)>), (usize, String)> {
         let mut inputs = BTreeMap::new();
+        let mut to_load = vec![];
         for e in &self.graph.nodes[i].inputs {
             let State::Done(outs) = &self.state[e.from] else { unreachable!("queued nodes have resolved inputs") };
             let o = outs.iter().find(|o| o.port == e.from_port).expect("validated port");
-            let d = match &o.data {
-                Some(d) => d.clone(),
-                None => engine.load(&o.hash).map_err(|m| (e.from, m))?,
-            };
-            inputs.insert(e.port.clone(), d);
+            match o.data.clone().or_else(|| engine.memory.value(&hex(&o.hash))) {
+                Some(d) => {
+                    inputs.insert(e.port.clone(), d);
+                }
+                None if engine.disk.is_some() => to_load.push((e.port.clone(), e.from, o.hash)),
+                None => return Err((e.from, "value is not in memory and there is no disk cache".into())),
+            }
         }
-        Ok(inputs)
+        Ok((inputs, to_load))
     }
 
     fn recompute_corrupt(&mut self, engine: &mut Engine, i: usize, up: usize, msg: &str) {
@@ -463,6 +573,18 @@ impl<'g> Run<'g> {
     fn complete(&mut self, engine: &mut Engine, r: JobResult) {
         self.running -= 1;
         self.used -= self.weight(r.idx);
+        for (h, v) in r.loaded {
+            engine.memory.put_value(hex(&h), v);
+        }
+        if let Some((up, msg)) = r.corrupt {
+            // It did not run: it starts again once the upstream value is recomputed.
+            if let Some(k) = self.started.iter().rposition(|&x| x == r.idx) {
+                self.started.remove(k);
+            }
+            self.state[r.idx] = State::Queued;
+            self.recompute_corrupt(engine, r.idx, up, &msg);
+            return;
+        }
         let name = self.graph.nodes[r.idx].name.clone();
         if !r.stats.is_empty() {
             self.stats.insert(name.clone(), r.stats);
@@ -470,7 +592,8 @@ impl<'g> Run<'g> {
         if let Some(rec) = self.manifest.nodes.get_mut(&name) {
             rec.memo = r.memo_keys.iter().map(hex).collect();
         }
-        let stored = r.result.and_then(|outs| self.store(engine, r.idx, &r.key, outs, r.secs, r.started));
+        let disk_error = r.disk_error;
+        let stored = r.result.map(|outs| self.store(engine, r.idx, &r.key, outs, r.secs, r.started, disk_error));
         match stored {
             Ok(refs) => self.set_outcome(r.idx, State::Done(refs), NodeOutcome::Ran { secs: r.secs }),
             Err(e) => {
@@ -480,58 +603,35 @@ impl<'g> Run<'g> {
         }
     }
 
-    /// Validates, hashes and stores a node's outputs (and the files it wrote).
+    /// Records a node's prepared outputs (and the files it wrote) in the caches.
+    #[allow(clippy::too_many_arguments)]
     fn store(
         &self,
         engine: &mut Engine,
         idx: usize,
         key: &Hash,
-        outs: crate::node::Outputs,
+        outs: Vec<Prepared>,
         secs: f64,
         started: SystemTime,
-    ) -> Result<Vec<OutRef>, String> {
+        disk_error: Option<String>,
+    ) -> Vec<OutRef> {
         let gn = &self.graph.nodes[idx];
         let spec = gn.node.spec();
-        for o in &spec.outputs {
-            match outs.get(o.name) {
-                None => return Err(format!("node produced no `{}` output (catalog bug)", o.name)),
-                Some(d) if d.port_type() != o.ty => {
-                    return Err(format!(
-                        "output `{}` is {} but is declared {} (catalog bug)",
-                        o.name,
-                        d.port_type(),
-                        o.ty
-                    ))
-                }
-                _ => {}
-            }
-        }
-        if let Some(limit) = self.opts.max_voxels {
-            for (port, d) in &outs {
-                if let Some(n) = voxel_count(d).filter(|&n| n > limit) {
-                    return Err(voxel_limit_error(port, n, limit));
-                }
-            }
-        }
         let mut refs = vec![];
         let mut records = vec![];
         let mut event_outs = vec![];
-        let mut blobs = vec![];
-        for (port, data) in outs {
-            let bytes = data.encode();
-            let h = *blake3::hash(&bytes).as_bytes();
+        for Prepared { port, data, hash: h, size } in outs {
             let d = Arc::new(data);
             engine.memory.put_value(hex(&h), d.clone());
             records.push(OutRecord {
                 port: port.clone(),
                 ty: d.port_type(),
                 hash: hex(&h),
-                size: bytes.len() as u64,
+                size,
                 voxels: voxel_count(&d),
             });
             event_outs.push((port.clone(), d.clone()));
             refs.push(OutRef { port, hash: h, data: Some(d) });
-            blobs.push((hex(&h), bytes));
         }
         let entry = Entry {
             kind: spec.kind.into(),
@@ -544,8 +644,10 @@ impl<'g> Run<'g> {
         };
         if gn.cache == CachePolicy::Default {
             if let Some(disk) = &engine.disk {
-                let stored =
-                    blobs.iter().try_for_each(|(h, b)| disk.put_blob(h, b)).and_then(|_| disk.put_entry(key, &entry));
+                let stored = match disk_error {
+                    Some(e) => Err(e),
+                    None => disk.put_entry(key, &entry).map_err(|e| e.to_string()),
+                };
                 if let Err(e) = stored {
                     let _ = self
                         .events
@@ -562,7 +664,7 @@ impl<'g> Run<'g> {
             .get(&gn.name)
             .is_some_and(|r| refs.iter().all(|o| r.outputs.get(&o.port).is_some_and(|h| *h == hex(&o.hash))));
         let _ = self.events.send(Event::End { node: gn.name.clone(), secs, outputs: event_outs, unchanged });
-        Ok(refs)
+        refs
     }
 
     /// The coordinator loop: settle what needs no computing, dispatch, wait for one result.
@@ -645,12 +747,14 @@ impl Engine {
         let (job_tx, job_rx) = bounded::<Job>(workers);
         let (res_tx, res_rx) = bounded::<JobResult>(workers);
         let memo = self.memo.clone();
+        let disk = self.disk.clone();
         std::thread::scope(|scope| {
             for _ in 0..workers {
                 let (job_rx, res_tx, events, memo) = (job_rx.clone(), res_tx.clone(), events.clone(), memo.clone());
+                let disk = disk.as_ref();
                 scope.spawn(move || {
                     for job in job_rx.iter() {
-                        let _ = res_tx.send(work(graph, job, &events, &memo));
+                        let _ = res_tx.send(work(graph, job, &events, &memo, opts.max_voxels, disk));
                     }
                 });
             }

@@ -157,8 +157,10 @@ pub struct Spring {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpringMesh {
     /// Rest skin positions, mm.
+    #[serde(with = "crate::types::pod::vec")]
     pub skin_mm: Vec<[f64; 3]>,
     /// Rest skull positions, mm.
+    #[serde(with = "crate::types::pod::vec")]
     pub skull_mm: Vec<[f64; 3]>,
     /// Per skull vertex: no bone was met (its springs have stiffness 0).
     pub no_bone: Vec<bool>,

@@ -25,12 +25,16 @@ pub struct FieldBasis {
     /// Field names (action units, muscles or emotions), unique.
     pub names: Vec<String>,
     /// Rest positions `B` of the vertices, mm.
+    #[serde(with = "crate::types::pod::vec")]
     pub rest_mm: Vec<[f64; 3]>,
     /// Skin triangles over the vertices.
+    #[serde(with = "crate::types::pod::vec")]
     pub triangles: Vec<[u32; 3]>,
     /// Prism-mesh node of each vertex (empty if not from a prism mesh).
+    #[serde(with = "crate::types::pod::vec")]
     pub nodes: Vec<u32>,
     /// The fields `U_k`, mm: `names.len() × rest_mm.len() × 3` values, field-major.
+    #[serde(with = "crate::types::pod::vec")]
     pub displacements_mm: Vec<f64>,
 }
 

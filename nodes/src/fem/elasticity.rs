@@ -29,7 +29,7 @@ use super::p6::PrismValues;
 use super::prism_mesh::PrismMesh;
 use super::quadrature::PrismRule;
 use super::sparse::{
-    assemble, mat_vec, norm, solve_pcg_jacobi, DirichletSystem, ElementMatrix, Factorization, FactorizationKind,
+    assemble, mat_vec_many, norm, solve_pcg_jacobi, DirichletSystem, ElementMatrix, Factorization, FactorizationKind,
     PcgParams, SparseMatrix,
 };
 use crate::{Error, Result};
@@ -464,13 +464,15 @@ impl ElasticModel {
                 .collect::<Result<_>>()?,
         };
         let n_u = 3 * self.mesh.n_nodes();
-        full.iter()
+        let u_fs: Vec<Vec<f64>> =
+            full.iter().map(|(full, _)| self.system.free_dofs().iter().map(|&g| full[g]).collect()).collect();
+        let products = mat_vec_many(self.system.k_ff(), &u_fs.iter().map(Vec::as_slice).collect::<Vec<_>>());
+        full.par_iter()
             .zip(&rhs)
-            .map(|((full, steps), b)| {
-                let u_f: Vec<f64> = self.system.free_dofs().iter().map(|&g| full[g]).collect();
-                let r = mat_vec(self.system.k_ff(), &u_f);
-                let (mut ru, mut rp) = (0.0, 0.0);
-                for ((&g, a), b) in self.system.free_dofs().iter().zip(&r).zip(b) {
+            .zip(&products)
+            .map(|(((full, steps), b), r)| {
+                let (mut ru, mut rp) = (0.0f64, 0.0f64);
+                for ((&g, a), b) in self.system.free_dofs().iter().zip(r).zip(b) {
                     let d = (a - b) * (a - b);
                     if g < n_u {
                         ru += d;

@@ -22,13 +22,17 @@ use crate::{Error, Result};
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PrismMesh {
     /// Node positions in mm.
+    #[serde(with = "crate::types::pod::vec")]
     pub nodes: Vec<[f64; 3]>,
     /// Prisms: `0..3` bottom (skull) triangle, `3..6` top (skin) triangle, `3 + i` above `i`
     /// (equal to `i` on a collapsed vertical edge).
+    #[serde(with = "crate::types::pod::vec")]
     pub prisms: Vec<[u32; 6]>,
     /// Young's modulus per prism in Pa (> 0).
+    #[serde(with = "crate::types::pod::vec")]
     pub youngs_modulus_pa: Vec<f64>,
     /// Poisson's ratio per prism, in [0, 0.5].
+    #[serde(with = "crate::types::pod::vec")]
     pub poisson_ratio: Vec<f64>,
 }
 

@@ -10,8 +10,10 @@
 //! * [`solve_pcg_jacobi`]: conjugate gradients with a diagonal preconditioner, as in the thesis
 //!   (SPD systems only).
 
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, Lu};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering};
+use faer::sparse::linalg::solvers::Lu;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
 use rayon::prelude::*;
@@ -152,6 +154,34 @@ pub fn mat_vec(k: &SparseMatrix, x: &[f64]) -> Vec<f64> {
         }
     }
     y
+}
+
+/// `K X` for several vectors at once: each stored entry of `K` is read once for all of them
+/// (the plan basis checks 36 residuals on one matrix).
+pub fn mat_vec_many(k: &SparseMatrix, xs: &[&[f64]]) -> Vec<Vec<f64>> {
+    let m = xs.len();
+    let (n_rows, n_cols) = (k.nrows(), k.ncols());
+    // Row-major blocks: the inner loop runs over the m vectors, contiguous.
+    let mut x = vec![0.0; n_cols * m];
+    for (c, v) in xs.iter().enumerate() {
+        for (j, xj) in v.iter().enumerate().take(n_cols) {
+            x[j * m + c] = *xj;
+        }
+    }
+    let mut y = vec![0.0; n_rows * m];
+    let col_ptr = k.symbolic().col_ptr();
+    let row_idx = k.symbolic().row_idx();
+    let val = k.val();
+    for j in 0..n_cols {
+        let xj = &x[j * m..(j + 1) * m];
+        for idx in col_ptr[j]..col_ptr[j + 1] {
+            let (a, r) = (val[idx], row_idx[idx]);
+            for (yi, xi) in y[r * m..(r + 1) * m].iter_mut().zip(xj) {
+                *yi += a * xi;
+            }
+        }
+    }
+    (0..m).map(|c| (0..n_rows).map(|i| y[i * m + c]).collect()).collect()
 }
 
 /// Euclidean norm of `K x − b`.
@@ -297,8 +327,71 @@ pub enum FactorizationKind {
 }
 
 enum Inner {
-    Llt(Llt<usize, f64>),
+    Llt(Box<Cholesky>),
     Lu(Box<Lu<usize, f64>>),
+}
+
+/// A Cholesky factor: the symbolic structure (AMD order, supernodal or simplicial as faer
+/// chooses) and the values of `L`.
+struct Cholesky {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+}
+
+impl Cholesky {
+    /// Factorises `k` (lower triangle read).
+    fn new(k: &SparseMatrix) -> std::result::Result<Self, String> {
+        let symbolic =
+            factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, Default::default())
+                .map_err(|e| format!("{e:?}"))?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        let par = faer::get_global_parallelism();
+        let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+            .map_err(|e| format!("{e:?}"))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                k.as_ref(),
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| format!("{e:?}"))?;
+        Ok(Self { symbolic, values })
+    }
+
+    /// Solves in place for every column of `x`. Several columns are split among the threads,
+    /// each solving its share sequentially: on the 36 unit moves of the plan basis that takes
+    /// 0.8 s against 1.4 s for faer's parallel solve of all of them (2 cores).
+    fn solve_in_place(&self, x: faer::MatMut<'_, f64>) {
+        let threads = rayon::current_num_threads().max(1);
+        if x.ncols() < 2 || threads < 2 {
+            self.solve_with(x, faer::get_global_parallelism());
+            return;
+        }
+        let chunk = x.ncols().div_ceil(threads);
+        let mut parts = vec![];
+        let mut rest = x;
+        while rest.ncols() > chunk {
+            let (a, b) = rest.split_at_col_mut(chunk);
+            parts.push(a);
+            rest = b;
+        }
+        parts.push(rest);
+        parts.into_par_iter().for_each(|part| self.solve_with(part, faer::Par::Seq));
+    }
+
+    fn solve_with(&self, x: faer::MatMut<'_, f64>, par: faer::Par) {
+        let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(x.ncols(), par));
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            faer::Conj::No,
+            x,
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
 }
 
 /// A sparse factorisation that solves many right-hand sides without refactorising.
@@ -326,12 +419,12 @@ impl Factorization {
             )));
         }
         let inner = match kind {
-            FactorizationKind::Cholesky => Inner::Llt(k.sp_cholesky(Side::Lower).map_err(|e| {
+            FactorizationKind::Cholesky => Inner::Llt(Box::new(Cholesky::new(k).map_err(|e| {
                 Error::Numerical(format!(
-                    "sparse Cholesky failed ({e:?}): the matrix is not positive definite; \
+                    "sparse Cholesky failed ({e}): the matrix is not positive definite; \
                      constrain rigid-body motion or use LU for indefinite systems"
                 ))
-            })?),
+            })?)),
             FactorizationKind::Lu => Inner::Lu(Box::new(k.sp_lu().map_err(|e| {
                 Error::Numerical(format!(
                     "sparse LU failed ({e:?}): the matrix is structurally singular; check the constraints"

@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct VectorField {
     /// Where each vector sits, mm.
+    #[serde(with = "crate::types::pod::vec")]
     pub positions_mm: Vec<[f64; 3]>,
     /// The vectors, mm.
+    #[serde(with = "crate::types::pod::vec")]
     pub vectors_mm: Vec<[f64; 3]>,
 }
 

@@ -24,6 +24,7 @@ pub struct HeightField {
     /// Cylinder axis position (x, y) in mm.
     pub axis_xy_mm: [f64; 2],
     /// Radius in mm per sample, angle fastest; NaN where nothing was hit.
+    #[serde(with = "crate::types::pod::vec")]
     pub r_mm: Vec<f64>,
 }
 

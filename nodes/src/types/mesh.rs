@@ -7,18 +7,25 @@ use std::collections::BTreeMap;
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TriMesh {
     /// Vertex positions in mm (patient LPS).
+    #[serde(with = "crate::types::pod::vec")]
     pub positions: Vec<[f64; 3]>,
     /// Vertex indices per triangle.
+    #[serde(with = "crate::types::pod::vec")]
     pub triangles: Vec<[u32; 3]>,
     /// Unit vertex normals, if computed.
+    #[serde(with = "crate::types::pod::opt_vec")]
     pub normals: Option<Vec<[f64; 3]>>,
     /// Cylindrical chart (φ in radians, z in mm) per vertex, for meshes from range scans.
+    #[serde(with = "crate::types::pod::opt_vec")]
     pub chart: Option<Vec<[f64; 2]>>,
     /// Texture coordinates (u, v in [0, 1]) per vertex.
+    #[serde(with = "crate::types::pod::opt_vec")]
     pub uv: Option<Vec<[f32; 2]>>,
     /// Vertex colours (sRGB).
+    #[serde(with = "crate::types::pod::opt_vec")]
     pub colors: Option<Vec<[u8; 3]>>,
     /// Named scalar attributes per vertex (e.g. "error_mm"), each of vertex-count length.
+    #[serde(with = "crate::types::pod::map_vec")]
     pub attributes: BTreeMap<String, Vec<f64>>,
 }
 

@@ -4,6 +4,7 @@ mod field;
 mod heightfield;
 mod landmarks;
 mod mesh;
+pub mod pod;
 mod table;
 mod transform;
 mod volume;

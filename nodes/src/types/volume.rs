@@ -10,9 +10,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum VoxelData {
     /// Signed 16-bit samples (CT in HU).
-    I16(Vec<i16>),
+    I16(#[serde(with = "crate::types::pod::vec")] Vec<i16>),
     /// 32-bit float samples (unit given by the producing node).
-    F32(Vec<f32>),
+    F32(#[serde(with = "crate::types::pod::vec")] Vec<f32>),
 }
 
 impl VoxelData {
@@ -148,6 +148,7 @@ pub struct LabelVolume {
     /// Centre of voxel (0, 0, 0) in mm.
     pub origin_mm: [f64; 3],
     /// Label per voxel, x fastest; 0 is background (air).
+    #[serde(with = "crate::types::pod::vec")]
     pub labels: Vec<u8>,
     /// Label value → tissue name, sorted by value.
     pub names: Vec<(u8, String)>,
