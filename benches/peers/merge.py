@@ -191,6 +191,12 @@ def goals_section(out, md, iso, dec):
     row("what-if after a plan edit, one engine (watch)",
         f"{fmt(w['wall_s'], 2)} s ({fmt(w['ratio_vs_cold'], 3)} × cold; C¹ face {fmt(secs.get('predicted_face'), 2)} s, "
         f"PLY {fmt(secs.get('write_prediction'), 2)} s, slowest {top[0]['node']})", "< 0.5 s", w["wall_s"] < 0.5)
+    npr = bs.get("new_process")
+    if npr:
+        slowest = max(npr["ran"], key=lambda x: x["secs"] or 0, default={"node": "?"})
+        row("plan edit, then `faceflow run` in a new process (disk cache)",
+            f"{fmt(npr['what_if_s'], 2)} s wall, {len(npr['ran'])} nodes ran (slowest {slowest['node']}); "
+            f"that process's cold run {fmt(npr['cold_s'], 2)} s", "< 1 s", npr["what_if_s"] < 1)
     r = sv["mixed_condensed_over_displacement"]
     row("mixed condensed Cholesky / displacement Cholesky (assemble + factorise)", f"{fmt(r, 2)} ×", "≤ 1.5 ×", r <= 1.5)
     for case in iso.get("rows", []):

@@ -43,8 +43,14 @@ pub(super) fn run_write_model(ctx: &Ctx<'_>, p: &WriteModelParams) -> Result<Out
     let (components, sources) = prescribed.map_or((&[][..], &[][..]), |p| (&p.components[..], &p.sources[..]));
     let displacement = ctx.input_opt::<VectorField>("displacement")?;
     create_parent_dir(&p.path)?;
-    let counts =
-        checked(mesh_io::write_vtu(&p.path, mesh, components, sources, displacement.map(|d| &d.vectors_mm[..])))?;
+    let counts = checked(mesh_io::write_vtu_as(
+        &p.path,
+        mesh,
+        components,
+        sources,
+        displacement.map(|d| &d.vectors_mm[..]),
+        p.encoding,
+    ))?;
     if counts.pyramids + counts.tetrahedra > 0 {
         (ctx.progress)(
             1.0,

@@ -37,6 +37,62 @@ fn copy_dir(from: &Path, to: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
+/// A plan edit followed by `faceflow run` in a new process: the graph's folder copied, run cold
+/// once with a disk cache (a process of its own), the plan edited, and the second process
+/// timed from spawn to exit (start-up, cache reads, the re-run nodes, the report). Returns the
+/// wall times and the nodes the second process ran.
+fn new_process(src_dir: &Path, graph_name: &std::ffi::OsStr, edit: &PlanEdit) -> Result<serde_json::Value, String> {
+    let tmp = std::env::temp_dir().join(format!("faceflow-bench-process-{}", std::process::id()));
+    let work = tmp.join("graphs");
+    let _ = std::fs::remove_dir_all(&tmp);
+    copy_dir(src_dir, &work).map_err(|e| format!("cannot copy {} to {}: {e}", src_dir.display(), work.display()))?;
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find the faceflow executable: {e}"))?;
+    let run = |report: &Path| -> Result<f64, String> {
+        let t = std::time::Instant::now();
+        let o = std::process::Command::new(&exe)
+            .arg("run")
+            .arg(work.join(graph_name))
+            .arg("--cache-dir")
+            .arg(tmp.join("cache"))
+            .arg("--report-json")
+            .arg(report)
+            .current_dir(&tmp)
+            .output()
+            .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+        let secs = t.elapsed().as_secs_f64();
+        if !o.status.success() {
+            let err = String::from_utf8_lossy(&o.stderr);
+            return Err(format!(
+                "`faceflow run` failed: {}",
+                err.lines().rev().take(5).collect::<Vec<_>>().join(" / ")
+            ));
+        }
+        Ok(secs)
+    };
+    eprintln!("bench-surgery: cold run in a process of its own, with a disk cache …");
+    let cold = run(&tmp.join("cold.json"))?;
+    let plan = work.join(&edit.file);
+    let text = std::fs::read_to_string(&plan).map_err(|e| format!("cannot read {}: {e}", plan.display()))?;
+    std::fs::write(&plan, text.replacen(&edit.from, &edit.to, 1)).map_err(|e| format!("{}: {e}", plan.display()))?;
+    eprintln!("bench-surgery: the plan edited, `faceflow run` in a new process …");
+    let what_if = run(&tmp.join("what_if.json"))?;
+    let report: serde_json::Value = std::fs::read_to_string(tmp.join("what_if.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .ok_or("the new process wrote no readable --report-json")?;
+    let ran: Vec<serde_json::Value> = report["nodes"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter(|n| n["status"] == "ran")
+                .map(|n| serde_json::json!({ "node": n["node"], "secs": n["detail"] }))
+                .collect()
+        })
+        .unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&tmp);
+    Ok(serde_json::json!({ "cold_s": cold, "what_if_s": what_if, "ran": ran }))
+}
+
 fn cell_json(c: &faceflow_nodes::Cell) -> serde_json::Value {
     match c {
         faceflow_nodes::Cell::Num(x) => serde_json::json!(x),
@@ -216,6 +272,7 @@ fn bench_inner(
         study(&mut engine, &copied, variants, catalog, jobs)?
     };
     let _ = std::fs::remove_dir_all(&tmp);
+    let process = new_process(src_dir, graph.file_name().ok_or("the graph path has no file name")?, edit)?;
     let solver_stats = |t: &Timed| {
         t.tables
             .iter()
@@ -238,6 +295,7 @@ fn bench_inner(
             "tables": what_if.tables,
         },
         "study": study,
+        "new_process": process,
     });
     let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
     println!("{text}");

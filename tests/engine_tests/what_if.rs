@@ -66,8 +66,8 @@ fn slow_a_plan_edit_in_a_new_process_reruns_only_the_plan_and_the_face_from_the_
     .map(|s| s.to_string())
     .collect();
     assert_eq!(ran(&d.join("what_if.json")), expected);
-    // The same plan solved directly (a SolveElastic of `bcs`), its C¹ face written beside the
-    // basis's: the two faces agree to 1e-6 mm at every vertex.
+    // The same plan solved directly (a SolveElastic of `bcs`), its C¹ face (at the shipped
+    // graph's level) written beside the basis's: the two faces agree to 1e-6 mm at every vertex.
     let bcs = r#""bcs": (kind: "MergePrescribed", inputs: { sets: ["fixed", "le_fort_i", "mandible", "chin"], mesh: "prisms" }, params: { cut_band_mm: 6.0 }),"#;
     edit(
         &g,
@@ -75,7 +75,7 @@ fn slow_a_plan_edit_in_a_new_process_reruns_only_the_plan_and_the_face_from_the_
         &format!(
             r#"{bcs}
         "solve": (kind: "SolveElastic", inputs: {{ mesh: "prisms", prescribed: "bcs" }}, params: {{ formulation: "mixed", increments: 0 }}),
-        "direct_face": (kind: "SubsampleC1", inputs: {{ mesh: "face_domain", field: "solve.displacement" }}, params: {{ level: 4 }}),
+        "direct_face": (kind: "SubsampleC1", inputs: {{ mesh: "face_domain", field: "solve.displacement" }}, params: {{ level: 2 }}),
         "write_direct": (kind: "WriteMesh", inputs: {{ mesh: "direct_face" }}, params: {{ path: "out/face_direct.ply" }}),"#
         ),
     );

@@ -22,7 +22,7 @@ pub use self::obj::{obj_from_bytes, read_obj, write_obj, ObjInfo};
 pub use self::params::{ReadMeshParams, WriteMeshParams};
 pub use self::ply::{ply_from_bytes, read_ply, write_ply, write_ply_with, PlyFormat};
 pub use self::stl::{read_stl, stl_from_bytes, write_stl};
-pub use self::vtu::{vtk_cell, write_vtu, VtuCounts, WriteModelParams};
+pub use self::vtu::{vtk_cell, write_vtu, write_vtu_as, VtuCounts, VtuEncoding, WriteModelParams};
 
 use crate::error::{Error, Result};
 use crate::TriMesh;

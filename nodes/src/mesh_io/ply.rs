@@ -3,6 +3,7 @@
 use super::{check_parsed, fan, read_bytes, write_bytes};
 use crate::error::{Error, Result};
 use crate::TriMesh;
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// PLY body encoding for [`write_ply`].
@@ -401,28 +402,37 @@ pub fn write_ply_with(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat,
         h += &format!("property double {name}\n");
     }
     h += &format!("element face {}\nproperty list uchar uint vertex_indices\nend_header\n", mesh.n_triangles());
-    let mut out = h.into_bytes();
     let ascii = format == PlyFormat::Ascii;
+    let mut out = h.into_bytes();
+    if !ascii {
+        let per_vertex = 8
+            * (3 + 3 * usize::from(mesh.normals.is_some()) + 2 * usize::from(chart.is_some()) + attributes.len())
+            + 3 * usize::from(mesh.colors.is_some())
+            + 8 * usize::from(mesh.uv.is_some());
+        out.reserve(per_vertex * mesh.n_vertices() + 13 * mesh.n_triangles());
+    }
     let mut line = String::new();
-    for i in 0..mesh.n_vertices() {
-        let mut d: Vec<f64> = mesh.positions[i].to_vec();
-        if let Some(n) = &mesh.normals {
-            d.extend(n[i]);
+    // One number: as text (ASCII) or little-endian bytes (binary).
+    let put = |out: &mut Vec<u8>, line: &mut String, v: f64| {
+        if ascii {
+            let _ = write!(line, "{v} ");
+        } else {
+            out.extend_from_slice(&v.to_le_bytes());
         }
-        let push_f64s = |out: &mut Vec<u8>, line: &mut String, d: &[f64]| {
-            for v in d {
-                if ascii {
-                    *line += &format!("{v} ");
-                } else {
-                    out.extend(v.to_le_bytes());
-                }
+    };
+    for i in 0..mesh.n_vertices() {
+        for v in mesh.positions[i] {
+            put(&mut out, &mut line, v);
+        }
+        if let Some(n) = &mesh.normals {
+            for v in n[i] {
+                put(&mut out, &mut line, v);
             }
-        };
-        push_f64s(&mut out, &mut line, &d);
+        }
         if let Some(c) = &mesh.colors {
             for v in c[i] {
                 if ascii {
-                    line += &format!("{v} ");
+                    let _ = write!(line, "{v} ");
                 } else {
                     out.push(v);
                 }
@@ -431,18 +441,20 @@ pub fn write_ply_with(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat,
         if let Some(uv) = &mesh.uv {
             for v in uv[i] {
                 if ascii {
-                    line += &format!("{v} ");
+                    let _ = write!(line, "{v} ");
                 } else {
-                    out.extend(v.to_le_bytes());
+                    out.extend_from_slice(&v.to_le_bytes());
                 }
             }
         }
-        let mut rest: Vec<f64> = vec![];
         if let Some(c) = chart {
-            rest.extend(c[i]);
+            for v in c[i] {
+                put(&mut out, &mut line, v);
+            }
         }
-        rest.extend(attributes.iter().map(|(_, a)| a[i]));
-        push_f64s(&mut out, &mut line, &rest);
+        for (_, a) in &attributes {
+            put(&mut out, &mut line, a[i]);
+        }
         if ascii {
             line.pop();
             line.push('\n');
@@ -456,7 +468,7 @@ pub fn write_ply_with(path: impl AsRef<Path>, mesh: &TriMesh, format: PlyFormat,
         } else {
             out.push(3);
             for v in t {
-                out.extend(v.to_le_bytes());
+                out.extend_from_slice(&v.to_le_bytes());
             }
         }
     }

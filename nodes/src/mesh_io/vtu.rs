@@ -15,23 +15,40 @@ use crate::{Error, Result};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+/// How the arrays of a `.vtu` are stored.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VtuEncoding {
+    /// Raw little-endian bytes in the file's `AppendedData` section (VTK's fastest to read and
+    /// write; ParaView, VTK and meshio read it).
+    #[default]
+    Binary,
+    /// Numbers as text (full precision), for reading or diffing by eye.
+    Ascii,
+}
+
 /// Parameters of the `WriteModel` node.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct WriteModelParams {
     /// Output file, `.vtu`. Default `out/model.vtu`.
     pub path: std::path::PathBuf,
+    /// `binary` (default: appended raw data) or `ascii`.
+    pub encoding: VtuEncoding,
 }
 
 impl Default for WriteModelParams {
     fn default() -> Self {
-        Self { path: std::path::PathBuf::from("out/model.vtu") }
+        Self { path: std::path::PathBuf::from("out/model.vtu"), encoding: VtuEncoding::Binary }
     }
 }
 
 impl Declared for WriteModelParams {
     fn fields() -> Vec<Field> {
-        vec![Field::out_file("path", "output file (.vtu: VTK XML unstructured grid)")]
+        vec![
+            Field::out_file("path", "output file (.vtu: VTK XML unstructured grid)"),
+            Field::choice("encoding", &["binary", "ascii"], "arrays as appended raw bytes (binary) or as text (ascii)"),
+        ]
     }
     fn validate(&self) -> Result<()> {
         match self.path.extension().and_then(|e| e.to_str()) {
@@ -99,19 +116,71 @@ pub fn vtk_cell(mesh: &PrismMesh, p: usize) -> Result<(u8, Vec<u32>)> {
     }
 }
 
-/// Appends a `<DataArray>` of `values` (`components` per tuple).
-fn data_array(out: &mut String, name: &str, ty: &str, components: usize, values: impl Iterator<Item = String>) {
-    let _ = writeln!(
-        out,
-        r#"        <DataArray type="{ty}" Name="{name}" NumberOfComponents="{components}" format="ascii">"#
-    );
-    let mut line = String::new();
-    for (k, v) in values.enumerate() {
-        line.push_str(&v);
-        line.push(if (k + 1) % (3 * components.max(1)) == 0 { '\n' } else { ' ' });
+/// One data array's values, in the VTK type they are written as.
+enum Values {
+    Int32(Vec<i32>),
+    Int64(Vec<i64>),
+    UInt8(Vec<u8>),
+    Float64(Vec<f64>),
+}
+
+impl Values {
+    fn vtk_type(&self) -> &'static str {
+        match self {
+            Values::Int32(_) => "Int32",
+            Values::Int64(_) => "Int64",
+            Values::UInt8(_) => "UInt8",
+            Values::Float64(_) => "Float64",
+        }
     }
-    out.push_str(&line);
-    out.push_str("\n        </DataArray>\n");
+    fn text(&self) -> Vec<String> {
+        match self {
+            Values::Int32(v) => v.iter().map(|x| x.to_string()).collect(),
+            Values::Int64(v) => v.iter().map(|x| x.to_string()).collect(),
+            Values::UInt8(v) => v.iter().map(|x| x.to_string()).collect(),
+            // `{:?}` prints the shortest text that reads back to the same f64.
+            Values::Float64(v) => v.iter().map(|x| format!("{x:?}")).collect(),
+        }
+    }
+    fn bytes(&self) -> Vec<u8> {
+        match self {
+            Values::Int32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::Int64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::UInt8(v) => v.clone(),
+            Values::Float64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
+}
+
+/// The XML text and, for the binary encoding, the appended raw data (each array a `UInt64`
+/// byte count, then its bytes).
+struct VtuText {
+    xml: String,
+    appended: Option<Vec<u8>>,
+}
+
+impl VtuText {
+    /// Appends a `<DataArray>` of `values` (`components` per tuple).
+    fn array(&mut self, name: &str, components: usize, values: Values) {
+        let ty = values.vtk_type();
+        let head = format!(r#"        <DataArray type="{ty}" Name="{name}" NumberOfComponents="{components}""#);
+        match &mut self.appended {
+            Some(data) => {
+                let _ = writeln!(self.xml, r#"{head} format="appended" offset="{}"/>"#, data.len());
+                let bytes = values.bytes();
+                data.extend((bytes.len() as u64).to_le_bytes());
+                data.extend(bytes);
+            }
+            None => {
+                let _ = writeln!(self.xml, r#"{head} format="ascii">"#);
+                for (k, v) in values.text().iter().enumerate() {
+                    self.xml.push_str(v);
+                    self.xml.push(if (k + 1) % (3 * components.max(1)) == 0 { '\n' } else { ' ' });
+                }
+                self.xml.push_str("\n        </DataArray>\n");
+            }
+        }
+    }
 }
 
 /// Writes `mesh` as `.vtu` at `path`. `prescribed` lists `(node, component, value mm)`; `sources`
@@ -126,6 +195,18 @@ pub fn write_vtu(
     prescribed: &[(u32, u8, f64)],
     sources: &[(String, Vec<u32>)],
     displacement_mm: Option<&[[f64; 3]]>,
+) -> Result<VtuCounts> {
+    write_vtu_as(path, mesh, prescribed, sources, displacement_mm, VtuEncoding::Ascii)
+}
+
+/// [`write_vtu`] with the arrays stored as `encoding` says.
+pub fn write_vtu_as(
+    path: impl AsRef<Path>,
+    mesh: &PrismMesh,
+    prescribed: &[(u32, u8, f64)],
+    sources: &[(String, Vec<u32>)],
+    displacement_mm: Option<&[[f64; 3]]>,
+    encoding: VtuEncoding,
 ) -> Result<VtuCounts> {
     let path = path.as_ref();
     mesh.validate()?;
@@ -200,35 +281,43 @@ pub fn write_vtu(
     s.push_str("  <UnstructuredGrid>\n");
     let _ = writeln!(s, r#"    <Piece NumberOfPoints="{}" NumberOfCells="{}">"#, mesh.n_nodes(), cells.len());
     s.push_str("      <PointData Vectors=\"displacement_mm\">\n");
-    data_array(&mut s, "prescribed_components", "Int32", 1, flags.iter().map(|f| f.to_string()));
-    data_array(&mut s, "prescribed_set", "Int32", 1, set.iter().map(|v| v.to_string()));
-    data_array(&mut s, "prescribed_mm", "Float64", 3, values.iter().flatten().map(|v| format!("{v:?}")));
+    let mut t = VtuText { xml: s, appended: (encoding == VtuEncoding::Binary).then(Vec::new) };
+    let flat = |v: &[[f64; 3]]| Values::Float64(v.iter().flatten().copied().collect());
+    t.array("prescribed_components", 1, Values::Int32(flags));
+    t.array("prescribed_set", 1, Values::Int32(set));
+    t.array("prescribed_mm", 3, flat(&values));
     if let Some(u) = displacement_mm {
-        data_array(&mut s, "displacement_mm", "Float64", 3, u.iter().flatten().map(|v| format!("{v:?}")));
+        t.array("displacement_mm", 3, flat(u));
     }
-    s.push_str("      </PointData>\n      <CellData Scalars=\"youngs_modulus_pa\">\n");
-    data_array(&mut s, "youngs_modulus_pa", "Float64", 1, mesh.youngs_modulus_pa.iter().map(|v| format!("{v:?}")));
-    data_array(&mut s, "poisson_ratio", "Float64", 1, mesh.poisson_ratio.iter().map(|v| format!("{v:?}")));
-    data_array(&mut s, "prism", "Int32", 1, (0..cells.len()).map(|p| p.to_string()));
-    data_array(&mut s, "region", "Int32", 1, region.iter().map(|v| v.to_string()));
-    s.push_str("      </CellData>\n      <Points>\n");
-    data_array(&mut s, "points_mm", "Float64", 3, mesh.nodes.iter().flatten().map(|v| format!("{v:?}")));
-    s.push_str("      </Points>\n      <Cells>\n");
-    data_array(&mut s, "connectivity", "Int64", 1, cells.iter().flat_map(|c| c.1.iter().map(|i| i.to_string())));
-    let mut end = 0usize;
-    data_array(
-        &mut s,
-        "offsets",
-        "Int64",
-        1,
-        cells.iter().map(|c| {
-            end += c.1.len();
-            end.to_string()
-        }),
-    );
-    data_array(&mut s, "types", "UInt8", 1, cells.iter().map(|c| c.0.to_string()));
-    s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
-    std::fs::write(path, s).map_err(|e| Error::io(path, e))?;
+    t.xml.push_str("      </PointData>\n      <CellData Scalars=\"youngs_modulus_pa\">\n");
+    t.array("youngs_modulus_pa", 1, Values::Float64(mesh.youngs_modulus_pa.clone()));
+    t.array("poisson_ratio", 1, Values::Float64(mesh.poisson_ratio.clone()));
+    t.array("prism", 1, Values::Int32((0..cells.len() as i32).collect()));
+    t.array("region", 1, Values::Int32(region));
+    t.xml.push_str("      </CellData>\n      <Points>\n");
+    t.array("points_mm", 3, flat(&mesh.nodes));
+    t.xml.push_str("      </Points>\n      <Cells>\n");
+    t.array("connectivity", 1, Values::Int64(cells.iter().flat_map(|c| c.1.iter().map(|&i| i64::from(i))).collect()));
+    let mut end = 0i64;
+    let offsets = cells
+        .iter()
+        .map(|c| {
+            end += c.1.len() as i64;
+            end
+        })
+        .collect();
+    t.array("offsets", 1, Values::Int64(offsets));
+    t.array("types", 1, Values::UInt8(cells.iter().map(|c| c.0).collect()));
+    t.xml.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
+    let mut bytes = t.xml.into_bytes();
+    if let Some(data) = t.appended {
+        // VTK's raw appended section: an underscore, then the arrays at their offsets.
+        bytes.extend(b"  <AppendedData encoding=\"raw\">\n   _");
+        bytes.extend(data);
+        bytes.extend(b"\n  </AppendedData>\n");
+    }
+    bytes.extend(b"</VTKFile>\n");
+    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))?;
     Ok(counts)
 }
 
@@ -315,6 +404,27 @@ mod tests {
         let region = text.split(r#"Name="region" NumberOfComponents="1" format="ascii">"#).nth(1).unwrap();
         assert!(region.trim_start().starts_with('1'), "{}", &region[..20]);
         assert!(text.contains("0 = free; 1 = fixed; 2 = le_fort_i"), "legend");
+        // The binary encoding holds the same values, raw, at the offsets its headers give.
+        let bin = dir.join("b.vtu");
+        write_vtu_as(&bin, &m, &[(0, 0, 0.25)], &sets, Some(&u), VtuEncoding::Binary).unwrap();
+        let bytes = std::fs::read(&bin).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        let offset: usize = text
+            .split(r#"Name="displacement_mm" NumberOfComponents="3" format="appended" offset=""#)
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let marker = b"<AppendedData encoding=\"raw\">\n   _";
+        let start = bytes.windows(marker.len()).position(|w| w == marker).unwrap() + marker.len();
+        let at = start + offset;
+        assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 6 * 3 * 8);
+        let read: Vec<f64> =
+            bytes[at + 8..at + 8 + 144].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        assert_eq!(read, u.iter().flatten().copied().collect::<Vec<_>>());
         assert!(write_vtu(&path, &m, &[(9, 0, 0.0)], &[], None).is_err());
         assert!(write_vtu(&path, &m, &[], &[], Some(&u[..3])).is_err());
         assert!(write_vtu(&path, &m, &[], &[("x".into(), vec![6])], None).is_err());

@@ -3,6 +3,7 @@
 use super::interpolant::{wrap_dphi, NodalField};
 use crate::{Error, Result, TriMesh};
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 
 /// Sorted, deduplicated neighbour lists.
 fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<usize>> {
@@ -21,23 +22,20 @@ fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<usize>> {
     nb
 }
 
-/// Least-squares `(∂f/∂φ, ∂f/∂z)` at `v` over `ring`, with the quadratic terms if `quadratic`;
-/// `None` if the ring is too small or degenerate (ratio of singular values below 1e-8).
-fn fit(chart: &[[f64; 2]], f: &[[f64; 3]], v: usize, ring: &[usize], quadratic: bool) -> Option<[[f64; 3]; 2]> {
+/// The weights of `f[k] − f[v]` (k in `ring`) in the least-squares `(∂f/∂φ, ∂f/∂z)` at `v`,
+/// with the quadratic terms if `quadratic`; `None` if the ring is too small or degenerate
+/// (ratio of singular values below 1e-8). They depend on the chart only, not on `f`.
+fn weights(chart: &[[f64; 2]], v: usize, ring: &[usize], quadratic: bool) -> Option<Vec<(u32, f64, f64)>> {
     let cols = if quadratic { 5 } else { 2 };
     if ring.len() < cols {
         return None;
     }
     let mut a = DMatrix::<f64>::zeros(ring.len(), cols);
-    let mut b = DMatrix::<f64>::zeros(ring.len(), 3);
     for (r, &k) in ring.iter().enumerate() {
         let (dp, dz) = (wrap_dphi(chart[k][0], chart[v][0]), chart[k][1] - chart[v][1]);
         let row = [dp, dz, 0.5 * dp * dp, dp * dz, 0.5 * dz * dz];
         for c in 0..cols {
             a[(r, c)] = row[c];
-        }
-        for c in 0..3 {
-            b[(r, c)] = f[k][c] - f[v][c];
         }
     }
     let scale: Vec<f64> = (0..cols).map(|c| a.column(c).norm()).collect();
@@ -51,36 +49,72 @@ fn fit(chart: &[[f64; 2]], f: &[[f64; 3]], v: usize, ring: &[usize], quadratic: 
     if !(svd.singular_values.min() >= 1e-8 * svd.singular_values.max()) {
         return None;
     }
-    let x = svd.solve(&b, 0.0).ok()?;
-    Some([0, 1].map(|d| [0, 1, 2].map(|c| x[(d, c)] / scale[d])))
+    let pinv = svd.pseudo_inverse(0.0).ok()?;
+    Some(ring.iter().enumerate().map(|(r, &k)| (k as u32, pinv[(0, r)] / scale[0], pinv[(1, r)] / scale[1])).collect())
+}
+
+/// The chart-derivative estimator of a mesh as a fixed linear map (it is linear in the field):
+/// per vertex, the weights of its neighbours' differences. Built once per mesh, applied to each
+/// displacement of a what-if loop.
+pub(super) struct ChartOperator {
+    rows: Vec<Vec<(u32, f64, f64)>>,
+}
+
+impl ChartOperator {
+    /// The estimator on `mesh` with chart `chart` (see the module doc), vertices in parallel.
+    pub(super) fn new(mesh: &TriMesh, chart: &[[f64; 2]]) -> Result<Self> {
+        let n = mesh.n_vertices();
+        let nb = neighbours(n, &mesh.triangles);
+        let rows = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                if nb[v].is_empty() {
+                    return Ok(vec![]); // an unused vertex: no triangle evaluates it
+                }
+                let mut two: Vec<usize> =
+                    nb[v].iter().flat_map(|&w| nb[w].iter().copied()).chain(nb[v].iter().copied()).collect();
+                two.sort_unstable();
+                two.dedup();
+                two.retain(|&w| w != v);
+                weights(chart, v, &nb[v], true)
+                    .or_else(|| weights(chart, v, &two, true))
+                    .or_else(|| weights(chart, v, &nb[v], false))
+                    .or_else(|| weights(chart, v, &two, false))
+                    .ok_or_else(|| {
+                        Error::Numerical(format!(
+                            "vertex {v}: its neighbourhood is too small or collinear in the (φ, z) chart to estimate the \
+                             displacement's chart derivatives; repair the mesh (isolated fans, slivers)"
+                        ))
+                    })
+            })
+            .collect::<Result<_>>()?;
+        Ok(Self { rows })
+    }
+
+    /// The field `f` with its estimated chart derivatives.
+    pub(super) fn apply(&self, f: &[[f64; 3]]) -> NodalField {
+        let (d_phi, d_z) = self
+            .rows
+            .par_iter()
+            .enumerate()
+            .map(|(v, row)| {
+                let (mut gp, mut gz) = ([0.0; 3], [0.0; 3]);
+                for &(k, wp, wz) in row {
+                    for c in 0..3 {
+                        let d = f[k as usize][c] - f[v][c];
+                        gp[c] += wp * d;
+                        gz[c] += wz * d;
+                    }
+                }
+                (gp, gz)
+            })
+            .unzip();
+        NodalField { value: f.to_vec(), d_phi, d_z }
+    }
 }
 
 /// Chart derivatives of a per-vertex vector field `f` (see the module doc for the estimator).
+#[cfg(test)]
 pub(super) fn field_chart_derivatives(mesh: &TriMesh, chart: &[[f64; 2]], f: &[[f64; 3]]) -> Result<NodalField> {
-    let n = mesh.n_vertices();
-    let nb = neighbours(n, &mesh.triangles);
-    let (mut d_phi, mut d_z) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
-    for v in 0..n {
-        if nb[v].is_empty() {
-            continue; // an unused vertex: no triangle evaluates it
-        }
-        let mut two: Vec<usize> =
-            nb[v].iter().flat_map(|&w| nb[w].iter().copied()).chain(nb[v].iter().copied()).collect();
-        two.sort_unstable();
-        two.dedup();
-        two.retain(|&w| w != v);
-        let g = fit(chart, f, v, &nb[v], true)
-            .or_else(|| fit(chart, f, v, &two, true))
-            .or_else(|| fit(chart, f, v, &nb[v], false))
-            .or_else(|| fit(chart, f, v, &two, false))
-            .ok_or_else(|| {
-                Error::Numerical(format!(
-                    "vertex {v}: its neighbourhood is too small or collinear in the (φ, z) chart to estimate the \
-                     displacement's chart derivatives; repair the mesh (isolated fans, slivers)"
-                ))
-            })?;
-        d_phi[v] = g[0];
-        d_z[v] = g[1];
-    }
-    Ok(NodalField { value: f.to_vec(), d_phi, d_z })
+    Ok(ChartOperator::new(mesh, chart)?.apply(f))
 }

@@ -41,7 +41,9 @@ mod interpolant;
 
 pub use self::interpolant::phi_scale_mm_per_rad;
 
+#[cfg(test)]
 use self::chart_fit::field_chart_derivatives;
+use self::chart_fit::ChartOperator;
 use self::interpolant::{cross, norm, NodalField, TriangleInterpolant};
 use crate::derivatives::{MeshDerivatives, DPOS_DPHI_ATTRS, DPOS_DZ_ATTRS};
 use crate::{Error, Result, TriMesh};
@@ -147,6 +149,8 @@ pub struct C1Plan {
     phi_scale: f64,
     lo: [f64; 2],
     hi: [f64; 2],
+    /// The displacement's chart-derivative estimator, built by the first evaluation with one.
+    operator: std::sync::OnceLock<std::result::Result<ChartOperator, String>>,
 }
 
 impl C1Plan {
@@ -230,6 +234,7 @@ impl C1Plan {
             phi_scale,
             lo,
             hi,
+            operator: std::sync::OnceLock::new(),
         };
         let at = |i: usize, j: usize| lattice_index(l, i, j);
         let mut charted = vec![false; m];
@@ -280,7 +285,13 @@ impl C1Plan {
                 if let Some(i) = u.iter().position(|d| d.iter().any(|x| !x.is_finite())) {
                     return Err(Error::invalid(format!("displacement of vertex {i} is not finite: {:?}", u[i])));
                 }
-                Some(field_chart_derivatives(mesh, chart, u)?)
+                let op = self.operator.get_or_init(|| {
+                    ChartOperator::new(mesh, chart).map_err(|e| match e {
+                        Error::Numerical(m) => m,
+                        other => other.to_string(),
+                    })
+                });
+                Some(op.as_ref().map_err(|e| Error::Numerical(e.clone()))?.apply(u))
             }
         };
         let mut field = self.base.clone();
