@@ -21,6 +21,7 @@ use faceflow_nodes::surgery::affine_basis::{
 };
 use faceflow_nodes::surgery::cut_bands::cut_band;
 use faceflow_nodes::{Cell, Landmarks, Prescribed, Table, Transform, TriMesh, VectorField};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// A bone region: its name, reference point (mm) and skull-side nodes.
@@ -91,30 +92,30 @@ pub(super) fn run_basis(ctx: &Ctx<'_>, p: &PlanBasisParams) -> Result<Outputs, N
     let total = regions.len() * N_AFFINE;
     let t0 = Instant::now();
     (ctx.progress)(0.5, &format!("solving {total} unit moves on one factorisation"));
-    let mut names = vec![];
-    let mut cases: Vec<Vec<f64>> = vec![];
-    for (k, (name, c, _)) in regions.iter().enumerate() {
-        for (g, gname) in AFFINE_NAMES.iter().enumerate() {
-            names.push(format!("{name}.{gname}"));
-            cases.push(
-                dofs.iter()
-                    .map(|&(n, comp)| {
-                        let at = |m: u32| match owner[&m] {
-                            Some(o) if o == k => affine_generator(g, mesh.nodes[m as usize], *c)[comp as usize],
-                            _ => 0.0,
-                        };
-                        ramp.get(&n).map_or_else(|| at(n), |b| b.blend(at(n), at))
-                    })
-                    .collect(),
-            );
-        }
-    }
+    let names: Vec<String> =
+        regions.iter().flat_map(|(name, _, _)| AFFINE_NAMES.iter().map(move |g| format!("{name}.{g}"))).collect();
+    // One right-hand side per (region, generator), built in parallel.
+    let cases: Vec<Vec<f64>> = (0..regions.len() * N_AFFINE)
+        .into_par_iter()
+        .map(|kg| {
+            let (k, g) = (kg / N_AFFINE, kg % N_AFFINE);
+            let c = regions[k].1;
+            dofs.iter()
+                .map(|&(n, comp)| {
+                    let at = |m: u32| match owner[&m] {
+                        Some(o) if o == k => affine_generator(g, mesh.nodes[m as usize], c)[comp as usize],
+                        _ => 0.0,
+                    };
+                    ramp.get(&n).map_or_else(|| at(n), |b| b.blend(at(n), at))
+                })
+                .collect()
+        })
+        .collect();
     let no_forces = vec![[0.0; 3]; mesh.nodes.len()];
     let rhs: Vec<(&[f64], &[[f64; 3]])> = cases.iter().map(|v| (v.as_slice(), no_forces.as_slice())).collect();
-    let sols = checked(model.solve_many_with_forces(&rhs))?;
-    let fields: Vec<f64> =
-        sols.iter().flat_map(|sol| top.iter().flat_map(|&n| sol.displacement_mm[n as usize])).collect();
-    let nodal_fields: Vec<f64> = sols.iter().flat_map(|sol| sol.displacement_mm.iter().flatten().copied()).collect();
+    let sols = checked(model.solve_displacements_with_forces(&rhs))?;
+    let fields: Vec<f64> = sols.iter().flat_map(|sol| top.iter().flat_map(|&n| sol[n as usize])).collect();
+    let nodal_fields: Vec<f64> = sols.iter().flat_map(|sol| sol.iter().flatten().copied()).collect();
     let solve_s = t0.elapsed().as_secs_f64();
     // Times and the reuse flag differ between runs of the same inputs: run statistics, never
     // part of the hashed `stats` table.

@@ -21,6 +21,7 @@ use super::elasticity::rigid_modes_hint;
 use super::sparse::{assemble_by, DirichletSystem, ElementMatrix, Factorization, FactorizationKind};
 
 use crate::{Error, Result};
+use rayon::prelude::*;
 
 /// Volumetric penalty cap against an element's deviatoric stiffness scale. Measured on the
 /// surgery model at ν = 0.5 (pressure modes its mesh barely controls): 1e3 and 1e4 leave GMRES at
@@ -117,7 +118,7 @@ impl CondensedMixed {
         let zeros = vec![0.0; self.system.constrained_dofs().len()];
         let load = |case: &Option<(&[f64], &[f64])>, i: usize| case.and_then(|c| c.0.get(i).copied()).unwrap_or(0.0);
         let rhs = cases
-            .iter()
+            .par_iter()
             .zip(p)
             .map(|(case, p)| {
                 let mut f: Vec<f64> = (0..self.n_u).map(|i| load(case, i)).collect();
@@ -132,7 +133,7 @@ impl CondensedMixed {
             .collect::<Result<Vec<_>>>()?;
         let solved = self.factor.solve_many(&rhs)?;
         Ok(cases
-            .iter()
+            .par_iter()
             .zip(p)
             .zip(solved)
             .map(|((case, p), u_f)| {

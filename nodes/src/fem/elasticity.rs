@@ -428,20 +428,25 @@ impl ElasticModel {
         Ok(out.pop().expect("one case in, one solution out"))
     }
 
-    /// Solves `(global load, prescribed values)` cases on the one factorisation; each solution
-    /// carries the residual of the whole (uncondensed) system.
-    fn solve_cases(&self, cases: &[(&[f64], &[f64])]) -> Result<Vec<ElasticSolution>> {
+    /// The full solution vectors `[u; p]` of `(global load, prescribed values)` cases on the one
+    /// factorisation, with the factor solves each took, and the reduced right-hand sides if the
+    /// path computed them.
+    #[allow(clippy::type_complexity)]
+    fn full_solutions(&self, cases: &[(&[f64], &[f64])]) -> Result<(Vec<(Vec<f64>, usize)>, Option<Vec<Vec<f64>>>)> {
         let rhs =
-            cases.iter().map(|(load, values)| self.system.reduced_rhs(load, values)).collect::<Result<Vec<_>>>()?;
-        let direct = |f: &Factorization| -> Result<Vec<(Vec<f64>, usize)>> {
-            Ok(f.solve_many(&rhs)?
+            || cases.iter().map(|(load, values)| self.system.reduced_rhs(load, values)).collect::<Result<Vec<_>>>();
+        let direct = |f: &Factorization, rhs: &[Vec<f64>]| -> Result<Vec<(Vec<f64>, usize)>> {
+            Ok(f.solve_many(rhs)?
                 .iter()
                 .zip(cases)
                 .map(|(u_f, (_, values))| (self.system.expand(u_f, values), 1))
                 .collect())
         };
-        let full: Vec<(Vec<f64>, usize)> = match &self.solver {
-            Solver::Direct(f) => direct(f)?,
+        Ok(match &self.solver {
+            Solver::Direct(f) => {
+                let b = rhs()?;
+                (direct(f, &b)?, Some(b))
+            }
             // Near ν = 0.5 each right-hand side iterates (tens of triangular solves); a large batch
             // (PlanBasis: 12 per segment) is cheaper on one LU of the whole matrix.
             Solver::Condensed(c) if c.iterates() && cases.len() > ITERATIVE_BATCH_LIMIT => {
@@ -452,16 +457,31 @@ impl ElasticModel {
                         self.batch_lu.get_or_init(|| lu)
                     }
                 };
-                direct(lu)?
+                let b = rhs()?;
+                (direct(lu, &b)?, Some(b))
             }
-            Solver::Condensed(c) => c.solve_many(cases)?.into_iter().map(|s| (s.full, s.iterations)).collect(),
-            Solver::Pcg(p) => rhs
-                .iter()
-                .zip(cases)
-                .map(|(b, (_, values))| {
-                    Ok((self.system.expand(&solve_pcg_jacobi(self.system.k_ff(), b, None, p)?.solution, values), 1))
-                })
-                .collect::<Result<_>>()?,
+            Solver::Condensed(c) => (c.solve_many(cases)?.into_iter().map(|s| (s.full, s.iterations)).collect(), None),
+            Solver::Pcg(p) => {
+                let b = rhs()?;
+                let full = b
+                    .iter()
+                    .zip(cases)
+                    .map(|(b, (_, values))| {
+                        Ok((self.system.expand(&solve_pcg_jacobi(self.system.k_ff(), b, None, p)?.solution, values), 1))
+                    })
+                    .collect::<Result<_>>()?;
+                (full, Some(b))
+            }
+        })
+    }
+
+    /// Solves `(global load, prescribed values)` cases on the one factorisation; each solution
+    /// carries the residual of the whole (uncondensed) system.
+    fn solve_cases(&self, cases: &[(&[f64], &[f64])]) -> Result<Vec<ElasticSolution>> {
+        let (full, rhs) = self.full_solutions(cases)?;
+        let rhs = match rhs {
+            Some(b) => b,
+            None => cases.iter().map(|(load, values)| self.system.reduced_rhs(load, values)).collect::<Result<_>>()?,
         };
         let n_u = 3 * self.mesh.n_nodes();
         let u_fs: Vec<Vec<f64>> =
@@ -557,6 +577,25 @@ impl ElasticModel {
     /// Solves several load cases `(prescribed values mm, nodal forces N)` on the one factorisation
     /// (multiple right-hand sides in one triangular-solve pass for the direct solver).
     pub fn solve_many_with_forces(&self, cases: &[(&[f64], &[[f64; 3]])]) -> Result<Vec<ElasticSolution>> {
+        let cases = self.global_cases(cases)?;
+        let cases: Vec<(&[f64], &[f64])> = cases.iter().map(|(l, v)| (l.as_slice(), *v)).collect();
+        self.solve_cases(&cases)
+    }
+
+    /// [`ElasticModel::solve_many_with_forces`], the nodal displacements only (mm): no residual,
+    /// pressures or volume changes, for a caller that keeps only the fields (PlanBasis: 36 cases,
+    /// where those checks cost as much as the solves).
+    pub fn solve_displacements_with_forces(&self, cases: &[(&[f64], &[[f64; 3]])]) -> Result<Vec<Vec<[f64; 3]>>> {
+        let cases = self.global_cases(cases)?;
+        let cases: Vec<(&[f64], &[f64])> = cases.iter().map(|(l, v)| (l.as_slice(), *v)).collect();
+        let (full, _) = self.full_solutions(&cases)?;
+        let n = self.mesh.n_nodes();
+        Ok(full.iter().map(|(f, _)| (0..n).map(|i| [f[3 * i], f[3 * i + 1], f[3 * i + 2]]).collect()).collect())
+    }
+
+    /// Each case's global load vector (its nodal forces, N, at the displacement rows), checked,
+    /// with its prescribed values.
+    fn global_cases<'c>(&self, cases: &[(&'c [f64], &[[f64; 3]])]) -> Result<Vec<(Vec<f64>, &'c [f64])>> {
         let n_nodes = self.mesh.n_nodes();
         let n_total = n_dofs(&self.mesh, self.params.formulation);
         let mut loads = Vec::with_capacity(cases.len());
@@ -576,7 +615,6 @@ impl ElasticModel {
             }
             loads.push(global);
         }
-        let cases: Vec<(&[f64], &[f64])> = loads.iter().zip(cases).map(|(l, (v, _))| (l.as_slice(), *v)).collect();
-        self.solve_cases(&cases)
+        Ok(loads.into_iter().zip(cases).map(|(l, (v, _))| (l, *v)).collect())
     }
 }
