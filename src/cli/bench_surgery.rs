@@ -23,6 +23,18 @@ pub struct PlanEdit {
     pub to: String,
 }
 
+impl PlanEdit {
+    /// Makes the edit in the copy of the graph's folder at `dir`.
+    fn apply_in(&self, dir: &Path) -> Result<(), String> {
+        let plan = dir.join(&self.file);
+        let text = std::fs::read_to_string(&plan).map_err(|e| format!("cannot read {}: {e}", plan.display()))?;
+        if !text.contains(&self.from) {
+            return Err(format!("`{}` does not occur in {}", self.from, plan.display()));
+        }
+        std::fs::write(&plan, text.replacen(&self.from, &self.to, 1)).map_err(|e| format!("{}: {e}", plan.display()))
+    }
+}
+
 fn copy_dir(from: &Path, to: &Path) -> std::io::Result<()> {
     std::fs::create_dir_all(to)?;
     for e in std::fs::read_dir(from)? {
@@ -71,9 +83,7 @@ fn new_process(src_dir: &Path, graph_name: &std::ffi::OsStr, edit: &PlanEdit) ->
     };
     eprintln!("bench-surgery: cold run in a process of its own, with a disk cache …");
     let cold = run(&tmp.join("cold.json"))?;
-    let plan = work.join(&edit.file);
-    let text = std::fs::read_to_string(&plan).map_err(|e| format!("cannot read {}: {e}", plan.display()))?;
-    std::fs::write(&plan, text.replacen(&edit.from, &edit.to, 1)).map_err(|e| format!("{}: {e}", plan.display()))?;
+    edit.apply_in(&work)?;
     eprintln!("bench-surgery: the plan edited, `faceflow run` in a new process …");
     let what_if = run(&tmp.join("what_if.json"))?;
     let report: serde_json::Value = std::fs::read_to_string(tmp.join("what_if.json"))
@@ -258,12 +268,7 @@ fn bench_inner(
         Some((Data::PrismMesh(mesh), Data::Prescribed(pres))) => super::bench_solver::solver_bench(mesh, pres)?,
         _ => serde_json::Value::Null,
     };
-    let plan = work.join(&edit.file);
-    let text = std::fs::read_to_string(&plan).map_err(|e| format!("cannot read {}: {e}", plan.display()))?;
-    if !text.contains(&edit.from) {
-        return Err(format!("`{}` does not occur in {}", edit.from, plan.display()));
-    }
-    std::fs::write(&plan, text.replacen(&edit.from, &edit.to, 1)).map_err(|e| format!("{}: {e}", plan.display()))?;
+    edit.apply_in(&work)?;
     eprintln!("bench-surgery: what-if run after `{}` → `{}` …", edit.from, edit.to);
     let what_if = run_once(&mut engine, &copied, catalog, jobs)?;
     let study = if variants.is_empty() {

@@ -433,8 +433,7 @@ impl ElasticModel {
     /// path computed them.
     #[allow(clippy::type_complexity)]
     fn full_solutions(&self, cases: &[(&[f64], &[f64])]) -> Result<(Vec<(Vec<f64>, usize)>, Option<Vec<Vec<f64>>>)> {
-        let rhs =
-            || cases.iter().map(|(load, values)| self.system.reduced_rhs(load, values)).collect::<Result<Vec<_>>>();
+        let rhs = || self.reduced_rhs_all(cases);
         let direct = |f: &Factorization, rhs: &[Vec<f64>]| -> Result<Vec<(Vec<f64>, usize)>> {
             Ok(f.solve_many(rhs)?
                 .iter()
@@ -475,13 +474,18 @@ impl ElasticModel {
         })
     }
 
+    /// Each case's reduced right-hand side of the whole (for the mixed form: uncondensed) system.
+    fn reduced_rhs_all(&self, cases: &[(&[f64], &[f64])]) -> Result<Vec<Vec<f64>>> {
+        cases.iter().map(|(load, values)| self.system.reduced_rhs(load, values)).collect()
+    }
+
     /// Solves `(global load, prescribed values)` cases on the one factorisation; each solution
     /// carries the residual of the whole (uncondensed) system.
     fn solve_cases(&self, cases: &[(&[f64], &[f64])]) -> Result<Vec<ElasticSolution>> {
         let (full, rhs) = self.full_solutions(cases)?;
         let rhs = match rhs {
             Some(b) => b,
-            None => cases.iter().map(|(load, values)| self.system.reduced_rhs(load, values)).collect::<Result<_>>()?,
+            None => self.reduced_rhs_all(cases)?,
         };
         let n_u = 3 * self.mesh.n_nodes();
         let u_fs: Vec<Vec<f64>> =
@@ -510,8 +514,7 @@ impl ElasticModel {
     fn postprocess(&self, full: &[f64], residual_u: f64, residual_p: f64) -> Result<ElasticSolution> {
         let mesh = &self.mesh;
         let n_u = 3 * mesh.n_nodes();
-        let displacement_mm: Vec<[f64; 3]> =
-            (0..mesh.n_nodes()).map(|n| [full[3 * n], full[3 * n + 1], full[3 * n + 2]]).collect();
+        let displacement_mm = nodal_displacements(full, mesh.n_nodes());
         let per: Vec<(f64, f64, f64)> = (0..mesh.n_prisms())
             .into_par_iter()
             .map(|e| {
@@ -546,6 +549,11 @@ impl ElasticModel {
     pub fn reduced_matrix(&self) -> &SparseMatrix {
         self.system.k_ff()
     }
+}
+
+/// The displacement vectors (mm) of the first `n_nodes` nodes of a full solution `[u; p]`.
+fn nodal_displacements(full: &[f64], n_nodes: usize) -> Vec<[f64; 3]> {
+    full[..3 * n_nodes].chunks_exact(3).map(|u| [u[0], u[1], u[2]]).collect()
 }
 
 /// Convenience: assemble, constrain, factorise and solve once.
@@ -589,8 +597,7 @@ impl ElasticModel {
         let cases = self.global_cases(cases)?;
         let cases: Vec<(&[f64], &[f64])> = cases.iter().map(|(l, v)| (l.as_slice(), *v)).collect();
         let (full, _) = self.full_solutions(&cases)?;
-        let n = self.mesh.n_nodes();
-        Ok(full.iter().map(|(f, _)| (0..n).map(|i| [f[3 * i], f[3 * i + 1], f[3 * i + 2]]).collect()).collect())
+        Ok(full.iter().map(|(f, _)| nodal_displacements(f, self.mesh.n_nodes())).collect())
     }
 
     /// Each case's global load vector (its nodal forces, N, at the displacement rows), checked,

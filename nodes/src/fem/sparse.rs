@@ -157,7 +157,7 @@ pub fn mat_vec(k: &SparseMatrix, x: &[f64]) -> Vec<f64> {
 }
 
 /// `K X` for several vectors at once: each stored entry of `K` is read once for all of them
-/// (the plan basis checks 36 residuals on one matrix).
+/// (the residuals of a batch of load cases on one matrix).
 pub fn mat_vec_many(k: &SparseMatrix, xs: &[&[f64]]) -> Vec<Vec<f64>> {
     let m = xs.len();
     let (n_rows, n_cols) = (k.nrows(), k.ncols());
